@@ -1,0 +1,95 @@
+//! The plant trait: a pure generative model of a control task.
+
+use nalgebra::SVector;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// How a step ended: the episode goes on, or it ended in a goal or a failure state.
+///
+/// Goal and failure states are absorbing (SPEC §1.5): the target of a transition that ends in one
+/// is its reward alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// The next state is neither a goal nor a failure state.
+    Continuing,
+    /// The next state is a goal state (terminal).
+    Goal,
+    /// The next state violates the plant's constraints (terminal).
+    Failure,
+}
+
+impl Status {
+    /// Whether the episode ends here (goal or failure). Truncation by a step limit is not
+    /// termination and is not a status: it belongs to the episode runner.
+    pub fn is_terminal(self) -> bool {
+        !matches!(self, Status::Continuing)
+    }
+
+    /// The lower-case name used in CSV files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Continuing => "continuing",
+            Status::Goal => "goal",
+            Status::Failure => "failure",
+        }
+    }
+}
+
+/// The result of one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step<const D: usize> {
+    /// The state reached at the end of the control step.
+    pub next_state: SVector<f64, D>,
+    /// The reward of the transition, decided by the next state (SPEC §1.5).
+    pub reward: f64,
+    /// Whether the next state is a goal, a failure, or neither.
+    pub status: Status,
+}
+
+/// One dimension of the state box that tile coding lays its grids over.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoxDimension {
+    /// The lower bound.
+    pub lo: f64,
+    /// The upper bound.
+    pub hi: f64,
+    /// Whether the dimension is an angle that wraps around from `hi` to `lo`.
+    pub wraps: bool,
+}
+
+/// A simulated control task with a continuous `D`-dimensional state and a finite action set.
+///
+/// A plant is a generative model: [`Plant::step`] is a pure function of its arguments, so a plant
+/// holds no episode state, is `Send + Sync`, and can be stepped from many threads at once. Time
+/// limits are not part of the plant; they belong to the episode runner.
+pub trait Plant<const D: usize>: Send + Sync {
+    /// The plant's name, in kebab case (`mountain-car`, `acrobot`).
+    fn name(&self) -> &'static str;
+
+    /// The names of the state variables, as used in CSV headers (`x`, `xdot`, …).
+    fn state_names(&self) -> [&'static str; D];
+
+    /// The physical values of the actions (forces or torques), indexed by action.
+    fn action_values(&self) -> &[f64];
+
+    /// The number of actions.
+    fn n_actions(&self) -> usize {
+        self.action_values().len()
+    }
+
+    /// One control step from `state` with the action of index `action`.
+    ///
+    /// # Panics
+    /// If `action >= self.n_actions()`: callers validate user input before stepping.
+    fn step(&self, state: &SVector<f64, D>, action: usize) -> Step<D>;
+
+    /// Draws a start state from the plant's start distribution.
+    fn sample_start<R: Rng + ?Sized>(&self, rng: &mut R) -> SVector<f64, D>;
+
+    /// Whether `state` is a goal state.
+    fn is_goal(&self, state: &SVector<f64, D>) -> bool;
+
+    /// The box that tile coding lays its grids over, per dimension.
+    fn state_box(&self) -> [BoxDimension; D];
+}

@@ -1,0 +1,3 @@
+//! Tile coding (CMAC layouts) over continuous state boxes with discrete actions.
+//!
+//! Planned: see `docs/ARCHITECTURE.md`. This crate is being built.

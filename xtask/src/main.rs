@@ -1,0 +1,66 @@
+//! Project tasks for fqi-cmac, run as `cargo xtask <task>`.
+//!
+//! The experiment logic lives in the library crates; each task here wires configuration, library
+//! calls and files together. With no arguments, the tasks are listed.
+
+use std::process::ExitCode;
+
+use clap::{CommandFactory, Parser, Subcommand};
+
+/// Project tasks for fqi-cmac.
+#[derive(Debug, Parser)]
+#[command(name = "cargo xtask", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+/// The tasks.
+#[derive(Debug, Subcommand)]
+enum Command {}
+
+/// An error that ends a task: its message goes to standard error, its code is the exit status.
+#[derive(Debug)]
+pub(crate) struct Failure {
+    /// The exit status (2 for bad input or a damaged file, 1 for anything else).
+    pub(crate) code: u8,
+    /// What went wrong, in one lower-case sentence.
+    pub(crate) message: String,
+}
+
+impl Failure {
+    /// A failure caused by the user's input or a file they named: exit status 2.
+    #[allow(dead_code)]
+    pub(crate) fn input(message: impl std::fmt::Display) -> Self {
+        Self {
+            code: 2,
+            message: message.to_string(),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result: Result<(), Failure> = match cli.command {
+        None => {
+            let mut command = Cli::command();
+            let help = command.render_help();
+            #[allow(clippy::print_stdout)]
+            {
+                println!("{help}");
+            }
+            Ok(())
+        }
+        Some(command) => match command {},
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            #[allow(clippy::print_stderr)]
+            {
+                eprintln!("error: {}", failure.message);
+            }
+            ExitCode::from(failure.code)
+        }
+    }
+}
