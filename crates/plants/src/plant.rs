@@ -26,6 +26,16 @@ impl Status {
         !matches!(self, Status::Continuing)
     }
 
+    /// The reward of a transition that ends in this status (SPEC §1.5): 0 for a goal, −1000 for
+    /// a failure, −1 otherwise.
+    pub fn reward(self) -> f64 {
+        match self {
+            Status::Continuing => -1.0,
+            Status::Goal => 0.0,
+            Status::Failure => -1000.0,
+        }
+    }
+
     /// The lower-case name used in CSV files and on the command line.
     pub fn as_str(self) -> &'static str {
         match self {

@@ -1,0 +1,98 @@
+//! The crate's error type.
+
+use thiserror::Error;
+
+/// What can go wrong when building a plant or driving an episode.
+///
+/// Plants are infallible once built from validated parameters; these errors come from parameter
+/// validation ([`MountainCarParams::check`](crate::MountainCarParams::check),
+/// [`AcrobotParams::check`](crate::AcrobotParams::check)) and from misuse of an
+/// [`Episode`](crate::Episode).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum PlantsError {
+    /// A parameter is NaN or infinite.
+    #[error("{field} should be finite, but is {value}")]
+    NonFinite {
+        /// The parameter's name.
+        field: &'static str,
+        /// The value seen.
+        value: f64,
+    },
+    /// A parameter that must be positive is zero or negative.
+    #[error("{field} should be positive, but is {value}")]
+    NonPositive {
+        /// The parameter's name.
+        field: &'static str,
+        /// The value seen.
+        value: f64,
+    },
+    /// A count that must be at least one is zero.
+    #[error("{field} should be at least 1, but is 0")]
+    Zero {
+        /// The parameter's name.
+        field: &'static str,
+    },
+    /// A parameter lies outside its allowed range.
+    #[error("{field} should be in {range}, but is {value}")]
+    OutOfRange {
+        /// The parameter's name.
+        field: &'static str,
+        /// The allowed range, in interval notation.
+        range: String,
+        /// The value seen.
+        value: f64,
+    },
+    /// An action index is not below the number of actions.
+    #[error("action should be in 0..{n_actions}, but is {action}")]
+    ActionOutOfRange {
+        /// The action index given.
+        action: usize,
+        /// The number of actions of the plant.
+        n_actions: usize,
+    },
+    /// A state holds a NaN or an infinite value.
+    #[error("state component {index} should be finite, but is {value}")]
+    NonFiniteState {
+        /// The index of the offending component.
+        index: usize,
+        /// The value seen.
+        value: f64,
+    },
+    /// [`Episode::step`](crate::Episode::step) was called before
+    /// [`Episode::reset`](crate::Episode::reset).
+    #[error("the episode should be reset before it is stepped, but it was not")]
+    NotReset,
+    /// [`Episode::step`](crate::Episode::step) was called after the episode had terminated or been
+    /// truncated.
+    #[error("the episode is over (terminated or truncated); reset it before stepping again")]
+    EpisodeOver,
+}
+
+/// Checks that `value` is finite.
+pub(crate) fn finite(field: &'static str, value: f64) -> Result<(), PlantsError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(PlantsError::NonFinite { field, value })
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), PlantsError> {
+    finite(field, value)?;
+    if value > 0.0 {
+        Ok(())
+    } else {
+        Err(PlantsError::NonPositive { field, value })
+    }
+}
+
+/// Checks that a count is at least one.
+pub(crate) fn nonzero(field: &'static str, value: usize) -> Result<(), PlantsError> {
+    if value == 0 {
+        Err(PlantsError::Zero { field })
+    } else {
+        Ok(())
+    }
+}

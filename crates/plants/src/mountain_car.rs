@@ -1,0 +1,513 @@
+//! The mountain car (car on the hill) of Ernst, Geurts & Wehenkel (2005), SPEC §1.3.
+
+use nalgebra::{SVector, Vector2};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{PlantsError, finite, nonzero, positive};
+use crate::plant::{BoxDimension, Plant, Status, Step};
+use crate::rk4::rk4_step;
+
+/// The parameters of the [`MountainCar`], unchecked until [`MountainCarParams::check`] (or
+/// [`MountainCar::new`]) accepts them.
+///
+/// The hill is fixed (SPEC §1.3): H(x) = x² + x for x < 0 and H(x) = x / √(1 + 5x²) for x ≥ 0.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountainCarParams {
+    /// The car's mass m (paper: 1).
+    pub mass: f64,
+    /// The gravitational acceleration g (paper: 9.81).
+    pub gravity: f64,
+    /// The forces of the actions, indexed by action (paper: −4 and +4).
+    pub forces: [f64; 2],
+    /// The control step in seconds (paper: 0.1).
+    pub dt: f64,
+    /// The number of equal RK4 sub-steps per control step (default 20, SPEC §1.3).
+    pub n_substeps: usize,
+    /// The position bound: |x| above it is a failure (paper: 2).
+    pub x_limit: f64,
+    /// The velocity bound: |ẋ| above it is a failure (paper: 5).
+    pub velocity_limit: f64,
+    /// The goal: x at or above it (paper: 1).
+    pub goal_x: f64,
+    /// The interval that start positions are drawn from uniformly, with ẋ = 0 (paper: [−0.5, 0.5]).
+    pub start_x: [f64; 2],
+}
+
+impl MountainCarParams {
+    /// The values of SPEC §1.3 (the paper's car on the hill, with 20 RK4 sub-steps per 0.1 s).
+    pub fn paper() -> Self {
+        Self {
+            mass: 1.0,
+            gravity: 9.81,
+            forces: [-4.0, 4.0],
+            dt: 0.1,
+            n_substeps: 20,
+            x_limit: 2.0,
+            velocity_limit: 5.0,
+            goal_x: 1.0,
+            start_x: [-0.5, 0.5],
+        }
+    }
+
+    /// Validates the parameters.
+    ///
+    /// # Errors
+    /// [`PlantsError::NonFinite`] for a NaN or infinite value, [`PlantsError::NonPositive`] for a
+    /// mass, control step or bound that is not positive, [`PlantsError::Zero`] for zero
+    /// sub-steps, [`PlantsError::OutOfRange`] for a goal or a start interval outside the position
+    /// bounds (or a start interval whose ends are swapped). Every error names the field.
+    pub fn check(&self) -> Result<(), PlantsError> {
+        positive("mass", self.mass)?;
+        finite("gravity", self.gravity)?;
+        finite("forces[0]", self.forces[0])?;
+        finite("forces[1]", self.forces[1])?;
+        positive("dt", self.dt)?;
+        nonzero("n_substeps", self.n_substeps)?;
+        positive("x_limit", self.x_limit)?;
+        positive("velocity_limit", self.velocity_limit)?;
+        finite("goal_x", self.goal_x)?;
+        let bounds = format!("(-{0}, {0}]", self.x_limit);
+        if !(self.goal_x > -self.x_limit && self.goal_x <= self.x_limit) {
+            return Err(PlantsError::OutOfRange {
+                field: "goal_x",
+                range: bounds,
+                value: self.goal_x,
+            });
+        }
+        let [lo, hi] = self.start_x;
+        finite("start_x[0]", lo)?;
+        finite("start_x[1]", hi)?;
+        if !(lo >= -self.x_limit && lo <= self.x_limit) {
+            return Err(PlantsError::OutOfRange {
+                field: "start_x[0]",
+                range: format!("[-{0}, {0}]", self.x_limit),
+                value: lo,
+            });
+        }
+        if !(hi >= lo && hi <= self.x_limit) {
+            return Err(PlantsError::OutOfRange {
+                field: "start_x[1]",
+                range: format!("[{lo}, {}]", self.x_limit),
+                value: hi,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Which branch of the hill a piece of trajectory is integrated on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    /// x < 0: the parabola x² + x.
+    Left,
+    /// x ≥ 0: x / √(1 + 5x²).
+    Right,
+}
+
+/// ẍ on the left branch, extended smoothly to every x: H′ = 2x + 1, H″ = 2.
+///
+/// ẍ = (F/m − g H′ − ẋ² H′ H″) / (1 + H′²), the three terms of SPEC §1.3 over one denominator.
+#[inline(always)]
+pub(crate) fn accel_left(x: f64, xdot: f64, force_per_mass: f64, gravity: f64) -> f64 {
+    let hp = 2.0 * x + 1.0;
+    (force_per_mass - gravity * hp - xdot * xdot * hp * 2.0) / (1.0 + hp * hp)
+}
+
+/// ẍ on the right branch, extended smoothly to every x: with s = 1 + 5x²,
+/// H′ = s^(−3/2) and H″ = −15x s^(−5/2), computed with one division and one square root.
+#[inline(always)]
+pub(crate) fn accel_right(x: f64, xdot: f64, force_per_mass: f64, gravity: f64) -> f64 {
+    let inv_s = 1.0 / (1.0 + 5.0 * x * x);
+    let hp = inv_s * inv_s.sqrt();
+    let hpp = -15.0 * x * hp * inv_s;
+    (force_per_mass - gravity * hp - xdot * xdot * hp * hpp) / (1.0 + hp * hp)
+}
+
+/// The car on the hill: state (x, ẋ), actions F ∈ {−4, +4} (SPEC §1.3).
+///
+/// The right-hand side of the dynamics jumps at x = 0 (H″ is 2 on the left, 0 on the right). A
+/// fixed-step RK4 that steps across the jump falls to low order, so each RK4 sub-step is
+/// integrated on the field of one branch, extended smoothly across x = 0; when its end lands on
+/// the other side, the crossing time is found by root finding (the Illinois variant of regula
+/// falsi) on that branch's RK4 step, the piece up to the crossing is taken with that field and the
+/// rest of the sub-step with the other branch's field. At x = 0 the branch is chosen by the
+/// direction of motion (the sign of ẋ, or of ẍ when ẋ = 0).
+///
+/// After each step, in this order: failure if x < −2, x > 2 or |ẋ| > 5 (a non-finite state is
+/// also a failure); else goal if x ≥ 1.
+///
+/// # References
+/// - D. Ernst, P. Geurts and L. Wehenkel, "Tree-based batch mode reinforcement learning", JMLR 6,
+///   2005, appendix (the car on the hill).
+/// - A. W. Moore and C. G. Atkeson, "The parti-game algorithm for variable resolution
+///   reinforcement learning in multidimensional state-spaces", Machine Learning 21, 1995.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MountainCar {
+    params: MountainCarParams,
+}
+
+/// The most pieces one sub-step is split into (each crossing of x = 0 adds one).
+const MAX_PIECES: usize = 4;
+
+impl MountainCar {
+    /// The plant of SPEC §1.3 with the paper's values ([`MountainCarParams::paper`]).
+    pub fn paper() -> Self {
+        Self {
+            params: MountainCarParams::paper(),
+        }
+    }
+
+    /// A plant with the given parameters.
+    ///
+    /// # Errors
+    /// Those of [`MountainCarParams::check`].
+    pub fn new(params: MountainCarParams) -> Result<Self, PlantsError> {
+        params.check()?;
+        Ok(Self { params })
+    }
+
+    /// The validated parameters.
+    pub fn params(&self) -> &MountainCarParams {
+        &self.params
+    }
+
+    /// The hill's height H(x).
+    pub fn height(x: f64) -> f64 {
+        if x < 0.0 {
+            x * x + x
+        } else {
+            x / (1.0 + 5.0 * x * x).sqrt()
+        }
+    }
+
+    /// The time derivative (ẋ, ẍ) of the state under force `force`, on the branch that x lies
+    /// on (x ≥ 0 is the right branch).
+    pub fn derivative(&self, state: &Vector2<f64>, force: f64) -> Vector2<f64> {
+        let side = if state[0] < 0.0 {
+            Side::Left
+        } else {
+            Side::Right
+        };
+        self.field(side, force / self.params.mass)(state)
+    }
+
+    #[inline(always)]
+    fn field(&self, side: Side, force_per_mass: f64) -> impl Fn(&Vector2<f64>) -> Vector2<f64> {
+        let g = self.params.gravity;
+        move |s: &Vector2<f64>| {
+            let a = match side {
+                Side::Left => accel_left(s[0], s[1], force_per_mass, g),
+                Side::Right => accel_right(s[0], s[1], force_per_mass, g),
+            };
+            Vector2::new(s[1], a)
+        }
+    }
+
+    /// The branch that a piece starting at `s` moves on.
+    #[inline(always)]
+    fn side_of(&self, s: &Vector2<f64>, force_per_mass: f64) -> Side {
+        let (x, xdot) = (s[0], s[1]);
+        // The order of the tests sends NaN to the left branch, as the lanes of `step_batch` do.
+        if x > 0.0 {
+            Side::Right
+        } else if x != 0.0 {
+            Side::Left
+        } else {
+            // At x = 0, H′ = 1 on both branches; with ẋ = 0 the ẋ² H″ term vanishes too, so
+            // either branch's ẍ gives the direction.
+            let direction = if xdot != 0.0 {
+                xdot
+            } else {
+                accel_right(0.0, 0.0, force_per_mass, self.params.gravity)
+            };
+            if direction < 0.0 {
+                Side::Left
+            } else {
+                Side::Right
+            }
+        }
+    }
+
+    /// One RK4 sub-step of length `h`, split where it crosses x = 0.
+    #[inline]
+    pub(crate) fn substep(&self, s: &Vector2<f64>, h: f64, force_per_mass: f64) -> Vector2<f64> {
+        let mut y = *s;
+        let mut remaining = h;
+        for piece in 0..MAX_PIECES {
+            let side = self.side_of(&y, force_per_mass);
+            let f = self.field(side, force_per_mass);
+            let end = rk4_step(&f, &y, remaining);
+            let crossed = match side {
+                Side::Left => end[0] >= 0.0,
+                Side::Right => end[0] < 0.0,
+            };
+            if !crossed || piece + 1 == MAX_PIECES || !end[0].is_finite() {
+                return end;
+            }
+            let tau = crossing_time(&f, &y, remaining, end[0]);
+            let mut at = rk4_step(&f, &y, tau);
+            at[0] = 0.0;
+            y = at;
+            remaining -= tau;
+            if remaining <= 0.0 {
+                return y;
+            }
+        }
+        y
+    }
+
+    /// The failure-then-goal test of SPEC §1.3 on a state reached by a step.
+    #[inline(always)]
+    pub(crate) fn status_of(&self, x: f64, xdot: f64) -> Status {
+        let p = &self.params;
+        // Written with negations so that NaN counts as a failure.
+        if !(x >= -p.x_limit && x <= p.x_limit && xdot.abs() <= p.velocity_limit) {
+            Status::Failure
+        } else if x >= p.goal_x {
+            Status::Goal
+        } else {
+            Status::Continuing
+        }
+    }
+
+    /// Steps many episodes at once: `next[i]` is `self.step(&states[i], actions[i])`, bit for bit.
+    ///
+    /// The states are processed in lanes of [`MountainCar::LANES`]: every lane takes each RK4
+    /// sub-step on its branch's field without branching (so the compiler can vectorise the
+    /// lanes), and the rare lane whose sub-step crosses x = 0 (or starts on it) is redone by the
+    /// scalar split. Both paths do the same floating-point operations in the same order, which
+    /// is why the results are identical to one-at-a-time stepping.
+    ///
+    /// # Panics
+    /// If the three slices differ in length or an action index is out of range: callers size
+    /// and validate them.
+    pub fn step_batch(&self, states: &[Vector2<f64>], actions: &[usize], next: &mut [Step<2>]) {
+        assert_eq!(
+            states.len(),
+            actions.len(),
+            "states and actions differ in length"
+        );
+        assert_eq!(states.len(), next.len(), "states and next differ in length");
+        let chunks = states
+            .chunks(Self::LANES)
+            .zip(actions.chunks(Self::LANES))
+            .zip(next.chunks_mut(Self::LANES));
+        for ((s, a), out) in chunks {
+            if s.len() == Self::LANES {
+                let mut x = [0.0; Self::LANES];
+                let mut v = [0.0; Self::LANES];
+                let mut fm = [0.0; Self::LANES];
+                for i in 0..Self::LANES {
+                    x[i] = s[i][0];
+                    v[i] = s[i][1];
+                    fm[i] = self.params.forces[a[i]] / self.params.mass;
+                }
+                self.lanes(&mut x, &mut v, &fm);
+                for i in 0..Self::LANES {
+                    let status = self.status_of(x[i], v[i]);
+                    out[i] = Step {
+                        next_state: Vector2::new(x[i], v[i]),
+                        reward: status.reward(),
+                        status,
+                    };
+                }
+            } else {
+                for ((s, &a), out) in s.iter().zip(a).zip(out.iter_mut()) {
+                    *out = self.step(s, a);
+                }
+            }
+        }
+    }
+
+    /// The number of episodes [`MountainCar::step_batch`] integrates together.
+    pub const LANES: usize = 8;
+
+    /// All sub-steps of one control step for a full set of lanes.
+    #[inline]
+    fn lanes(
+        &self,
+        x: &mut [f64; Self::LANES],
+        v: &mut [f64; Self::LANES],
+        fm: &[f64; Self::LANES],
+    ) {
+        const L: usize = MountainCar::LANES;
+        let g = self.params.gravity;
+        let h = self.params.dt / self.params.n_substeps as f64;
+        let h2 = h / 2.0;
+        let h6 = h / 6.0;
+        for _ in 0..self.params.n_substeps {
+            let mut right = [false; L];
+            for i in 0..L {
+                right[i] = x[i] > 0.0;
+            }
+            let field = |x: &[f64; L], v: &[f64; L]| -> [f64; L] {
+                let mut a = [0.0; L];
+                for i in 0..L {
+                    let al = accel_left(x[i], v[i], fm[i], g);
+                    let ar = accel_right(x[i], v[i], fm[i], g);
+                    a[i] = if right[i] { ar } else { al };
+                }
+                a
+            };
+            // The stages of `rk4_step`, term for term: the state's derivative is (v, a).
+            let k1a = field(x, v);
+            let k1v = *v;
+            let mut sx = [0.0; L];
+            let mut sv = [0.0; L];
+            for i in 0..L {
+                sx[i] = x[i] + k1v[i] * h2;
+                sv[i] = v[i] + k1a[i] * h2;
+            }
+            let k2a = field(&sx, &sv);
+            let k2v = sv;
+            for i in 0..L {
+                sx[i] = x[i] + k2v[i] * h2;
+                sv[i] = v[i] + k2a[i] * h2;
+            }
+            let k3a = field(&sx, &sv);
+            let k3v = sv;
+            for i in 0..L {
+                sx[i] = x[i] + k3v[i] * h;
+                sv[i] = v[i] + k3a[i] * h;
+            }
+            let k4a = field(&sx, &sv);
+            let k4v = sv;
+            let mut nx = [0.0; L];
+            let mut nv = [0.0; L];
+            let mut redo = false;
+            for i in 0..L {
+                nx[i] = x[i] + (k1v[i] + k2v[i] * 2.0 + k3v[i] * 2.0 + k4v[i]) * h6;
+                nv[i] = v[i] + (k1a[i] + k2a[i] * 2.0 + k3a[i] * 2.0 + k4a[i]) * h6;
+                redo |= crosses(x[i], nx[i]);
+            }
+            if redo {
+                for i in 0..L {
+                    if crosses(x[i], nx[i]) {
+                        let s = self.substep(&Vector2::new(x[i], v[i]), h, fm[i]);
+                        nx[i] = s[0];
+                        nv[i] = s[1];
+                    }
+                }
+            }
+            *x = nx;
+            *v = nv;
+        }
+    }
+}
+
+/// Whether a lane's sub-step from `x` to `x_end` must be redone by the scalar split: it starts
+/// on x = 0 or ends on the other branch (exactly the cases in which `substep` splits).
+#[inline(always)]
+fn crosses(x: f64, x_end: f64) -> bool {
+    x == 0.0 || (x < 0.0 && x_end >= 0.0) || (x > 0.0 && x_end < 0.0)
+}
+
+/// The time in (0, h] at which the RK4 step of field `f` from `y` reaches x = 0, given that the
+/// full step ends at `x_end` on the other side.
+///
+/// Illinois regula falsi on τ ↦ x(τ), or on τ ↦ x(τ)/τ when y starts on x = 0 (the crossing
+/// then sought is the return to it, not the start).
+fn crossing_time<F>(f: &F, y: &Vector2<f64>, h: f64, x_end: f64) -> f64
+where
+    F: Fn(&Vector2<f64>) -> Vector2<f64>,
+{
+    let on_zero = y[0] == 0.0;
+    let g = |tau: f64| {
+        let x = rk4_step(f, y, tau)[0];
+        if on_zero { x / tau } else { x }
+    };
+    let (mut a, mut fa) = (0.0, if on_zero { y[1] } else { y[0] });
+    let (mut b, mut fb) = (h, if on_zero { x_end / h } else { x_end });
+    let mut c = b;
+    let mut last = 0i8;
+    for _ in 0..100 {
+        if fa == fb {
+            break;
+        }
+        c = (fa * b - fb * a) / (fa - fb);
+        if !(c > a && c < b) {
+            c = 0.5 * (a + b);
+        }
+        let fc = g(c);
+        if fc == 0.0 || (b - a) <= 4.0 * f64::EPSILON * h {
+            break;
+        }
+        if (fc < 0.0) == (fb < 0.0) {
+            b = c;
+            fb = fc;
+            if last == -1 {
+                fa *= 0.5;
+            }
+            last = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if last == 1 {
+                fb *= 0.5;
+            }
+            last = 1;
+        }
+        if fc.abs() < 1e-15 {
+            break;
+        }
+    }
+    c
+}
+
+impl Plant<2> for MountainCar {
+    fn name(&self) -> &'static str {
+        "mountain-car"
+    }
+
+    fn state_names(&self) -> [&'static str; 2] {
+        ["x", "xdot"]
+    }
+
+    fn action_values(&self) -> &[f64] {
+        &self.params.forces
+    }
+
+    #[inline]
+    fn step(&self, state: &SVector<f64, 2>, action: usize) -> Step<2> {
+        let force_per_mass = self.params.forces[action] / self.params.mass;
+        let h = self.params.dt / self.params.n_substeps as f64;
+        let mut s = *state;
+        for _ in 0..self.params.n_substeps {
+            s = self.substep(&s, h, force_per_mass);
+        }
+        let status = self.status_of(s[0], s[1]);
+        Step {
+            next_state: s,
+            reward: status.reward(),
+            status,
+        }
+    }
+
+    fn sample_start<R: Rng + ?Sized>(&self, rng: &mut R) -> SVector<f64, 2> {
+        let [lo, hi] = self.params.start_x;
+        let u: f64 = rng.random();
+        Vector2::new(lo + (hi - lo) * u, 0.0)
+    }
+
+    fn is_goal(&self, state: &SVector<f64, 2>) -> bool {
+        state[0] >= self.params.goal_x
+    }
+
+    fn state_box(&self) -> [BoxDimension; 2] {
+        let p = &self.params;
+        [
+            BoxDimension {
+                lo: -p.x_limit,
+                hi: p.x_limit,
+                wraps: false,
+            },
+            BoxDimension {
+                lo: -p.velocity_limit,
+                hi: p.velocity_limit,
+                wraps: false,
+            },
+        ]
+    }
+}

@@ -1,0 +1,9 @@
+//! Integration tests of fqi-plants, one module per topic.
+
+mod common;
+mod convergence;
+mod episode;
+mod mountain_car;
+mod params;
+mod starts;
+mod vectors;
