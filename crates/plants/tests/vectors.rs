@@ -79,7 +79,6 @@ fn check<P: Plant<D>, const D: usize>(plant: &P, file: &str, tolerance: f64, min
         );
     }
     assert!(checked >= min_rows, "{file}: {checked} rows checked");
-    eprintln!("{file}: {checked} steps, worst distance {worst:e}");
 }
 
 #[test]
