@@ -106,23 +106,37 @@ enum Side {
     Right,
 }
 
-/// ẍ on the left branch, extended smoothly to every x: H′ = 2x + 1, H″ = 2.
+/// ẍ on the left branch, extended smoothly to every x, as a numerator and a denominator:
+/// with H′ = 2x + 1 and H″ = 2, ẍ = (F/m − g H′ − ẋ² H′ H″) / (1 + H′²), the three terms of SPEC
+/// §1.3 over one denominator.
 ///
-/// ẍ = (F/m − g H′ − ẋ² H′ H″) / (1 + H′²), the three terms of SPEC §1.3 over one denominator.
+/// Both branches return (numerator, denominator) so that the lanes of
+/// [`MountainCar::step_batch`] can select per lane and divide once; the scalar path divides the
+/// same two numbers, which keeps the two paths bit-identical.
 #[inline(always)]
-pub(crate) fn accel_left(x: f64, xdot: f64, force_per_mass: f64, gravity: f64) -> f64 {
+fn accel_left(x: f64, xdot: f64, force_per_mass: f64, gravity: f64) -> (f64, f64) {
     let hp = 2.0 * x + 1.0;
-    (force_per_mass - gravity * hp - xdot * xdot * hp * 2.0) / (1.0 + hp * hp)
+    (
+        force_per_mass - gravity * hp - xdot * xdot * hp * 2.0,
+        1.0 + hp * hp,
+    )
 }
 
-/// ẍ on the right branch, extended smoothly to every x: with s = 1 + 5x²,
-/// H′ = s^(−3/2) and H″ = −15x s^(−5/2), computed with one division and one square root.
+/// ẍ on the right branch, extended smoothly to every x, as a numerator and a denominator.
+///
+/// With s = 1 + 5x², H′ = s^(−3/2) and H″ = −15x s^(−5/2); multiplying the numerator and the
+/// denominator of (F/m − g H′ − ẋ² H′ H″) / (1 + H′²) by s⁴ gives
+/// ẍ = (F/m s⁴ − g s² √s + 15 x ẋ²) / (s⁴ + s): one square root and (after the caller's
+/// division) one division, no `powf`.
 #[inline(always)]
-pub(crate) fn accel_right(x: f64, xdot: f64, force_per_mass: f64, gravity: f64) -> f64 {
-    let inv_s = 1.0 / (1.0 + 5.0 * x * x);
-    let hp = inv_s * inv_s.sqrt();
-    let hpp = -15.0 * x * hp * inv_s;
-    (force_per_mass - gravity * hp - xdot * xdot * hp * hpp) / (1.0 + hp * hp)
+fn accel_right(x: f64, xdot: f64, force_per_mass: f64, gravity: f64) -> (f64, f64) {
+    let s = 1.0 + 5.0 * x * x;
+    let s2 = s * s;
+    let s4 = s2 * s2;
+    (
+        force_per_mass * s4 - gravity * s2 * s.sqrt() + 15.0 * x * xdot * xdot,
+        s4 + s,
+    )
 }
 
 /// The car on the hill: state (x, ẋ), actions F ∈ {−4, +4} (SPEC §1.3).
@@ -197,11 +211,11 @@ impl MountainCar {
     fn field(&self, side: Side, force_per_mass: f64) -> impl Fn(&Vector2<f64>) -> Vector2<f64> {
         let g = self.params.gravity;
         move |s: &Vector2<f64>| {
-            let a = match side {
+            let (num, den) = match side {
                 Side::Left => accel_left(s[0], s[1], force_per_mass, g),
                 Side::Right => accel_right(s[0], s[1], force_per_mass, g),
             };
-            Vector2::new(s[1], a)
+            Vector2::new(s[1], num / den)
         }
     }
 
@@ -220,7 +234,8 @@ impl MountainCar {
             let direction = if xdot != 0.0 {
                 xdot
             } else {
-                accel_right(0.0, 0.0, force_per_mass, self.params.gravity)
+                let (num, den) = accel_right(0.0, 0.0, force_per_mass, self.params.gravity);
+                num / den
             };
             if direction < 0.0 {
                 Side::Left
@@ -322,7 +337,7 @@ impl MountainCar {
     }
 
     /// The number of episodes [`MountainCar::step_batch`] integrates together.
-    pub const LANES: usize = 8;
+    pub const LANES: usize = 32;
 
     /// All sub-steps of one control step for a full set of lanes.
     #[inline]
@@ -338,21 +353,8 @@ impl MountainCar {
         let h2 = h / 2.0;
         let h6 = h / 6.0;
         for _ in 0..self.params.n_substeps {
-            let mut right = [false; L];
-            for i in 0..L {
-                right[i] = x[i] > 0.0;
-            }
-            let field = |x: &[f64; L], v: &[f64; L]| -> [f64; L] {
-                let mut a = [0.0; L];
-                for i in 0..L {
-                    let al = accel_left(x[i], v[i], fm[i], g);
-                    let ar = accel_right(x[i], v[i], fm[i], g);
-                    a[i] = if right[i] { ar } else { al };
-                }
-                a
-            };
             // The stages of `rk4_step`, term for term: the state's derivative is (v, a).
-            let k1a = field(x, v);
+            let k1a = field_lanes(x, v, x, fm, g);
             let k1v = *v;
             let mut sx = [0.0; L];
             let mut sv = [0.0; L];
@@ -360,19 +362,19 @@ impl MountainCar {
                 sx[i] = x[i] + k1v[i] * h2;
                 sv[i] = v[i] + k1a[i] * h2;
             }
-            let k2a = field(&sx, &sv);
+            let k2a = field_lanes(&sx, &sv, x, fm, g);
             let k2v = sv;
             for i in 0..L {
                 sx[i] = x[i] + k2v[i] * h2;
                 sv[i] = v[i] + k2a[i] * h2;
             }
-            let k3a = field(&sx, &sv);
+            let k3a = field_lanes(&sx, &sv, x, fm, g);
             let k3v = sv;
             for i in 0..L {
                 sx[i] = x[i] + k3v[i] * h;
                 sv[i] = v[i] + k3a[i] * h;
             }
-            let k4a = field(&sx, &sv);
+            let k4a = field_lanes(&sx, &sv, x, fm, g);
             let k4v = sv;
             let mut nx = [0.0; L];
             let mut nv = [0.0; L];
@@ -395,6 +397,29 @@ impl MountainCar {
             *v = nv;
         }
     }
+}
+
+/// ẍ for a set of lanes at (x, v), each on the branch of its sub-step's start `x0` (the right
+/// one for x0 > 0), computed on both branches and selected per lane without branching.
+#[inline(always)]
+fn field_lanes(
+    x: &[f64; MountainCar::LANES],
+    v: &[f64; MountainCar::LANES],
+    x0: &[f64; MountainCar::LANES],
+    fm: &[f64; MountainCar::LANES],
+    g: f64,
+) -> [f64; MountainCar::LANES] {
+    let mut a = [0.0; MountainCar::LANES];
+    for i in 0..MountainCar::LANES {
+        let (nl, dl) = accel_left(x[i], v[i], fm[i], g);
+        let (nr, dr) = accel_right(x[i], v[i], fm[i], g);
+        // A bitwise select (all ones on the right branch): exact, and vectorisable.
+        let mask = 0u64.wrapping_sub(u64::from(x0[i] > 0.0));
+        let num = f64::from_bits((nr.to_bits() & mask) | (nl.to_bits() & !mask));
+        let den = f64::from_bits((dr.to_bits() & mask) | (dl.to_bits() & !mask));
+        a[i] = num / den;
+    }
+    a
 }
 
 /// Whether a lane's sub-step from `x` to `x_end` must be redone by the scalar split: it starts
