@@ -42,7 +42,7 @@
 //! assert!(total < 0.0);
 //!
 //! // The acrobot as a generative model, with Gymnasium's velocity clipping.
-//! let acrobot = Acrobot::new(AcrobotParams { ..AcrobotParams::gymnasium() })?;
+//! let acrobot = Acrobot::new(AcrobotParams::gymnasium())?;
 //! let step = acrobot.step(&Vector4::new(0.1, 0.0, 0.0, 0.0), 2);
 //! assert_eq!(step.status, Status::Continuing);
 //! assert_eq!(step.reward, -1.0);
@@ -56,7 +56,13 @@
 //! - Start states: x = lo + (hi − lo)·u and θ₁ = −π + 2π·u with u = `rng.random::<f64>()`.
 //! - [`Episode`]: a step that terminates on the last allowed step reports `terminated` and not
 //!   `truncated`; stepping a finished episode is an error, not a panic.
-//! - Mountain car at x = 0: the branch is chosen by the direction of motion.
+//! - Mountain car at x = 0: the branch is chosen by the direction of motion. A sub-step is split
+//!   at most three times (four pieces); the root finder is the Illinois variant of regula falsi.
+//! - Mountain car on the right branch: ẍ is computed as (F/m s⁴ − g s² √s + 15 x ẋ²) / (s⁴ + s)
+//!   with s = 1 + 5x² (SPEC §1.3's formula times s⁴/s⁴): one square root, one division.
+//! - [`MountainCar::step_batch`] runs on AVX2 when the CPU has it (detected at run time; the
+//!   crate's only `unsafe` is that call) and on the baseline instruction set otherwise. No
+//!   operation is fused, so both give the same bits as [`Plant::step`].
 //!
 //! # References
 //! - S. Timmer and M. Riedmiller, "Fitted Q iteration with CMACs", ADPRL 2007.

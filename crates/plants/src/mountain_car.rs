@@ -305,33 +305,84 @@ impl MountainCar {
             "states and actions differ in length"
         );
         assert_eq!(states.len(), next.len(), "states and next differ in length");
+        assert!(
+            actions.iter().all(|&a| a < self.params.forces.len()),
+            "an action index is out of range"
+        );
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, as checked just above.
+            unsafe { self.step_batch_avx2(states, actions, next) };
+            return;
+        }
+        self.step_batch_lanes(states, actions, next);
+    }
+
+    /// [`MountainCar::step_batch`] on the baseline instruction set whatever the CPU, so that
+    /// tests check the path that machines without AVX2 take.
+    ///
+    /// # Panics
+    /// As [`MountainCar::step_batch`].
+    #[doc(hidden)]
+    pub fn step_batch_portable(
+        &self,
+        states: &[Vector2<f64>],
+        actions: &[usize],
+        next: &mut [Step<2>],
+    ) {
+        assert_eq!(
+            states.len(),
+            actions.len(),
+            "states and actions differ in length"
+        );
+        assert_eq!(states.len(), next.len(), "states and next differ in length");
+        self.step_batch_lanes(states, actions, next);
+    }
+
+    /// [`MountainCar::step_batch`] compiled for AVX2 (four lanes per instruction instead of two).
+    ///
+    /// Division, square root, multiplication and addition are correctly rounded whatever the
+    /// instruction set, and no operation is fused, so the results are the same bits as the
+    /// baseline build's.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_batch_avx2(
+        &self,
+        states: &[Vector2<f64>],
+        actions: &[usize],
+        next: &mut [Step<2>],
+    ) {
+        self.step_batch_lanes(states, actions, next);
+    }
+
+    #[inline(always)]
+    fn step_batch_lanes(&self, states: &[Vector2<f64>], actions: &[usize], next: &mut [Step<2>]) {
         let chunks = states
             .chunks(Self::LANES)
             .zip(actions.chunks(Self::LANES))
             .zip(next.chunks_mut(Self::LANES));
         for ((s, a), out) in chunks {
-            if s.len() == Self::LANES {
-                let mut x = [0.0; Self::LANES];
-                let mut v = [0.0; Self::LANES];
-                let mut fm = [0.0; Self::LANES];
-                for i in 0..Self::LANES {
-                    x[i] = s[i][0];
-                    v[i] = s[i][1];
-                    fm[i] = self.params.forces[a[i]] / self.params.mass;
-                }
-                self.lanes(&mut x, &mut v, &fm);
-                for i in 0..Self::LANES {
-                    let status = self.status_of(x[i], v[i]);
-                    out[i] = Step {
-                        next_state: Vector2::new(x[i], v[i]),
-                        reward: status.reward(),
-                        status,
-                    };
-                }
-            } else {
-                for ((s, &a), out) in s.iter().zip(a).zip(out.iter_mut()) {
-                    *out = self.step(s, a);
-                }
+            // A short last chunk is padded with copies of its first lane, whose results are
+            // dropped: lanes are independent.
+            let mut x = [s[0][0]; Self::LANES];
+            let mut v = [s[0][1]; Self::LANES];
+            let mut fm = [self.params.forces[a[0]] / self.params.mass; Self::LANES];
+            for i in 0..s.len() {
+                x[i] = s[i][0];
+                v[i] = s[i][1];
+                fm[i] = self.params.forces[a[i]] / self.params.mass;
+            }
+            self.lanes(&mut x, &mut v, &fm);
+            for (i, out) in out.iter_mut().enumerate() {
+                let status = self.status_of(x[i], v[i]);
+                *out = Step {
+                    next_state: Vector2::new(x[i], v[i]),
+                    reward: status.reward(),
+                    status,
+                };
             }
         }
     }
@@ -340,7 +391,7 @@ impl MountainCar {
     pub const LANES: usize = 32;
 
     /// All sub-steps of one control step for a full set of lanes.
-    #[inline]
+    #[inline(always)]
     fn lanes(
         &self,
         x: &mut [f64; Self::LANES],

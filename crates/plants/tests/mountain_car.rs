@@ -154,8 +154,12 @@ fn batched_step_is_bit_identical_to_one_at_a_time() {
             };
             states.len()
         ];
+        let mut portable = batched.clone();
         car.step_batch(&states, &actions, &mut batched);
-        for ((s, &a), b) in states.iter().zip(&actions).zip(&batched) {
+        car.step_batch_portable(&states, &actions, &mut portable);
+        for (((s, &a), b), p) in states.iter().zip(&actions).zip(&batched).zip(&portable) {
+            assert_eq!(b.next_state[0].to_bits(), p.next_state[0].to_bits());
+            assert_eq!(b.next_state[1].to_bits(), p.next_state[1].to_bits());
             let one = car.step(s, a);
             assert_eq!(
                 one.next_state[0].to_bits(),

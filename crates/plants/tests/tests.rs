@@ -5,5 +5,6 @@ mod convergence;
 mod episode;
 mod mountain_car;
 mod params;
+mod properties;
 mod starts;
 mod vectors;
