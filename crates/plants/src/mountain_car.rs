@@ -106,6 +106,14 @@ enum Side {
     Right,
 }
 
+/// ẍ from a branch's numerator and denominator, as `num · (1/den)`: the reciprocal of the
+/// denominator is computed while the numerator still waits for its square root, which shortens
+/// the chain of dependent operations of the one-at-a-time step.
+#[inline(always)]
+fn accel(num: f64, den: f64) -> f64 {
+    num * (1.0 / den)
+}
+
 /// ẍ on the left branch, extended smoothly to every x, as a numerator and a denominator:
 /// with H′ = 2x + 1 and H″ = 2, ẍ = (F/m − g H′ − ẋ² H′ H″) / (1 + H′²), the three terms of SPEC
 /// §1.3 over one denominator.
@@ -133,8 +141,9 @@ fn accel_right(x: f64, xdot: f64, force_per_mass: f64, gravity: f64) -> (f64, f6
     let s = 1.0 + 5.0 * x * x;
     let s2 = s * s;
     let s4 = s2 * s2;
+    // The square root is the slowest link of the chain, so it enters last.
     (
-        force_per_mass * s4 - gravity * s2 * s.sqrt() + 15.0 * x * xdot * xdot,
+        (force_per_mass * s4 + 15.0 * x * xdot * xdot) - gravity * s2 * s.sqrt(),
         s4 + s,
     )
 }
@@ -215,7 +224,7 @@ impl MountainCar {
                 Side::Left => accel_left(s[0], s[1], force_per_mass, g),
                 Side::Right => accel_right(s[0], s[1], force_per_mass, g),
             };
-            Vector2::new(s[1], num / den)
+            Vector2::new(s[1], accel(num, den))
         }
     }
 
@@ -235,7 +244,7 @@ impl MountainCar {
                 xdot
             } else {
                 let (num, den) = accel_right(0.0, 0.0, force_per_mass, self.params.gravity);
-                num / den
+                accel(num, den)
             };
             if direction < 0.0 {
                 Side::Left
@@ -468,7 +477,7 @@ fn field_lanes(
         let mask = 0u64.wrapping_sub(u64::from(x0[i] > 0.0));
         let num = f64::from_bits((nr.to_bits() & mask) | (nl.to_bits() & !mask));
         let den = f64::from_bits((dr.to_bits() & mask) | (dl.to_bits() & !mask));
-        a[i] = num / den;
+        a[i] = accel(num, den);
     }
     a
 }
