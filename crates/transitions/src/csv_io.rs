@@ -1,0 +1,448 @@
+//! CSV import and export: one transition a row,
+//! `episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status`.
+//!
+//! The fields of the binary header that the columns cannot carry (plant, parameters, number of
+//! actions, metadata, whether the last episode is still open) go in `#` lines before the header
+//! row, one field a line, tab-separated (`⇥` below), with `\\`, `\t`, `\n`, `\r` escaped:
+//!
+//! ```text
+//! # fqi-transitions csv ⇥ 1
+//! # plant ⇥ mountain-car
+//! # plant_param ⇥ dt ⇥ 0.05
+//! # n_actions ⇥ 3
+//! # metadata ⇥ seed ⇥ 42
+//! # last_episode ⇥ open
+//! ```
+//!
+//! All of them are optional on import: without them the plant is unknown (empty), the number of
+//! actions is the largest action index plus one, and the last episode is truncated. `#` lines of
+//! other kinds are comments and are ignored. Floats are printed with Rust's `{}`, the shortest
+//! decimal that parses back to the same `f64`, so export and import are bit-exact.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::io::{Read, Write};
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::file::write_atomic;
+use crate::set::TransitionSet;
+use crate::status::{EpisodeEnd, Status};
+
+const FORMAT_LINE: &str = "fqi-transitions csv";
+
+fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '\\' => out.push_str("\\\\"),
+            '\t' => out.push_str("\\t"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+fn unescape(s: &str, line: u64) -> Result<String> {
+    let mut out = String::with_capacity(s.len());
+    let mut chars = s.chars();
+    while let Some(c) = chars.next() {
+        if c != '\\' {
+            out.push(c);
+            continue;
+        }
+        match chars.next() {
+            Some('\\') => out.push('\\'),
+            Some('t') => out.push('\t'),
+            Some('n') => out.push('\n'),
+            Some('r') => out.push('\r'),
+            other => {
+                return Err(Error::Csv {
+                    line,
+                    column: "-".to_owned(),
+                    message: format!(
+                        "an escape should be one of \\\\ \\t \\n \\r, but is \\{}",
+                        other.map(String::from).unwrap_or_default()
+                    ),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The CSV header for state dimension `d`.
+pub(crate) fn csv_columns(d: usize) -> Vec<String> {
+    let mut names = vec!["episode".to_owned(), "step".to_owned()];
+    names.extend((0..d).map(|j| format!("s{j}")));
+    names.push("action".to_owned());
+    names.push("reward".to_owned());
+    names.extend((0..d).map(|j| format!("ns{j}")));
+    names.push("status".to_owned());
+    names
+}
+
+fn csv_error(e: &csv::Error, line_offset: u64) -> Error {
+    let line = e.position().map_or(0, |p| p.line()) + line_offset;
+    Error::Csv {
+        line,
+        column: "-".to_owned(),
+        message: e.to_string(),
+    }
+}
+
+/// Header fields read from `#` lines.
+#[derive(Default)]
+struct Preamble {
+    plant: Option<String>,
+    plant_params: BTreeMap<String, f64>,
+    n_actions: Option<usize>,
+    metadata: BTreeMap<String, String>,
+    last_open: bool,
+}
+
+fn parse_preamble_line(p: &mut Preamble, text: &str, line: u64) -> Result<()> {
+    let bad = |message: String| Error::Csv {
+        line,
+        column: "-".to_owned(),
+        message,
+    };
+    let body = text
+        .strip_prefix('#')
+        .unwrap_or(text)
+        .trim_start_matches(' ');
+    let fields: Vec<&str> = body.split('\t').collect();
+    match fields.as_slice() {
+        [kind, version] if *kind == FORMAT_LINE && *version != "1" => {
+            return Err(bad(format!(
+                "the csv format version should be 1, but is {version}"
+            )));
+        }
+        ["plant", name] => p.plant = Some(unescape(name, line)?),
+        ["plant_param", name, value] => {
+            let v: f64 = value.parse().map_err(|_| {
+                bad(format!(
+                    "plant parameter {name} should be a number, but is `{value}`"
+                ))
+            })?;
+            p.plant_params.insert(unescape(name, line)?, v);
+        }
+        ["n_actions", value] => {
+            let n = value.parse().map_err(|_| {
+                bad(format!(
+                    "n_actions should be a positive integer, but is `{value}`"
+                ))
+            })?;
+            p.n_actions = Some(n);
+        }
+        ["metadata", key, value] => {
+            p.metadata
+                .insert(unescape(key, line)?, unescape(value, line)?);
+        }
+        ["last_episode", value] => match *value {
+            "open" => p.last_open = true,
+            "closed" => p.last_open = false,
+            other => {
+                return Err(bad(format!(
+                    "last_episode should be open or closed, but is `{other}`"
+                )));
+            }
+        },
+        // Other `#` lines are comments.
+        _ => {}
+    }
+    Ok(())
+}
+
+/// One parsed data row.
+struct Row {
+    line: u64,
+    episode: u64,
+    step: u64,
+    state: Vec<f64>,
+    action: u32,
+    reward: f64,
+    next_state: Vec<f64>,
+    status: Status,
+}
+
+impl TransitionSet {
+    /// Writes the set as CSV (see the module docs of the format in the crate docs).
+    ///
+    /// # Errors
+    /// [`Error::Csv`] if writing to `writer` fails.
+    pub fn write_csv<W: Write>(&self, writer: W) -> Result<()> {
+        let io_error = |e: std::io::Error| Error::Csv {
+            line: 0,
+            column: "-".to_owned(),
+            message: e.to_string(),
+        };
+        let mut writer = writer;
+        let mut pre = String::new();
+        // Writing to a String cannot fail.
+        let _ = writeln!(pre, "# {FORMAT_LINE}\t1");
+        let _ = writeln!(pre, "# plant\t{}", escape(self.plant()));
+        for (k, v) in self.plant_params() {
+            let _ = writeln!(pre, "# plant_param\t{}\t{v}", escape(k));
+        }
+        let _ = writeln!(pre, "# n_actions\t{}", self.n_actions());
+        for (k, v) in self.metadata() {
+            let _ = writeln!(pre, "# metadata\t{}\t{}", escape(k), escape(v));
+        }
+        if self.has_open_episode() {
+            let _ = writeln!(pre, "# last_episode\topen");
+        }
+        writer.write_all(pre.as_bytes()).map_err(io_error)?;
+        let mut csv = csv::Writer::from_writer(writer);
+        let to_err = |e: csv::Error| csv_error(&e, 0);
+        csv.write_record(csv_columns(self.state_dim()))
+            .map_err(to_err)?;
+        let mut field = String::new();
+        let mut put = |csv: &mut csv::Writer<W>, args: std::fmt::Arguments<'_>| {
+            field.clear();
+            let _ = field.write_fmt(args);
+            csv.write_field(&field).map_err(to_err)
+        };
+        for (k, e) in self.episodes().iter().enumerate() {
+            for (step, i) in e.range().enumerate() {
+                put(&mut csv, format_args!("{k}"))?;
+                put(&mut csv, format_args!("{step}"))?;
+                for v in self.state(i) {
+                    put(&mut csv, format_args!("{v}"))?;
+                }
+                put(&mut csv, format_args!("{}", self.actions()[i]))?;
+                put(&mut csv, format_args!("{}", self.rewards()[i]))?;
+                for v in self.next_state(i) {
+                    put(&mut csv, format_args!("{v}"))?;
+                }
+                put(&mut csv, format_args!("{}", self.statuses()[i]))?;
+                csv.write_record(None::<&[u8]>).map_err(to_err)?;
+            }
+        }
+        csv.flush().map_err(io_error)
+    }
+
+    /// The set as CSV text.
+    ///
+    /// # Errors
+    /// None in practice (writing to memory); the signature matches [`Self::write_csv`].
+    pub fn to_csv_string(&self) -> Result<String> {
+        let mut out = Vec::new();
+        self.write_csv(&mut out)?;
+        String::from_utf8(out).map_err(|e| Error::Encode {
+            reason: e.to_string(),
+        })
+    }
+
+    /// Saves the set as a CSV file, atomically (as [`Self::save`]).
+    ///
+    /// # Errors
+    /// [`Error::Io`] with the path concerned.
+    pub fn save_csv(&self, path: impl AsRef<Path>) -> Result<()> {
+        write_atomic(path.as_ref(), self.to_csv_string()?.as_bytes())
+    }
+
+    /// Loads and validates a CSV file.
+    ///
+    /// # Errors
+    /// [`Error::Io`] with the path if it cannot be read; otherwise as [`Self::read_csv`].
+    pub fn load_csv(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let file = std::fs::File::open(path).map_err(|source| Error::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::read_csv(std::io::BufReader::new(file)).map_err(|e| match e {
+            Error::Csv {
+                line: 0, message, ..
+            } if message.starts_with("i/o:") => Error::Io {
+                path: path.to_owned(),
+                source: std::io::Error::other(message),
+            },
+            e => e,
+        })
+    }
+
+    /// Reads and validates CSV text.
+    ///
+    /// # Errors
+    /// [`Error::Csv`] (line and column) for a malformed field, a bad `#` line or episode and step
+    /// numbers that do not count up; [`Error::CsvHeader`] for a header without the format's
+    /// columns; [`Error::NonFinite`] (row and column) for NaN or infinity; and the other
+    /// validation errors of [`Self::push`].
+    pub fn read_csv<R: Read>(reader: R) -> Result<Self> {
+        let mut text = String::new();
+        let mut reader = reader;
+        reader.read_to_string(&mut text).map_err(|e| Error::Csv {
+            line: 0,
+            column: "-".to_owned(),
+            message: format!("i/o: {e}"),
+        })?;
+        let mut pre = Preamble::default();
+        let mut rest = text.as_str();
+        let mut comment_lines = 0u64;
+        while rest.starts_with('#') {
+            let (line, tail) = rest.split_once('\n').unwrap_or((rest, ""));
+            comment_lines += 1;
+            parse_preamble_line(&mut pre, line.trim_end_matches('\r'), comment_lines)?;
+            rest = tail;
+        }
+        let mut csv = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .from_reader(rest.as_bytes());
+        let header = csv
+            .headers()
+            .map_err(|e| csv_error(&e, comment_lines))?
+            .clone();
+        let found: Vec<&str> = header.iter().collect();
+        let shape = "episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status";
+        if found.len() < 7 || found.len() % 2 == 0 {
+            return Err(Error::CsvHeader {
+                expected: shape.to_owned(),
+                found: found.join(","),
+            });
+        }
+        let d = (found.len() - 5) / 2;
+        let expected = csv_columns(d);
+        if found != expected {
+            return Err(Error::CsvHeader {
+                expected: expected.join(","),
+                found: found.join(","),
+            });
+        }
+        let mut rows = Vec::new();
+        let mut record = csv::StringRecord::new();
+        loop {
+            match csv.read_record(&mut record) {
+                Ok(false) => break,
+                Ok(true) => {}
+                Err(e) => return Err(csv_error(&e, comment_lines)),
+            }
+            let line = record.position().map_or(0, |p| p.line()) + comment_lines;
+            rows.push(parse_row(&record, &expected, d, line)?);
+        }
+        let n_actions = match pre.n_actions {
+            Some(n) => n,
+            None => rows
+                .iter()
+                .map(|r| r.action as usize + 1)
+                .max()
+                .unwrap_or(1),
+        };
+        let mut set = TransitionSet::new(d, n_actions)?;
+        set.set_plant(&pre.plant.unwrap_or_default(), pre.plant_params)?;
+        *set.metadata_mut() = pre.metadata;
+        let mut previous: Option<(u64, u64)> = None;
+        for row in &rows {
+            let bad = |column: &str, message: String| Error::Csv {
+                line: row.line,
+                column: column.to_owned(),
+                message,
+            };
+            match previous {
+                None if row.episode != 0 || row.step != 0 => {
+                    return Err(bad(
+                        "episode",
+                        format!(
+                            "the first row should be episode 0, step 0, but is episode {}, step {}",
+                            row.episode, row.step
+                        ),
+                    ));
+                }
+                None => {}
+                Some((episode, step)) if row.episode == episode => {
+                    if row.step != step + 1 {
+                        return Err(bad(
+                            "step",
+                            format!("step should be {}, but is {}", step + 1, row.step),
+                        ));
+                    }
+                    if !set.has_open_episode() {
+                        return Err(bad(
+                            "episode",
+                            format!("episode {episode} goes on after a terminal status"),
+                        ));
+                    }
+                }
+                Some((episode, _)) if row.episode == episode + 1 => {
+                    if row.step != 0 {
+                        return Err(bad(
+                            "step",
+                            format!(
+                                "a new episode should start at step 0, but starts at {}",
+                                row.step
+                            ),
+                        ));
+                    }
+                    if set.has_open_episode() {
+                        set.end_episode()?;
+                    }
+                }
+                Some((episode, _)) => {
+                    return Err(bad(
+                        "episode",
+                        format!(
+                            "episode should be {episode} or {}, but is {}",
+                            episode + 1,
+                            row.episode
+                        ),
+                    ));
+                }
+            }
+            set.push(
+                &row.state,
+                row.action,
+                row.reward,
+                &row.next_state,
+                row.status,
+            )?;
+            previous = Some((row.episode, row.step));
+        }
+        if set.has_open_episode() && !pre.last_open {
+            set.end_episode()?;
+        }
+        debug_assert!(
+            set.episodes()
+                .last()
+                .is_none_or(|e| e.end != EpisodeEnd::Open || pre.last_open)
+        );
+        Ok(set)
+    }
+}
+
+fn parse_row(record: &csv::StringRecord, names: &[String], d: usize, line: u64) -> Result<Row> {
+    let field = |j: usize| record.get(j).unwrap_or("");
+    let bad = |j: usize, what: &str| Error::Csv {
+        line,
+        column: names[j].clone(),
+        message: format!("{} should be {what}, but is `{}`", names[j], field(j)),
+    };
+    let int = |j: usize| {
+        field(j)
+            .parse::<u64>()
+            .map_err(|_| bad(j, "a non-negative integer"))
+    };
+    let float = |j: usize| field(j).parse::<f64>().map_err(|_| bad(j, "a number"));
+    let action_col = 2 + d;
+    let status_col = 4 + 2 * d;
+    Ok(Row {
+        line,
+        episode: int(0)?,
+        step: int(1)?,
+        state: (2..2 + d).map(float).collect::<Result<_>>()?,
+        action: field(action_col).parse::<u32>().map_err(|_| {
+            bad(
+                action_col,
+                "an action index (a non-negative 32-bit integer)",
+            )
+        })?,
+        reward: float(action_col + 1)?,
+        next_state: (action_col + 2..status_col)
+            .map(float)
+            .collect::<Result<_>>()?,
+        status: Status::from_name(field(status_col))
+            .ok_or_else(|| bad(status_col, "continuing, goal or failure"))?,
+    })
+}
