@@ -1,0 +1,141 @@
+//! CSV import and export.
+
+use proptest::prelude::*;
+
+use fqi_transitions::{EpisodeEnd, Error, TransitionSet};
+
+use crate::binary::arbitrary_set;
+use crate::{assert_identical, error_of, small_set};
+
+const HEADER: &str = "episode,step,s0,s1,action,reward,ns0,ns1,status\n";
+
+/// Reads CSV text and checks the error's message.
+#[track_caller]
+fn check_rejected(text: &str, message: &str) {
+    let e = error_of(TransitionSet::read_csv(text.as_bytes()));
+    assert_eq!(e.to_string(), message);
+}
+
+#[test]
+fn export_has_the_specified_columns() {
+    let text = small_set().to_csv_string().unwrap();
+    let data: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(data[0], HEADER.trim_end());
+    assert_eq!(data[1], "0,0,-0.5,0,2,-1,-0.49,-0,continuing");
+    assert_eq!(data[2], "0,1,-0.49,-0,2,0,0.5,0.02,goal");
+    assert_eq!(data[4], "2,0,0.3,0.1,1,-1,0.31,0.1,continuing");
+    assert_eq!(data.len(), 6);
+    assert!(text.contains("# plant\tmountain-car\n"));
+    assert!(text.contains("# plant_param\tdt\t0.05\n"));
+    assert!(text.contains("# metadata\tnote\ttab\\there, newline\\nthere, \\\\ too\n"));
+    assert!(text.contains("# last_episode\topen\n"));
+}
+
+#[test]
+fn small_set_round_trips_bit_exactly() {
+    let set = small_set();
+    let back = TransitionSet::read_csv(set.to_csv_string().unwrap().as_bytes()).unwrap();
+    assert_identical(&set, &back);
+    assert_eq!(back.to_bytes().unwrap(), set.to_bytes().unwrap());
+}
+
+#[test]
+fn a_plain_csv_without_header_lines_is_read() {
+    let text = format!(
+        "{HEADER}0,0,1,2,4,-1,1.5,2.5,continuing\n0,1,1.5,2.5,0,0,3,3,goal\n1,0,0,0,1,-1,0,0,continuing\n"
+    );
+    let set = TransitionSet::read_csv(text.as_bytes()).unwrap();
+    assert_eq!(set.n_actions(), 5, "the largest action plus one");
+    assert_eq!(set.plant(), "");
+    assert_eq!(set.episodes().len(), 2);
+    assert_eq!(set.episodes()[0].end, EpisodeEnd::Terminated);
+    assert_eq!(set.episodes()[1].end, EpisodeEnd::Truncated);
+    assert_eq!(set.next_state(0), &[1.5, 2.5]);
+}
+
+#[test]
+fn a_nan_names_its_row_and_column() {
+    let text = format!("{HEADER}0,0,1,2,0,-1,1,2,continuing\n0,1,1,2,0,-1,1,NaN,continuing\n");
+    let e = error_of(TransitionSet::read_csv(text.as_bytes()));
+    assert!(
+        matches!(e, Error::NonFinite { row: 1, ref column, value } if column == "ns1" && value.is_nan()),
+        "{e}"
+    );
+    check_rejected(
+        &format!("{HEADER}0,0,1,2,0,inf,1,2,continuing\n"),
+        "non-finite value in row 0, column reward: every value should be finite, but this one is inf",
+    );
+    check_rejected(
+        &format!("# n_actions\t2\n{HEADER}0,0,-inf,2,0,-1,1,2,continuing\n"),
+        "non-finite value in row 0, column s0: every value should be finite, but this one is -inf",
+    );
+}
+
+#[test]
+fn malformed_csv_names_line_and_column() {
+    check_rejected(
+        &format!("{HEADER}0,0,1,x,0,-1,1,2,continuing\n"),
+        "csv error at line 2, column s1: s1 should be a number, but is `x`",
+    );
+    check_rejected(
+        &format!("# n_actions\t2\n{HEADER}0,0,1,2,0,-1,1,2,continuing\n0,1,1,2,0,-1,1,2,stuck\n"),
+        "csv error at line 4, column status: status should be continuing, goal or failure, but is `stuck`",
+    );
+    check_rejected(
+        &format!("{HEADER}0,0,1,2,-1,-1,1,2,continuing\n"),
+        "csv error at line 2, column action: action should be an action index (a non-negative 32-bit integer), but is `-1`",
+    );
+    check_rejected(
+        &format!("# n_actions\t2\n{HEADER}0,0,1,2,2,-1,1,2,continuing\n"),
+        "action out of range in row 0: action should be in [0, 2), but is 2",
+    );
+    check_rejected(
+        &format!("{HEADER}0,1,1,2,0,-1,1,2,continuing\n"),
+        "csv error at line 2, column episode: the first row should be episode 0, step 0, but is episode 0, step 1",
+    );
+    check_rejected(
+        &format!("{HEADER}0,0,1,2,0,-1,1,2,continuing\n0,2,1,2,0,-1,1,2,continuing\n"),
+        "csv error at line 3, column step: step should be 1, but is 2",
+    );
+    check_rejected(
+        &format!("{HEADER}0,0,1,2,0,0,1,2,goal\n0,1,1,2,0,-1,1,2,continuing\n"),
+        "csv error at line 3, column episode: episode 0 goes on after a terminal status",
+    );
+    check_rejected(
+        &format!("{HEADER}0,0,1,2,0,0,1,2,continuing\n2,0,1,2,0,-1,1,2,continuing\n"),
+        "csv error at line 3, column episode: episode should be 0 or 1, but is 2",
+    );
+    let e = error_of(TransitionSet::read_csv(
+        format!("{HEADER}0,0,1,2\n").as_bytes(),
+    ));
+    assert!(matches!(e, Error::Csv { line: 2, .. }), "{e}");
+    check_rejected(
+        "episode,step,s0,s1,action,reward,ns0,ns1,state\n",
+        "csv header should be `episode,step,s0,s1,action,reward,ns0,ns1,status`, but is \
+         `episode,step,s0,s1,action,reward,ns0,ns1,state`",
+    );
+    check_rejected(
+        "",
+        "csv header should be `episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status`, but is ``",
+    );
+    check_rejected(
+        &format!("# n_actions\tmany\n{HEADER}"),
+        "csv error at line 1, column -: n_actions should be a positive integer, but is `many`",
+    );
+    check_rejected(
+        &format!("# metadata\tk\tbad \\q escape\n{HEADER}"),
+        "csv error at line 1, column -: an escape should be one of \\\\ \\t \\n \\r, but is \\q",
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn random_sets_round_trip_bit_exactly(set in arbitrary_set()) {
+        let text = set.to_csv_string().unwrap();
+        let back = TransitionSet::read_csv(text.as_bytes()).unwrap();
+        assert_identical(&set, &back);
+        prop_assert_eq!(back.to_bytes().unwrap(), set.to_bytes().unwrap());
+    }
+}
