@@ -27,7 +27,7 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::file::write_atomic;
 use crate::set::TransitionSet;
-use crate::status::{EpisodeEnd, Status};
+use crate::status::Status;
 
 const FORMAT_LINE: &str = "fqi-transitions csv";
 
@@ -169,7 +169,7 @@ struct Row {
 }
 
 impl TransitionSet {
-    /// Writes the set as CSV (see the module docs of the format in the crate docs).
+    /// Writes the set as CSV, `#` header lines first (see the crate docs).
     ///
     /// # Errors
     /// [`Error::Csv`] if writing to `writer` fails.
@@ -250,19 +250,11 @@ impl TransitionSet {
     /// [`Error::Io`] with the path if it cannot be read; otherwise as [`Self::read_csv`].
     pub fn load_csv(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let file = std::fs::File::open(path).map_err(|source| Error::Io {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_owned(),
             source,
         })?;
-        Self::read_csv(std::io::BufReader::new(file)).map_err(|e| match e {
-            Error::Csv {
-                line: 0, message, ..
-            } if message.starts_with("i/o:") => Error::Io {
-                path: path.to_owned(),
-                source: std::io::Error::other(message),
-            },
-            e => e,
-        })
+        Self::parse_csv(&text)
     }
 
     /// Reads and validates CSV text.
@@ -278,10 +270,18 @@ impl TransitionSet {
         reader.read_to_string(&mut text).map_err(|e| Error::Csv {
             line: 0,
             column: "-".to_owned(),
-            message: format!("i/o: {e}"),
+            message: format!("cannot read the text: {e}"),
         })?;
+        Self::parse_csv(&text)
+    }
+
+    /// Parses and validates CSV text (as [`Self::read_csv`]).
+    ///
+    /// # Errors
+    /// As [`Self::read_csv`].
+    pub fn parse_csv(text: &str) -> Result<Self> {
         let mut pre = Preamble::default();
-        let mut rest = text.as_str();
+        let mut rest = text;
         let mut comment_lines = 0u64;
         while rest.starts_with('#') {
             let (line, tail) = rest.split_once('\n').unwrap_or((rest, ""));
@@ -403,11 +403,6 @@ impl TransitionSet {
         if set.has_open_episode() && !pre.last_open {
             set.end_episode()?;
         }
-        debug_assert!(
-            set.episodes()
-                .last()
-                .is_none_or(|e| e.end != EpisodeEnd::Open || pre.last_open)
-        );
         Ok(set)
     }
 }

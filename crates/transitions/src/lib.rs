@@ -24,6 +24,17 @@
 //! [`TransitionSet::load_csv`] a CSV text form, one transition a row:
 //! `episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status`, preceded by `#` lines for the
 //! header fields (plant, parameters, number of actions, metadata). Both round-trip bit-exactly.
+//!
+//! The `#` lines come before the CSV header row, one field a line, tab-separated, with
+//! backslash, tab, newline and carriage return escaped as `\\`, `\t`, `\n`, `\r`:
+//! `# fqi-transitions csv⇥1`, `# plant⇥NAME`, `# plant_param⇥NAME⇥VALUE` (one per parameter),
+//! `# n_actions⇥N`, `# metadata⇥KEY⇥VALUE` (one per entry), and `# last_episode⇥open` when the
+//! last episode is still open (`⇥` is a tab). All are optional on import: without them the
+//! plant is unknown (empty), the number of actions is the largest action index plus one, and
+//! the last episode is truncated; other `#` lines are comments. Episode and step numbers must
+//! count up from 0; an episode ends as terminated exactly when its last status is goal or
+//! failure. Floats are printed with Rust's `{}` (the shortest decimal that parses back to the
+//! same `f64`).
 //! Saving is atomic: a temporary file in the same directory, fsync, rename.
 //!
 //! ## The `.fqt` format, version 1
