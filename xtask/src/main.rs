@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{CommandFactory, Parser, Subcommand};
 
 mod rollout;
+mod transitions;
 
 /// Project tasks for fqi-cmac.
 #[derive(Debug, Parser)]
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Steps a plant open-loop from a state and prints the trajectory as CSV.
     Rollout(rollout::RolloutArgs),
+    /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
+    Transitions(transitions::TransitionsArgs),
 }
 
 /// An error that ends a task: its message goes to standard error, its code is the exit status.
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
         }
         Some(command) => match command {
             Command::Rollout(args) => rollout::run(&args),
+            Command::Transitions(args) => transitions::run(args),
         },
     };
     match result {
