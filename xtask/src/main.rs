@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod rollout;
 mod transitions;
 
 /// Project tasks for fqi-cmac.
@@ -20,6 +21,8 @@ struct Cli {
 /// The tasks.
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Steps a plant open-loop from a state and prints the trajectory as CSV.
+    Rollout(rollout::RolloutArgs),
     /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
     Transitions(transitions::TransitionsArgs),
 }
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
             Ok(())
         }
         Some(command) => match command {
+            Command::Rollout(args) => rollout::run(&args),
             Command::Transitions(args) => transitions::run(args),
         },
     };
