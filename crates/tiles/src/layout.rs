@@ -1,0 +1,527 @@
+//! The validated layout and the encoders.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::params::{cells, default_displacement};
+use crate::{Error, LayoutParams, Offsets};
+
+/// A validated tile-coding layout: `n_grids` shifted regular grids over a d-dimensional box, one
+/// cell per discrete action.
+///
+/// Built by [`LayoutParams::check`]; immutable afterwards, so the features of a state never
+/// depend on which states were encoded before. Encoding allocates nothing; offsets, strides and
+/// inverse widths are computed once, at construction.
+///
+/// # Feature index
+/// The feature of grid k, cell (c_0, …, c_{d−1}) and action a is
+/// `base(k, c) + a` with, without hashing,
+/// `base(k, c) = (k · Π_j cells_j + Σ_j c_j · Π_{i>j} cells_i) · n_actions`
+/// (row-major, dimension 0 most significant); with hashing,
+/// `base(k, c) = (k · slots + h_k(c)) · n_actions` where `slots = ⌊hash_table_size /
+/// (n_grids · n_actions)⌋` and `h_k` is a fixed 64-bit hash of the cell indices, seeded by the
+/// grid. Either way the features of all actions of one (grid, cell) are adjacent, every input
+/// activates exactly `n_grids` distinct features (each grid owns its own block of indices, even
+/// when hashed), and every index is a `u32` below [`n_features`](Self::n_features).
+///
+/// # Non-finite coordinates
+/// Encoding is infallible. A NaN coordinate is treated as `lo`; ±∞ clamps to `hi`/`lo` on a
+/// non-wrapping dimension and is treated as `lo` on a wrapping one.
+///
+/// # Serde
+/// Serialised as its [`LayoutParams`]; deserialising validates them again, so an invalid
+/// serialised layout is rejected with the [`Error`] of [`LayoutParams::check`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "LayoutParams", into = "LayoutParams")]
+pub struct Layout {
+    params: LayoutParams,
+    n_features: usize,
+    dims: Vec<Dim>,
+    /// Offsets as fractions of a cell width, dimension-major: `frac[j * n_grids + k]`.
+    frac: Vec<f64>,
+    /// The first feature of each grid: `k · (features per grid)`.
+    grid_base: Vec<u32>,
+    /// With hashing, the number of cells (slots) of each grid's block.
+    hash_slots: Option<u64>,
+}
+
+/// One dimension, precomputed for encoding.
+#[derive(Debug, Clone, Copy)]
+struct Dim {
+    lo: f64,
+    /// n / (hi − lo), the inverse cell width: encoding multiplies, never divides.
+    inv_width: f64,
+    /// The resolution n as a float.
+    n: f64,
+    /// The resolution n.
+    resolution: u32,
+    wraps: bool,
+    /// `n_actions · Π_{i>j} cells_i`: the index step of one cell along this dimension.
+    stride: u32,
+}
+
+impl Dim {
+    /// The position (x − lo)/w in cell widths: in [0, n] on a non-wrapping dimension (clamped),
+    /// in [0, n) on a wrapping one (reduced modulo n).
+    #[inline(always)]
+    fn position(&self, x: f64) -> f64 {
+        let t = (x - self.lo) * self.inv_width;
+        if self.wraps {
+            if t >= 0.0 && t < self.n {
+                t
+            } else {
+                wrap_slow(t, self.n)
+            }
+        } else {
+            // `f64::max` returns the other operand for NaN: a NaN coordinate lands at lo.
+            t.max(0.0).min(self.n)
+        }
+    }
+
+    /// The cell index of position `t` (from [`position`](Self::position)) in a grid shifted by
+    /// `frac` cell widths.
+    #[inline(always)]
+    fn cell(&self, t: f64, frac: f64) -> u32 {
+        // t + frac ≥ 0, so the conversion (truncation) is the floor that SPEC §3 asks for.
+        let c = (t + frac) as u32;
+        if self.wraps {
+            // t + frac < n + 1: one subtraction is the modulo.
+            if c >= self.resolution {
+                c - self.resolution
+            } else {
+                c
+            }
+        } else {
+            // Mathematically c ≤ n already; the min guards against rounding at x = hi.
+            c.min(self.resolution)
+        }
+    }
+}
+
+#[cold]
+fn wrap_slow(t: f64, n: f64) -> f64 {
+    let mut r = t.rem_euclid(n);
+    // r may round up to n (the same point as 0 on the circle); ∞ and NaN give NaN.
+    if r >= n {
+        r -= n;
+    }
+    if r >= 0.0 && r < n { r } else { 0.0 }
+}
+
+/// The cell offsets u_kj ∈ [0, 1) of every grid, dimension-major.
+fn offset_fractions(params: &LayoutParams) -> Vec<f64> {
+    let g = params.n_grids;
+    let d = params.dims.len();
+    let from_delta = |delta: &[u32]| {
+        let mut frac = vec![0.0; g * d];
+        for (j, &dj) in delta.iter().enumerate() {
+            for k in 0..g {
+                // Exact in integers, then one rounding: frac(k·δ/g) = ((k·δ) mod g) / g.
+                let num = (k as u128 * u128::from(dj)) % g as u128;
+                frac[j * g + k] = num as f64 / g as f64;
+            }
+        }
+        frac
+    };
+    match &params.offsets {
+        Offsets::Displacement => from_delta(&default_displacement(g, d)),
+        Offsets::Uniform => from_delta(&vec![1; d]),
+        Offsets::Explicit(delta) => from_delta(delta),
+        Offsets::Random { seed } => {
+            let mut rng = ChaCha8Rng::seed_from_u64(*seed);
+            let mut frac = vec![0.0; g * d];
+            for k in 0..g {
+                for j in 0..d {
+                    frac[j * g + k] = rng.random::<f64>();
+                }
+            }
+            frac
+        }
+    }
+}
+
+/// Seeds the hash of grid `k`.
+#[inline(always)]
+fn hash_seed(k: usize) -> u64 {
+    splitmix64(0x6a09_e667_f3bc_c909 ^ k as u64)
+}
+
+/// Folds cell index `c` into hash `h`.
+#[inline(always)]
+fn hash_mix(h: u64, c: u32) -> u64 {
+    (h.rotate_left(23) ^ u64::from(c)).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+}
+
+/// The SplitMix64 finaliser: a fixed, portable 64-bit mixer.
+#[inline(always)]
+fn splitmix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+impl Layout {
+    /// Builds the layout from parameters that passed [`LayoutParams::validate`].
+    pub(crate) fn build(params: LayoutParams) -> Self {
+        let n_grids = params.n_grids;
+        let n_actions = params.n_actions as u128;
+        // Strides from the last dimension (fastest) to the first.
+        let mut dims = Vec::with_capacity(params.dims.len());
+        let mut stride = n_actions;
+        for dim in params.dims.iter().rev() {
+            // Without hashing, stride · cells ≤ n_features ≤ u32::MAX (validated); with hashing
+            // the strides are unused, and saturate instead of overflowing.
+            let n = f64::from(dim.resolution);
+            dims.push(Dim {
+                lo: dim.lo,
+                inv_width: n / (dim.hi - dim.lo),
+                n,
+                resolution: dim.resolution,
+                wraps: dim.wraps,
+                stride: u32::try_from(stride).unwrap_or(u32::MAX),
+            });
+            stride = stride.saturating_mul(u128::from(cells(dim)));
+        }
+        dims.reverse();
+        let (per_grid, hash_slots) = match params.hash_table_size {
+            None => (stride, None),
+            Some(size) => {
+                let slots = size as u128 / (n_grids as u128 * n_actions);
+                (slots * n_actions, Some(slots as u64))
+            }
+        };
+        let n_features = per_grid * n_grids as u128;
+        let grid_base = (0..n_grids)
+            .map(|k| u32::try_from(k as u128 * per_grid).expect("validated: n_features ≤ u32::MAX"))
+            .collect();
+        Self {
+            frac: offset_fractions(&params),
+            n_features: usize::try_from(n_features).expect("validated: n_features ≤ u32::MAX"),
+            dims,
+            grid_base,
+            hash_slots,
+            params,
+        }
+    }
+
+    /// The parameters this layout was built from.
+    pub fn params(&self) -> &LayoutParams {
+        &self.params
+    }
+
+    /// The number of features: `n_grids · Π_j cells_j · n_actions` without hashing (cells_j = n
+    /// on a wrapping dimension, n + 1 otherwise); with hashing, `hash_table_size` rounded down to
+    /// a multiple of `n_grids · n_actions`. At most `u32::MAX`.
+    pub fn n_features(&self) -> usize {
+        self.n_features
+    }
+
+    /// The number of grids, which is the number of features every input activates.
+    pub fn n_grids(&self) -> usize {
+        self.params.n_grids
+    }
+
+    /// The number of discrete actions.
+    pub fn n_actions(&self) -> usize {
+        self.params.n_actions
+    }
+
+    /// The state dimension d.
+    pub fn dim(&self) -> usize {
+        self.dims.len()
+    }
+
+    /// Whether the cells are hashed into a table.
+    pub fn is_hashed(&self) -> bool {
+        self.hash_slots.is_some()
+    }
+
+    /// The offset o_kj of grid `grid` along dimension `dimension`, in state units (in
+    /// [0, w_j)).
+    ///
+    /// # Panics
+    /// If `grid ≥ n_grids` or `dimension ≥ dim`.
+    pub fn offset(&self, grid: usize, dimension: usize) -> f64 {
+        let g = self.n_grids();
+        assert!(
+            grid < g,
+            "grid {grid} is out of range for a layout of {g} grids"
+        );
+        self.frac[dimension * g + grid] / self.dims[dimension].inv_width
+    }
+
+    /// Writes the cell indices (c_0, …, c_{d−1}) of `state` in grid `grid` into `out`.
+    ///
+    /// # Panics
+    /// If `grid ≥ n_grids`, `state.len() != dim` or `out.len() != dim`.
+    pub fn cells(&self, state: &[f64], grid: usize, out: &mut [u32]) {
+        self.check_state(state);
+        let g = self.n_grids();
+        assert!(
+            grid < g,
+            "grid {grid} is out of range for a layout of {g} grids"
+        );
+        assert_eq!(
+            out.len(),
+            self.dim(),
+            "the output buffer should hold dim cell indices"
+        );
+        for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
+            out[j] = dim.cell(dim.position(x), self.frac[j * g + grid]);
+        }
+    }
+
+    /// Writes the `n_grids` base features of `state` (the features of action 0; those of
+    /// action a are `base + a`) into `out`, one per grid in grid order.
+    ///
+    /// # Panics
+    /// If `state.len() != dim` or `out.len() != n_grids`: buffer sizes are programming errors,
+    /// not user input.
+    #[inline]
+    pub fn encode_base(&self, state: &[f64], out: &mut [u32]) {
+        self.encode_offset(state, 0, out);
+    }
+
+    /// Writes the `n_grids` active features of (`state`, `action`) into `out`, one per grid in
+    /// grid order.
+    ///
+    /// # Panics
+    /// If `state.len() != dim`, `out.len() != n_grids` or `action ≥ n_actions`.
+    #[inline]
+    pub fn encode(&self, state: &[f64], action: usize, out: &mut [u32]) {
+        self.check_action(action);
+        self.encode_offset(state, action as u32, out);
+    }
+
+    /// The `n_grids` active features of (`state`, `action`) as an iterator that allocates
+    /// nothing and computes one grid per step (slower per feature than [`encode`](Self::encode),
+    /// which shares the per-dimension work between grids).
+    ///
+    /// # Panics
+    /// If `state.len() != dim` or `action ≥ n_actions` (when called, not when iterated).
+    pub fn features<'a>(&'a self, state: &'a [f64], action: usize) -> Features<'a> {
+        self.check_state(state);
+        self.check_action(action);
+        Features {
+            layout: self,
+            state,
+            action: action as u32,
+            grid: 0,
+        }
+    }
+
+    /// Encodes many states: `states` holds n states row-major (n × d); the result holds their
+    /// base features row-major (n × `n_grids`).
+    ///
+    /// # Panics
+    /// If `states.len()` is not a multiple of `dim`.
+    pub fn encode_base_batch(&self, states: &[f64]) -> Vec<u32> {
+        let d = self.dim();
+        assert!(
+            states.len() % d == 0,
+            "states should hold whole rows of {d} coordinates, but holds {} values",
+            states.len()
+        );
+        let mut out = vec![0; states.len() / d * self.n_grids()];
+        self.encode_base_batch_into(states, &mut out);
+        out
+    }
+
+    /// [`encode_base_batch`](Self::encode_base_batch) into a caller's buffer.
+    ///
+    /// # Panics
+    /// If `states.len()` is not a multiple of `dim` or `out.len()` is not
+    /// `states.len() / dim · n_grids`.
+    pub fn encode_base_batch_into(&self, states: &[f64], out: &mut [u32]) {
+        let (d, g) = (self.dim(), self.n_grids());
+        assert!(
+            states.len() % d == 0 && out.len() == states.len() / d * g,
+            "states ({} values) and out ({} indices) should hold n × {d} and n × {g} values",
+            states.len(),
+            out.len()
+        );
+        for (state, out) in states.chunks_exact(d).zip(out.chunks_exact_mut(g)) {
+            self.encode_offset(state, 0, out);
+        }
+    }
+
+    /// Encodes many (state, action) inputs: `states` holds n states row-major (n × d) and
+    /// `actions` their n actions; the result holds their active features row-major
+    /// (n × `n_grids`).
+    ///
+    /// # Panics
+    /// If `states.len() != actions.len() · dim` or an action is ≥ `n_actions`.
+    pub fn encode_batch(&self, states: &[f64], actions: &[u32]) -> Vec<u32> {
+        let mut out = vec![0; actions.len() * self.n_grids()];
+        self.encode_batch_into(states, actions, &mut out);
+        out
+    }
+
+    /// [`encode_batch`](Self::encode_batch) into a caller's buffer.
+    ///
+    /// # Panics
+    /// If `states.len() != actions.len() · dim`, `out.len() != actions.len() · n_grids` or an
+    /// action is ≥ `n_actions`.
+    pub fn encode_batch_into(&self, states: &[f64], actions: &[u32], out: &mut [u32]) {
+        let (d, g) = (self.dim(), self.n_grids());
+        assert!(
+            states.len() == actions.len() * d && out.len() == actions.len() * g,
+            "states ({} values) and out ({} indices) should hold {} × {d} and {} × {g} values",
+            states.len(),
+            out.len(),
+            actions.len(),
+            actions.len()
+        );
+        for ((state, &action), out) in states
+            .chunks_exact(d)
+            .zip(actions)
+            .zip(out.chunks_exact_mut(g))
+        {
+            self.check_action(action as usize);
+            self.encode_offset(state, action, out);
+        }
+    }
+
+    /// The common kernel: the features of all grids plus `add` (the action).
+    #[inline]
+    fn encode_offset(&self, state: &[f64], add: u32, out: &mut [u32]) {
+        self.check_state(state);
+        let g = self.n_grids();
+        assert_eq!(
+            out.len(),
+            g,
+            "the output buffer should hold n_grids = {g} indices"
+        );
+        if self.hash_slots.is_some() {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.grid_feature(state, k) + add;
+            }
+            return;
+        }
+        for (o, &base) in out.iter_mut().zip(&self.grid_base) {
+            *o = base + add;
+        }
+        // Dimension-outer, grid-inner: the position is computed once per dimension and the inner
+        // loop runs over contiguous offsets.
+        for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
+            let t = dim.position(x);
+            let frac = &self.frac[j * g..(j + 1) * g];
+            let stride = dim.stride;
+            if dim.wraps {
+                for (o, &f) in out.iter_mut().zip(frac) {
+                    let c = (t + f) as u32;
+                    let c = if c >= dim.resolution {
+                        c - dim.resolution
+                    } else {
+                        c
+                    };
+                    *o += c * stride;
+                }
+            } else {
+                for (o, &f) in out.iter_mut().zip(frac) {
+                    *o += ((t + f) as u32).min(dim.resolution) * stride;
+                }
+            }
+        }
+    }
+
+    /// The base feature of grid `k` alone (used by the iterator and by hashing).
+    #[inline]
+    fn grid_feature(&self, state: &[f64], k: usize) -> u32 {
+        let g = self.n_grids();
+        match self.hash_slots {
+            None => {
+                let mut index = self.grid_base[k];
+                for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
+                    index += dim.cell(dim.position(x), self.frac[j * g + k]) * dim.stride;
+                }
+                index
+            }
+            Some(slots) => {
+                let mut h = hash_seed(k);
+                for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
+                    h = hash_mix(h, dim.cell(dim.position(x), self.frac[j * g + k]));
+                }
+                // Lemire's multiply-shift reduction of the mixed hash into [0, slots).
+                let slot = ((u128::from(splitmix64(h)) * u128::from(slots)) >> 64) as u64;
+                let n_actions = self.params.n_actions as u64;
+                // < n_features ≤ u32::MAX (validated).
+                ((k as u64 * slots + slot) * n_actions) as u32
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn check_state(&self, state: &[f64]) {
+        assert_eq!(
+            state.len(),
+            self.dims.len(),
+            "the state should have dim = {} coordinates",
+            self.dims.len()
+        );
+    }
+
+    #[inline(always)]
+    fn check_action(&self, action: usize) {
+        let n = self.params.n_actions;
+        assert!(
+            action < n,
+            "action {action} is out of range for {n} actions"
+        );
+    }
+}
+
+impl PartialEq for Layout {
+    /// Layouts are equal when built from equal parameters (everything else derives from them).
+    fn eq(&self, other: &Self) -> bool {
+        self.params == other.params
+    }
+}
+
+impl TryFrom<LayoutParams> for Layout {
+    type Error = Error;
+
+    fn try_from(params: LayoutParams) -> Result<Self, Error> {
+        params.validate()?;
+        Ok(Self::build(params))
+    }
+}
+
+impl From<Layout> for LayoutParams {
+    fn from(layout: Layout) -> Self {
+        layout.params
+    }
+}
+
+/// The active features of one input, grid by grid, from [`Layout::features`].
+#[derive(Debug, Clone)]
+pub struct Features<'a> {
+    layout: &'a Layout,
+    state: &'a [f64],
+    action: u32,
+    grid: usize,
+}
+
+impl Iterator for Features<'_> {
+    type Item = u32;
+
+    #[inline]
+    fn next(&mut self) -> Option<u32> {
+        if self.grid == self.layout.n_grids() {
+            return None;
+        }
+        let feature = self.layout.grid_feature(self.state, self.grid) + self.action;
+        self.grid += 1;
+        Some(feature)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let left = self.layout.n_grids() - self.grid;
+        (left, Some(left))
+    }
+}
+
+impl ExactSizeIterator for Features<'_> {}
+
+impl std::iter::FusedIterator for Features<'_> {}
