@@ -50,6 +50,7 @@ pub struct Layout {
 #[derive(Debug, Clone, Copy)]
 struct Dim {
     lo: f64,
+    hi: f64,
     /// n / (hi − lo), the inverse cell width: encoding multiplies, never divides.
     inv_width: f64,
     /// The resolution n as a float.
@@ -74,8 +75,10 @@ impl Dim {
                 wrap_slow(t, self.n)
             }
         } else {
-            // `f64::max` returns the other operand for NaN: a NaN coordinate lands at lo.
-            t.max(0.0).min(self.n)
+            // `f64::max` returns the other operand for NaN: a NaN coordinate lands at lo. At and
+            // above hi the position is n exactly, whatever the rounding of (hi − lo) · (1/w).
+            let t = t.max(0.0).min(self.n);
+            if x >= self.hi { self.n } else { t }
         }
     }
 
@@ -175,6 +178,7 @@ impl Layout {
             let n = f64::from(dim.resolution);
             dims.push(Dim {
                 lo: dim.lo,
+                hi: dim.hi,
                 inv_width: n / (dim.hi - dim.lo),
                 n,
                 resolution: dim.resolution,
