@@ -38,9 +38,22 @@ pub struct Layout {
     params: LayoutParams,
     n_features: usize,
     dims: Vec<Dim>,
-    /// Offsets as fractions of a cell width, dimension-major: `frac[j * n_grids + k]`.
-    frac: Vec<f64>,
-    /// The first feature of each grid: `k · (features per grid)`.
+    /// Offsets in units of 1/`denominator` cell widths, dimension-major with each dimension
+    /// padded to `padded_grids` entries: `numerators[j * padded_grids + k]` = m_kj with
+    /// u_kj = m_kj / denominator, m_kj < denominator; the padding is 0.
+    numerators: Vec<u32>,
+    /// `n_grids` rounded up to a multiple of [`LANES`].
+    padded_grids: usize,
+    /// The numerators biased ([`bias`]) and laid out for the encoder: entry `c * dim + j` holds
+    /// dimension j of grids `c * LANES .. (c + 1) * LANES` (padding: bias(0)).
+    lane_numerators: Vec<[i32; LANES]>,
+    /// `grid_base` in chunks of [`LANES`].
+    lane_base: Vec<[u32; LANES]>,
+    /// The common denominator Q of the offsets: `n_grids` for displacement offsets (which are
+    /// then exact), 2³⁰ for random ones.
+    denominator: u32,
+    /// The first feature of each grid: `k · (features per grid)`, padded with 0 to
+    /// `padded_grids` entries.
     grid_base: Vec<u32>,
     /// With hashing, the number of cells (slots) of each grid's block.
     hash_slots: Option<u64>,
@@ -82,22 +95,29 @@ impl Dim {
         }
     }
 
-    /// The cell index of position `t` (from [`position`](Self::position)) in a grid shifted by
-    /// `frac` cell widths.
+    /// Splits position `t` (from [`position`](Self::position)) into its cell q = ⌊t⌋ and the
+    /// threshold s = Q − ⌊frac(t) · Q⌋ ∈ [1, Q]: in a grid shifted by m/Q cell widths the cell is
+    /// ⌊t + m/Q⌋ = q + [m ≥ s], exactly (m and Q are integers).
     #[inline(always)]
-    fn cell(&self, t: f64, frac: f64) -> u32 {
-        // t + frac ≥ 0, so the conversion (truncation) is the floor that SPEC §3 asks for.
-        let c = (t + frac) as u32;
-        if self.wraps {
-            // t + frac < n + 1: one subtraction is the modulo.
-            if c >= self.resolution {
-                c - self.resolution
-            } else {
-                c
-            }
+    fn split(t: f64, denominator: u32) -> (u32, u32) {
+        // t ≥ 0, so the conversion (truncation) is the floor that SPEC §3 asks for.
+        let q = t as u32;
+        let phi = t - f64::from(q);
+        let r = ((phi * f64::from(denominator)) as u32).min(denominator - 1);
+        (q, denominator - r)
+    }
+
+    /// The cell of cell q and threshold s (from [`split`](Self::split)) in a grid shifted by
+    /// m/Q cell widths.
+    #[inline(always)]
+    fn cell(&self, (q, s): (u32, u32), m: u32) -> u32 {
+        let c = q + u32::from(m >= s);
+        // On a wrapping dimension q < n, so c ≤ n and one subtraction is the modulo; on a
+        // non-wrapping one q ≤ n and q = n only with s = Q > m, so c ≤ n already.
+        if self.wraps && c >= self.resolution {
+            c - self.resolution
         } else {
-            // Mathematically c ≤ n already; the min guards against rounding at x = hi.
-            c.min(self.resolution)
+            c
         }
     }
 }
@@ -112,20 +132,37 @@ fn wrap_slow(t: f64, n: f64) -> f64 {
     if r >= 0.0 && r < n { r } else { 0.0 }
 }
 
-/// The cell offsets u_kj ∈ [0, 1) of every grid, dimension-major.
-fn offset_fractions(params: &LayoutParams) -> Vec<f64> {
+/// The number of grids the encoder handles at once (the offsets are padded to a multiple).
+const LANES: usize = 4;
+
+/// Up to this many dimensions, the encoder keeps per-dimension terms on the stack.
+const MAX_FAST_DIM: usize = 8;
+
+/// Maps u32 order to i32 order.
+#[inline(always)]
+fn bias(v: u32) -> i32 {
+    (v ^ 0x8000_0000) as i32
+}
+
+/// The denominator of random offsets: u_kj = m_kj / 2³⁰.
+const RANDOM_DENOMINATOR: u32 = 1 << 30;
+
+/// The offsets u_kj = m_kj / Q ∈ [0, 1) of every grid as numerators m (dimension-major) and
+/// their denominator Q.
+fn offset_numerators(params: &LayoutParams, padded_grids: usize) -> (Vec<u32>, u32) {
     let g = params.n_grids;
     let d = params.dims.len();
+    let (padded, width) = (padded_grids, padded_grids);
     let from_delta = |delta: &[u32]| {
-        let mut frac = vec![0.0; g * d];
+        let mut m = vec![0; padded * d];
         for (j, &dj) in delta.iter().enumerate() {
             for k in 0..g {
-                // Exact in integers, then one rounding: frac(k·δ/g) = ((k·δ) mod g) / g.
+                // frac(k·δ/g) = ((k·δ) mod g) / g, exactly.
                 let num = (k as u128 * u128::from(dj)) % g as u128;
-                frac[j * g + k] = num as f64 / g as f64;
+                m[j * width + k] = u32::try_from(num).expect("validated: n_grids ≤ u32::MAX");
             }
         }
-        frac
+        (m, u32::try_from(g).expect("validated: n_grids ≤ u32::MAX"))
     };
     match &params.offsets {
         Offsets::Displacement => from_delta(&default_displacement(g, d)),
@@ -133,13 +170,13 @@ fn offset_fractions(params: &LayoutParams) -> Vec<f64> {
         Offsets::Explicit(delta) => from_delta(delta),
         Offsets::Random { seed } => {
             let mut rng = ChaCha8Rng::seed_from_u64(*seed);
-            let mut frac = vec![0.0; g * d];
+            let mut m = vec![0; padded * d];
             for k in 0..g {
                 for j in 0..d {
-                    frac[j * g + k] = rng.random::<f64>();
+                    m[j * width + k] = rng.random_range(0..RANDOM_DENOMINATOR);
                 }
             }
-            frac
+            (m, RANDOM_DENOMINATOR)
         }
     }
 }
@@ -196,11 +233,34 @@ impl Layout {
             }
         };
         let n_features = per_grid * n_grids as u128;
-        let grid_base = (0..n_grids)
-            .map(|k| u32::try_from(k as u128 * per_grid).expect("validated: n_features ≤ u32::MAX"))
+        let padded_grids = n_grids.next_multiple_of(LANES);
+        let grid_base: Vec<u32> = (0..padded_grids)
+            .map(|k| {
+                if k < n_grids {
+                    u32::try_from(k as u128 * per_grid).expect("validated: n_features ≤ u32::MAX")
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let (numerators, denominator) = offset_numerators(&params, padded_grids);
+        let d = params.dims.len();
+        let n_chunks = padded_grids / LANES;
+        let lane_numerators = (0..n_chunks * d)
+            .map(|e| {
+                let (c, j) = (e / d, e % d);
+                std::array::from_fn(|i| bias(numerators[j * padded_grids + c * LANES + i]))
+            })
+            .collect();
+        let lane_base: Vec<[u32; LANES]> = (0..n_chunks)
+            .map(|c| std::array::from_fn(|i| grid_base[c * LANES + i]))
             .collect();
         Self {
-            frac: offset_fractions(&params),
+            lane_numerators,
+            lane_base,
+            numerators,
+            padded_grids,
+            denominator,
             n_features: usize::try_from(n_features).expect("validated: n_features ≤ u32::MAX"),
             dims,
             grid_base,
@@ -252,7 +312,10 @@ impl Layout {
             grid < g,
             "grid {grid} is out of range for a layout of {g} grids"
         );
-        self.frac[dimension * g + grid] / self.dims[dimension].inv_width
+        let dim = &self.dims[dimension];
+        f64::from(self.numerators[dimension * self.padded_grids + grid])
+            / f64::from(self.denominator)
+            / dim.inv_width
     }
 
     /// Writes the cell indices (c_0, …, c_{d−1}) of `state` in grid `grid` into `out`.
@@ -272,7 +335,8 @@ impl Layout {
             "the output buffer should hold dim cell indices"
         );
         for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
-            out[j] = dim.cell(dim.position(x), self.frac[j * g + grid]);
+            let split = Dim::split(dim.position(x), self.denominator);
+            out[j] = dim.cell(split, self.numerators[j * self.padded_grids + grid]);
         }
     }
 
@@ -397,34 +461,92 @@ impl Layout {
             g,
             "the output buffer should hold n_grids = {g} indices"
         );
-        if self.hash_slots.is_some() {
-            for (k, o) in out.iter_mut().enumerate() {
-                *o = self.grid_feature(state, k) + add;
+        if let Some(slots) = self.hash_slots {
+            if self.dims.len() <= MAX_FAST_DIM {
+                // The positions once per dimension, then the cells and the hash per grid.
+                let mut splits = [(0, 0); MAX_FAST_DIM];
+                for (sp, (dim, &x)) in splits.iter_mut().zip(self.dims.iter().zip(state)) {
+                    *sp = Dim::split(dim.position(x), self.denominator);
+                }
+                for (k, o) in out.iter_mut().enumerate() {
+                    let cells = self
+                        .dims
+                        .iter()
+                        .zip(&splits)
+                        .enumerate()
+                        .map(|(j, (dim, &sp))| {
+                            dim.cell(sp, self.numerators[j * self.padded_grids + k])
+                        });
+                    *o = self.hashed(k, slots, cells) + add;
+                }
+            } else {
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o = self.grid_feature(state, k) + add;
+                }
             }
             return;
         }
-        for (o, &base) in out.iter_mut().zip(&self.grid_base) {
-            *o = base + add;
-        }
-        // Dimension-outer, grid-inner: the position is computed once per dimension and the inner
-        // loop runs over contiguous offsets.
-        for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
-            let t = dim.position(x);
-            let frac = &self.frac[j * g..(j + 1) * g];
-            let stride = dim.stride;
-            if dim.wraps {
-                for (o, &f) in out.iter_mut().zip(frac) {
-                    let c = (t + f) as u32;
-                    let c = if c >= dim.resolution {
-                        c - dim.resolution
-                    } else {
-                        c
-                    };
-                    *o += c * stride;
-                }
+        // Per dimension, the position is computed once: grid k then adds c · stride with
+        // c = q + [m_kj ≥ s], that is base + (step if m_kj ≥ s); on a wrapping dimension c = n is
+        // cell 0, so the step from q = n − 1 takes q · stride back off.
+        let terms = |dim: &Dim, x: f64| {
+            let (q, s) = Dim::split(dim.position(x), self.denominator);
+            let base = q * dim.stride;
+            let step = if dim.wraps && q + 1 == dim.resolution {
+                base.wrapping_neg()
             } else {
-                for (o, &f) in out.iter_mut().zip(frac) {
-                    *o += ((t + f) as u32).min(dim.resolution) * stride;
+                dim.stride
+            };
+            (base, step, s)
+        };
+        let gp = self.padded_grids;
+        let d = self.dims.len();
+        if d <= MAX_FAST_DIM {
+            // Grid-chunk outer, dimension inner: the accumulators of LANES grids stay in
+            // registers across the dimensions, and the fixed-size inner loop is integer
+            // compare-select-add that vectorises. The terms are splatted once per state; the
+            // comparison is signed on biased values (SSE2 has no unsigned compare).
+            let mut per_dim = [(0u32, 0u32, 0i32); MAX_FAST_DIM];
+            for (t, (dim, &x)) in per_dim.iter_mut().zip(self.dims.iter().zip(state)) {
+                let (base, step, s) = terms(dim, x);
+                *t = (base, step, bias(s));
+            }
+            let per_dim = &per_dim[..d];
+            let chunk = |c: usize| {
+                let mut acc = self.lane_base[c];
+                for a in &mut acc {
+                    *a += add;
+                }
+                for (&(base, step, s), m) in per_dim
+                    .iter()
+                    .zip(&self.lane_numerators[c * d..(c + 1) * d])
+                {
+                    for (a, &mk) in acc.iter_mut().zip(m) {
+                        // All ones where m ≥ s: a branch-free select.
+                        let mask = u32::from(mk >= s).wrapping_neg();
+                        *a = a.wrapping_add(base.wrapping_add(step & mask));
+                    }
+                }
+                acc
+            };
+            let mut chunks = out.chunks_exact_mut(LANES);
+            for (c, out) in (&mut chunks).enumerate() {
+                out.copy_from_slice(&chunk(c));
+            }
+            let tail = chunks.into_remainder();
+            if !tail.is_empty() {
+                for (o, &a) in tail.iter_mut().zip(&chunk(g / LANES)) {
+                    *o = a;
+                }
+            }
+        } else {
+            for (o, &base) in out.iter_mut().zip(&self.grid_base) {
+                *o = base + add;
+            }
+            for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
+                let (base, step, s) = terms(dim, x);
+                for (o, &mk) in out.iter_mut().zip(&self.numerators[j * gp..]) {
+                    *o = o.wrapping_add(base.wrapping_add(if mk >= s { step } else { 0 }));
                 }
             }
         }
@@ -433,27 +555,40 @@ impl Layout {
     /// The base feature of grid `k` alone (used by the iterator and by hashing).
     #[inline]
     fn grid_feature(&self, state: &[f64], k: usize) -> u32 {
-        let g = self.n_grids();
         match self.hash_slots {
             None => {
                 let mut index = self.grid_base[k];
                 for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
-                    index += dim.cell(dim.position(x), self.frac[j * g + k]) * dim.stride;
+                    let split = Dim::split(dim.position(x), self.denominator);
+                    index +=
+                        dim.cell(split, self.numerators[j * self.padded_grids + k]) * dim.stride;
                 }
                 index
             }
             Some(slots) => {
-                let mut h = hash_seed(k);
-                for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
-                    h = hash_mix(h, dim.cell(dim.position(x), self.frac[j * g + k]));
-                }
-                // Lemire's multiply-shift reduction of the mixed hash into [0, slots).
-                let slot = ((u128::from(splitmix64(h)) * u128::from(slots)) >> 64) as u64;
-                let n_actions = self.params.n_actions as u64;
-                // < n_features ≤ u32::MAX (validated).
-                ((k as u64 * slots + slot) * n_actions) as u32
+                let cells = self
+                    .dims
+                    .iter()
+                    .zip(state)
+                    .enumerate()
+                    .map(|(j, (dim, &x))| {
+                        let split = Dim::split(dim.position(x), self.denominator);
+                        dim.cell(split, self.numerators[j * self.padded_grids + k])
+                    });
+                self.hashed(k, slots, cells)
             }
         }
+    }
+
+    /// The hashed base feature of grid `k` with the given cells.
+    #[inline(always)]
+    fn hashed(&self, k: usize, slots: u64, cells: impl Iterator<Item = u32>) -> u32 {
+        let h = cells.fold(hash_seed(k), hash_mix);
+        // Lemire's multiply-shift reduction of the mixed hash into [0, slots).
+        let slot = ((u128::from(splitmix64(h)) * u128::from(slots)) >> 64) as u64;
+        let n_actions = self.params.n_actions as u64;
+        // < n_features ≤ u32::MAX (validated).
+        ((k as u64 * slots + slot) * n_actions) as u32
     }
 
     #[inline(always)]

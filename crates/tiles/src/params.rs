@@ -64,8 +64,10 @@ pub enum Offsets {
     /// u_kj = frac(k / n_grids) on every dimension (δ = 1, 1, …): the grids are shifted along the
     /// diagonal, the classic CMAC of Albus.
     Uniform,
-    /// u_kj drawn uniformly from [0, 1) by a ChaCha8 generator seeded with `seed`, in the order
-    /// grid 0 dimension 0, grid 0 dimension 1, …, grid 1 dimension 0, … (grid 0 is drawn too).
+    /// u_kj = m_kj / 2³⁰ with m_kj drawn uniformly from [0, 2³⁰) by a ChaCha8 generator seeded
+    /// with `seed` (`random_range`), in the order grid 0 dimension 0, grid 0 dimension 1, …,
+    /// grid 1 dimension 0, … (grid 0 is drawn too). The quantisation to 2⁻³⁰ cell widths keeps
+    /// the cell computation exact integer arithmetic.
     Random {
         /// The seed of the ChaCha8 generator.
         seed: u64,

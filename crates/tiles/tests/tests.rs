@@ -311,6 +311,22 @@ mod cells {
         }
 
         #[test]
+        fn many_dimensions_match_floor(
+            state in proptest::collection::vec(-3.0..3.0f64, 9),
+            wraps in proptest::collection::vec(any::<bool>(), 9),
+        ) {
+            // Nine dimensions: more than the encoder keeps on its stack, so the general path.
+            let dims = wraps.iter().map(|&w| DimensionParams::new(-2.0, 2.0, 3, w)).collect();
+            let params = LayoutParams::new(6, dims, 2);
+            let delta: Vec<u64> = [1, 5, 7, 11, 13, 17, 19, 23, 25].into();
+            check(&params, &delta, &state);
+            let layout = params.check().unwrap();
+            let mut out = vec![0; 6];
+            layout.encode(&state, 1, &mut out);
+            prop_assert!(layout.features(&state, 1).eq(out.iter().copied()));
+        }
+
+        #[test]
         fn explicit_displacement_matches_floor(
             x in -6.0..6.0f64,
             v in -15.0..15.0f64,
