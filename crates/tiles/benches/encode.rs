@@ -29,6 +29,56 @@ fn states(layout: &Layout, seed: u64) -> Vec<f64> {
         .collect()
 }
 
+/// The straightforward encoder, for the ratio: per grid and dimension, the floor of SPEC §3's
+/// formula with a division, from the layout's public offsets.
+struct Reference {
+    dims: Vec<fqi_tiles::DimensionParams>,
+    offsets: Vec<f64>,
+    n_grids: usize,
+    n_actions: u32,
+}
+
+impl Reference {
+    fn new(layout: &Layout) -> Self {
+        let d = layout.dim();
+        Self {
+            dims: layout.params().dims.clone(),
+            offsets: (0..layout.n_grids())
+                .flat_map(|k| (0..d).map(move |j| (k, j)))
+                .map(|(k, j)| layout.offset(k, j))
+                .collect(),
+            n_grids: layout.n_grids(),
+            n_actions: layout.n_actions() as u32,
+        }
+    }
+
+    fn encode_base(&self, state: &[f64], out: &mut [u32]) {
+        let d = self.dims.len();
+        for (k, o) in out.iter_mut().enumerate().take(self.n_grids) {
+            let mut index = 0u32;
+            let mut per_grid = 1u32;
+            for (j, dim) in self.dims.iter().enumerate() {
+                let n = dim.resolution;
+                let w = (dim.hi - dim.lo) / f64::from(n);
+                let x = if dim.wraps {
+                    state[j]
+                } else {
+                    state[j].clamp(dim.lo, dim.hi)
+                };
+                let c = ((x - dim.lo + self.offsets[k * d + j]) / w).floor() as i64;
+                let (c, cells) = if dim.wraps {
+                    (c.rem_euclid(i64::from(n)) as u32, n)
+                } else {
+                    (c.clamp(0, i64::from(n)) as u32, n + 1)
+                };
+                index = index * cells + c;
+                per_grid *= cells;
+            }
+            *o = (k as u32 * per_grid + index) * self.n_actions;
+        }
+    }
+}
+
 fn single(c: &mut Criterion) {
     let mut group = c.benchmark_group("encode_one_state");
     group.throughput(Throughput::Elements(N_STATES as u64));
@@ -54,6 +104,19 @@ fn single(c: &mut Criterion) {
                 sum
             })
         });
+        if !layout.is_hashed() {
+            let reference = Reference::new(&layout);
+            group.bench_function(format!("{name}/reference_float"), |b| {
+                b.iter(|| {
+                    let mut sum = 0u32;
+                    for state in states.chunks_exact(d) {
+                        reference.encode_base(black_box(state), &mut out);
+                        sum = sum.wrapping_add(out[0]);
+                    }
+                    sum
+                })
+            });
+        }
         group.bench_function(format!("{name}/features_iter"), |b| {
             b.iter(|| {
                 let mut sum = 0u32;

@@ -371,9 +371,16 @@ impl Layout {
     pub fn features<'a>(&'a self, state: &'a [f64], action: usize) -> Features<'a> {
         self.check_state(state);
         self.check_action(action);
+        let mut splits = [(0, 0); MAX_FAST_DIM];
+        if self.dims.len() <= MAX_FAST_DIM {
+            for (sp, (dim, &x)) in splits.iter_mut().zip(self.dims.iter().zip(state)) {
+                *sp = Dim::split(dim.position(x), self.denominator);
+            }
+        }
         Features {
             layout: self,
             state,
+            splits,
             action: action as u32,
             grid: 0,
         }
@@ -461,23 +468,16 @@ impl Layout {
             g,
             "the output buffer should hold n_grids = {g} indices"
         );
-        if let Some(slots) = self.hash_slots {
+        if self.hash_slots.is_some() {
             if self.dims.len() <= MAX_FAST_DIM {
                 // The positions once per dimension, then the cells and the hash per grid.
                 let mut splits = [(0, 0); MAX_FAST_DIM];
                 for (sp, (dim, &x)) in splits.iter_mut().zip(self.dims.iter().zip(state)) {
                     *sp = Dim::split(dim.position(x), self.denominator);
                 }
+                let d = self.dims.len();
                 for (k, o) in out.iter_mut().enumerate() {
-                    let cells = self
-                        .dims
-                        .iter()
-                        .zip(&splits)
-                        .enumerate()
-                        .map(|(j, (dim, &sp))| {
-                            dim.cell(sp, self.numerators[j * self.padded_grids + k])
-                        });
-                    *o = self.hashed(k, slots, cells) + add;
+                    *o = self.grid_feature_from_splits(k, &splits[..d]) + add;
                 }
             } else {
                 for (k, o) in out.iter_mut().enumerate() {
@@ -580,6 +580,22 @@ impl Layout {
         }
     }
 
+    /// The base feature of grid `k` from the splits of the state's positions.
+    #[inline]
+    fn grid_feature_from_splits(&self, k: usize, splits: &[(u32, u32)]) -> u32 {
+        let gp = self.padded_grids;
+        let cells = self
+            .dims
+            .iter()
+            .zip(splits)
+            .enumerate()
+            .map(|(j, (dim, &sp))| (dim, dim.cell(sp, self.numerators[j * gp + k])));
+        match self.hash_slots {
+            None => cells.fold(self.grid_base[k], |index, (dim, c)| index + c * dim.stride),
+            Some(slots) => self.hashed(k, slots, cells.map(|(_, c)| c)),
+        }
+    }
+
     /// The hashed base feature of grid `k` with the given cells.
     #[inline(always)]
     fn hashed(&self, k: usize, slots: u64, cells: impl Iterator<Item = u32>) -> u32 {
@@ -638,6 +654,8 @@ impl From<Layout> for LayoutParams {
 pub struct Features<'a> {
     layout: &'a Layout,
     state: &'a [f64],
+    /// With at most `MAX_FAST_DIM` dimensions, the positions of the state, computed once.
+    splits: [(u32, u32); MAX_FAST_DIM],
     action: u32,
     grid: usize,
 }
@@ -650,7 +668,14 @@ impl Iterator for Features<'_> {
         if self.grid == self.layout.n_grids() {
             return None;
         }
-        let feature = self.layout.grid_feature(self.state, self.grid) + self.action;
+        let layout = self.layout;
+        let d = layout.dims.len();
+        let base = if d <= MAX_FAST_DIM {
+            layout.grid_feature_from_splits(self.grid, &self.splits[..d])
+        } else {
+            layout.grid_feature(self.state, self.grid)
+        };
+        let feature = base + self.action;
         self.grid += 1;
         Some(feature)
     }

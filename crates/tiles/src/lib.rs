@@ -26,11 +26,16 @@
 //! has n + 1 cells (0 ..= n); a wrapping dimension takes c mod n and has n cells.
 //!
 //! # Design
-//! The layout is computed once, at construction: per-grid offsets (stored as fractions of a cell
-//! width, dimension-major so that the inner loop over grids is contiguous), strides, and inverse
-//! cell widths (encoding multiplies, never divides). Encoding is then a pure function of the
-//! state, allocation-free, and does not depend on which states were encoded before. Wrong
-//! buffer or state lengths and out-of-range actions are programming errors and panic (each
+//! The layout is computed once, at construction: strides, inverse cell widths (encoding
+//! multiplies, never divides) and the offsets as exact fractions u_kj = m_kj / Q of a cell width
+//! (Q = `n_grids` for the displacement, uniform and explicit offsets; Q = 2³⁰ for random ones).
+//! Encoding a state then costs one floating-point position t = (x − lo)/w per dimension, split
+//! into q = ⌊t⌋ and r = ⌊frac(t) · Q⌋; the cell of grid k is q + [m_kj + r ≥ Q], integer work
+//! that the encoder does for four grids at a time in vector registers. This is exact where a
+//! per-grid ⌊t + u_kj⌋ in floating point would round, and it is a pure function of the state:
+//! allocation-free, and independent of which states were encoded before.
+//!
+//! Wrong buffer or state lengths and out-of-range actions are programming errors and panic (each
 //! method says when under `# Panics`); there are no `try_` variants. Invalid parameters, which
 //! are user input, are errors of [`LayoutParams::check`], also when a layout is deserialised.
 //!
