@@ -7,6 +7,9 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod rollout;
+mod transitions;
+
 /// Project tasks for fqi-cmac.
 #[derive(Debug, Parser)]
 #[command(name = "cargo xtask", version, about, long_about = None)]
@@ -17,7 +20,12 @@ struct Cli {
 
 /// The tasks.
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Steps a plant open-loop from a state and prints the trajectory as CSV.
+    Rollout(rollout::RolloutArgs),
+    /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
+    Transitions(transitions::TransitionsArgs),
+}
 
 /// An error that ends a task: its message goes to standard error, its code is the exit status.
 #[derive(Debug)]
@@ -51,7 +59,10 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
-        Some(command) => match command {},
+        Some(command) => match command {
+            Command::Rollout(args) => rollout::run(&args),
+            Command::Transitions(args) => transitions::run(args),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
