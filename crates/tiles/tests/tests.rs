@@ -552,6 +552,35 @@ mod layouts {
         assert!(!ac.is_hashed());
     }
 
+    /// The presets repeat the plants' boxes (tiles knows nothing of plants): check they agree.
+    #[track_caller]
+    fn check_box<const D: usize>(
+        params: &LayoutParams,
+        plant: &impl fqi_plants::Plant<D>,
+        n_grids: usize,
+    ) {
+        assert_eq!(params.n_grids, n_grids);
+        assert_eq!(params.n_actions, plant.n_actions());
+        let state_box = plant.state_box();
+        assert_eq!(params.dims.len(), D);
+        for (dim, b) in params.dims.iter().zip(&state_box) {
+            assert_eq!(
+                (dim.lo, dim.hi, dim.wraps, dim.resolution),
+                (b.lo, b.hi, b.wraps, 10)
+            );
+        }
+    }
+
+    #[test]
+    fn presets_follow_the_plants() {
+        check_box(
+            &LayoutParams::mountain_car(),
+            &fqi_plants::MountainCar::paper(),
+            10,
+        );
+        check_box(&LayoutParams::acrobot(), &fqi_plants::Acrobot::paper(), 20);
+    }
+
     #[test]
     fn default_displacement_is_the_first_odd_coprimes() {
         assert_eq!(default_displacement(10, 2), [1, 3]);
