@@ -7,6 +7,8 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod report;
+
 /// Project tasks for fqi-cmac.
 #[derive(Debug, Parser)]
 #[command(name = "cargo xtask", version, about, long_about = None)]
@@ -17,7 +19,10 @@ struct Cli {
 
 /// The tasks.
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Rebuild summaries, figures and REPORT.md from the results present (merging shards).
+    Report(report::ReportArgs),
+}
 
 /// An error that ends a task: its message goes to standard error, its code is the exit status.
 #[derive(Debug)]
@@ -51,7 +56,9 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
-        Some(command) => match command {},
+        Some(command) => match command {
+            Command::Report(args) => report::run(&args),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

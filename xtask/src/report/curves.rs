@@ -1,0 +1,146 @@
+//! Per-learner curves over runs and SPEC §5's divergence test.
+
+use super::load::{LearnerRuns, Run};
+use super::stats::{Curve, Stat, curve};
+
+/// The quantities recorded per iteration or evaluation point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Metric {
+    /// The Bellman residual BR_N (per iteration).
+    Residual,
+    /// The test success rate (per evaluation).
+    SuccessRate,
+    /// Mean steps over successful test episodes (per evaluation).
+    StepsSuccess,
+    /// Mean steps with failed or truncated episodes counted at the step limit (per evaluation).
+    StepsCapped,
+}
+
+impl Metric {
+    /// All metrics, in `summary.csv` order.
+    pub(crate) const ALL: [Metric; 4] = [
+        Metric::Residual,
+        Metric::SuccessRate,
+        Metric::StepsSuccess,
+        Metric::StepsCapped,
+    ];
+
+    /// The name in `summary.csv` (the run file's field name).
+    pub(crate) fn key(self) -> &'static str {
+        match self {
+            Metric::Residual => "bellman_residual",
+            Metric::SuccessRate => "success_rate",
+            Metric::StepsSuccess => "mean_steps_success",
+            Metric::StepsCapped => "mean_steps_capped",
+        }
+    }
+
+    /// The per-run points of this metric.
+    fn points(self, run: &Run) -> Vec<(u64, Option<f64>)> {
+        match self {
+            Metric::Residual => run.residuals.iter().map(|&(n, r)| (n, Some(r))).collect(),
+            Metric::SuccessRate => run
+                .evaluations
+                .iter()
+                .map(|e| (e.n, e.success_rate))
+                .collect(),
+            Metric::StepsSuccess => run
+                .evaluations
+                .iter()
+                .map(|e| (e.n, e.mean_steps_success))
+                .collect(),
+            Metric::StepsCapped => run
+                .evaluations
+                .iter()
+                .map(|e| (e.n, e.mean_steps_capped))
+                .collect(),
+        }
+    }
+}
+
+/// The curves of one learner over its runs.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct LearnerCurves {
+    /// The learner's name.
+    pub(crate) learner: String,
+    /// The number of runs.
+    pub(crate) runs: usize,
+    /// The number of runs whose residual diverges ([`run_diverges`]).
+    pub(crate) diverging_runs: usize,
+    curves: [Curve; 4],
+}
+
+impl LearnerCurves {
+    /// The curves of `runs`.
+    pub(crate) fn of(runs: &LearnerRuns) -> Self {
+        let curves = Metric::ALL.map(|m| curve(runs.runs.iter().flat_map(|r| m.points(r))));
+        Self {
+            learner: runs.learner.clone(),
+            runs: runs.runs.len(),
+            diverging_runs: runs.runs.iter().filter(|r| run_diverges(r)).count(),
+            curves,
+        }
+    }
+
+    /// The curve of `metric`.
+    pub(crate) fn curve(&self, metric: Metric) -> &Curve {
+        let i = Metric::ALL.iter().position(|m| *m == metric).unwrap_or(0);
+        &self.curves[i]
+    }
+
+    /// The statistics at the last point of `metric` (NaN everywhere if there is none).
+    pub(crate) fn last(&self, metric: Metric) -> Stat {
+        self.curve(metric)
+            .last()
+            .map_or_else(|| Stat::of(&[]), |(_, s)| *s)
+    }
+}
+
+/// SPEC §5: a residual sequence diverges if a value is non-finite, or if its final value exceeds
+/// both 1 and 100 times its smallest value. An empty sequence does not diverge.
+pub(crate) fn diverges(values: &[f64]) -> bool {
+    let Some(&last) = values.last() else {
+        return false;
+    };
+    if values.iter().any(|v| !v.is_finite()) {
+        return true;
+    }
+    let smallest = values.iter().copied().fold(f64::INFINITY, f64::min);
+    last > 1.0 && last > 100.0 * smallest
+}
+
+/// Whether one run's residual diverges (SPEC §5), counting a recorded `diverged_at` as divergence.
+pub(crate) fn run_diverges(run: &Run) -> bool {
+    let values: Vec<f64> = run.residuals.iter().map(|&(_, r)| r).collect();
+    run.diverged_at.is_some() || diverges(&values)
+}
+
+/// The residual averaged over runs, per iteration (the paper's figures).
+pub(crate) fn mean_residuals(curves: &LearnerCurves) -> Vec<f64> {
+    curves
+        .curve(Metric::Residual)
+        .iter()
+        .map(|(_, s)| s.mean)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn divergence_definition() {
+        for (values, expected) in [
+            (vec![], false),
+            (vec![5.0, 1.0, 0.5], false),
+            (vec![0.01, 0.5, 2.0], true),
+            (vec![0.01, 0.5, 0.9], false),    // final below 1
+            (vec![50.0, 10.0, 200.0], false), // final below 100 × smallest
+            (vec![50.0, 1.0, 101.0], true),
+            (vec![1.0, f64::INFINITY, 1.0], true),
+            (vec![0.0, 1.5], true),
+        ] {
+            assert_eq!(diverges(&values), expected, "{values:?}");
+        }
+    }
+}

@@ -1,0 +1,342 @@
+//! `OUT/REPORT.md`: results present, the claims table with its criteria, the transition counts
+//! beside the paper's (Table I), the settings read from the run configurations, and the figures.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+
+use super::claims::{Claim, Verdict, count, display_name, num};
+use super::curves::{LearnerCurves, Metric};
+use super::figures::figure_specs;
+use super::load::{Experiment, Results, learner_rank};
+use super::stats::Stat;
+
+/// The paper's Table I: (learner, cumulative episodes, transitions).
+const TABLE_I: [(&str, u64, u64); 9] = [
+    ("cmac", 100, 27_250),
+    ("cmac", 300, 97_658),
+    ("cmac", 600, 123_304),
+    ("acmac", 100, 27_075),
+    ("acmac", 300, 49_111),
+    ("acmac", 600, 63_230),
+    ("aecmac", 100, 26_340),
+    ("aecmac", 300, 79_333),
+    ("aecmac", 600, 157_861),
+];
+
+/// The paper's approximate transition counts of the other experiments (its text).
+const PAPER_TRANSITIONS: [(&str, &str); 3] = [
+    ("mc-50", "≈6,200"),
+    ("mc-150", "≈18,600"),
+    ("acrobot-large", "≈242,720"),
+];
+
+/// The whole `REPORT.md`.
+pub(crate) fn report_markdown(results: &Results, claims: &[Claim]) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# Reproduction report: Fitted Q Iteration with CMACs\n");
+    let _ = writeln!(
+        md,
+        "Timmer & Riedmiller, ADPRL 2007. Written by `cargo xtask report` from the {} run files \
+         under `results/` (all shards present are merged). Every number below is computed from \
+         those files; the criteria of the claims were fixed before any result was seen.\n",
+        results.n_runs()
+    );
+    write_present(&mut md, results);
+    write_claims(&mut md, claims);
+    write_transitions(&mut md, results);
+    write_settings(&mut md, results);
+    write_figures(&mut md, results);
+    write_method(&mut md);
+    md
+}
+
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|").replace('\n', " ")
+}
+
+fn write_present(md: &mut String, results: &Results) {
+    let _ = writeln!(md, "## Results present\n");
+    if results.experiments.is_empty() {
+        let _ = writeln!(md, "No result files were found.\n");
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "| experiment | learner | runs | runs whose residual diverges (SPEC §5) |\n|---|---|---|---|"
+    );
+    for e in &results.experiments {
+        for l in &e.learners {
+            let c = LearnerCurves::of(l);
+            let _ = writeln!(
+                md,
+                "| `{}` | {} | {} | {} |",
+                e.id,
+                display_name(&l.learner),
+                c.runs,
+                c.diverging_runs
+            );
+        }
+        if e.theorem1.is_some() {
+            let _ = writeln!(md, "| `{}` | Theorem 1 measurement | 1 | — |", e.id);
+        }
+    }
+    md.push('\n');
+}
+
+fn write_claims(md: &mut String, claims: &[Claim]) {
+    let _ = writeln!(md, "## Claims\n");
+    let _ = writeln!(
+        md,
+        "| claim | experiments | verdict | deciding numbers |\n|---|---|---|---|"
+    );
+    for c in claims {
+        let verdict = match &c.verdict {
+            Verdict::NotRun(_) => "not run".to_owned(),
+            v => format!("**{}**", v.label()),
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} |",
+            c.id,
+            cell(c.experiments),
+            verdict,
+            cell(&c.numbers)
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n### Criteria\n\nAll on the last evaluation point, statistics over runs. *Diverges*: \
+         SPEC §5's test (a non-finite value, or a final value above both 1 and 100 × the smallest) \
+         on the residual averaged over runs; *converges* is its negation. *High success rate*: \
+         mean success rate ≥ 0.9. *A does better than B*: A's mean success rate ≥ B's and A's \
+         mean capped steps (failed or truncated episodes counted at the step limit) < B's. *A does \
+         as well as B*: A's mean success rate ≥ B's − 0.05 and A's mean capped steps ≤ 1.1 × B's. \
+         *Not run*: a result the claim needs is absent.\n"
+    );
+    for c in claims {
+        let _ = writeln!(
+            md,
+            "- **{}** ({}): {} *Criterion:* {}",
+            c.id, c.experiments, c.statement, c.criterion
+        );
+    }
+    md.push('\n');
+}
+
+fn grouped_transitions(e: &Experiment, learner: &str) -> BTreeMap<u64, Stat> {
+    let mut by_episodes: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+    if let Some(l) = e.learner(learner) {
+        for r in &l.runs {
+            for &(episodes, transitions) in &r.rounds {
+                by_episodes
+                    .entry(episodes)
+                    .or_default()
+                    .push(transitions as f64);
+            }
+        }
+    }
+    by_episodes
+        .into_iter()
+        .map(|(k, v)| (k, Stat::of(&v)))
+        .collect()
+}
+
+fn write_transitions(md: &mut String, results: &Results) {
+    let _ = writeln!(md, "## Transitions collected\n");
+    let _ = writeln!(
+        md,
+        "### Table I (`acrobot`): cumulative episodes → transitions\n"
+    );
+    match results.experiment("acrobot") {
+        None => {
+            let _ = writeln!(md, "Not run.\n");
+        }
+        Some(e) => {
+            let _ = writeln!(
+                md,
+                "| learner | episodes | transitions, mean over runs (95% interval) | paper | measured / paper |\n|---|---|---|---|---|"
+            );
+            for learner in e.learners.iter().map(|l| l.learner.as_str()) {
+                for (episodes, s) in grouped_transitions(e, learner) {
+                    let paper = TABLE_I
+                        .iter()
+                        .find(|(l, ep, _)| *l == learner && *ep == episodes)
+                        .map(|t| t.2);
+                    let _ = writeln!(
+                        md,
+                        "| {} | {episodes} | {} ({} – {}) | {} | {} |",
+                        display_name(learner),
+                        count(s.mean),
+                        count(s.ci_low),
+                        count(s.ci_high),
+                        paper.map_or("—".to_owned(), |p| count(p as f64)),
+                        paper.map_or("—".to_owned(), |p| format!("{:.2}", s.mean / p as f64))
+                    );
+                }
+            }
+            md.push('\n');
+        }
+    }
+    let _ = writeln!(
+        md,
+        "### Mountain car and `acrobot-large`: transitions after the last round\n"
+    );
+    let _ = writeln!(
+        md,
+        "| experiment | learner | episodes | transitions, mean over runs (min – max) | paper |\n|---|---|---|---|---|"
+    );
+    for (id, paper) in PAPER_TRANSITIONS {
+        let Some(e) = results.experiment(id) else {
+            let _ = writeln!(md, "| `{id}` | — | — | not run | {paper} |");
+            continue;
+        };
+        for l in &e.learners {
+            let finals: Vec<(u64, f64)> = l
+                .runs
+                .iter()
+                .filter_map(|r| r.rounds.last().map(|&(ep, t)| (ep, t as f64)))
+                .collect();
+            let values: Vec<f64> = finals.iter().map(|f| f.1).collect();
+            let episodes: BTreeSet<u64> = finals.iter().map(|f| f.0).collect();
+            let s = Stat::of(&values);
+            let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let episodes: Vec<String> = episodes.iter().map(u64::to_string).collect();
+            let _ = writeln!(
+                md,
+                "| `{id}` | {} | {} | {} ({} – {}) | {paper} |",
+                display_name(&l.learner),
+                episodes.join(", "),
+                count(s.mean),
+                count(lo),
+                count(hi)
+            );
+        }
+    }
+    md.push('\n');
+    if let Some(l) = results.runs("acrobot-large", "acmac") {
+        let c = LearnerCurves::of(l);
+        let s = c.last(Metric::StepsSuccess);
+        let _ = writeln!(
+            md,
+            "`acrobot-large` A-CMAC steps to the goal at the last evaluation (mean over successful \
+             test episodes, mean over runs): {} (95% interval {} – {}); the paper: ≈55.\n",
+            num(s.mean),
+            num(s.ci_low),
+            num(s.ci_high)
+        );
+    }
+}
+
+/// Flattens a JSON object into dotted keys with compact JSON values.
+fn flatten(prefix: &str, value: &serde_json::Value, out: &mut BTreeMap<String, String>) {
+    match value {
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, v, out);
+            }
+        }
+        other => {
+            let mut text = other.to_string();
+            if text.chars().count() > 80 {
+                text = text.chars().take(77).collect::<String>() + "...";
+            }
+            out.insert(prefix.to_owned(), text);
+        }
+    }
+}
+
+fn write_settings(md: &mut String, results: &Results) {
+    let _ = writeln!(
+        md,
+        "## Settings\n\nRead from the `config` of the run files. A value shared by every run of the \
+         experiment is shown as it is; otherwise per learner, or \"varies by run\" (e.g. seeds).\n"
+    );
+    for e in &results.experiments {
+        if e.learners.is_empty() {
+            continue;
+        }
+        let _ = writeln!(md, "### `{}`\n\n| setting | value |\n|---|---|", e.id);
+        // key -> learner -> distinct values
+        let mut table: BTreeMap<String, BTreeMap<String, BTreeSet<String>>> = BTreeMap::new();
+        for l in &e.learners {
+            for r in &l.runs {
+                let mut flat = BTreeMap::new();
+                flatten("", &serde_json::Value::Object(r.config.clone()), &mut flat);
+                for (k, v) in flat {
+                    table
+                        .entry(k)
+                        .or_default()
+                        .entry(l.learner.clone())
+                        .or_default()
+                        .insert(v);
+                }
+            }
+        }
+        for (key, per_learner) in &table {
+            let all: BTreeSet<&String> = per_learner.values().flatten().collect();
+            let value = if all.len() == 1 && per_learner.len() == e.learners.len() {
+                format!("`{}`", all.iter().next().map_or("", |s| s.as_str()))
+            } else if per_learner.values().all(|v| v.len() == 1) {
+                let mut learners: Vec<_> = per_learner.iter().collect();
+                learners.sort_by_key(|(l, _)| learner_rank(l));
+                learners
+                    .into_iter()
+                    .map(|(l, v)| {
+                        format!(
+                            "{}: `{}`",
+                            display_name(l),
+                            v.iter().next().map_or("", |s| s.as_str())
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            } else {
+                format!("varies by run ({} distinct values)", all.len())
+            };
+            let _ = writeln!(md, "| `{}` | {} |", cell(key), cell(&value));
+        }
+        md.push('\n');
+    }
+}
+
+fn write_figures(md: &mut String, results: &Results) {
+    let _ = writeln!(md, "## Figures\n");
+    for e in results
+        .experiments
+        .iter()
+        .filter(|e| !e.learners.is_empty())
+    {
+        let _ = writeln!(md, "### `{}`\n", e.id);
+        for spec in figure_specs(&e.id) {
+            let _ = writeln!(
+                md,
+                "- [{} ({})]({}/{})",
+                spec.what, spec.paper, e.id, spec.file
+            );
+        }
+        let _ = writeln!(md, "- [summary.csv]({}/summary.csv)\n", e.id);
+    }
+}
+
+fn write_method(md: &mut String) {
+    let _ = writeln!(
+        md,
+        "## How the numbers are computed\n\n\
+         - Per iteration (residual) and per evaluation point (success rate, mean steps of \
+           successful test episodes, mean steps with failures counted at the step limit), over \
+           runs: the mean, the sample standard deviation (n − 1), the 95% Student-t interval mean \
+           ± t(0.975, n − 1) · sd / √n, and the median; `summary.csv` holds them all.\n\
+         - A null (non-finite) residual is read as +∞: the mean over runs is then +∞, as in the \
+           paper's figures, and its deviation and interval are undefined (empty in `summary.csv`, \
+           n/a here); the median stays finite while fewer than half of the runs diverged. A null \
+           step count (no successful episode) is left out of that point's statistics.\n\
+         - A run's residual diverges (SPEC §5) if it became non-finite, or if its final value \
+           exceeds both 1 and 100 times its smallest value in the run."
+    );
+}

@@ -1,0 +1,153 @@
+//! `cargo xtask report`: result files → `summary.csv`, SVG figures and `REPORT.md` (SPEC §7).
+//!
+//! Pure functions from loaded results to outputs; [`write_report`] is the one entry point, also
+//! called by `reproduce` after its runs.
+//!
+//! Input: every `OUT/results/<experiment>/<learner>/run-<k>.json` present (shards write disjoint
+//! run files, so merging is reading them all), and optionally `OUT/results/<experiment>/theorem1.json`
+//! for claim T1, whose format this module defines (every field required, extra fields ignored):
+//!
+//! ```json
+//! { "experiment": "mc-50", "run": 0,
+//!   "residuals_from_zero": [12.5, 3.1, ...], "residuals_from_random": [80.2, 11.0, ...],
+//!   "max_difference_same_untouched": 1.2e-9, "max_difference_other_untouched": 7.5,
+//!   "n_untouched_features": 37 }
+//! ```
+//!
+//! The A-CMAC iterates on one fixed transition set of the experiment (run `run`), once from zero
+//! weights and once from random weights; the residual lists are its Bellman residuals per
+//! iteration (null for a non-finite value). `max_difference_same_untouched` is the largest
+//! |Q̂_a − Q̂_b| between the two final Q-functions over the training and next-state inputs when
+//! the features that no training input activates hold the same value in both starts;
+//! `max_difference_other_untouched` the same when those features start from different values;
+//! `n_untouched_features` how many such features there are.
+//!
+//! Outputs: `OUT/<experiment>/summary.csv` (see [`summary`]), `OUT/<experiment>/*.svg` (see
+//! [`figures`]) and `OUT/REPORT.md` (see [`markdown`] and, for the claims, [`claims`]). Every file
+//! is written to a temporary name and renamed, so a reader never sees half a file. The outputs
+//! hold no time stamp and no `wall_seconds`: the same result files give the same bytes.
+
+mod claims;
+mod curves;
+mod figures;
+mod load;
+mod markdown;
+mod stats;
+mod summary;
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use crate::Failure;
+
+/// Arguments of `cargo xtask report`.
+#[derive(Debug, clap::Args)]
+pub(crate) struct ReportArgs {
+    /// The output directory of a reproduction: reads DIR/results/, writes DIR/REPORT.md,
+    /// DIR/<experiment>/summary.csv and the figures.
+    #[arg(long, value_name = "DIR", default_value = "target/reproduce")]
+    pub(crate) out: PathBuf,
+}
+
+/// What [`write_report`] read and concluded.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ReportSummary {
+    /// The number of run files read.
+    pub(crate) runs: usize,
+    /// The experiments found, in report order.
+    pub(crate) experiments: Vec<String>,
+    /// Every claim's id and verdict (`pass`, `fail`, `not run`).
+    pub(crate) claims: Vec<(&'static str, &'static str)>,
+    /// The report written.
+    pub(crate) report: PathBuf,
+}
+
+/// Runs `cargo xtask report`: writes the report and prints one line per claim.
+///
+/// # Errors
+/// As [`write_report`].
+pub(crate) fn run(args: &ReportArgs) -> Result<(), Failure> {
+    let summary = write_report(&args.out)?;
+    let verdicts: Vec<String> = summary
+        .claims
+        .iter()
+        .map(|(id, verdict)| format!("{id} {verdict}"))
+        .collect();
+    #[allow(clippy::print_stdout)]
+    {
+        println!(
+            "read {} run files ({}); wrote {}\nclaims: {}",
+            summary.runs,
+            if summary.experiments.is_empty() {
+                "no experiments".to_owned()
+            } else {
+                summary.experiments.join(", ")
+            },
+            summary.report.display(),
+            verdicts.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// Reads `out/results/` and writes every summary, figure and `out/REPORT.md`.
+///
+/// # Errors
+/// Exit status 2 for a missing `results` directory or a malformed result file (the message names
+/// the path and field); 1 for a file that cannot be written.
+pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
+    let results = load::load_results(&out.join("results"))?;
+    for experiment in results
+        .experiments
+        .iter()
+        .filter(|e| !e.learners.is_empty())
+    {
+        let learners: Vec<curves::LearnerCurves> = experiment
+            .learners
+            .iter()
+            .map(curves::LearnerCurves::of)
+            .collect();
+        let dir = out.join(&experiment.id);
+        fs::create_dir_all(&dir).map_err(|e| write_failure(&dir, &e))?;
+        let csv = summary::summary_csv(&learners).map_err(|e| Failure {
+            code: 1,
+            message: format!("cannot format the summary of {}: {e}", experiment.id),
+        })?;
+        write_atomic(&dir.join("summary.csv"), &csv)?;
+        for spec in figures::figure_specs(&experiment.id) {
+            let svg = figures::render(&spec, &experiment.id, &learners).map_err(|e| Failure {
+                code: 1,
+                message: format!("cannot draw {}/{}: {e}", experiment.id, spec.file),
+            })?;
+            write_atomic(&dir.join(spec.file), &svg)?;
+        }
+    }
+    let claims = claims::judge_all(&results);
+    let report = out.join("REPORT.md");
+    write_atomic(&report, &markdown::report_markdown(&results, &claims))?;
+    Ok(ReportSummary {
+        runs: results.n_runs(),
+        experiments: results.experiments.iter().map(|e| e.id.clone()).collect(),
+        claims: claims.iter().map(|c| (c.id, c.verdict.label())).collect(),
+        report,
+    })
+}
+
+fn write_failure(path: &Path, e: &std::io::Error) -> Failure {
+    Failure {
+        code: 1,
+        message: format!("cannot write {}: {e}", path.display()),
+    }
+}
+
+/// Writes `text` to a temporary file beside `path`, then renames it over `path`.
+fn write_atomic(path: &Path, text: &str) -> Result<(), Failure> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    fs::write(&tmp, text).map_err(|e| write_failure(&tmp, &e))?;
+    fs::rename(&tmp, path).map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        write_failure(path, &e)
+    })
+}

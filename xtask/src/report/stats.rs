@@ -1,0 +1,197 @@
+//! Statistics over runs: mean, sample standard deviation, a 95% Student-t interval, median and
+//! quartiles, and the per-iteration curves built from them.
+//!
+//! Non-finite values (a null residual is read as `+∞`) enter as follows: if any value at a point is
+//! non-finite, the mean is `+∞` (the residual averaged over runs is infinite once one run
+//! diverged, as in the paper's figures) and the standard deviation and interval are undefined
+//! (NaN, written as empty cells); the median and quartiles order `+∞` above every number and stay
+//! finite while fewer than half (a quarter) of the runs diverged. Values that are missing (a null
+//! success rate or step count, e.g. mean steps when no test episode succeeded) are left out, and
+//! `runs` counts the values that entered.
+
+use std::collections::BTreeMap;
+
+/// Two-sided 95% quantiles t_{0.975, df} of Student's t distribution for df = 1..=30.
+const T_975: [f64; 30] = [
+    12.706205, 4.302653, 3.182446, 2.776445, 2.570582, 2.446912, 2.364624, 2.306004, 2.262157,
+    2.228139, 2.200985, 2.178813, 2.160369, 2.144787, 2.131450, 2.119905, 2.109816, 2.100922,
+    2.093024, 2.085963, 2.079614, 2.073873, 2.068658, 2.063899, 2.059539, 2.055529, 2.051831,
+    2.048407, 2.045230, 2.042272,
+];
+
+/// t_{0.975, df}: the table for df ≤ 30, else the Cornish–Fisher expansion of Abramowitz & Stegun
+/// 26.7.5 about the normal quantile (error below 1e-6 for df > 30).
+pub(crate) fn t_975(df: usize) -> f64 {
+    if df == 0 {
+        return f64::NAN;
+    }
+    if df <= T_975.len() {
+        return T_975[df - 1];
+    }
+    let z = 1.959_963_984_540_054_f64;
+    let v = df as f64;
+    let g1 = (z.powi(3) + z) / 4.0;
+    let g2 = (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / 96.0;
+    let g3 = (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / 384.0;
+    let g4 = (79.0 * z.powi(9) + 776.0 * z.powi(7) + 1482.0 * z.powi(5)
+        - 1920.0 * z.powi(3)
+        - 945.0 * z)
+        / 92160.0;
+    z + g1 / v + g2 / v.powi(2) + g3 / v.powi(3) + g4 / v.powi(4)
+}
+
+/// The statistics of one point over runs; undefined numbers are NaN.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Stat {
+    /// Number of values that entered.
+    pub(crate) runs: usize,
+    /// Arithmetic mean (`+∞` if any value is non-finite).
+    pub(crate) mean: f64,
+    /// Sample standard deviation (n − 1 denominator); NaN for one value or a non-finite one.
+    pub(crate) std: f64,
+    /// Lower end of the 95% interval mean ± t_{0.975, n−1} · std / √n.
+    pub(crate) ci_low: f64,
+    /// Upper end of that interval.
+    pub(crate) ci_high: f64,
+    /// Median (linear interpolation between order statistics).
+    pub(crate) median: f64,
+    /// First quartile (same interpolation: R's type 7).
+    pub(crate) q1: f64,
+    /// Third quartile.
+    pub(crate) q3: f64,
+}
+
+impl Stat {
+    /// The statistics of `values` (at least one).
+    pub(crate) fn of(values: &[f64]) -> Self {
+        let n = values.len();
+        let mut sorted = values.to_vec();
+        // Non-finite values are read as +∞ so that the order is total.
+        for v in &mut sorted {
+            if !v.is_finite() {
+                *v = f64::INFINITY;
+            }
+        }
+        sorted.sort_by(f64::total_cmp);
+        let finite = sorted.iter().all(|v| v.is_finite());
+        let (mean, std) = if n == 0 {
+            (f64::NAN, f64::NAN)
+        } else if !finite {
+            (f64::INFINITY, f64::NAN)
+        } else {
+            let mean = values.iter().sum::<f64>() / n as f64;
+            let std = if n > 1 {
+                let ss: f64 = values.iter().map(|v| (v - mean).powi(2)).sum();
+                (ss / (n - 1) as f64).sqrt()
+            } else {
+                f64::NAN
+            };
+            (mean, std)
+        };
+        let half = t_975(n.saturating_sub(1)) * std / (n as f64).sqrt();
+        Self {
+            runs: n,
+            mean,
+            std,
+            ci_low: mean - half,
+            ci_high: mean + half,
+            median: quantile(&sorted, 0.5),
+            q1: quantile(&sorted, 0.25),
+            q3: quantile(&sorted, 0.75),
+        }
+    }
+}
+
+/// The p-quantile of sorted values, interpolating linearly between order statistics.
+fn quantile(sorted: &[f64], p: f64) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        1 => sorted[0],
+        n => {
+            let h = (n - 1) as f64 * p;
+            let lo = h.floor() as usize;
+            let hi = h.ceil() as usize;
+            if lo == hi || sorted[lo] == sorted[hi] {
+                sorted[lo]
+            } else {
+                sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+            }
+        }
+    }
+}
+
+/// A curve over runs: the statistics at each iteration n, in increasing n.
+pub(crate) type Curve = Vec<(u64, Stat)>;
+
+/// Builds a curve from per-run `(n, value)` points; `None` values are left out.
+pub(crate) fn curve(points: impl IntoIterator<Item = (u64, Option<f64>)>) -> Curve {
+    let mut by_n: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+    for (n, value) in points {
+        let entry = by_n.entry(n).or_default();
+        if let Some(v) = value {
+            entry.push(v);
+        }
+    }
+    by_n.into_iter()
+        .map(|(n, values)| (n, Stat::of(&values)))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[track_caller]
+    fn check(values: &[f64], mean: f64, std: f64, half: f64, median: f64) {
+        let s = Stat::of(values);
+        let close = |a: f64, b: f64| (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() < 1e-9;
+        assert!(close(s.mean, mean), "mean {} != {mean}", s.mean);
+        assert!(close(s.std, std), "std {} != {std}", s.std);
+        assert!(close(s.ci_high - s.mean, half) || (half.is_nan() && s.ci_high.is_nan()));
+        assert!(close(s.median, median), "median {} != {median}", s.median);
+    }
+
+    #[test]
+    fn stats_by_hand() {
+        // 1, 2, 3, 4: mean 2.5, ss = 5, var 5/3, t_{0.975,3} = 3.182446.
+        let sd = (5.0_f64 / 3.0).sqrt();
+        check(&[4.0, 1.0, 3.0, 2.0], 2.5, sd, 3.182446 * sd / 2.0, 2.5);
+        check(&[7.0], 7.0, f64::NAN, f64::NAN, 7.0);
+        check(
+            &[1.0, f64::INFINITY, 3.0],
+            f64::INFINITY,
+            f64::NAN,
+            f64::NAN,
+            3.0,
+        );
+        check(&[5.0, 5.0], 5.0, 0.0, 0.0, 5.0);
+    }
+
+    #[test]
+    fn t_quantiles() {
+        // Independent values of t_{0.975, df} (computed by numerical integration of the density).
+        for (df, t) in [
+            (1, 12.706205),
+            (9, 2.262157),
+            (19, 2.093024),
+            (31, 2.039513),
+            (40, 2.021075),
+            (60, 2.000298),
+            (120, 1.979930),
+        ] {
+            assert!(
+                (t_975(df) - t).abs() < 2e-6,
+                "df {df}: {} != {t}",
+                t_975(df)
+            );
+        }
+    }
+
+    #[test]
+    fn quartiles_interpolate() {
+        let s = Stat::of(&[1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!((s.q1, s.median, s.q3), (2.0, 3.0, 4.0));
+        let s = Stat::of(&[0.0, 10.0]);
+        assert_eq!((s.q1, s.median, s.q3), (2.5, 5.0, 7.5));
+    }
+}

@@ -1,0 +1,63 @@
+//! `OUT/<experiment>/summary.csv`: one row per learner, metric and iteration (or evaluation point).
+//!
+//! Columns: `learner,metric,n,runs,mean,std,ci95_low,ci95_high,median`. `metric` is the run
+//! file's field name (`bellman_residual` per iteration; `success_rate`, `mean_steps_success`,
+//! `mean_steps_capped` per evaluation). `runs` counts the values that entered (a missing value,
+//! e.g. mean steps with no successful episode, is left out). `std` is the sample standard deviation
+//! (n − 1), the interval is mean ± t_{0.975, runs−1} · std / √runs. Numbers are written so that
+//! they parse back to the same f64; `inf` is +∞ (the mean once a run diverged); an empty cell is
+//! undefined (std and interval of one run, or of values with a non-finite one).
+
+use super::curves::{LearnerCurves, Metric};
+
+/// The CSV text for the curves of one experiment's learners.
+pub(crate) fn summary_csv(learners: &[LearnerCurves]) -> Result<String, csv::Error> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    writer.write_record([
+        "learner",
+        "metric",
+        "n",
+        "runs",
+        "mean",
+        "std",
+        "ci95_low",
+        "ci95_high",
+        "median",
+    ])?;
+    for learner in learners {
+        for metric in Metric::ALL {
+            for (n, s) in learner.curve(metric) {
+                writer.write_record([
+                    learner.learner.clone(),
+                    metric.key().to_owned(),
+                    n.to_string(),
+                    s.runs.to_string(),
+                    cell(s.mean),
+                    cell(s.std),
+                    cell(s.ci_low),
+                    cell(s.ci_high),
+                    cell(s.median),
+                ])?;
+            }
+        }
+    }
+    let bytes = writer.into_inner().map_err(|e| e.into_error())?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+fn cell(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else if x.is_infinite() {
+        if x > 0.0 {
+            "inf".to_owned()
+        } else {
+            "-inf".to_owned()
+        }
+    } else if x == 0.0 || (1e-5..1e16).contains(&x.abs()) {
+        x.to_string()
+    } else {
+        // Rust's `{:e}` is also the shortest form that parses back to the same f64.
+        format!("{x:e}")
+    }
+}
