@@ -114,7 +114,7 @@ fn curves(results: &Results, experiment: &str, learner: &str) -> Result<LearnerC
     need(results, experiment, learner).map(LearnerCurves::of)
 }
 
-/// A number for the claims table: 4 significant digits, `∞` and `n/a` for the rest.
+/// A number for the claims table: about 4 significant digits, `∞` and `n/a` for the rest.
 pub(crate) fn num(x: f64) -> String {
     if x.is_nan() {
         "n/a".to_owned()
@@ -128,6 +128,10 @@ pub(crate) fn num(x: f64) -> String {
         format!("{x:.3e}")
     } else if x.abs() >= 100.0 {
         format!("{x:.1}")
+    } else if x.abs() >= 10.0 {
+        format!("{x:.2}")
+    } else if x.abs() >= 1.0 {
+        format!("{x:.3}")
     } else {
         format!("{x:.4}")
     }
@@ -533,4 +537,389 @@ fn learners<const K: usize>(
     }
     out.try_into()
         .map_err(|_| "internal: learner count".to_owned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::load::{Evaluation, Experiment};
+
+    /// A run with the given residuals, evaluations (n, success, steps, capped) every 100
+    /// iterations from 0, and rounds.
+    fn run(k: u64, residuals: &[f64], evals: &[(f64, f64, f64)], rounds: &[(u64, u64)]) -> Run {
+        Run {
+            run: k,
+            config: serde_json::Map::new(),
+            residuals: residuals
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (i as u64 + 1, *r))
+                .collect(),
+            evaluations: evals
+                .iter()
+                .enumerate()
+                .map(|(i, &(s, m, c))| Evaluation {
+                    n: 100 * i as u64,
+                    success_rate: Some(s),
+                    mean_steps_success: Some(m),
+                    mean_steps_capped: Some(c),
+                })
+                .collect(),
+            rounds: rounds.to_vec(),
+            diverged_at: None,
+        }
+    }
+
+    /// Runs that all end with one policy; three copies with slightly different steps, so that
+    /// intervals are non-degenerate.
+    fn policy_runs(residuals: &[f64], success: f64, steps: f64, capped: f64) -> Vec<Run> {
+        (0..3)
+            .map(|k| {
+                let d = k as f64 - 1.0;
+                run(
+                    k,
+                    residuals,
+                    &[(success, steps + d, capped + d)],
+                    &[(50, 6200)],
+                )
+            })
+            .collect()
+    }
+
+    fn results(entries: Vec<(&str, &str, Vec<Run>)>) -> Results {
+        let mut results = Results::default();
+        for (exp, learner, runs) in entries {
+            let experiment = match results.experiments.iter_mut().position(|e| e.id == exp) {
+                Some(i) => &mut results.experiments[i],
+                None => {
+                    results.experiments.push(Experiment {
+                        id: exp.to_owned(),
+                        learners: Vec::new(),
+                        theorem1: None,
+                    });
+                    results.experiments.last_mut().unwrap()
+                }
+            };
+            experiment.learners.push(LearnerRuns {
+                learner: learner.to_owned(),
+                runs,
+            });
+        }
+        results
+    }
+
+    #[track_caller]
+    fn check(judge: fn(&Results) -> Claim, results: &Results, expected: &str) {
+        let claim = judge(results);
+        assert_eq!(
+            claim.verdict.label(),
+            expected,
+            "{}: {}",
+            claim.id,
+            claim.numbers
+        );
+    }
+
+    const DIVERGING: [f64; 3] = [1.0, 10.0, 1000.0];
+    const CONVERGING: [f64; 3] = [10.0, 1.0, 0.1];
+
+    #[test]
+    fn c1_residuals() {
+        let make = |cmac: &[f64], acmac: &[f64]| {
+            results(vec![
+                ("mc-50", "cmac", policy_runs(cmac, 0.5, 50.0, 100.0)),
+                ("mc-50", "acmac", policy_runs(acmac, 0.9, 40.0, 50.0)),
+                ("mc-50", "aecmac", policy_runs(&CONVERGING, 0.9, 40.0, 50.0)),
+            ])
+        };
+        check(c1, &make(&DIVERGING, &CONVERGING), "pass");
+        check(c1, &make(&CONVERGING, &CONVERGING), "fail");
+        check(c1, &make(&DIVERGING, &DIVERGING), "fail");
+        // One run's infinite residual makes the mean infinite: diverged.
+        let mut r = make(&CONVERGING, &CONVERGING);
+        r.experiments[0].learners[0].runs[0].residuals[2].1 = f64::INFINITY;
+        check(c1, &r, "pass");
+        check(
+            c1,
+            &results(vec![(
+                "mc-50",
+                "cmac",
+                policy_runs(&DIVERGING, 0.5, 1.0, 1.0),
+            )]),
+            "not run",
+        );
+        check(c1, &Results::default(), "not run");
+    }
+
+    #[test]
+    fn c2_policy() {
+        let make = |success: f64, steps: f64, capped: f64| {
+            results(vec![
+                (
+                    "mc-50",
+                    "acmac",
+                    policy_runs(&CONVERGING, success, steps, capped),
+                ),
+                ("mc-50", "aecmac", policy_runs(&CONVERGING, 0.9, 30.0, 60.0)),
+            ])
+        };
+        check(c2, &make(0.95, 30.0, 40.0), "pass");
+        check(c2, &make(0.95, 17.0, 40.0), "fail"); // optimal, not "not optimal"
+        check(c2, &make(0.85, 30.0, 40.0), "fail"); // success rate not high
+        check(c2, &make(0.95, 30.0, 70.0), "fail"); // AE-CMAC better
+        check(
+            c2,
+            &results(vec![(
+                "mc-50",
+                "acmac",
+                policy_runs(&CONVERGING, 1.0, 30.0, 30.0),
+            )]),
+            "not run",
+        );
+    }
+
+    #[test]
+    fn stable_policies() {
+        let evals = |rates: &[f64]| -> Vec<(f64, f64, f64)> {
+            rates.iter().map(|&s| (s, 20.0, 30.0)).collect()
+        };
+        for (rates, expected) in [
+            (vec![0.1, 0.95, 0.93, 0.97, 0.96, 0.94], true),
+            (vec![0.95, 0.99, 0.9, 0.95, 0.96], false),
+            (vec![0.95, 0.95, 0.85, 0.95, 0.95], false),
+            (vec![0.0, 0.0, 0.0, 0.0, 0.0], false),
+            (vec![], false),
+        ] {
+            assert_eq!(
+                stable_policy(&run(0, &[], &evals(&rates), &[])),
+                expected,
+                "{rates:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn c3_more_samples() {
+        let stable = [(0.95, 20.0, 25.0); 5];
+        let unstable = [
+            (0.95, 20.0, 25.0),
+            (0.2, 20.0, 250.0),
+            (0.9, 20.0, 40.0),
+            (0.5, 20.0, 150.0),
+            (0.95, 20.0, 25.0),
+        ];
+        let make = |mc150: &[(f64, f64, f64)], acmac_capped: f64| {
+            let runs = |evals: &[(f64, f64, f64)]| {
+                (0..3)
+                    .map(|k| run(k, &DIVERGING, evals, &[]))
+                    .collect::<Vec<_>>()
+            };
+            results(vec![
+                ("mc-50", "cmac", runs(&unstable)),
+                ("mc-150", "cmac", runs(mc150)),
+                (
+                    "mc-150",
+                    "acmac",
+                    policy_runs(&CONVERGING, 0.95, 30.0, acmac_capped),
+                ),
+                (
+                    "mc-150",
+                    "aecmac",
+                    policy_runs(&CONVERGING, 0.9, 30.0, 60.0),
+                ),
+            ])
+        };
+        check(c3, &make(&stable, 40.0), "pass");
+        check(c3, &make(&unstable, 40.0), "fail"); // not more often stable
+        check(c3, &make(&stable, 20.0), "fail"); // the A-CMAC is faster
+        let mut r = make(&stable, 40.0);
+        r.experiments.remove(0);
+        check(c3, &r, "not run");
+    }
+
+    #[test]
+    fn c4_acrobot() {
+        let rates = |dip: f64| {
+            vec![
+                (0.3, 80.0, 500.0),
+                (0.7, 80.0, 300.0),
+                (0.95, 60.0, 100.0),
+                (0.95, 60.0, 100.0),
+                (dip, 60.0, 100.0),
+                (0.95, 60.0, 100.0),
+                (0.97, 55.0, 80.0),
+            ]
+        };
+        let make = |cmac_residual: &[f64], dip: f64, acmac_transitions: u64| {
+            let runs = |residual: &[f64], evals: &[(f64, f64, f64)], t: u64| {
+                (0..3)
+                    .map(|k| run(k, residual, evals, &[(100, 25_000), (600, t + k)]))
+                    .collect::<Vec<_>>()
+            };
+            results(vec![
+                ("acrobot", "cmac", runs(cmac_residual, &rates(0.5), 120_000)),
+                (
+                    "acrobot",
+                    "acmac",
+                    runs(&CONVERGING, &rates(dip), acmac_transitions),
+                ),
+                ("acrobot", "aecmac", runs(&CONVERGING, &rates(0.9), 150_000)),
+            ])
+        };
+        check(c4, &make(&DIVERGING, 0.95, 60_000), "pass");
+        check(c4, &make(&CONVERGING, 0.95, 60_000), "fail"); // the CMAC converges
+        check(c4, &make(&DIVERGING, 0.8, 60_000), "fail"); // not settled early
+        check(c4, &make(&DIVERGING, 0.95, 130_000), "fail"); // not the fewest transitions
+        check(c4, &Results::default(), "not run");
+    }
+
+    #[test]
+    fn c5_large() {
+        let make = |large_capped: f64, acmac_steps: f64| {
+            results(vec![
+                (
+                    "acrobot",
+                    "cmac",
+                    policy_runs(&DIVERGING, 0.5, 200.0, 600.0),
+                ),
+                (
+                    "acrobot-large",
+                    "cmac",
+                    policy_runs(&DIVERGING, 0.9, 100.0, large_capped),
+                ),
+                (
+                    "acrobot-large",
+                    "acmac",
+                    policy_runs(&CONVERGING, 1.0, acmac_steps, acmac_steps),
+                ),
+            ])
+        };
+        check(c5, &make(250.0, 58.0), "pass");
+        check(c5, &make(300.0, 44.0), "pass"); // both bounds are inclusive
+        check(c5, &make(350.0, 58.0), "fail");
+        check(c5, &make(250.0, 70.0), "fail");
+        let mut r = make(250.0, 58.0);
+        r.experiments.remove(0);
+        check(c5, &r, "not run");
+    }
+
+    #[test]
+    fn c6_reset() {
+        let make = |reset: [f64; 3], success: f64| {
+            let runs = |capped: [f64; 3], s: f64| {
+                capped
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &c)| run(k as u64, &CONVERGING, &[(s, c, c)], &[]))
+                    .collect::<Vec<_>>()
+            };
+            results(vec![
+                ("acrobot-reset", "cmac-reset", runs(reset, success)),
+                ("acrobot-reset", "acmac", runs([200.0, 210.0, 190.0], 0.95)),
+            ])
+        };
+        check(c6, &make([100.0, 110.0, 105.0], 0.96), "pass");
+        check(c6, &make([150.0, 250.0, 200.0], 0.96), "fail"); // intervals overlap
+        check(c6, &make([100.0, 110.0, 105.0], 0.9), "fail"); // lower success rate
+        check(
+            c6,
+            &results(vec![(
+                "acrobot-reset",
+                "acmac",
+                policy_runs(&CONVERGING, 1.0, 1.0, 1.0),
+            )]),
+            "not run",
+        );
+    }
+
+    #[test]
+    fn x1_exact_mean() {
+        let make = |acrobot_exact_capped: f64| {
+            results(vec![
+                ("mc-50", "acmac", policy_runs(&CONVERGING, 0.9, 50.0, 80.0)),
+                (
+                    "mc-50",
+                    "aecmac-exact",
+                    policy_runs(&CONVERGING, 0.86, 50.0, 88.0),
+                ),
+                (
+                    "acrobot",
+                    "acmac",
+                    policy_runs(&CONVERGING, 0.95, 100.0, 150.0),
+                ),
+                (
+                    "acrobot",
+                    "aecmac-exact",
+                    policy_runs(&CONVERGING, 0.95, 100.0, acrobot_exact_capped),
+                ),
+            ])
+        };
+        check(x1, &make(140.0), "pass");
+        check(x1, &make(170.0), "fail");
+        let mut r = make(140.0);
+        r.experiments.remove(1);
+        check(x1, &r, "not run");
+    }
+
+    #[test]
+    fn t1_theorem() {
+        let geometric: Vec<f64> = (0..50).map(|i| 100.0 * 0.8f64.powi(i)).collect();
+        let flat: Vec<f64> = (0..50).map(|i| 1.0 + 0.001 * f64::from(i % 2)).collect();
+        let make = |zero: &[f64], same: f64, other: f64, untouched: u64| {
+            let mut r = results(vec![]);
+            r.experiments.push(Experiment {
+                id: "mc-50".to_owned(),
+                learners: Vec::new(),
+                theorem1: Some(Theorem1 {
+                    run: 0,
+                    residuals_from_zero: zero.to_vec(),
+                    residuals_from_random: geometric.clone(),
+                    max_difference_same_untouched: Some(same),
+                    max_difference_other_untouched: Some(other),
+                    n_untouched_features: untouched,
+                }),
+            });
+            r
+        };
+        check(t1, &make(&geometric, 1e-9, 7.5, 37), "pass");
+        check(t1, &make(&flat, 1e-9, 7.5, 37), "fail"); // no geometric fall
+        check(t1, &make(&geometric, 0.5, 7.5, 37), "fail"); // the starts do not meet
+        check(t1, &make(&geometric, 1e-9, 0.1, 37), "fail"); // untouched features do not matter
+        check(t1, &make(&geometric, 1e-9, 7.5, 0), "fail"); // nothing untouched to test
+        check(t1, &Results::default(), "not run");
+    }
+
+    #[test]
+    fn geometric_fall() {
+        let mut exact = vec![4.0, 2.0, 1.0, 0.5, 0.25, 0.1, 0.01, 0.0, 0.0, 0.0];
+        assert!(falls_geometrically(&exact));
+        exact[9] = f64::INFINITY;
+        assert!(!falls_geometrically(&exact));
+        assert!(
+            !falls_geometrically(&[1.0, 0.1, 0.01]),
+            "too short to judge"
+        );
+        let rising: Vec<f64> = (0..20)
+            .map(|i| {
+                if i < 10 {
+                    10f64.powi(-i)
+                } else {
+                    1e-9 * f64::from(i)
+                }
+            })
+            .collect();
+        assert!(!falls_geometrically(&rising));
+    }
+
+    #[test]
+    fn counts_and_numbers() {
+        assert_eq!(count(157_861.0), "157,861");
+        assert_eq!(count(999.4), "999");
+        assert_eq!(count(1_000.0), "1,000");
+        assert_eq!(num(f64::INFINITY), "∞");
+        assert_eq!(num(f64::NAN), "n/a");
+        assert_eq!(num(55.126), "55.13");
+        assert_eq!(num(0.95), "0.9500");
+        assert_eq!(num(123_456.0), "1.235e5");
+    }
 }

@@ -44,7 +44,7 @@ use crate::Failure;
 #[derive(Debug, clap::Args)]
 pub(crate) struct ReportArgs {
     /// The output directory of a reproduction: reads DIR/results/, writes DIR/REPORT.md,
-    /// DIR/<experiment>/summary.csv and the figures.
+    /// DIR/EXPERIMENT/summary.csv and the figures.
     #[arg(long, value_name = "DIR", default_value = "target/reproduce")]
     pub(crate) out: PathBuf,
 }
