@@ -445,6 +445,12 @@ fn every_svg_is_well_formed_with_one_series_per_learner() {
             path.display()
         );
     }
+    let mean = fs::read_to_string(out.join("mc-50/residual-mean.svg")).unwrap();
+    assert!(
+        mean.contains("CMAC (∞ from N = 2)"),
+        "the legend says where the mean diverged"
+    );
+    assert!(mean.contains("AE-CMAC (no finite values)"));
     let steps = fs::read_to_string(out.join("mc-50/steps.svg")).unwrap();
     assert!(steps.contains("paper Fig. 4"));
     assert!(
@@ -625,6 +631,18 @@ fn malformed_run_files_are_named_errors() {
         &eval.to_string(),
         "missing field `mean_steps_capped`",
     );
+}
+
+#[test]
+fn two_files_for_one_run_are_an_error() {
+    let out = out_dir("duplicate");
+    write_mc50(&out);
+    let path = out.join("results/mc-50/cmac/run-01.json");
+    fs::copy(out.join("results/mc-50/cmac/run-1.json"), &path).unwrap();
+    let output = report(&out);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("a second file for run 1"), "{stderr}");
 }
 
 #[test]

@@ -265,7 +265,13 @@ where
         .configure_mesh()
         .x_desc("iteration N")
         .y_desc(spec.y_label)
-        .x_label_formatter(&|x| format!("{x:.0}"))
+        .x_label_formatter(&|x| {
+            if x.fract() == 0.0 {
+                format!("{x:.0}")
+            } else {
+                format!("{x:.1}")
+            }
+        })
         .y_label_formatter(&|y| axis_number(*y))
         .draw()
         .map_err(err)?;
@@ -292,6 +298,12 @@ where
         let colour = s.colour;
         let mut labelled = false;
         for run in segments(&s.points, |p| drawable(p.1)) {
+            if let [p] = run {
+                // A line of one point is invisible: mark it.
+                chart
+                    .draw_series(std::iter::once(Circle::new((p.0, p.1), 3, colour.filled())))
+                    .map_err(err)?;
+            }
             let line = chart
                 .draw_series(LineSeries::new(
                     run.iter().map(|p| (p.0, p.1)),
@@ -299,7 +311,12 @@ where
                 ))
                 .map_err(err)?;
             if !labelled {
-                line.label(s.name.as_str()).legend(move |(x, y)| {
+                // The paper's "diverged to infinity": say where the line ends for that reason.
+                let label = match s.points.iter().find(|p| p.1 == f64::INFINITY) {
+                    Some(p) => format!("{} (∞ from N = {})", s.name, p.0),
+                    None => s.name.clone(),
+                };
+                line.label(label).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                 });
                 labelled = true;

@@ -235,7 +235,12 @@ pub(crate) fn load_results(results: &Path) -> Result<Results, Failure> {
                     continue;
                 }
                 let run = read_run(&entry, &learner, k)?;
-                runs.insert(k, run);
+                if runs.insert(k, run).is_some() {
+                    return Err(Failure::input(format!(
+                        "{}: a second file for run {k} of `{learner}` in `{id}`",
+                        entry.display()
+                    )));
+                }
             }
             if !runs.is_empty() {
                 learners.push(LearnerRuns {

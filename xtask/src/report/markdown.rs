@@ -30,6 +30,15 @@ const PAPER_TRANSITIONS: [(&str, &str); 3] = [
     ("acrobot-large", "≈242,720"),
 ];
 
+/// The number of runs per experiment in the paper (SPEC §6).
+const PAPER_RUNS: [(&str, usize); 5] = [
+    ("mc-50", 20),
+    ("mc-150", 20),
+    ("acrobot", 10),
+    ("acrobot-large", 10),
+    ("acrobot-reset", 10),
+];
+
 /// The whole `REPORT.md`.
 pub(crate) fn report_markdown(results: &Results, claims: &[Claim]) -> String {
     let mut md = String::new();
@@ -62,14 +71,18 @@ fn write_present(md: &mut String, results: &Results) {
     }
     let _ = writeln!(
         md,
-        "| experiment | learner | runs | runs whose residual diverges (SPEC §5) |\n|---|---|---|---|"
+        "| experiment | learner | runs (paper's) | runs whose residual diverges (SPEC §5) |\n|---|---|---|---|"
     );
     for e in &results.experiments {
         for l in &e.learners {
             let c = LearnerCurves::of(l);
+            let paper = PAPER_RUNS
+                .iter()
+                .find(|(id, _)| *id == e.id)
+                .map_or("—".to_owned(), |(_, n)| n.to_string());
             let _ = writeln!(
                 md,
-                "| `{}` | {} | {} | {} |",
+                "| `{}` | {} | {} ({paper}) | {} |",
                 e.id,
                 display_name(&l.learner),
                 c.runs,
