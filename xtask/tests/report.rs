@@ -634,6 +634,25 @@ fn malformed_run_files_are_named_errors() {
 }
 
 #[test]
+fn malformed_theorem1_file_is_a_named_error() {
+    let out = out_dir("theorem1");
+    write_mc50(&out);
+    let path = out.join("results/mc-50/theorem1.json");
+    let text = json!({"experiment": "mc-50", "run": 0, "residuals_from_zero": [1.0],
+        "residuals_from_random": [1.0], "max_difference_same_untouched": 0.0,
+        "max_difference_other_untouched": 1.0});
+    fs::write(&path, text.to_string()).unwrap();
+    let output = report(&out);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(&path.display().to_string()), "{stderr}");
+    assert!(
+        stderr.contains("missing field `n_untouched_features`"),
+        "{stderr}"
+    );
+}
+
+#[test]
 fn two_files_for_one_run_are_an_error() {
     let out = out_dir("duplicate");
     write_mc50(&out);

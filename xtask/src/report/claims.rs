@@ -871,6 +871,7 @@ mod tests {
                 id: "mc-50".to_owned(),
                 learners: Vec::new(),
                 theorem1: Some(Theorem1 {
+                    experiment: "mc-50".to_owned(),
                     run: 0,
                     residuals_from_zero: zero.to_vec(),
                     residuals_from_random: geometric.clone(),

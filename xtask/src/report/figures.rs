@@ -4,7 +4,10 @@
 //! (neither its `ttf` nor its `ab_glyph` feature is enabled), so drawing needs no font file and no
 //! system font: the viewer renders the text. Each learner is one line in its own colour (a
 //! `<polyline>`, split where a value cannot be drawn: non-finite, or not positive on the log axis)
-//! with its band as a translucent `<polygon>` of the same colour, and one legend entry.
+//! with its band as a translucent `<polygon>` of the same colour, a dot for an isolated point,
+//! and one legend entry beside the plot (a short `<polyline>` in that colour and a `<text>` with
+//! the learner's name). So a test finds one series per learner as one distinct non-black
+//! `<polyline>` stroke colour per learner, and its name once among the `<text>` elements.
 //!
 //! Five figures per experiment: `steps.svg` (mean steps over successful test episodes, the
 //! paper's "steps to the goal"), `steps-capped.svg` (failed or truncated episodes counted at the
@@ -16,6 +19,7 @@ use std::fmt::Display;
 
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::curves::{LearnerCurves, Metric};
 use super::stats::Stat;
@@ -153,6 +157,9 @@ pub(crate) fn colour(learner: &str, index: usize) -> RGBColor {
     }
 }
 
+/// Width of the plot; the legend takes the 230 pixels to its right.
+const LEGEND_X: u32 = 720;
+
 /// One learner's points: (n, line value, band low, band high).
 struct Series {
     name: String,
@@ -202,7 +209,7 @@ pub(crate) fn render(
     };
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (LEGEND_X + 230, 500)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let title = spec.title(experiment);
         if spec.log {
@@ -254,8 +261,9 @@ where
     Y: AsRangedCoord<Value = f64>,
     Y::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 20))
+    let titled = root.titled(title, ("sans-serif", 20)).map_err(err)?;
+    let (plot, legend) = titled.split_horizontally(LEGEND_X);
+    let mut chart = ChartBuilder::on(&plot)
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(75)
@@ -295,52 +303,52 @@ where
         }
     }
     for s in series {
-        let colour = s.colour;
-        let mut labelled = false;
         for run in segments(&s.points, |p| drawable(p.1)) {
             if let [p] = run {
                 // A line of one point is invisible: mark it.
                 chart
-                    .draw_series(std::iter::once(Circle::new((p.0, p.1), 3, colour.filled())))
+                    .draw_series(std::iter::once(Circle::new(
+                        (p.0, p.1),
+                        3,
+                        s.colour.filled(),
+                    )))
                     .map_err(err)?;
             }
-            let line = chart
+            chart
                 .draw_series(LineSeries::new(
                     run.iter().map(|p| (p.0, p.1)),
-                    colour.stroke_width(2),
+                    s.colour.stroke_width(2),
                 ))
                 .map_err(err)?;
-            if !labelled {
-                // The paper's "diverged to infinity": say where the line ends for that reason.
-                let label = match s.points.iter().find(|p| p.1 == f64::INFINITY) {
-                    Some(p) => format!("{} (∞ from N = {})", s.name, p.0),
-                    None => s.name.clone(),
-                };
-                line.label(label).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
-                labelled = true;
-            }
-        }
-        if !labelled {
-            // Nothing drawable (e.g. a residual that is infinite everywhere): still one legend
-            // entry, so that every learner is named.
-            chart
-                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                .map_err(err)?
-                .label(format!("{} (no finite values)", s.name))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    // The legend sits beside the plot, so that it never hides a line.
+    for (i, s) in series.iter().enumerate() {
+        let label = if !s.points.iter().any(|p| drawable(p.1)) {
+            format!("{} (no finite values)", s.name)
+        } else if let Some(p) = s.points.iter().find(|p| p.1 == f64::INFINITY) {
+            // The paper's "diverged to infinity": say where the line ends for that reason.
+            format!("{} (∞ from N = {})", s.name, p.0)
+        } else {
+            s.name.clone()
+        };
+        let y = 60 + 24 * i as i32;
+        legend
+            .draw(&PathElement::new(
+                vec![(8, y), (36, y)],
+                s.colour.stroke_width(3),
+            ))
+            .map_err(err)?;
+        legend
+            .draw(&Text::new(
+                label,
+                (44, y),
+                ("sans-serif", 13)
+                    .into_text_style(&legend)
+                    .pos(Pos::new(HPos::Left, VPos::Center)),
+            ))
+            .map_err(err)?;
+    }
     Ok(())
 }
 

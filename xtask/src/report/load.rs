@@ -55,6 +55,9 @@ pub(crate) struct Evaluation {
 /// the same value in both starts; `max_difference_other_untouched` the same when they differ.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub(crate) struct Theorem1 {
+    /// The experiment whose transition set was used (required; the directory decides).
+    #[allow(dead_code)]
+    pub(crate) experiment: String,
     /// The run whose transition set was used.
     pub(crate) run: u64,
     /// Bellman residual per iteration from zero weights (null = non-finite, read as `+∞`).
