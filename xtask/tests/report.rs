@@ -3,7 +3,8 @@
 use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
@@ -17,12 +18,28 @@ fn out_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// Runs `xtask report --out OUT`; a run that takes over a minute is killed and fails the test
+/// (a hang must not stall the suite).
 fn report(out: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .args(["report", "--out"])
         .arg(out)
-        .output()
-        .unwrap()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!(
+                "`xtask report --out {}` ran for over a minute",
+                out.display()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
 }
 
 /// A run file with residuals for n = 1.., evaluations (success, steps, capped) at n = 0, 10, ...
@@ -458,6 +475,41 @@ fn every_svg_is_well_formed_with_one_series_per_learner() {
             .unwrap()
             .contains("paper Figs. 6–7")
     );
+}
+
+#[test]
+fn extreme_values_are_drawn_without_failure() {
+    let out = out_dir("extreme");
+    let evals = [
+        (0.0, None, 300.0),
+        (1.0, Some(1e-300), 0.0),
+        (1.0, Some(1e308), f64::MAX),
+    ];
+    write(
+        &out,
+        "acrobot/cmac/run-0.json",
+        &run_file("acrobot", "cmac", 0, &[Some(5e-324), Some(1e308)], &evals),
+    );
+    write(
+        &out,
+        "acrobot/cmac/run-1.json",
+        &run_file("acrobot", "cmac", 1, &[Some(0.0), Some(f64::MAX)], &evals),
+    );
+    let output = report(&out);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for file in [
+        "residual-mean.svg",
+        "residual-median.svg",
+        "steps.svg",
+        "success.svg",
+    ] {
+        let text = fs::read_to_string(out.join("acrobot").join(file)).unwrap();
+        parse_xml(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
+    }
 }
 
 #[test]

@@ -215,7 +215,12 @@ pub(crate) fn render(
         if spec.log {
             let lo = values().fold(f64::INFINITY, f64::min);
             let hi = values().fold(f64::NEG_INFINITY, f64::max);
-            let (lo, hi) = if lo.is_finite() {
+            // Keep the decades representable: 10^floor(log10) of a subnormal is 0, of 1e308 is ∞;
+            // and at most 290 decades, since plotters' log axis computes hi / lo, which must
+            // stay finite (an infinite ratio makes its tick loop run for ever).
+            let (lo, hi) = (lo.max(1e-300), hi.min(1e300));
+            let lo = lo.max(hi * 1e-290);
+            let (lo, hi) = if lo.is_finite() && lo <= hi {
                 (
                     10f64.powf(lo.log10().floor()),
                     10f64.powf((hi.log10() + 1e-9).ceil()).max(lo * 10.0),
@@ -237,7 +242,8 @@ pub(crate) fn render(
             let (lo, hi) = if spec.metric == Metric::SuccessRate {
                 (0.0, 1.0)
             } else {
-                (0.0, values().fold(1.0, f64::max) * 1.05)
+                // Bounded, so that the axis range and its ticks stay finite.
+                (0.0, (values().fold(1.0, f64::max) * 1.05).min(1e300))
             };
             draw(&root, &title, spec, &series, x_max, lo..hi, lo, hi)?;
         }
