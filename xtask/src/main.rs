@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod report;
 mod rollout;
 mod transitions;
 
@@ -25,6 +26,8 @@ enum Command {
     Rollout(rollout::RolloutArgs),
     /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
     Transitions(transitions::TransitionsArgs),
+    /// Rebuild summaries, figures and REPORT.md from the results present (merging shards).
+    Report(report::ReportArgs),
 }
 
 /// An error that ends a task: its message goes to standard error, its code is the exit status.
@@ -62,6 +65,7 @@ fn main() -> ExitCode {
         Some(command) => match command {
             Command::Rollout(args) => rollout::run(&args),
             Command::Transitions(args) => transitions::run(args),
+            Command::Report(args) => report::run(&args),
         },
     };
     match result {
