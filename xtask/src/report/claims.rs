@@ -478,7 +478,7 @@ fn geometric_factor(residuals: &[f64]) -> f64 {
 
 /// T1's criterion on one measurement.
 pub(crate) fn theorem1_holds(t: &Theorem1) -> bool {
-    let meet = t.max_difference_same_untouched.is_some_and(|d| d <= 1e-3);
+    let meet = t.max_difference_same_untouched.is_some_and(|d| d <= 1e-6);
     let apart = t.max_difference_other_untouched.is_some_and(|d| d >= 1.0);
     falls_geometrically(&t.residuals_from_zero)
         && falls_geometrically(&t.residuals_from_random)
@@ -497,7 +497,7 @@ pub(crate) fn t1(results: &Results) -> Claim {
          their initial value, so two starts must agree on them.",
         "Both residual sequences (from zero and from random weights) fall geometrically: at least \
          10 values, all finite, the last ≤ 1e-3 × the largest and a per-iteration factor < 1 over \
-         the second half. With the untouched features equal, the two limits differ by ≤ 1e-3 \
+         the second half. With the untouched features equal, the two limits differ by ≤ 1e-6 \
          everywhere measured; there is at least one untouched feature, and with it different the \
          limits differ by ≥ 1 (one unit of reward).",
         (|| {
