@@ -1,3 +1,102 @@
-//! CMAC learners for fitted Q iteration: the LMS CMAC, the averager A-CMAC, the AE-CMAC and an exact-mean CMAC.
+//! CMAC learners for fitted Q iteration: the LMS CMAC, the averager A-CMAC, the AE-CMAC and an
+//! exact-mean CMAC (SPEC §4).
 //!
-//! Planned: see `docs/ARCHITECTURE.md`. This crate is being built.
+//! A tile-coded Q-function ([`QFunction`]) holds one f64 weight per feature, all 0 at first. An
+//! input x = (s, u) activates m = `n_grids` features A(x); the learners differ in how they read
+//! and update those weights:
+//!
+//! | learner ([`LearnerKind`]) | Q̂(x) | update per training pattern (x, y) |
+//! |---|---|---|
+//! | `cmac` | Σ_{i∈A(x)} w_i | e = y − Q̂(x) once, then w_i += α e (rule (2); or α e / m) |
+//! | `acmac` | (1/m) Σ w_i | w_i = y on its first update since initialisation, else (1 − α) w_i + α y (rule (4)) |
+//! | `aecmac` | (1/m) Σ w_i | the A-CMAC rule with α = 1/\|TF\|, \|TF\| = n_duplicates × transitions |
+//! | `aecmac-exact` | (1/m) Σ w_i | w_i = mean of the targets of all patterns activating i (untouched weights keep their value) |
+//!
+//! The principal types: [`LearnerParams`] (unchecked, serde) → [`ValidLearnerParams`] via
+//! [`LearnerParams::check`] → [`Learner`], whose [`fit`](Learner::fit) takes the training inputs
+//! as a [`FeatureMatrix`] (n × m `u32` feature indices, row-major) plus one target per row. The
+//! [`QFunction`] view answers single queries (value, values of all actions from base indices,
+//! greedy action) and runs the batched passes of the fitted Q iteration loop
+//! ([`values`](QFunction::values), [`max_values`](QFunction::max_values),
+//! [`targets`](QFunction::targets)).
+//!
+//! # Design
+//!
+//! The learners see feature indices and targets, never states or plants. The inference loop's
+//! inputs never change between iterations, so fitted Q iteration encodes its transition set once
+//! and every iteration is two passes over flat index arrays (SPEC §4, last points). Those passes
+//! are memory-bound at acrobot size (726,000 weights = 5.8 MB): the passes prefetch the weights
+//! of the patterns a few steps ahead, and run without bounds checks, which is safe because a
+//! [`FeatureMatrix`] records its largest index when it is built and every pass compares it with
+//! the number of weights once. The plain loops of [`reference`] do the same arithmetic in the
+//! same order, so the results are bit-identical (tested) and benchmarks report the ratio.
+//!
+//! Decisions where SPEC §4 is silent (each stated again where it applies):
+//! - Sums of active weights start at 0 and add in row order; a mean is that sum divided by m.
+//! - The normalized LMS step is (α/m)·e with α/m computed once per fit; the averager update is
+//!   (1 − α)·w + (α·y) with both factors computed once per pattern.
+//! - The exact-mean CMAC sums the targets of distinct transitions in collection order (duplicates
+//!   do not change a mean), so it is order-free bit for bit; it ignores `order` and `alpha`.
+//! - `Shuffled` draws a fresh Fisher–Yates shuffle of TF per fit from one ChaCha8 stream seeded at
+//!   construction; weight reset does not rewind the stream.
+//! - A max over actions propagates NaN (divergence stays visible in targets); a greedy action
+//!   never prefers a NaN value.
+//! - A fit reports whether every weight is still finite ([`FitReport::finite`]): one pass over the
+//!   weights, well under 1 % of a fit.
+//!
+//! # Example
+//!
+//! ```
+//! use fqi_cmac::{FeatureMatrix, Learner, LearnerParams};
+//!
+//! # fn main() -> Result<(), fqi_cmac::CmacError> {
+//! // Two grids, two actions, 8 features: base indices are multiples of 2, action a adds a.
+//! let params = LearnerParams { alpha: 0.5, n_duplicates: 2, ..LearnerParams::acmac() }.check()?;
+//! let mut learner = Learner::new(&params, 8, 2, 2)?;
+//!
+//! // Three transitions: the active features of their (state, action) inputs, and their targets.
+//! let inputs = FeatureMatrix::from_vec(vec![0, 4, 1, 5, 2, 6], 2)?;
+//! let report = learner.fit(&inputs, &[-1.0, -3.0, 2.0])?;
+//! assert!(report.finite);
+//!
+//! let q = learner.q_function();
+//! // Features 0 and 4 were set to -1 by their first update and then kept -1.
+//! assert_eq!(q.value(&[0, 4]), -1.0);
+//! // The state with bases [0, 4]: action 0 is worth -1, action 1 -3; the greedy action is 0.
+//! let mut values = [0.0; 2];
+//! q.action_values(&[0, 4], &mut values);
+//! assert_eq!(values, [-1.0, -3.0]);
+//! assert_eq!(q.greedy_action(&[0, 4]), 0);
+//!
+//! // The target pass for next states with these bases: y = r + γ max_a Q̂(s′, a).
+//! let next_bases = FeatureMatrix::from_vec(vec![0, 4, 2, 6], 2)?;
+//! let mut y = [0.0; 2];
+//! q.targets(&next_bases, &[-1.0, 0.0], &[false, true], 0.5, &mut y)?;
+//! assert_eq!(y, [-1.5, 0.0]);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! # References
+//!
+//! - T. Timmer and M. Riedmiller, "Fitted Q Iteration with CMACs", IEEE ADPRL 2007, §III-A (the
+//!   CMAC and rule (2)), §III-B (the A-CMAC, rule (4), Theorem 1), §III-C (weighted versus equally
+//!   weighted averages, α = 1/|TF|).
+//! - J. S. Albus, "A new approach to manipulator control: the cerebellar model articulation
+//!   controller (CMAC)", J. Dynamic Systems, Measurement and Control 97(3), 1975.
+//! - G. J. Gordon, "Stable function approximation in dynamic programming", ICML 1995 (averagers
+//!   and exaggerators).
+
+mod error;
+mod features;
+mod kernels;
+mod learner;
+mod params;
+mod qfunction;
+pub mod reference;
+
+pub use error::CmacError;
+pub use features::FeatureMatrix;
+pub use learner::{FitReport, Learner};
+pub use params::{LearnerKind, LearnerParams, LmsStep, Order, ValidLearnerParams};
+pub use qfunction::{QFunction, Readout};

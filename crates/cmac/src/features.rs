@@ -1,0 +1,119 @@
+//! Row-major matrices of feature indices, validated once.
+
+use crate::CmacError;
+
+/// A row-major `n_rows × n_grids` matrix of `u32` feature indices: one row per transition, holding
+/// either the m = `n_grids` active features of an input (s, u) or the `n_grids` base indices of a
+/// state (the features of action 0; action a's features are base + a).
+///
+/// The matrix records its largest entry when it is built or extended, so that every pass over it
+/// checks its bounds against a Q-function in O(1) and then runs without per-access bounds checks.
+/// The fitted Q iteration loop builds its matrices once per transition set and reuses them in
+/// every iteration.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FeatureMatrix {
+    indices: Vec<u32>,
+    n_grids: usize,
+    max_index: Option<u32>,
+}
+
+impl FeatureMatrix {
+    /// An empty matrix with rows of `n_grids` indices.
+    ///
+    /// # Errors
+    /// [`CmacError::InvalidParameter`] if `n_grids` is 0.
+    pub fn new(n_grids: usize) -> Result<Self, CmacError> {
+        Self::from_vec(Vec::new(), n_grids)
+    }
+
+    /// Wraps `indices` (row-major, `n_grids` per row).
+    ///
+    /// # Errors
+    /// [`CmacError::InvalidParameter`] if `n_grids` is 0; [`CmacError::ShapeMismatch`] if the
+    /// length is not a multiple of `n_grids`.
+    pub fn from_vec(indices: Vec<u32>, n_grids: usize) -> Result<Self, CmacError> {
+        if n_grids == 0 {
+            return Err(CmacError::InvalidParameter {
+                field: "n_grids",
+                expected: "at least 1",
+                value: "0".into(),
+            });
+        }
+        check_rows(indices.len(), n_grids)?;
+        let max_index = indices.iter().copied().max();
+        Ok(Self {
+            indices,
+            n_grids,
+            max_index,
+        })
+    }
+
+    /// Appends rows (row-major, `n_grids` per row), e.g. the features of newly collected
+    /// transitions.
+    ///
+    /// # Errors
+    /// [`CmacError::ShapeMismatch`] if the length is not a multiple of `n_grids`; the matrix is
+    /// then unchanged.
+    pub fn extend_from_slice(&mut self, rows: &[u32]) -> Result<(), CmacError> {
+        check_rows(rows.len(), self.n_grids)?;
+        if let Some(m) = rows.iter().copied().max() {
+            self.max_index = Some(self.max_index.map_or(m, |old| old.max(m)));
+        }
+        self.indices.extend_from_slice(rows);
+        Ok(())
+    }
+
+    /// The number of rows (transitions).
+    pub fn n_rows(&self) -> usize {
+        self.indices.len() / self.n_grids
+    }
+
+    /// The number of indices per row.
+    pub fn n_grids(&self) -> usize {
+        self.n_grids
+    }
+
+    /// Whether the matrix has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.indices.is_empty()
+    }
+
+    /// The largest index, `None` for an empty matrix.
+    pub fn max_index(&self) -> Option<u32> {
+        self.max_index
+    }
+
+    /// All indices, row-major.
+    pub fn as_slice(&self) -> &[u32] {
+        &self.indices
+    }
+
+    /// Row `l`.
+    ///
+    /// # Panics
+    /// If `l >= n_rows()`.
+    pub fn row(&self, l: usize) -> &[u32] {
+        &self.indices[l * self.n_grids..(l + 1) * self.n_grids]
+    }
+
+    /// The rows, in order.
+    pub fn rows(&self) -> std::slice::ChunksExact<'_, u32> {
+        self.indices.chunks_exact(self.n_grids)
+    }
+
+    /// Unwraps the index vector.
+    pub fn into_vec(self) -> Vec<u32> {
+        self.indices
+    }
+}
+
+fn check_rows(len: usize, n_grids: usize) -> Result<(), CmacError> {
+    if len % n_grids != 0 {
+        return Err(CmacError::ShapeMismatch {
+            what: "number of indices (a multiple of n_grids)",
+            expected: len - len % n_grids,
+            actual: len,
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,492 @@
+//! The inner loops, in two versions with the same arithmetic in the same order: the plain loops
+//! (checked indexing, no prefetch; used by [`crate::reference`]) and the fast loops (software
+//! prefetch of the weights a few patterns ahead, no bounds checks).
+//!
+//! Every fast loop is `unsafe` with one precondition, established once per pass by its caller from
+//! a [`FeatureMatrix`](crate::FeatureMatrix)'s recorded maximum: every weight index it touches is
+//! below `w.len()` (for base indices: base + n_actions − 1 < `w.len()`), and the index slice holds
+//! exactly `m` indices per target or output.
+//!
+//! The arithmetic, which both versions share and which defines the learners' numbers:
+//! - a sum of active weights starts at `0.0` and adds the weights in row order;
+//! - the LMS step is `scale · (y − Q̂(x))`, with `scale` = α (rule (2)) or α/m (normalized);
+//! - the averager update is `(1 − α) · w + (α · y)`, both factors computed once per pattern, and
+//!   `w = y` for a weight never updated since initialisation;
+//! - a mean of active weights is the sum divided by m; the max over actions of means is the max of
+//!   the sums divided by m (division by m > 0 is monotone, so this equals the max of the means).
+
+/// How many patterns ahead the fast loops prefetch the weights. At acrobot size a pattern takes
+/// 10–30 ns and a miss to L3 or memory 15–100 ns, so four patterns cover the latency without
+/// evicting what is still needed.
+pub(crate) const PREFETCH_DISTANCE: usize = 4;
+
+/// Hints the CPU to bring the cache line of `p` into L1. A no-op off x86_64. Never faults, whatever
+/// the address.
+#[inline(always)]
+pub(crate) fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        // SAFETY: prefetch is a hint; it does not dereference the pointer and cannot fault.
+        #[allow(unused_unsafe)]
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p.cast::<i8>())
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = p;
+    }
+}
+
+/// Prefetches the weights of one row of feature indices.
+///
+/// # Safety
+/// `row..row + m` must be readable; the weight addresses themselves may be anything.
+#[inline(always)]
+pub(crate) unsafe fn prefetch_row(w: *const f64, row: *const u32, m: usize) {
+    for k in 0..m {
+        // SAFETY: the caller guarantees the row is readable.
+        let i = unsafe { *row.add(k) } as usize;
+        prefetch(w.wrapping_add(i));
+    }
+}
+
+/// Prefetches the weights of all actions of one row of base indices (first and last action's
+/// cache lines: the actions of a (grid, cell) are adjacent).
+///
+/// # Safety
+/// `row..row + m` must be readable.
+#[inline(always)]
+pub(crate) unsafe fn prefetch_bases(w: *const f64, row: *const u32, m: usize, n_actions: usize) {
+    for k in 0..m {
+        // SAFETY: the caller guarantees the row is readable.
+        let b = unsafe { *row.add(k) } as usize;
+        prefetch(w.wrapping_add(b));
+        prefetch(w.wrapping_add(b + n_actions - 1));
+    }
+}
+
+/// Σ of the weights of `row` (plain loop).
+#[inline(always)]
+pub(crate) fn sum_row(w: &[f64], row: &[u32]) -> f64 {
+    let mut s = 0.0;
+    for &i in row {
+        s += w[i as usize];
+    }
+    s
+}
+
+/// Σ of the weights of `row`, unchecked.
+///
+/// # Safety
+/// `row..row + m` readable and every index below the length of `w`'s allocation.
+#[inline(always)]
+pub(crate) unsafe fn sum_row_unchecked(w: *const f64, row: *const u32, m: usize) -> f64 {
+    let mut s = 0.0;
+    for k in 0..m {
+        // SAFETY: the caller guarantees both reads are in bounds.
+        s += unsafe { *w.add(*row.add(k) as usize) };
+    }
+    s
+}
+
+/// One pattern update of a learning rule, in a plain and an unchecked version.
+pub(crate) trait Rule {
+    /// Plain update of the weights of `row` towards `y`.
+    fn apply(&mut self, w: &mut [f64], row: &[u32], y: f64);
+
+    /// The same update without bounds checks.
+    ///
+    /// # Safety
+    /// `row..row + m` readable and every index below the length of `w`'s allocation (and of the
+    /// rule's own per-weight state).
+    unsafe fn apply_unchecked(&mut self, w: *mut f64, row: *const u32, m: usize, y: f64);
+}
+
+/// The LMS rule (2): e = y − Σ w_i, then w_i += scale · e.
+pub(crate) struct Lms {
+    pub(crate) scale: f64,
+}
+
+impl Rule for Lms {
+    #[inline(always)]
+    fn apply(&mut self, w: &mut [f64], row: &[u32], y: f64) {
+        let step = self.scale * (y - sum_row(w, row));
+        for &i in row {
+            w[i as usize] += step;
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn apply_unchecked(&mut self, w: *mut f64, row: *const u32, m: usize, y: f64) {
+        // SAFETY: forwarded precondition.
+        let step = self.scale * (y - unsafe { sum_row_unchecked(w, row, m) });
+        for k in 0..m {
+            // SAFETY: forwarded precondition.
+            unsafe { *w.add(*row.add(k) as usize) += step };
+        }
+    }
+}
+
+/// The averager rule (4): w_i = y on the first update since initialisation, else
+/// (1 − α) w_i + α y. `updated` is a bit set over the weights.
+pub(crate) struct Averager<'a> {
+    pub(crate) alpha: f64,
+    pub(crate) updated: &'a mut [u64],
+}
+
+impl Averager<'_> {
+    #[inline(always)]
+    fn factors(&self, y: f64) -> (f64, f64) {
+        (1.0 - self.alpha, self.alpha * y)
+    }
+}
+
+impl Rule for Averager<'_> {
+    #[inline(always)]
+    fn apply(&mut self, w: &mut [f64], row: &[u32], y: f64) {
+        let (keep, ay) = self.factors(y);
+        for &i in row {
+            let i = i as usize;
+            let (word, bit) = (i >> 6, 1u64 << (i & 63));
+            if self.updated[word] & bit == 0 {
+                w[i] = y;
+                self.updated[word] |= bit;
+            } else {
+                w[i] = keep * w[i] + ay;
+            }
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn apply_unchecked(&mut self, w: *mut f64, row: *const u32, m: usize, y: f64) {
+        let (keep, ay) = self.factors(y);
+        let flags = self.updated.as_mut_ptr();
+        for k in 0..m {
+            // SAFETY: forwarded precondition; the bit set holds ceil(n_features / 64) words, so
+            // word i / 64 exists for every index i below n_features.
+            unsafe {
+                let i = *row.add(k) as usize;
+                let (word, bit) = (flags.add(i >> 6), 1u64 << (i & 63));
+                let wi = w.add(i);
+                if *word & bit == 0 {
+                    *wi = y;
+                    *word |= bit;
+                } else {
+                    *wi = keep * *wi + ay;
+                }
+            }
+        }
+    }
+}
+
+/// The sequence in which the patterns of TF are presented.
+#[derive(Clone, Copy)]
+pub(crate) enum Sequence<'a> {
+    /// `d` passes over rows 0..n.
+    Sweeps(usize),
+    /// Row 0 `d` times, then row 1 `d` times, …
+    Consecutive(usize),
+    /// The rows in the order given (TF already expanded and shuffled).
+    Rows(&'a [u32]),
+}
+
+/// Presents TF to `rule` with plain loops.
+pub(crate) fn present<R: Rule>(
+    rule: &mut R,
+    w: &mut [f64],
+    idx: &[u32],
+    m: usize,
+    targets: &[f64],
+    seq: Sequence<'_>,
+) {
+    let row = |l: usize| &idx[l * m..(l + 1) * m];
+    match seq {
+        Sequence::Sweeps(d) => {
+            for _ in 0..d {
+                for (l, &y) in targets.iter().enumerate() {
+                    rule.apply(w, row(l), y);
+                }
+            }
+        }
+        Sequence::Consecutive(d) => {
+            for (l, &y) in targets.iter().enumerate() {
+                for _ in 0..d {
+                    rule.apply(w, row(l), y);
+                }
+            }
+        }
+        Sequence::Rows(order) => {
+            for &l in order {
+                let l = l as usize;
+                rule.apply(w, row(l), targets[l]);
+            }
+        }
+    }
+}
+
+/// Presents TF to `rule` with prefetching, unchecked loops; the same updates in the same order as
+/// [`present`].
+///
+/// # Safety
+/// `idx.len() == targets.len() * m`, every entry of `idx` below `w.len()` (and below the rule's
+/// per-weight state), every entry of a `Rows` order below `targets.len()`.
+pub(crate) unsafe fn present_fast<R: Rule>(
+    rule: &mut R,
+    w: &mut [f64],
+    idx: &[u32],
+    m: usize,
+    targets: &[f64],
+    seq: Sequence<'_>,
+) {
+    let n = targets.len();
+    let wp = w.as_mut_ptr();
+    let ip = idx.as_ptr();
+    let yp = targets.as_ptr();
+    // SAFETY (all blocks below): rows l < n start at l·m and hold m indices inside `idx`; their
+    // entries index `w` in bounds; l < n reads `targets` in bounds. All by the precondition.
+    match seq {
+        Sequence::Sweeps(d) => {
+            for _ in 0..d {
+                for l in 0..n {
+                    if l + PREFETCH_DISTANCE < n {
+                        unsafe { prefetch_row(wp, ip.add((l + PREFETCH_DISTANCE) * m), m) };
+                    }
+                    unsafe { rule.apply_unchecked(wp, ip.add(l * m), m, *yp.add(l)) };
+                }
+            }
+        }
+        Sequence::Consecutive(d) => {
+            for l in 0..n {
+                // The next row is needed d patterns later: one row ahead is enough.
+                if l + 1 < n {
+                    unsafe { prefetch_row(wp, ip.add((l + 1) * m), m) };
+                }
+                let y = unsafe { *yp.add(l) };
+                for _ in 0..d {
+                    unsafe { rule.apply_unchecked(wp, ip.add(l * m), m, y) };
+                }
+            }
+        }
+        Sequence::Rows(order) => {
+            let len = order.len();
+            let op = order.as_ptr();
+            for p in 0..len {
+                // Random rows: first bring the index row itself in, then (later) its weights.
+                if p + 2 * PREFETCH_DISTANCE < len {
+                    let l = unsafe { *op.add(p + 2 * PREFETCH_DISTANCE) } as usize;
+                    prefetch(ip.wrapping_add(l * m));
+                }
+                if p + PREFETCH_DISTANCE < len {
+                    let l = unsafe { *op.add(p + PREFETCH_DISTANCE) } as usize;
+                    unsafe { prefetch_row(wp, ip.add(l * m), m) };
+                }
+                let l = unsafe { *op.add(p) } as usize;
+                unsafe { rule.apply_unchecked(wp, ip.add(l * m), m, *yp.add(l)) };
+            }
+        }
+    }
+}
+
+/// `out[l]` = Σ of the weights of row l, divided by `divisor` if given (plain loop).
+pub(crate) fn values(w: &[f64], idx: &[u32], m: usize, divisor: Option<f64>, out: &mut [f64]) {
+    for (o, row) in out.iter_mut().zip(idx.chunks_exact(m)) {
+        let s = sum_row(w, row);
+        *o = match divisor {
+            Some(d) => s / d,
+            None => s,
+        };
+    }
+}
+
+/// [`values`] with prefetching and without bounds checks.
+///
+/// # Safety
+/// `idx.len() == out.len() * m`, every entry of `idx` below `w.len()`.
+pub(crate) unsafe fn values_fast(
+    w: &[f64],
+    idx: &[u32],
+    m: usize,
+    divisor: Option<f64>,
+    out: &mut [f64],
+) {
+    let n = out.len();
+    let wp = w.as_ptr();
+    let ip = idx.as_ptr();
+    for (l, o) in out.iter_mut().enumerate() {
+        // SAFETY: by the precondition, rows l < n are inside `idx` and index `w` in bounds.
+        unsafe {
+            if l + PREFETCH_DISTANCE < n {
+                prefetch_row(wp, ip.add((l + PREFETCH_DISTANCE) * m), m);
+            }
+            let s = sum_row_unchecked(wp, ip.add(l * m), m);
+            *o = match divisor {
+                Some(d) => s / d,
+                None => s,
+            };
+        }
+    }
+}
+
+/// max over a of Σ_k w[b_k + a]; a NaN sum makes the result NaN (divergence stays visible).
+#[inline(always)]
+fn max_update(best: f64, s: f64) -> f64 {
+    if s > best || s.is_nan() { s } else { best }
+}
+
+/// The max over actions of the action sums of one row of bases (plain loop).
+#[inline(always)]
+pub(crate) fn max_action_sum(w: &[f64], row: &[u32], n_actions: usize) -> f64 {
+    let mut best = f64::NEG_INFINITY;
+    for a in 0..n_actions {
+        let mut s = 0.0;
+        for &b in row {
+            s += w[b as usize + a];
+        }
+        best = max_update(best, s);
+    }
+    best
+}
+
+/// [`max_action_sum`] without bounds checks, with the action count known at compile time
+/// (`A` > 0) or given at run time (`A` = 0).
+///
+/// # Safety
+/// `row..row + m` readable, every base + n_actions − 1 below the length of `w`'s allocation.
+#[inline(always)]
+unsafe fn max_action_sum_unchecked<const A: usize>(
+    w: *const f64,
+    row: *const u32,
+    m: usize,
+    n_actions: usize,
+) -> f64 {
+    if A > 0 {
+        // All actions in one sweep over the row: each (grid, cell) block is read once. Every sum
+        // still adds its terms in row order, so the numbers equal the plain loop's.
+        let mut acc = [0.0f64; 8];
+        for k in 0..m {
+            // SAFETY: forwarded precondition.
+            let b = unsafe { *row.add(k) } as usize;
+            for (a, acc) in acc.iter_mut().enumerate().take(A) {
+                // SAFETY: forwarded precondition (a < A = n_actions).
+                *acc += unsafe { *w.add(b + a) };
+            }
+        }
+        let mut best = f64::NEG_INFINITY;
+        for &s in acc.iter().take(A) {
+            best = max_update(best, s);
+        }
+        best
+    } else {
+        let mut best = f64::NEG_INFINITY;
+        for a in 0..n_actions {
+            let mut s = 0.0;
+            for k in 0..m {
+                // SAFETY: forwarded precondition.
+                s += unsafe { *w.add(*row.add(k) as usize + a) };
+            }
+            best = max_update(best, s);
+        }
+        best
+    }
+}
+
+/// The target pass: `out[l]` = r_l if terminal, else r_l + γ · max_a Q̂(s′_l, a); with `rewards`
+/// = `None`, `out[l]` = max_a Q̂(s′_l, a) for every row (plain loop).
+pub(crate) fn targets(
+    w: &[f64],
+    bases: &[u32],
+    m: usize,
+    n_actions: usize,
+    divisor: Option<f64>,
+    bellman: Option<(&[f64], &[bool], f64)>,
+    out: &mut [f64],
+) {
+    for (l, (o, row)) in out.iter_mut().zip(bases.chunks_exact(m)).enumerate() {
+        let max = |w: &[f64]| {
+            let s = max_action_sum(w, row, n_actions);
+            match divisor {
+                Some(d) => s / d,
+                None => s,
+            }
+        };
+        *o = match bellman {
+            None => max(w),
+            Some((rewards, terminal, discount)) => {
+                if terminal[l] {
+                    rewards[l]
+                } else {
+                    rewards[l] + discount * max(w)
+                }
+            }
+        };
+    }
+}
+
+/// [`targets`] with prefetching and without bounds checks.
+///
+/// # Safety
+/// `bases.len() == out.len() * m`; every base + n_actions − 1 below `w.len()`; `n_actions` in
+/// 1..=8 or any value ≥ 1 (the general path); `rewards` and `terminal` at least `out.len()` long.
+pub(crate) unsafe fn targets_fast(
+    w: &[f64],
+    bases: &[u32],
+    m: usize,
+    n_actions: usize,
+    divisor: Option<f64>,
+    bellman: Option<(&[f64], &[bool], f64)>,
+    out: &mut [f64],
+) {
+    // SAFETY: forwarded precondition.
+    unsafe {
+        match n_actions {
+            2 => targets_fast_n::<2>(w, bases, m, n_actions, divisor, bellman, out),
+            3 => targets_fast_n::<3>(w, bases, m, n_actions, divisor, bellman, out),
+            4 => targets_fast_n::<4>(w, bases, m, n_actions, divisor, bellman, out),
+            _ => targets_fast_n::<0>(w, bases, m, n_actions, divisor, bellman, out),
+        }
+    }
+}
+
+#[inline(always)]
+unsafe fn targets_fast_n<const A: usize>(
+    w: &[f64],
+    bases: &[u32],
+    m: usize,
+    n_actions: usize,
+    divisor: Option<f64>,
+    bellman: Option<(&[f64], &[bool], f64)>,
+    out: &mut [f64],
+) {
+    let n = out.len();
+    let wp = w.as_ptr();
+    let bp = bases.as_ptr();
+    let max = |l: usize| {
+        // SAFETY: row l < n is inside `bases` and its bases index `w` in bounds (precondition).
+        let s = unsafe { max_action_sum_unchecked::<A>(wp, bp.add(l * m), m, n_actions) };
+        match divisor {
+            Some(d) => s / d,
+            None => s,
+        }
+    };
+    for l in 0..n {
+        if l + PREFETCH_DISTANCE < n {
+            // SAFETY: the row is inside `bases`.
+            unsafe { prefetch_bases(wp, bp.add((l + PREFETCH_DISTANCE) * m), m, n_actions) };
+        }
+        // SAFETY: l < n ≤ the lengths of `out`, `rewards` and `terminal`.
+        unsafe {
+            *out.get_unchecked_mut(l) = match bellman {
+                None => max(l),
+                Some((rewards, terminal, discount)) => {
+                    if *terminal.get_unchecked(l) {
+                        *rewards.get_unchecked(l)
+                    } else {
+                        *rewards.get_unchecked(l) + discount * max(l)
+                    }
+                }
+            };
+        }
+    }
+}

@@ -1,0 +1,296 @@
+//! The learners: one type, four rules.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::kernels::{self, Averager, Lms, Sequence};
+use crate::qfunction::check_len;
+use crate::{
+    CmacError, FeatureMatrix, LearnerKind, LmsStep, Order, QFunction, Readout, ValidLearnerParams,
+};
+
+/// What one fit did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitReport {
+    /// |TF|: the number of pattern updates (transitions × `n_duplicates`); for the exact-mean
+    /// CMAC the number of patterns whose mean was taken.
+    pub n_patterns: u64,
+    /// The learning rate used: α for `cmac` and `acmac`, 1/|TF| for `aecmac`, `None` for
+    /// `aecmac-exact` and for an empty training set.
+    pub alpha: Option<f64>,
+    /// Whether every weight is finite after the fit. `false` means the learner diverged (or was
+    /// given a non-finite target): SPEC §5 stops the run there.
+    pub finite: bool,
+}
+
+/// A CMAC learner of SPEC §4: its Q-function plus the state its rule keeps between fits (the
+/// "updated since initialisation" flags of the averagers, the shuffle stream).
+///
+/// Build it from [`ValidLearnerParams`] and the sizes of a tile-coding layout, then call
+/// [`fit`](Self::fit) once per iteration of fitted Q iteration with the (fixed) training inputs
+/// and the iteration's targets. Fits warm-start from the previous weights unless the parameters
+/// ask for weight reset.
+#[derive(Debug, Clone)]
+pub struct Learner {
+    params: ValidLearnerParams,
+    q: QFunction,
+    /// Bit i set: weight i has been updated since initialisation (A-CMAC, AE-CMAC).
+    updated: Vec<u64>,
+    /// The shuffle stream of [`Order::Shuffled`].
+    rng: Option<ChaCha8Rng>,
+    /// TF expanded and shuffled ([`Order::Shuffled`]), reused between fits.
+    order: Vec<u32>,
+    /// Per-feature sums and counts of the exact-mean CMAC, reused between fits.
+    sums: Vec<f64>,
+    counts: Vec<u32>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Kernel {
+    Fast,
+    Plain,
+}
+
+impl Learner {
+    /// A learner with all weights 0 and no weight updated yet.
+    ///
+    /// # Errors
+    /// As [`QFunction::new`]: `n_grids` and `n_actions` at least 1, `n_features` in [1, 2³²] and
+    /// a multiple of `n_actions`.
+    pub fn new(
+        params: &ValidLearnerParams,
+        n_features: usize,
+        n_grids: usize,
+        n_actions: usize,
+    ) -> Result<Self, CmacError> {
+        let readout = if params.kind().is_averager() {
+            Readout::Mean
+        } else {
+            Readout::Sum
+        };
+        let q = QFunction::new(n_features, n_grids, n_actions, readout)?;
+        let averager = matches!(params.kind(), LearnerKind::ACmac | LearnerKind::AeCmac);
+        let exact = params.kind() == LearnerKind::AeCmacExact;
+        let shuffled = !exact;
+        Ok(Self {
+            params: *params,
+            updated: if averager {
+                vec![0; n_features.div_ceil(64)]
+            } else {
+                Vec::new()
+            },
+            rng: match params.order() {
+                Order::Shuffled { seed } if shuffled => Some(ChaCha8Rng::seed_from_u64(seed)),
+                _ => None,
+            },
+            order: Vec::new(),
+            sums: if exact {
+                vec![0.0; n_features]
+            } else {
+                Vec::new()
+            },
+            counts: if exact {
+                vec![0; n_features]
+            } else {
+                Vec::new()
+            },
+            q,
+        })
+    }
+
+    /// The parameters the learner was built with.
+    pub fn params(&self) -> &ValidLearnerParams {
+        &self.params
+    }
+
+    /// The current Q-function (Q̂_N after the N-th fit).
+    pub fn q_function(&self) -> &QFunction {
+        &self.q
+    }
+
+    /// The current Q-function, to set initial weights (SPEC §6 T1). Setting a weight does not mark
+    /// it as updated: an averager's first update of it still overwrites it with the target.
+    pub fn q_function_mut(&mut self) -> &mut QFunction {
+        &mut self.q
+    }
+
+    /// Unwraps the Q-function.
+    pub fn into_q_function(self) -> QFunction {
+        self.q
+    }
+
+    /// Whether weight `i` has been updated since initialisation (always `false` for the LMS CMAC
+    /// and the exact-mean CMAC, which keep no such state).
+    ///
+    /// # Panics
+    /// If `i >= n_features` for an A-CMAC or AE-CMAC.
+    pub fn is_updated(&self, i: usize) -> bool {
+        if self.updated.is_empty() {
+            return false;
+        }
+        assert!(i < self.q.n_features(), "feature index out of range");
+        self.updated[i >> 6] & (1 << (i & 63)) != 0
+    }
+
+    /// Zero weights and a fresh "never updated" state, as when the learner was built. (The
+    /// shuffle stream is not rewound.)
+    pub fn reset(&mut self) {
+        self.q.set_zero();
+        self.updated.fill(0);
+    }
+
+    /// Fits the Q-function to the training set TF: the rows of `inputs` (the m active features of
+    /// each transition's (s, u)) with one target each, every row presented `n_duplicates` times in
+    /// the parameters' order. Starts from the current weights (warm start) unless the parameters
+    /// ask for weight reset.
+    ///
+    /// The pass prefetches the weights of the patterns a few steps ahead and runs without bounds
+    /// checks, proved safe by the O(1) check of the matrix's recorded maximum index; its numbers
+    /// are bit-identical to the plain loop of [`reference::fit`](crate::reference::fit).
+    ///
+    /// # Errors
+    /// [`CmacError::ShapeMismatch`] if `inputs.n_grids() != n_grids`, if `targets` has not one
+    /// entry per row, or if there are more than 2³² − 1 rows; [`CmacError::FeatureOutOfRange`] if
+    /// an index is not below `n_features`. On error the weights are unchanged.
+    pub fn fit(&mut self, inputs: &FeatureMatrix, targets: &[f64]) -> Result<FitReport, CmacError> {
+        self.fit_with(inputs, targets, Kernel::Fast)
+    }
+
+    pub(crate) fn fit_with(
+        &mut self,
+        inputs: &FeatureMatrix,
+        targets: &[f64],
+        kernel: Kernel,
+    ) -> Result<FitReport, CmacError> {
+        self.q.check_inputs(inputs)?;
+        let n = inputs.n_rows();
+        check_len("number of targets", n, targets.len())?;
+        if n > u32::MAX as usize {
+            return Err(CmacError::ShapeMismatch {
+                what: "number of training rows (at most 2^32 - 1)",
+                expected: u32::MAX as usize,
+                actual: n,
+            });
+        }
+        if self.params.weight_reset() {
+            self.reset();
+        }
+        let d = self.params.n_duplicates() as usize;
+        let n_patterns = n as u64 * d as u64;
+        let m = self.q.n_grids();
+        let idx = inputs.as_slice();
+
+        let alpha = match self.params.kind() {
+            LearnerKind::AeCmacExact => {
+                self.fit_exact(idx, m, targets);
+                None
+            }
+            kind => {
+                if n == 0 {
+                    None
+                } else {
+                    let alpha = match kind {
+                        LearnerKind::AeCmac => 1.0 / n_patterns as f64,
+                        _ => self.params.alpha(),
+                    };
+                    self.present(kind, alpha, idx, m, targets, kernel);
+                    Some(alpha)
+                }
+            }
+        };
+        Ok(FitReport {
+            n_patterns,
+            alpha,
+            finite: self.q.is_finite(),
+        })
+    }
+
+    fn present(
+        &mut self,
+        kind: LearnerKind,
+        alpha: f64,
+        idx: &[u32],
+        m: usize,
+        targets: &[f64],
+        kernel: Kernel,
+    ) {
+        let d = self.params.n_duplicates() as usize;
+        if let Some(rng) = self.rng.as_mut() {
+            shuffle_patterns(&mut self.order, targets.len(), d, rng);
+        }
+        let seq = match self.params.order() {
+            Order::Sweeps => Sequence::Sweeps(d),
+            Order::Consecutive => Sequence::Consecutive(d),
+            Order::Shuffled { .. } => Sequence::Rows(&self.order),
+        };
+        let w = self.q.weights_vec_mut().as_mut_slice();
+        match kind {
+            LearnerKind::Cmac => {
+                let scale = match self.params.lms_step() {
+                    LmsStep::PerWeight => alpha,
+                    LmsStep::Normalized => alpha / m as f64,
+                };
+                run(&mut Lms { scale }, w, idx, m, targets, seq, kernel);
+            }
+            _ => {
+                let mut rule = Averager {
+                    alpha,
+                    updated: &mut self.updated,
+                };
+                run(&mut rule, w, idx, m, targets, seq, kernel);
+            }
+        }
+    }
+
+    /// The exact-mean CMAC: w_i = (Σ targets of the rows that activate i) / (their count), the
+    /// sums taken in row order (so the result does not depend on the presentation order, and
+    /// duplicates, which do not change a mean, are not replayed).
+    fn fit_exact(&mut self, idx: &[u32], m: usize, targets: &[f64]) {
+        self.sums.fill(0.0);
+        self.counts.fill(0);
+        for (row, &y) in idx.chunks_exact(m).zip(targets) {
+            for &i in row {
+                let i = i as usize;
+                self.sums[i] += y;
+                self.counts[i] += 1;
+            }
+        }
+        let w = self.q.weights_vec_mut();
+        for ((w, &s), &c) in w.iter_mut().zip(&self.sums).zip(&self.counts) {
+            if c > 0 {
+                *w = s / f64::from(c);
+            }
+        }
+    }
+}
+
+fn run<R: kernels::Rule>(
+    rule: &mut R,
+    w: &mut [f64],
+    idx: &[u32],
+    m: usize,
+    targets: &[f64],
+    seq: Sequence<'_>,
+    kernel: Kernel,
+) {
+    match kernel {
+        Kernel::Plain => kernels::present(rule, w, idx, m, targets, seq),
+        // SAFETY: `fit_with` checked that every index is below n_features = w.len() (the bit set
+        // of an averager covers n_features bits), that idx holds m indices per target, and the
+        // shuffled order holds row ids below targets.len().
+        Kernel::Fast => unsafe { kernels::present_fast(rule, w, idx, m, targets, seq) },
+    }
+}
+
+/// TF as row ids (the sweep order: rows 0..n, `d` times), shuffled by Fisher–Yates with indices
+/// drawn as `u64` from `rng` (portable: the same seed gives the same order on every platform).
+fn shuffle_patterns(order: &mut Vec<u32>, n: usize, d: usize, rng: &mut ChaCha8Rng) {
+    order.clear();
+    for _ in 0..d {
+        order.extend(0..n as u32);
+    }
+    for i in (1..order.len()).rev() {
+        let j = rng.random_range(0..=i as u64) as usize;
+        order.swap(i, j);
+    }
+}

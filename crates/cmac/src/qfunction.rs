@@ -1,0 +1,439 @@
+//! The Q-function view: weights plus how an input reads them.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::{CmacError, FeatureMatrix, kernels};
+
+/// How a Q-function reads its active weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Readout {
+    /// Q̂(x) = Σ_{i∈A(x)} w_i (the LMS CMAC).
+    Sum,
+    /// Q̂(x) = (1/m) Σ_{i∈A(x)} w_i (the averagers, the paper's (6)).
+    Mean,
+}
+
+/// A tile-coded Q-function: `n_features` f64 weights (all 0 when built, so Q̂₀ = 0), read by inputs
+/// that activate `n_grids` features each, over `n_actions` discrete actions.
+///
+/// Feature layout (the `fqi-tiles` contract): the features of action a of a state are its base
+/// indices + a, so all actions of one (grid, cell) are adjacent in memory and the values of all
+/// actions of a state come from `n_grids` short runs of adjacent weights.
+///
+/// Single-input methods ([`value`](Self::value), [`action_values`](Self::action_values), the greedy
+/// actions) index the weights directly and panic on an out-of-range index, as slice indexing does;
+/// the batched passes take a [`FeatureMatrix`], check its bounds once in O(1) and return an error
+/// instead.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QFunction {
+    weights: Vec<f64>,
+    n_grids: usize,
+    n_actions: usize,
+    readout: Readout,
+}
+
+impl QFunction {
+    /// A Q-function with all weights 0.
+    ///
+    /// # Errors
+    /// [`CmacError::InvalidParameter`] if `n_grids` or `n_actions` is 0, or if `n_features` is 0,
+    /// above 2³² (indices are `u32`) or not a multiple of `n_actions` (the tiles layout).
+    pub fn new(
+        n_features: usize,
+        n_grids: usize,
+        n_actions: usize,
+        readout: Readout,
+    ) -> Result<Self, CmacError> {
+        if n_features as u64 > MAX_FEATURES {
+            return Err(invalid_features(n_features));
+        }
+        Self::from_weights(vec![0.0; n_features], n_grids, n_actions, readout)
+    }
+
+    /// A Q-function with the given weights.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), with `n_features` = `weights.len()`.
+    pub fn from_weights(
+        weights: Vec<f64>,
+        n_grids: usize,
+        n_actions: usize,
+        readout: Readout,
+    ) -> Result<Self, CmacError> {
+        if n_grids == 0 {
+            return Err(CmacError::InvalidParameter {
+                field: "n_grids",
+                expected: "at least 1",
+                value: "0".into(),
+            });
+        }
+        if n_actions == 0 {
+            return Err(CmacError::InvalidParameter {
+                field: "n_actions",
+                expected: "at least 1",
+                value: "0".into(),
+            });
+        }
+        let n = weights.len();
+        if n == 0 || n as u64 > MAX_FEATURES || n % n_actions != 0 {
+            return Err(invalid_features(n));
+        }
+        Ok(Self {
+            weights,
+            n_grids,
+            n_actions,
+            readout,
+        })
+    }
+
+    /// The weights, one per feature.
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// The weights, to set initial values (e.g. to test that two starts meet, SPEC §6 T1).
+    pub fn weights_mut(&mut self) -> &mut [f64] {
+        &mut self.weights
+    }
+
+    /// The number of features (weights).
+    pub fn n_features(&self) -> usize {
+        self.weights.len()
+    }
+
+    /// The number of features an input activates, m.
+    pub fn n_grids(&self) -> usize {
+        self.n_grids
+    }
+
+    /// The number of discrete actions.
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+
+    /// How inputs read the weights.
+    pub fn readout(&self) -> Readout {
+        self.readout
+    }
+
+    /// Whether every weight is finite. A learner that diverged has an infinite or NaN weight.
+    pub fn is_finite(&self) -> bool {
+        self.weights.iter().all(|w| w.is_finite())
+    }
+
+    fn divisor(&self) -> Option<f64> {
+        match self.readout {
+            Readout::Sum => None,
+            Readout::Mean => Some(self.n_grids as f64),
+        }
+    }
+
+    fn read(&self, sum: f64) -> f64 {
+        match self.divisor() {
+            Some(d) => sum / d,
+            None => sum,
+        }
+    }
+
+    pub(crate) fn set_zero(&mut self) {
+        self.weights.fill(0.0);
+    }
+
+    pub(crate) fn weights_vec_mut(&mut self) -> &mut Vec<f64> {
+        &mut self.weights
+    }
+
+    /// Q̂(x) of one input from its m active features.
+    ///
+    /// # Panics
+    /// If `features.len() != n_grids` or an index is not below `n_features`.
+    pub fn value(&self, features: &[u32]) -> f64 {
+        assert_eq!(
+            features.len(),
+            self.n_grids,
+            "an input has n_grids features"
+        );
+        self.read(kernels::sum_row(&self.weights, features))
+    }
+
+    /// The values of all actions of a state from its base indices: `out[a]` = Q̂(s, a), whose
+    /// features are `bases[k] + a`.
+    ///
+    /// # Panics
+    /// If `bases.len() != n_grids`, `out.len() != n_actions` or a base + a is not below
+    /// `n_features`.
+    pub fn action_values(&self, bases: &[u32], out: &mut [f64]) {
+        assert_eq!(
+            bases.len(),
+            self.n_grids,
+            "a state has n_grids base indices"
+        );
+        assert_eq!(out.len(), self.n_actions, "one value per action");
+        for (a, o) in out.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for &b in bases {
+                s += self.weights[b as usize + a];
+            }
+            *o = self.read(s);
+        }
+    }
+
+    fn action_value(&self, bases: &[u32], a: usize) -> f64 {
+        let mut s = 0.0;
+        for &b in bases {
+            s += self.weights[b as usize + a];
+        }
+        self.read(s)
+    }
+
+    /// The greedy action of a state, ties broken towards the lowest action index (the rule of the
+    /// evaluation episodes, SPEC §5). NaN values are never preferred; if every value is NaN the
+    /// result is action 0.
+    ///
+    /// # Panics
+    /// As [`action_values`](Self::action_values).
+    pub fn greedy_action(&self, bases: &[u32]) -> usize {
+        assert_eq!(
+            bases.len(),
+            self.n_grids,
+            "a state has n_grids base indices"
+        );
+        let mut best = 0;
+        let mut best_value = f64::NEG_INFINITY;
+        for a in 0..self.n_actions {
+            let v = self.action_value(bases, a);
+            if v > best_value {
+                best = a;
+                best_value = v;
+            }
+        }
+        best
+    }
+
+    /// The greedy action of a state, ties broken uniformly at random (the rule of exploration,
+    /// SPEC §5). Draws one number from `rng` only when two or more actions tie; NaN values are
+    /// never preferred, and if every value is NaN all actions tie.
+    ///
+    /// # Panics
+    /// As [`action_values`](Self::action_values).
+    pub fn greedy_action_random_ties<R: Rng + ?Sized>(&self, bases: &[u32], rng: &mut R) -> usize {
+        assert_eq!(
+            bases.len(),
+            self.n_grids,
+            "a state has n_grids base indices"
+        );
+        let mut best_value = f64::NEG_INFINITY;
+        let mut n_ties = 0usize;
+        let mut first = 0;
+        for a in 0..self.n_actions {
+            let v = self.action_value(bases, a);
+            if v > best_value {
+                best_value = v;
+                n_ties = 1;
+                first = a;
+            } else if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
+                n_ties += 1;
+            }
+        }
+        if n_ties <= 1 {
+            return first;
+        }
+        let pick = rng.random_range(0..n_ties);
+        let mut seen = 0;
+        for a in 0..self.n_actions {
+            let v = self.action_value(bases, a);
+            if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
+                if seen == pick {
+                    return a;
+                }
+                seen += 1;
+            }
+        }
+        first
+    }
+
+    fn check_features(&self, m: &FeatureMatrix, what: &'static str) -> Result<(), CmacError> {
+        if m.n_grids() != self.n_grids {
+            return Err(CmacError::ShapeMismatch {
+                what,
+                expected: self.n_grids,
+                actual: m.n_grids(),
+            });
+        }
+        if let Some(max) = m.max_index()
+            && max as usize >= self.weights.len()
+        {
+            return Err(CmacError::FeatureOutOfRange {
+                index: max.into(),
+                n_features: self.weights.len(),
+            });
+        }
+        Ok(())
+    }
+
+    pub(crate) fn check_inputs(&self, m: &FeatureMatrix) -> Result<(), CmacError> {
+        self.check_features(m, "n_grids of the feature matrix")
+    }
+
+    fn check_bases(&self, m: &FeatureMatrix) -> Result<(), CmacError> {
+        if m.n_grids() != self.n_grids {
+            return Err(CmacError::ShapeMismatch {
+                what: "n_grids of the base matrix",
+                expected: self.n_grids,
+                actual: m.n_grids(),
+            });
+        }
+        if let Some(max) = m.max_index() {
+            let top = u64::from(max) + self.n_actions as u64 - 1;
+            if top >= self.weights.len() as u64 {
+                return Err(CmacError::FeatureOutOfRange {
+                    index: top,
+                    n_features: self.weights.len(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The batched value pass: `out[l]` = Q̂(x_l) for every row of `features` (e.g. the training
+    /// inputs, for the Bellman residual). Prefetches a few rows ahead; the numbers are those of
+    /// [`value`](Self::value) on each row.
+    ///
+    /// # Errors
+    /// [`CmacError::ShapeMismatch`] if `features.n_grids() != n_grids` or `out` has not one slot
+    /// per row; [`CmacError::FeatureOutOfRange`] if an index is not below `n_features`.
+    pub fn values(&self, features: &FeatureMatrix, out: &mut [f64]) -> Result<(), CmacError> {
+        self.check_inputs(features)?;
+        check_len("length of out", features.n_rows(), out.len())?;
+        // SAFETY: the checks above establish the kernel's precondition.
+        unsafe {
+            kernels::values_fast(
+                &self.weights,
+                features.as_slice(),
+                self.n_grids,
+                self.divisor(),
+                out,
+            )
+        };
+        Ok(())
+    }
+
+    /// The batched max pass: `out[l]` = max_a Q̂(s′_l, a) for every row of base indices
+    /// `next_bases`. A NaN action value makes the max NaN, so that divergence stays visible.
+    ///
+    /// # Errors
+    /// [`CmacError::ShapeMismatch`] if `next_bases.n_grids() != n_grids` or `out` has not one
+    /// slot per row; [`CmacError::FeatureOutOfRange`] if a base + n_actions − 1 is not below
+    /// `n_features`.
+    pub fn max_values(&self, next_bases: &FeatureMatrix, out: &mut [f64]) -> Result<(), CmacError> {
+        self.check_bases(next_bases)?;
+        check_len("length of out", next_bases.n_rows(), out.len())?;
+        // SAFETY: the checks above establish the kernel's precondition.
+        unsafe {
+            kernels::targets_fast(
+                &self.weights,
+                next_bases.as_slice(),
+                self.n_grids,
+                self.n_actions,
+                self.divisor(),
+                None,
+                out,
+            )
+        };
+        Ok(())
+    }
+
+    /// The fused target pass of fitted Q iteration: `out[l]` = `rewards[l]` if `terminal[l]`,
+    /// else `rewards[l] + discount · max_a Q̂(s′_l, a)` (a terminal row reads no weights).
+    ///
+    /// # Errors
+    /// [`CmacError::InvalidParameter`] if `discount` is not in [0, 1]; otherwise as
+    /// [`max_values`](Self::max_values), and [`CmacError::ShapeMismatch`] if `rewards` or
+    /// `terminal` has not one entry per row.
+    pub fn targets(
+        &self,
+        next_bases: &FeatureMatrix,
+        rewards: &[f64],
+        terminal: &[bool],
+        discount: f64,
+        out: &mut [f64],
+    ) -> Result<(), CmacError> {
+        self.check_target_inputs(next_bases, rewards, terminal, discount, out)?;
+        // SAFETY: the checks above establish the kernel's precondition.
+        unsafe {
+            kernels::targets_fast(
+                &self.weights,
+                next_bases.as_slice(),
+                self.n_grids,
+                self.n_actions,
+                self.divisor(),
+                Some((rewards, terminal, discount)),
+                out,
+            )
+        };
+        Ok(())
+    }
+
+    pub(crate) fn check_target_inputs(
+        &self,
+        next_bases: &FeatureMatrix,
+        rewards: &[f64],
+        terminal: &[bool],
+        discount: f64,
+        out: &[f64],
+    ) -> Result<(), CmacError> {
+        if !(0.0..=1.0).contains(&discount) {
+            return Err(CmacError::InvalidParameter {
+                field: "discount",
+                expected: "in [0, 1]",
+                value: discount.to_string(),
+            });
+        }
+        self.check_bases(next_bases)?;
+        let n = next_bases.n_rows();
+        check_len("number of rewards", n, rewards.len())?;
+        check_len("number of terminal flags", n, terminal.len())?;
+        check_len("length of out", n, out.len())
+    }
+
+    pub(crate) fn check_base_inputs(
+        &self,
+        next_bases: &FeatureMatrix,
+        out: &[f64],
+    ) -> Result<(), CmacError> {
+        self.check_bases(next_bases)?;
+        check_len("length of out", next_bases.n_rows(), out.len())
+    }
+
+    pub(crate) fn divisor_for_reference(&self) -> Option<f64> {
+        self.divisor()
+    }
+}
+
+pub(crate) fn check_len(
+    what: &'static str,
+    expected: usize,
+    actual: usize,
+) -> Result<(), CmacError> {
+    if expected != actual {
+        return Err(CmacError::ShapeMismatch {
+            what,
+            expected,
+            actual,
+        });
+    }
+    Ok(())
+}
+
+/// Indices are `u32`, so at most 2³² features.
+const MAX_FEATURES: u64 = 1 << 32;
+
+fn invalid_features(n: usize) -> CmacError {
+    CmacError::InvalidParameter {
+        field: "n_features",
+        expected: "in [1, 2^32] and a multiple of n_actions",
+        value: n.to_string(),
+    }
+}
