@@ -1,0 +1,231 @@
+//! Criterion benches of the fit pass of each learner and of the target pass, at mountain-car size
+//! (18,600 transitions, 10 grids, 2,420 features) and acrobot size (240,000 transitions, 20 grids,
+//! 726,000 features), for the crate's prefetching passes and the plain loops of
+//! `fqi_cmac::reference`, measured in the same run (SPEC §8 P3).
+//!
+//! Throughput is set to the number of pattern updates (fit) or targets (target pass), so criterion
+//! reports elements per second: ns per pattern = 1000 / (Melem/s).
+//!
+//! Inputs: episodes of a smooth random walk in the plant's state box (episode-like locality:
+//! consecutive states are close, as on real trajectories), random actions, encoded by the tiles
+//! contract's layout (`feature = base(grid, cell) + action`, the actions of a cell adjacent). This
+//! stands in for real plant episodes until `fqi-plants` and `fqi-tiles` are on main.
+
+// `criterion_group!` generates an undocumented public function.
+#![allow(missing_docs)]
+
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, reference};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// One benchmark problem: training inputs, next-state bases, rewards, terminal flags.
+struct Problem {
+    name: &'static str,
+    n_features: usize,
+    n_grids: usize,
+    n_actions: usize,
+    inputs: FeatureMatrix,
+    next_bases: FeatureMatrix,
+    rewards: Vec<f64>,
+    terminal: Vec<bool>,
+}
+
+/// Dimension of a state box: wrapping (n cells) or not (n + 1 cells).
+struct Dim {
+    wraps: bool,
+}
+
+/// Grid offsets per SPEC §3 (displacement δ), cell indices with floor; base index of (grid, cell).
+fn bases(
+    state: &[f64],
+    dims: &[Dim],
+    n_grids: usize,
+    n_actions: usize,
+    delta: &[u32],
+    out: &mut [u32],
+) {
+    const RES: usize = 10;
+    let cells: Vec<usize> = dims
+        .iter()
+        .map(|d| if d.wraps { RES } else { RES + 1 })
+        .collect();
+    let per_grid: usize = cells.iter().product();
+    for (k, o) in out.iter_mut().enumerate() {
+        let mut cell = 0usize;
+        for (j, (&x, d)) in state.iter().zip(dims).enumerate() {
+            let w = 1.0 / RES as f64;
+            let off =
+                ((k as u64 * u64::from(delta[j])) % n_grids as u64) as f64 / n_grids as f64 * w;
+            let c = ((x + off) / w).floor() as i64;
+            let c = if d.wraps {
+                c.rem_euclid(RES as i64)
+            } else {
+                c.clamp(0, RES as i64)
+            } as usize;
+            cell = cell * cells[j] + c;
+        }
+        *o = ((k * per_grid + cell) * n_actions) as u32;
+    }
+}
+
+/// Episodes of a smooth random walk in [0, 1]^d with random actions.
+fn problem(
+    name: &'static str,
+    n_transitions: usize,
+    dims: &[Dim],
+    n_grids: usize,
+    n_actions: usize,
+    delta: &[u32],
+    episode_len: usize,
+) -> Problem {
+    let mut rng = ChaCha8Rng::seed_from_u64(2007);
+    let d = dims.len();
+    let per_grid: usize = dims.iter().map(|x| if x.wraps { 10 } else { 11 }).product();
+    let n_features = n_grids * per_grid * n_actions;
+    let (mut inputs, mut next) = (Vec::with_capacity(n_transitions * n_grids), Vec::new());
+    let (mut rewards, mut terminal) = (Vec::new(), Vec::new());
+    let mut state = vec![0.0; d];
+    let mut velocity = vec![0.0; d];
+    let mut b = vec![0u32; n_grids];
+    let mut step = episode_len;
+    for _ in 0..n_transitions {
+        if step == episode_len {
+            state.iter_mut().for_each(|x| *x = rng.random::<f64>());
+            velocity.iter_mut().for_each(|v| *v = 0.0);
+            step = 0;
+        }
+        let action = rng.random_range(0..n_actions) as u32;
+        bases(&state, dims, n_grids, n_actions, delta, &mut b);
+        inputs.extend(b.iter().map(|&x| x + action));
+        for (j, (x, v)) in state.iter_mut().zip(&mut velocity).enumerate() {
+            *v = 0.9 * *v
+                + 0.03 * (rng.random::<f64>() - 0.5)
+                + 0.002 * (action as f64 - 1.0) * (j % 2) as f64;
+            *x = if dims[j].wraps {
+                (*x + *v).rem_euclid(1.0)
+            } else {
+                (*x + *v).clamp(0.0, 1.0)
+            };
+        }
+        bases(&state, dims, n_grids, n_actions, delta, &mut b);
+        next.extend_from_slice(&b);
+        step += 1;
+        let last = step == episode_len;
+        terminal.push(last && rng.random::<f64>() < 0.5);
+        rewards.push(if last { 0.0 } else { -1.0 });
+    }
+    Problem {
+        name,
+        n_features,
+        n_grids,
+        n_actions,
+        inputs: FeatureMatrix::from_vec(inputs, n_grids).unwrap(),
+        next_bases: FeatureMatrix::from_vec(next, n_grids).unwrap(),
+        rewards,
+        terminal,
+    }
+}
+
+fn problems() -> Vec<Problem> {
+    let plain = |wraps| Dim { wraps };
+    vec![
+        problem(
+            "mountain-car",
+            18_600,
+            &[plain(false), plain(false)],
+            10,
+            2,
+            &[1, 3],
+            124,
+        ),
+        problem(
+            "acrobot",
+            240_000,
+            &[plain(true), plain(true), plain(false), plain(false)],
+            20,
+            3,
+            &[1, 3, 7, 9],
+            400,
+        ),
+    ]
+}
+
+/// A learner after one fit (warm weights, flags set) and the targets of the next iteration.
+fn warmed(p: &Problem, kind: LearnerKind) -> (Learner, Vec<f64>) {
+    let params = LearnerParams::paper(kind).check().unwrap();
+    let mut l = Learner::new(&params, p.n_features, p.n_grids, p.n_actions).unwrap();
+    let minus_one = vec![-1.0; p.inputs.n_rows()];
+    l.fit(&p.inputs, &minus_one).unwrap();
+    let mut y = vec![0.0; p.inputs.n_rows()];
+    l.q_function()
+        .targets(&p.next_bases, &p.rewards, &p.terminal, 0.98, &mut y)
+        .unwrap();
+    (l, y)
+}
+
+fn fit_passes(c: &mut Criterion) {
+    for p in problems() {
+        let mut group = c.benchmark_group(format!("fit/{}", p.name));
+        group.sample_size(10);
+        group.throughput(Throughput::Elements(p.inputs.n_rows() as u64 * 10));
+        for kind in [
+            LearnerKind::Cmac,
+            LearnerKind::ACmac,
+            LearnerKind::AeCmac,
+            LearnerKind::AeCmacExact,
+        ] {
+            let (start, y) = warmed(&p, kind);
+            group.bench_function(BenchmarkId::new(kind.name(), "fast"), |b| {
+                b.iter_batched_ref(
+                    || start.clone(),
+                    |l| l.fit(&p.inputs, &y).unwrap(),
+                    BatchSize::LargeInput,
+                )
+            });
+            if kind != LearnerKind::AeCmacExact {
+                group.bench_function(BenchmarkId::new(kind.name(), "plain"), |b| {
+                    b.iter_batched_ref(
+                        || start.clone(),
+                        |l| reference::fit(l, &p.inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+            }
+        }
+        group.finish();
+    }
+}
+
+fn target_passes(c: &mut Criterion) {
+    for p in problems() {
+        let mut group = c.benchmark_group(format!("targets/{}", p.name));
+        group.sample_size(20);
+        group.throughput(Throughput::Elements(p.inputs.n_rows() as u64));
+        let (l, _) = warmed(&p, LearnerKind::Cmac);
+        let q = l.q_function();
+        let mut out = vec![0.0; p.inputs.n_rows()];
+        group.bench_function("fast", |b| {
+            b.iter(|| {
+                q.targets(&p.next_bases, &p.rewards, &p.terminal, 0.98, &mut out)
+                    .unwrap()
+            })
+        });
+        group.bench_function("plain", |b| {
+            b.iter(|| {
+                reference::targets(q, &p.next_bases, &p.rewards, &p.terminal, 0.98, &mut out)
+                    .unwrap()
+            })
+        });
+        group.bench_function("values-fast", |b| {
+            b.iter(|| q.values(&p.inputs, &mut out).unwrap())
+        });
+        group.bench_function("values-plain", |b| {
+            b.iter(|| reference::values(q, &p.inputs, &mut out).unwrap())
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(benches, fit_passes, target_passes);
+criterion_main!(benches);

@@ -1,0 +1,866 @@
+//! Integration tests of fqi-cmac, one module per topic.
+
+use fqi_cmac::{
+    CmacError, FeatureMatrix, FitReport, Learner, LearnerKind, LearnerParams, LmsStep, Order,
+};
+
+/// A learner of `kind` with `alpha`, `n_duplicates` and `order`, over `n_features` features read by
+/// `m` grids (one action).
+fn learner(
+    kind: LearnerKind,
+    alpha: f64,
+    d: u32,
+    order: Order,
+    n_features: usize,
+    m: usize,
+) -> Learner {
+    let params = LearnerParams {
+        alpha,
+        n_duplicates: d,
+        order,
+        ..LearnerParams::paper(kind)
+    }
+    .check()
+    .expect("valid parameters");
+    Learner::new(&params, n_features, m, 1).expect("valid sizes")
+}
+
+fn matrix(rows: &[&[u32]]) -> FeatureMatrix {
+    let m = rows[0].len();
+    FeatureMatrix::from_vec(rows.concat(), m).expect("rectangular")
+}
+
+fn fit(l: &mut Learner, rows: &[&[u32]], targets: &[f64]) -> FitReport {
+    l.fit(&matrix(rows), targets).expect("valid fit")
+}
+
+fn bits(w: &[f64]) -> Vec<u64> {
+    w.iter().map(|x| x.to_bits()).collect()
+}
+
+mod rules {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Fits a fresh learner on `rows`/`targets` and compares every weight with `expected`.
+    #[track_caller]
+    fn check(
+        kind: LearnerKind,
+        alpha: f64,
+        d: u32,
+        n_features: usize,
+        rows: &[&[u32]],
+        targets: &[f64],
+        expected: &[f64],
+    ) {
+        let mut l = learner(kind, alpha, d, Order::Sweeps, n_features, rows[0].len());
+        let report = fit(&mut l, rows, targets);
+        assert!(report.finite);
+        assert_eq!(l.q_function().weights(), expected, "{kind}");
+    }
+
+    #[test]
+    fn lms_rule_2() {
+        // Row [0, 1], y = 1: Q̂ = 0, e = 1, both weights += 0.5. Row [1, 2], y = 0: Q̂ = 0.5,
+        // e = -0.5, both weights -= 0.25.
+        check(
+            LearnerKind::Cmac,
+            0.5,
+            1,
+            4,
+            &[&[0, 1], &[1, 2]],
+            &[1.0, 0.0],
+            &[0.5, 0.25, -0.25, 0.0],
+        );
+        // Two sweeps: third pattern [0, 1] y = 1: Q̂ = 0.75, e = 0.25, += 0.125; fourth [1, 2]
+        // y = 0: Q̂ = 0.375 - 0.25 = 0.125, e = -0.125, -= 0.0625.
+        check(
+            LearnerKind::Cmac,
+            0.5,
+            2,
+            4,
+            &[&[0, 1], &[1, 2]],
+            &[1.0, 0.0],
+            &[0.625, 0.3125, -0.3125, 0.0],
+        );
+    }
+
+    #[test]
+    fn lms_normalized_step() {
+        let params = LearnerParams {
+            alpha: 0.5,
+            n_duplicates: 1,
+            lms_step: LmsStep::Normalized,
+            ..LearnerParams::cmac()
+        }
+        .check()
+        .unwrap();
+        let mut l = Learner::new(&params, 4, 2, 1).unwrap();
+        // Step α/m = 0.25: row [0, 1] e = 1 → 0.25 each; row [1, 2] Q̂ = 0.25, e = -0.25 → -0.0625.
+        fit(&mut l, &[&[0, 1], &[1, 2]], &[1.0, 0.0]);
+        assert_eq!(l.q_function().weights(), &[0.25, 0.1875, -0.0625, 0.0]);
+    }
+
+    #[test]
+    fn lms_reads_sum_and_averagers_read_mean() {
+        let mut c = learner(LearnerKind::Cmac, 0.5, 1, Order::Sweeps, 4, 2);
+        fit(&mut c, &[&[0, 1]], &[3.0]);
+        assert_eq!(c.q_function().value(&[0, 1]), 3.0);
+        let mut a = learner(LearnerKind::ACmac, 0.5, 1, Order::Sweeps, 4, 2);
+        fit(&mut a, &[&[0, 1]], &[3.0]);
+        assert_eq!(a.q_function().weights(), &[3.0, 3.0, 0.0, 0.0]);
+        assert_eq!(a.q_function().value(&[0, 1]), 3.0);
+        assert_eq!(a.q_function().value(&[1, 2]), 1.5);
+    }
+
+    #[test]
+    fn acmac_paper_example() {
+        // §III-C: three updates of one weight with y¹, y², y³ give
+        // (1 − α)² y¹ + (1 − α) α y² + α y³ (the first update sets w = y¹).
+        let (y1, y2, y3) = (-3.7, 12.25, 0.8);
+        for alpha in [0.01, 0.3, 0.8, 1.0] {
+            let mut l = learner(LearnerKind::ACmac, alpha, 1, Order::Sweeps, 1, 1);
+            fit(&mut l, &[&[0], &[0], &[0]], &[y1, y2, y3]);
+            let expected =
+                (1.0 - alpha) * (1.0 - alpha) * y1 + (1.0 - alpha) * alpha * y2 + alpha * y3;
+            assert_relative_eq!(l.q_function().weights()[0], expected, max_relative = 1e-14);
+        }
+        // In exact binary arithmetic: α = 1/2, y = 4, 8, 16: 4 → 6 → 11.
+        check(
+            LearnerKind::ACmac,
+            0.5,
+            1,
+            1,
+            &[&[0], &[0], &[0]],
+            &[4.0, 8.0, 16.0],
+            &[11.0],
+        );
+    }
+
+    #[test]
+    fn acmac_first_update_overwrites_each_weight() {
+        // Row [0, 1] y = 4 sets both; row [1, 2] y = 8: w1 = 0.5·4 + 0.5·8 = 6, w2 = 8 (first).
+        check(
+            LearnerKind::ACmac,
+            0.5,
+            1,
+            4,
+            &[&[0, 1], &[1, 2]],
+            &[4.0, 8.0],
+            &[4.0, 6.0, 8.0, 0.0],
+        );
+    }
+
+    #[test]
+    fn aecmac_uses_one_over_tf() {
+        // |TF| = 2 × 2 = 4, α = 1/4; sweeps 4, 8, 4, 8: 4 → 5 → 4.75 → 5.5625.
+        check(
+            LearnerKind::AeCmac,
+            0.01,
+            2,
+            1,
+            &[&[0], &[0]],
+            &[4.0, 8.0],
+            &[5.5625],
+        );
+        let mut l = learner(LearnerKind::AeCmac, 0.01, 10, Order::Sweeps, 1, 1);
+        assert_eq!(
+            fit(&mut l, &[&[0], &[0], &[0]], &[1.0; 3]).alpha,
+            Some(1.0 / 30.0)
+        );
+        assert_eq!(
+            fit(&mut l, &[&[0u32][..]; 5], &[1.0; 5]).alpha,
+            Some(1.0 / 50.0)
+        );
+    }
+
+    #[test]
+    fn exact_mean_per_feature() {
+        let mut l = learner(LearnerKind::AeCmacExact, 0.01, 10, Order::Sweeps, 4, 2);
+        l.q_function_mut().weights_mut()[3] = 7.0;
+        let report = fit(&mut l, &[&[0, 1], &[1, 2], &[1, 2]], &[1.0, 3.0, 8.0]);
+        // w0 = 1, w1 = (1 + 3 + 8) / 3 = 4, w2 = (3 + 8) / 2 = 5.5, w3 untouched.
+        assert_eq!(l.q_function().weights(), &[1.0, 4.0, 5.5, 7.0]);
+        assert_eq!(report.alpha, None);
+        assert_eq!(report.n_patterns, 30);
+    }
+
+    #[test]
+    fn divergence_is_reported() {
+        // α = 1 per weight with 4 grids: each pattern moves Q̂ by 4 e, overshooting ×3 each time.
+        let mut l = learner(LearnerKind::Cmac, 1.0, 1000, Order::Sweeps, 4, 4);
+        let report = fit(&mut l, &[&[0, 1, 2, 3]], &[1.0]);
+        assert!(!report.finite);
+        assert!(!l.q_function().is_finite());
+        let mut a = learner(LearnerKind::ACmac, 0.5, 3, Order::Sweeps, 2, 1);
+        assert!(!fit(&mut a, &[&[0], &[1]], &[f64::NAN, 1.0]).finite);
+        let mut ok = learner(LearnerKind::ACmac, 0.5, 3, Order::Sweeps, 2, 1);
+        assert!(fit(&mut ok, &[&[0], &[1]], &[-1e300, 1e300]).finite);
+    }
+}
+
+mod averager {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn order_strategy() -> impl Strategy<Value = Order> {
+        prop_oneof![
+            Just(Order::Sweeps),
+            Just(Order::Consecutive),
+            any::<u64>().prop_map(|seed| Order::Shuffled { seed }),
+        ]
+    }
+
+    prop_compose! {
+        /// A training set: n rows of m distinct features each below n_features, and targets.
+        fn training_set()(n_features in 4usize..40, m in 1usize..5, n in 1usize..25)
+            (rows in proptest::collection::vec(
+                proptest::sample::subsequence((0..n_features as u32).collect::<Vec<_>>(), m), n),
+             targets in proptest::collection::vec(-1000.0f64..1000.0, n),
+             other in proptest::collection::vec(-1000.0f64..1000.0, n),
+             n_features in Just(n_features), m in Just(m))
+            -> (usize, usize, Vec<Vec<u32>>, Vec<f64>, Vec<f64>) {
+            (n_features, m, rows, targets, other)
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn fitted(
+        kind: LearnerKind,
+        alpha: f64,
+        d: u32,
+        order: Order,
+        n_features: usize,
+        m: usize,
+        rows: &[Vec<u32>],
+        targets: &[f64],
+    ) -> Learner {
+        let mut l = learner(kind, alpha, d, order, n_features, m);
+        let inputs = FeatureMatrix::from_vec(rows.concat(), m).unwrap();
+        l.fit(&inputs, targets).unwrap();
+        l
+    }
+
+    /// Every input whose features were all trained: the training rows, and a few recombinations
+    /// of trained features (the rows' k-th features swapped between rows).
+    fn trained_inputs(rows: &[Vec<u32>]) -> Vec<Vec<u32>> {
+        let mut inputs = rows.to_vec();
+        for (a, b) in rows.iter().zip(rows.iter().rev()) {
+            let mut mixed = a.clone();
+            mixed[0] = b[0];
+            inputs.push(mixed);
+        }
+        inputs
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        #[test]
+        fn values_lie_between_smallest_and_largest_target(
+            (n_features, m, rows, targets, _other) in training_set(),
+            alpha in 0.001f64..=1.0, d in 1u32..4, order in order_strategy(),
+            kind in prop_oneof![Just(LearnerKind::ACmac), Just(LearnerKind::AeCmac), Just(LearnerKind::AeCmacExact)],
+        ) {
+            let l = fitted(kind, alpha, d, order, n_features, m, &rows, &targets);
+            let lo = targets.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = targets.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let tol = 1e-12 * lo.abs().max(hi.abs());
+            for x in trained_inputs(&rows) {
+                let v = l.q_function().value(&x);
+                prop_assert!(v >= lo - tol && v <= hi + tol, "{kind}: {v} outside [{lo}, {hi}]");
+            }
+        }
+
+        #[test]
+        fn fit_is_a_non_expansion(
+            (n_features, m, rows, targets, other) in training_set(),
+            alpha in 0.001f64..=1.0, d in 1u32..4, order in order_strategy(),
+            kind in prop_oneof![Just(LearnerKind::ACmac), Just(LearnerKind::AeCmac), Just(LearnerKind::AeCmacExact)],
+        ) {
+            let f = fitted(kind, alpha, d, order, n_features, m, &rows, &targets);
+            let g = fitted(kind, alpha, d, order, n_features, m, &rows, &other);
+            let d_in = targets.iter().zip(&other).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let d_out = trained_inputs(&rows)
+                .iter()
+                .map(|x| (f.q_function().value(x) - g.q_function().value(x)).abs())
+                .fold(0.0, f64::max);
+            prop_assert!(d_out <= d_in + 1e-9, "{kind}: {d_out} > {d_in}");
+        }
+    }
+}
+
+mod exaggerator {
+    use super::*;
+    use approx::assert_abs_diff_eq;
+
+    /// A 1-D CMAC of two grids, each of three cells (features a0..a2 = 0..2, b0..b2 = 3..5); the
+    /// inputs along the line activate x1 = (a0, b0), x2 = (a0, b1), x3 = (a1, b1), x4 = (a1, b2),
+    /// x5 = (a2, b2). Train on x1, x2, x4, x5 with f = (0, 1, 1, 0) and with g = 0.
+    const ROWS: [&[u32]; 4] = [&[0, 3], &[0, 4], &[1, 5], &[2, 5]];
+    const X3: [u32; 2] = [1, 4];
+
+    #[test]
+    fn lms_cmac_exaggerates() {
+        let f = [0.0, 1.0, 1.0, 0.0];
+        let mut lf = learner(LearnerKind::Cmac, 0.1, 2000, Order::Sweeps, 6, 2);
+        let mut lg = learner(LearnerKind::Cmac, 0.1, 2000, Order::Sweeps, 6, 2);
+        fit(&mut lf, &ROWS, &f);
+        fit(&mut lg, &ROWS, &[0.0; 4]);
+        // LMS from zero weights converges to the minimum-norm exact fit: a0 = 1/3, b0 = −1/3,
+        // b1 = 2/3 and a1 = 2/3, a2 = −1/3, b2 = 1/3, so f̂(x3) = a1 + b1 = 4/3.
+        let fx3 = lf.q_function().value(&X3);
+        assert_abs_diff_eq!(fx3, 4.0 / 3.0, epsilon = 1e-9);
+        let d = 1.0; // ‖f − g‖∞
+        let d_hat = (fx3 - lg.q_function().value(&X3)).abs();
+        assert!(d_hat > d, "‖f̂ − ĝ‖∞ = {d_hat} should exceed ‖f − g‖∞ = {d}");
+    }
+
+    #[test]
+    fn acmac_does_not_exaggerate_on_the_same_case() {
+        let mut lf = learner(LearnerKind::ACmac, 0.1, 2000, Order::Sweeps, 6, 2);
+        fit(&mut lf, &ROWS, &[0.0, 1.0, 1.0, 0.0]);
+        for x in ROWS.iter().copied().chain([&X3[..]]) {
+            let v = lf.q_function().value(x);
+            assert!((0.0..=1.0).contains(&v), "{v}");
+        }
+    }
+}
+
+mod exact {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(100))]
+
+        #[test]
+        fn exact_mean_is_per_feature_mean_and_order_free(
+            n_features in 2usize..30, m in 1usize..4, seed in any::<u64>(), d in 1u32..5,
+            raw in proptest::collection::vec((any::<u32>(), -100.0f64..100.0), 1..40),
+        ) {
+            let rows: Vec<Vec<u32>> = raw.iter().enumerate()
+                .map(|(l, (r, _))| (0..m).map(|k| (r.wrapping_add((k * 7 + l) as u32)) % n_features as u32).collect())
+                .collect();
+            let targets: Vec<f64> = raw.iter().map(|(_, y)| *y).collect();
+            let inputs = FeatureMatrix::from_vec(rows.concat(), m).unwrap();
+            let mut weights = Vec::new();
+            for order in [Order::Sweeps, Order::Consecutive, Order::Shuffled { seed }] {
+                let mut l = learner(LearnerKind::AeCmacExact, 0.5, d, order, n_features, m);
+                l.q_function_mut().weights_mut().fill(-7.0);
+                l.fit(&inputs, &targets).unwrap();
+                weights.push(l.q_function().weights().to_vec());
+            }
+            // Independent per-feature means: every pattern of TF (duplicates included).
+            for (i, &got) in weights[0].iter().enumerate() {
+                let ys: Vec<f64> = (0..d).flat_map(|_| rows.iter().zip(&targets)
+                    .flat_map(|(r, &y)| r.iter().filter(move |&&f| f as usize == i).map(move |_| y)))
+                    .collect();
+                let expected = if ys.is_empty() { -7.0 } else { ys.iter().sum::<f64>() / ys.len() as f64 };
+                prop_assert!((got - expected).abs() <= 1e-9, "feature {i}: {got} vs {expected}");
+            }
+            prop_assert_eq!(bits(&weights[0]), bits(&weights[1]));
+            prop_assert_eq!(bits(&weights[0]), bits(&weights[2]));
+        }
+
+        #[test]
+        fn aecmac_is_acmac_with_alpha_one_over_tf(
+            n_features in 2usize..30, d in 1u32..5, seed in any::<u64>(),
+            sets in proptest::collection::vec(proptest::collection::vec((0u32..1000, -10.0f64..10.0), 1..30), 1..4),
+        ) {
+            // Successive fits on growing sets (warm start), as in fitted Q iteration.
+            let order = Order::Shuffled { seed };
+            let mut ae = learner(LearnerKind::AeCmac, 0.01, d, order, n_features, 1);
+            let mut all: Vec<(u32, f64)> = Vec::new();
+            let mut fits = Vec::new();
+            for (k, set) in sets.iter().enumerate() {
+                all.extend(set.iter().map(|&(i, y)| (i % n_features as u32, y)));
+                fits.push(all.clone());
+                let inputs = FeatureMatrix::from_vec(all.iter().map(|p| p.0).collect(), 1).unwrap();
+                let targets: Vec<f64> = all.iter().map(|p| p.1).collect();
+                ae.fit(&inputs, &targets).unwrap();
+                if k == 0 {
+                    // The first fit: the crate's own A-CMAC with α = 1/|TF| gives the same bits.
+                    let alpha = 1.0 / (all.len() as f64 * f64::from(d));
+                    let mut a = learner(LearnerKind::ACmac, alpha, d, order, n_features, 1);
+                    a.fit(&inputs, &targets).unwrap();
+                    prop_assert_eq!(bits(ae.q_function().weights()), bits(a.q_function().weights()));
+                }
+            }
+            // Every fit: an independent A-CMAC whose α is 1/|TF| of that fit.
+            let w = replay_acmac(&fits, d, seed, n_features);
+            prop_assert_eq!(bits(ae.q_function().weights()), bits(&w));
+        }
+    }
+
+    /// An independent A-CMAC (rule (4)) with α = 1/|TF| per fit, replaying the documented shuffle
+    /// (Fisher–Yates over TF in sweep order, u64 draws from ChaCha8 seeded once).
+    fn replay_acmac(fits: &[Vec<(u32, f64)>], d: u32, seed: u64, n_features: usize) -> Vec<f64> {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut w = vec![0.0; n_features];
+        let mut updated = vec![false; n_features];
+        for tf in fits {
+            let alpha = 1.0 / (tf.len() as f64 * f64::from(d));
+            let mut order: Vec<usize> = (0..d).flat_map(|_| 0..tf.len()).collect();
+            for i in (1..order.len()).rev() {
+                let j = rng.random_range(0..=i as u64) as usize;
+                order.swap(i, j);
+            }
+            for l in order {
+                let (i, y) = tf[l];
+                let i = i as usize;
+                if updated[i] {
+                    w[i] = (1.0 - alpha) * w[i] + alpha * y;
+                } else {
+                    w[i] = y;
+                    updated[i] = true;
+                }
+            }
+        }
+        w
+    }
+}
+
+mod orders {
+    use super::*;
+
+    /// One weight, two transitions with targets 0 and 8, two duplicates, α = 1/2: the final
+    /// A-CMAC weight reveals the sequence.
+    #[track_caller]
+    fn check(order: Order, expected: f64) {
+        let mut l = learner(LearnerKind::ACmac, 0.5, 2, order, 1, 1);
+        fit(&mut l, &[&[0], &[0]], &[0.0, 8.0]);
+        assert_eq!(l.q_function().weights()[0], expected, "{order:?}");
+    }
+
+    #[test]
+    fn sweeps_and_consecutive() {
+        // Sweeps 0, 8, 0, 8: 0 → 4 → 2 → 5.
+        check(Order::Sweeps, 5.0);
+        // Consecutive 0, 0, 8, 8: 0 → 0 → 4 → 6.
+        check(Order::Consecutive, 6.0);
+    }
+
+    #[test]
+    fn shuffled_follows_the_documented_fisher_yates() {
+        use rand::{Rng, SeedableRng};
+        // Four distinct targets with α = 1/2 make the final weight encode the whole sequence.
+        let targets = [1.0, 16.0, 256.0, 4096.0];
+        let rows: [&[u32]; 4] = [&[0], &[0], &[0], &[0]];
+        for seed in [0, 1, 2007, u64::MAX] {
+            let mut l = learner(LearnerKind::ACmac, 0.5, 3, Order::Shuffled { seed }, 1, 1);
+            for _fit in 0..3 {
+                fit(&mut l, &rows, &targets);
+            }
+            // The documented sequence: TF in sweep order, shuffled by Fisher–Yates with u64 draws,
+            // one shuffle per fit from one stream; warm start; the first update sets w = y.
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut w: Option<f64> = None;
+            for _fit in 0..3 {
+                let mut order: Vec<usize> = (0..3).flat_map(|_| 0..4).collect();
+                for i in (1..order.len()).rev() {
+                    order.swap(i, rng.random_range(0..=i as u64) as usize);
+                }
+                for k in order {
+                    let y = targets[k];
+                    w = Some(w.map_or(y, |w| 0.5 * w + 0.5 * y));
+                }
+            }
+            assert_eq!(l.q_function().weights()[0], w.unwrap(), "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn shuffled_is_reproducible_and_differs_between_fits() {
+        let targets = [1.0, 16.0, 256.0, 4096.0];
+        let rows: [&[u32]; 4] = [&[0], &[0], &[0], &[0]];
+        let run = |seed| {
+            let params = LearnerParams {
+                alpha: 0.5,
+                n_duplicates: 3,
+                order: Order::Shuffled { seed },
+                weight_reset: true,
+                ..LearnerParams::acmac()
+            }
+            .check()
+            .unwrap();
+            let mut l = Learner::new(&params, 1, 1, 1).unwrap();
+            (0..4)
+                .map(|_| {
+                    fit(&mut l, &rows, &targets);
+                    l.q_function().weights()[0]
+                })
+                .collect::<Vec<_>>()
+        };
+        let a = run(5);
+        assert_eq!(a, run(5));
+        // With weight reset every fit starts fresh, so different values mean different shuffles.
+        assert!(a.windows(2).any(|p| p[0] != p[1]), "{a:?}");
+        assert_ne!(a, run(6));
+    }
+}
+
+mod reset {
+    use super::*;
+
+    const KINDS: [LearnerKind; 4] = [
+        LearnerKind::Cmac,
+        LearnerKind::ACmac,
+        LearnerKind::AeCmac,
+        LearnerKind::AeCmacExact,
+    ];
+
+    fn with_reset(kind: LearnerKind, weight_reset: bool) -> Learner {
+        let params = LearnerParams {
+            alpha: 0.3,
+            n_duplicates: 3,
+            weight_reset,
+            ..LearnerParams::paper(kind)
+        }
+        .check()
+        .unwrap();
+        Learner::new(&params, 6, 2, 1).unwrap()
+    }
+
+    #[test]
+    fn weight_reset_is_a_fresh_learner_at_every_fit() {
+        let sets: [(&[&[u32]], &[f64]); 3] = [
+            (&[&[0, 3], &[1, 4]], &[1.0, -2.0]),
+            (&[&[1, 4], &[2, 5]], &[5.0, 3.0]),
+            (&[&[0, 5], &[1, 3], &[2, 4]], &[-1.0, 0.5, 9.0]),
+        ];
+        for kind in KINDS {
+            let mut reset = with_reset(kind, true);
+            let mut warm = with_reset(kind, false);
+            let mut differs = false;
+            for (rows, targets) in sets {
+                fit(&mut reset, rows, targets);
+                fit(&mut warm, rows, targets);
+                let mut fresh = with_reset(kind, false);
+                fit(&mut fresh, rows, targets);
+                assert_eq!(
+                    bits(reset.q_function().weights()),
+                    bits(fresh.q_function().weights()),
+                    "{kind}"
+                );
+                differs |= bits(warm.q_function().weights()) != bits(fresh.q_function().weights());
+            }
+            assert!(
+                differs,
+                "{kind}: warm start should differ from a fresh learner"
+            );
+        }
+    }
+
+    #[test]
+    fn flags_persist_with_warm_start_and_clear_on_reset() {
+        let mut warm = with_reset(LearnerKind::ACmac, false);
+        fit(&mut warm, &[&[0, 3]], &[4.0]);
+        assert!(warm.is_updated(0) && warm.is_updated(3) && !warm.is_updated(1));
+        // Second fit: weight 0 is not new, so it averages three times: 4 → 0.7·4 + 0.3·8 → …
+        fit(&mut warm, &[&[0, 4]], &[8.0]);
+        assert!(
+            (warm.q_function().weights()[0] - (0.7 * (0.7 * (0.7 * 4.0 + 2.4) + 2.4) + 2.4)).abs()
+                < 1e-12
+        );
+        assert_eq!(warm.q_function().weights()[3], 4.0);
+        let mut reset = with_reset(LearnerKind::ACmac, true);
+        fit(&mut reset, &[&[0, 3]], &[4.0]);
+        fit(&mut reset, &[&[0, 4]], &[8.0]);
+        assert_eq!(
+            reset.q_function().weights(),
+            &[8.0, 0.0, 0.0, 0.0, 8.0, 0.0]
+        );
+        assert!(!reset.is_updated(3));
+    }
+}
+
+mod fast {
+    use super::*;
+    use fqi_cmac::reference;
+    use proptest::prelude::*;
+
+    fn kind_strategy() -> impl Strategy<Value = LearnerKind> {
+        prop_oneof![
+            Just(LearnerKind::Cmac),
+            Just(LearnerKind::ACmac),
+            Just(LearnerKind::AeCmac),
+            Just(LearnerKind::AeCmacExact)
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(150))]
+
+        #[test]
+        fn fast_passes_are_bit_identical_to_plain_loops(
+            kind in kind_strategy(),
+            n_actions in 1usize..6, n_cells in 1usize..40, m in 1usize..8, n in 0usize..60,
+            d in 1u32..4, alpha in 0.001f64..=1.0, normalized in any::<bool>(),
+            order_pick in 0u8..3, seed in any::<u64>(), raw in proptest::collection::vec(any::<u32>(), 0..2000),
+            rewards in proptest::collection::vec(-5.0f64..5.0, 60), terminal in proptest::collection::vec(any::<bool>(), 60),
+        ) {
+            let n_features = n_cells * n_actions;
+            let order = match order_pick { 0 => Order::Sweeps, 1 => Order::Consecutive, _ => Order::Shuffled { seed } };
+            let params = LearnerParams {
+                alpha, n_duplicates: d, order,
+                lms_step: if normalized { LmsStep::Normalized } else { LmsStep::PerWeight },
+                ..LearnerParams::paper(kind)
+            }.check().unwrap();
+            let pick = |j: usize| raw.get(j).copied().unwrap_or(j as u32);
+            let features: Vec<u32> = (0..n * m).map(|j| pick(j) % n_features as u32).collect();
+            let bases: Vec<u32> = (0..n * m).map(|j| (pick(j + 7) % n_cells as u32) * n_actions as u32).collect();
+            let inputs = FeatureMatrix::from_vec(features, m).unwrap();
+            let next = FeatureMatrix::from_vec(bases, m).unwrap();
+            let mut fast = Learner::new(&params, n_features, m, n_actions).unwrap();
+            let mut plain = fast.clone();
+            let mut targets: Vec<f64> = rewards[..n].to_vec();
+            for _iteration in 0..3 {
+                let rf = fast.fit(&inputs, &targets).unwrap();
+                let rp = reference::fit(&mut plain, &inputs, &targets).unwrap();
+                prop_assert_eq!(rf, rp);
+                let (qf, qp) = (fast.q_function(), plain.q_function());
+                prop_assert_eq!(bits(qf.weights()), bits(qp.weights()));
+
+                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                qf.values(&inputs, &mut a).unwrap();
+                reference::values(qp, &inputs, &mut b).unwrap();
+                prop_assert_eq!(bits(&a), bits(&b));
+                for (l, v) in a.iter().enumerate() {
+                    prop_assert_eq!(v.to_bits(), qf.value(inputs.row(l)).to_bits());
+                }
+                qf.max_values(&next, &mut a).unwrap();
+                reference::max_values(qp, &next, &mut b).unwrap();
+                prop_assert_eq!(bits(&a), bits(&b));
+                let mut per_action = vec![0.0; n_actions];
+                for (l, v) in a.iter().enumerate() {
+                    qf.action_values(next.row(l), &mut per_action);
+                    let max = per_action.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    prop_assert_eq!(v.to_bits(), max.to_bits());
+                    prop_assert_eq!(per_action[qf.greedy_action(next.row(l))], max);
+                }
+                qf.targets(&next, &rewards[..n], &terminal[..n], 0.98, &mut a).unwrap();
+                reference::targets(qp, &next, &rewards[..n], &terminal[..n], 0.98, &mut b).unwrap();
+                prop_assert_eq!(bits(&a), bits(&b));
+                targets = a;
+            }
+        }
+    }
+
+    #[test]
+    fn greedy_tie_rules() {
+        let params = LearnerParams::acmac().check().unwrap();
+        let mut l = Learner::new(&params, 6, 1, 3).unwrap();
+        l.q_function_mut()
+            .weights_mut()
+            .copy_from_slice(&[1.0, 2.0, 2.0, f64::NAN, 0.0, f64::NAN]);
+        let q = l.q_function();
+        assert_eq!(q.greedy_action(&[0]), 1);
+        assert_eq!(q.greedy_action(&[3]), 1);
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let picks: Vec<usize> = (0..200)
+            .map(|_| q.greedy_action_random_ties(&[0], &mut rng))
+            .collect();
+        assert!(picks.iter().all(|&a| a == 1 || a == 2));
+        let ones = picks.iter().filter(|&&a| a == 1).count();
+        assert!(
+            (60..140).contains(&ones),
+            "{ones} of 200 should be about half"
+        );
+        // No tie: no randomness involved.
+        assert_eq!(q.greedy_action_random_ties(&[3], &mut rng), 1);
+        // The max over actions propagates NaN.
+        let next = FeatureMatrix::from_vec(vec![0, 3], 1).unwrap();
+        let mut out = [0.0; 2];
+        q.max_values(&next, &mut out).unwrap();
+        assert_eq!(out[0], 2.0);
+        assert!(out[1].is_nan());
+    }
+}
+
+mod validation {
+    use super::*;
+
+    #[track_caller]
+    fn check_err(alpha: f64, n_duplicates: u32, field: &str, message: &str) {
+        let params = LearnerParams {
+            alpha,
+            n_duplicates,
+            ..LearnerParams::cmac()
+        };
+        match params.check() {
+            Err(e @ CmacError::InvalidParameter { field: f, .. }) => {
+                assert_eq!(f, field);
+                assert_eq!(e.to_string(), message);
+            }
+            other => panic!("expected an invalid {field}, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn params_out_of_range() {
+        check_err(0.0, 10, "alpha", "alpha should be in (0, 1], but is 0");
+        check_err(1.5, 10, "alpha", "alpha should be in (0, 1], but is 1.5");
+        check_err(
+            -0.01,
+            10,
+            "alpha",
+            "alpha should be in (0, 1], but is -0.01",
+        );
+        check_err(
+            f64::NAN,
+            10,
+            "alpha",
+            "alpha should be in (0, 1], but is NaN",
+        );
+        check_err(
+            f64::INFINITY,
+            10,
+            "alpha",
+            "alpha should be in (0, 1], but is inf",
+        );
+        check_err(
+            0.01,
+            0,
+            "n_duplicates",
+            "n_duplicates should be at least 1, but is 0",
+        );
+        assert!(
+            LearnerParams {
+                alpha: 1.0,
+                n_duplicates: 1,
+                ..LearnerParams::acmac()
+            }
+            .check()
+            .is_ok()
+        );
+    }
+
+    #[test]
+    fn serde_names_and_unknown_fields() {
+        for (kind, name) in [
+            (LearnerKind::Cmac, "cmac"),
+            (LearnerKind::ACmac, "acmac"),
+            (LearnerKind::AeCmac, "aecmac"),
+            (LearnerKind::AeCmacExact, "aecmac-exact"),
+        ] {
+            assert_eq!(serde_json::to_string(&kind).unwrap(), format!("\"{name}\""));
+            assert_eq!(kind.name(), name);
+        }
+        let p: LearnerParams =
+            serde_json::from_str(r#"{"kind": "aecmac-exact", "alpha": 0.01, "n_duplicates": 10}"#)
+                .unwrap();
+        assert_eq!(p, LearnerParams::aecmac_exact());
+        let p: LearnerParams = serde_json::from_str(
+            r#"{"kind": "cmac", "alpha": 0.5, "n_duplicates": 2, "order": {"shuffled": {"seed": 7}}, "lms_step": "normalized", "weight_reset": true}"#,
+        )
+        .unwrap();
+        assert_eq!(p.order, Order::Shuffled { seed: 7 });
+        assert_eq!(
+            serde_json::from_str::<LearnerParams>(&serde_json::to_string(&p).unwrap()).unwrap(),
+            p
+        );
+        assert!(
+            serde_json::from_str::<LearnerParams>(
+                r#"{"kind": "cmac", "alpha": 0.5, "n_duplicates": 2, "gamma": 1}"#
+            )
+            .is_err()
+        );
+        assert!(
+            serde_json::from_str::<LearnerParams>(
+                r#"{"kind": "lms", "alpha": 0.5, "n_duplicates": 2}"#
+            )
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn shapes_and_indices() {
+        assert!(matches!(
+            FeatureMatrix::from_vec(vec![1, 2, 3], 2),
+            Err(CmacError::ShapeMismatch { .. })
+        ));
+        assert!(matches!(
+            FeatureMatrix::from_vec(vec![], 0),
+            Err(CmacError::InvalidParameter {
+                field: "n_grids",
+                ..
+            })
+        ));
+        let mut l = learner(LearnerKind::Cmac, 0.5, 1, Order::Sweeps, 4, 2);
+        let ok = FeatureMatrix::from_vec(vec![0, 1, 2, 3], 2).unwrap();
+        assert!(matches!(
+            l.fit(&ok, &[1.0]),
+            Err(CmacError::ShapeMismatch {
+                what: "number of targets",
+                expected: 2,
+                actual: 1
+            })
+        ));
+        let far = FeatureMatrix::from_vec(vec![0, 4], 2).unwrap();
+        let e = l.fit(&far, &[1.0]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "feature indices should be below n_features = 4, but one is 4"
+        );
+        let three = FeatureMatrix::from_vec(vec![0, 1, 2], 3).unwrap();
+        assert!(matches!(
+            l.fit(&three, &[1.0]),
+            Err(CmacError::ShapeMismatch { .. })
+        ));
+        assert_eq!(
+            l.q_function().weights(),
+            &[0.0; 4],
+            "a failed fit changes nothing"
+        );
+        // Bases need room for every action.
+        let params = LearnerParams::acmac().check().unwrap();
+        let q = Learner::new(&params, 6, 1, 3).unwrap().into_q_function();
+        let mut out = [0.0];
+        assert!(
+            q.max_values(&FeatureMatrix::from_vec(vec![3], 1).unwrap(), &mut out)
+                .is_ok()
+        );
+        assert!(matches!(
+            q.max_values(&FeatureMatrix::from_vec(vec![4], 1).unwrap(), &mut out),
+            Err(CmacError::FeatureOutOfRange {
+                index: 6,
+                n_features: 6
+            })
+        ));
+        let next = FeatureMatrix::from_vec(vec![0], 1).unwrap();
+        assert!(matches!(
+            q.targets(&next, &[0.0], &[false], 1.5, &mut out),
+            Err(CmacError::InvalidParameter {
+                field: "discount",
+                ..
+            })
+        ));
+        assert!(matches!(
+            q.targets(&next, &[0.0, 1.0], &[false], 0.5, &mut out),
+            Err(CmacError::ShapeMismatch { .. })
+        ));
+        assert!(matches!(
+            Learner::new(&params, 7, 1, 3),
+            Err(CmacError::InvalidParameter {
+                field: "n_features",
+                ..
+            })
+        ));
+        assert!(matches!(
+            Learner::new(&params, 6, 0, 3),
+            Err(CmacError::InvalidParameter {
+                field: "n_grids",
+                ..
+            })
+        ));
+        // Extending a matrix keeps its bound up to date.
+        let mut grow = FeatureMatrix::from_vec(vec![0, 1], 2).unwrap();
+        grow.extend_from_slice(&[3, 9]).unwrap();
+        assert_eq!(grow.max_index(), Some(9));
+        assert!(grow.extend_from_slice(&[1]).is_err());
+        assert_eq!(grow.n_rows(), 2);
+    }
+}
