@@ -3,8 +3,10 @@
 //! 726,000 features), for the crate's prefetching passes and the plain loops of
 //! `fqi_cmac::reference`, measured in the same run (SPEC §8 P3).
 //!
-//! Throughput is set to the number of pattern updates (fit) or targets (target pass), so criterion
-//! reports elements per second: ns per pattern = 1000 / (Melem/s).
+//! The clock is the benchmark thread's own CPU time (`/proc/thread-self/schedstat`, in ns; wall
+//! time where that file is missing): the reference machine is shared by several engineers
+//! compiling at once, and wall time would count the time the thread waits for a core. The
+//! throughput line reads directly in ns per pattern update (fit) or per target (target pass).
 //!
 //! Inputs: episodes of a smooth random walk in the plant's state box (episode-like locality:
 //! consecutive states are close, as on real trajectories), random actions, encoded by the tiles
@@ -14,10 +16,92 @@
 // `criterion_group!` generates an undocumented public function.
 #![allow(missing_docs)]
 
+use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, reference};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// CPU time of the calling thread in ns, or wall time since `origin` if schedstat is missing.
+struct ThreadCpuTime {
+    schedstat: bool,
+    origin: std::time::Instant,
+}
+
+impl ThreadCpuTime {
+    fn new() -> Self {
+        let mut m = Self {
+            schedstat: true,
+            origin: std::time::Instant::now(),
+        };
+        m.schedstat = m.read_schedstat().is_some();
+        m
+    }
+
+    fn read_schedstat(&self) -> Option<u64> {
+        let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+        s.split_whitespace().next()?.parse().ok()
+    }
+
+    fn now(&self) -> u64 {
+        if self.schedstat {
+            self.read_schedstat().unwrap_or(0)
+        } else {
+            self.origin.elapsed().as_nanos() as u64
+        }
+    }
+}
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        self.now()
+    }
+    fn end(&self, start: u64) -> u64 {
+        self.now().saturating_sub(start)
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &NsFormatter
+    }
+}
+
+/// Times in ms; throughputs as ns per element.
+struct NsFormatter;
+
+impl ValueFormatter for NsFormatter {
+    fn scale_values(&self, _typical: f64, values: &mut [f64]) -> &'static str {
+        values.iter_mut().for_each(|v| *v /= 1e6);
+        "ms (cpu)"
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        throughput: &Throughput,
+        values: &mut [f64],
+    ) -> &'static str {
+        let n = match *throughput {
+            Throughput::Elements(n) | Throughput::Bytes(n) | Throughput::BytesDecimal(n) => {
+                n as f64
+            }
+        };
+        // `values` are times per iteration in ns; one iteration handles n elements.
+        values.iter_mut().for_each(|v| *v /= n);
+        "ns/elem"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
 
 /// One benchmark problem: training inputs, next-state bases, rewards, terminal flags.
 struct Problem {
@@ -164,7 +248,7 @@ fn warmed(p: &Problem, kind: LearnerKind) -> (Learner, Vec<f64>) {
     (l, y)
 }
 
-fn fit_passes(c: &mut Criterion) {
+fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
     for p in problems() {
         let mut group = c.benchmark_group(format!("fit/{}", p.name));
         group.sample_size(10);
@@ -197,7 +281,7 @@ fn fit_passes(c: &mut Criterion) {
     }
 }
 
-fn target_passes(c: &mut Criterion) {
+fn target_passes(c: &mut Criterion<ThreadCpuTime>) {
     for p in problems() {
         let mut group = c.benchmark_group(format!("targets/{}", p.name));
         group.sample_size(20);
@@ -227,5 +311,9 @@ fn target_passes(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, fit_passes, target_passes);
+criterion_group! {
+    name = benches;
+    config = Criterion::default().with_measurement(ThreadCpuTime::new());
+    targets = fit_passes, target_passes
+}
 criterion_main!(benches);

@@ -8,7 +8,9 @@
 //! exactly `m` indices per target or output.
 //!
 //! The arithmetic, which both versions share and which defines the learners' numbers:
-//! - a sum of active weights starts at `0.0` and adds the weights in row order;
+//! - a sum of active weights runs in [`LANES`] = 4 lanes to shorten the chain of dependent
+//!   additions (the LMS update waits on it): lane j starts at `0.0` and adds the terms k ≡ j
+//!   (mod 4) in row order, and the sum is (lane 0 + lane 1) + (lane 2 + lane 3);
 //! - the LMS step is `scale · (y − Q̂(x))`, with `scale` = α (rule (2)) or α/m (normalized);
 //! - the averager update is `(1 − α) · w + (α · y)`, both factors computed once per pattern, and
 //!   `w = y` for a weight never updated since initialisation;
@@ -67,28 +69,68 @@ pub(crate) unsafe fn prefetch_bases(w: *const f64, row: *const u32, m: usize, n_
     }
 }
 
+/// Number of partial sums of a sum of active weights.
+pub(crate) const LANES: usize = 4;
+
+/// Combines the partial sums, in the one fixed order.
+#[inline(always)]
+fn combine(l: [f64; LANES]) -> f64 {
+    (l[0] + l[1]) + (l[2] + l[3])
+}
+
+/// Σ of the weights of `row` + `offset` in the crate's order (plain loop).
+#[inline(always)]
+pub(crate) fn sum_offset(w: &[f64], row: &[u32], offset: usize) -> f64 {
+    let mut l = [0.0; LANES];
+    let mut chunks = row.chunks_exact(LANES);
+    for c in &mut chunks {
+        l[0] += w[c[0] as usize + offset];
+        l[1] += w[c[1] as usize + offset];
+        l[2] += w[c[2] as usize + offset];
+        l[3] += w[c[3] as usize + offset];
+    }
+    for (lane, &i) in l.iter_mut().zip(chunks.remainder()) {
+        *lane += w[i as usize + offset];
+    }
+    combine(l)
+}
+
 /// Σ of the weights of `row` (plain loop).
 #[inline(always)]
 pub(crate) fn sum_row(w: &[f64], row: &[u32]) -> f64 {
-    let mut s = 0.0;
-    for &i in row {
-        s += w[i as usize];
-    }
-    s
+    sum_offset(w, row, 0)
 }
 
-/// Σ of the weights of `row`, unchecked.
+/// Σ of the weights of `row`, unchecked, in the order of [`sum_row`].
 ///
 /// # Safety
 /// `row..row + m` readable and every index below the length of `w`'s allocation.
 #[inline(always)]
 pub(crate) unsafe fn sum_row_unchecked(w: *const f64, row: *const u32, m: usize) -> f64 {
-    let mut s = 0.0;
-    for k in 0..m {
-        // SAFETY: the caller guarantees both reads are in bounds.
-        s += unsafe { *w.add(*row.add(k) as usize) };
+    // SAFETY (all reads): the caller guarantees them in bounds.
+    let at = |k: usize| unsafe { *w.add(*row.add(k) as usize) };
+    let mut l = [0.0; LANES];
+    let full = m - m % LANES;
+    let mut k = 0;
+    while k < full {
+        l[0] += at(k);
+        l[1] += at(k + 1);
+        l[2] += at(k + 2);
+        l[3] += at(k + 3);
+        k += LANES;
     }
-    s
+    // Constant lane indices keep the partial sums in registers.
+    let rem = m - full;
+    if rem > 0 {
+        l[0] += at(full);
+    }
+    if rem > 1 {
+        l[1] += at(full + 1);
+    }
+    if rem > 2 {
+        l[2] += at(full + 2);
+    }
+    combine(l)
 }
 
 /// One pattern update of a learning rule, in a plain and an unchecked version.
@@ -340,11 +382,7 @@ fn max_update(best: f64, s: f64) -> f64 {
 pub(crate) fn max_action_sum(w: &[f64], row: &[u32], n_actions: usize) -> f64 {
     let mut best = f64::NEG_INFINITY;
     for a in 0..n_actions {
-        let mut s = 0.0;
-        for &b in row {
-            s += w[b as usize + a];
-        }
-        best = max_update(best, s);
+        best = max_update(best, sum_offset(w, row, a));
     }
     best
 }
@@ -362,31 +400,51 @@ unsafe fn max_action_sum_unchecked<const A: usize>(
     n_actions: usize,
 ) -> f64 {
     if A > 0 {
-        // All actions in one sweep over the row: each (grid, cell) block is read once. Every sum
-        // still adds its terms in row order, so the numbers equal the plain loop's.
-        let mut acc = [0.0f64; 8];
-        for k in 0..m {
-            // SAFETY: forwarded precondition.
-            let b = unsafe { *row.add(k) } as usize;
+        // All actions in one sweep over the row: each (grid, cell) block is read once. The loops
+        // are unrolled over the lanes so that the A × 4 partial sums stay in registers; every
+        // sum still adds its terms k ≡ j (mod 4) in row order, so the numbers equal the plain
+        // loop's.
+        let mut acc = [[0.0f64; LANES]; 8];
+        // SAFETY (all reads): forwarded precondition; a < A = n_actions.
+        let at = |k: usize, a: usize| unsafe { *w.add(*row.add(k) as usize + a) };
+        let full = m - m % LANES;
+        let mut k = 0;
+        while k < full {
             for (a, acc) in acc.iter_mut().enumerate().take(A) {
-                // SAFETY: forwarded precondition (a < A = n_actions).
-                *acc += unsafe { *w.add(b + a) };
+                acc[0] += at(k, a);
+                acc[1] += at(k + 1, a);
+                acc[2] += at(k + 2, a);
+                acc[3] += at(k + 3, a);
+            }
+            k += LANES;
+        }
+        // Constant lane indices keep the partial sums in registers.
+        let rem = m - full;
+        for (a, acc) in acc.iter_mut().enumerate().take(A) {
+            if rem > 0 {
+                acc[0] += at(full, a);
+            }
+            if rem > 1 {
+                acc[1] += at(full + 1, a);
+            }
+            if rem > 2 {
+                acc[2] += at(full + 2, a);
             }
         }
         let mut best = f64::NEG_INFINITY;
-        for &s in acc.iter().take(A) {
-            best = max_update(best, s);
+        for &l in acc.iter().take(A) {
+            best = max_update(best, combine(l));
         }
         best
     } else {
         let mut best = f64::NEG_INFINITY;
         for a in 0..n_actions {
-            let mut s = 0.0;
+            let mut l = [0.0; LANES];
             for k in 0..m {
                 // SAFETY: forwarded precondition.
-                s += unsafe { *w.add(*row.add(k) as usize + a) };
+                l[k % LANES] += unsafe { *w.add(*row.add(k) as usize + a) };
             }
-            best = max_update(best, s);
+            best = max_update(best, combine(l));
         }
         best
     }

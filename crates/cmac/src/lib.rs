@@ -32,7 +32,9 @@
 //! same order, so the results are bit-identical (tested) and benchmarks report the ratio.
 //!
 //! Decisions where SPEC §4 is silent (each stated again where it applies):
-//! - Sums of active weights start at 0 and add in row order; a mean is that sum divided by m.
+//! - A sum of active weights is taken in 4 partial sums (lane j adds the terms k ≡ j mod 4 in
+//!   row order, then (lane 0 + lane 1) + (lane 2 + lane 3)): this halves the chain of dependent
+//!   additions that every LMS update waits on. A mean is that sum divided by m.
 //! - The normalized LMS step is (α/m)·e with α/m computed once per fit; the averager update is
 //!   (1 − α)·w + (α·y) with both factors computed once per pattern.
 //! - The exact-mean CMAC sums the targets of distinct transitions in collection order (duplicates

@@ -172,20 +172,12 @@ impl QFunction {
         );
         assert_eq!(out.len(), self.n_actions, "one value per action");
         for (a, o) in out.iter_mut().enumerate() {
-            let mut s = 0.0;
-            for &b in bases {
-                s += self.weights[b as usize + a];
-            }
-            *o = self.read(s);
+            *o = self.action_value(bases, a);
         }
     }
 
     fn action_value(&self, bases: &[u32], a: usize) -> f64 {
-        let mut s = 0.0;
-        for &b in bases {
-            s += self.weights[b as usize + a];
-        }
-        self.read(s)
+        self.read(kernels::sum_offset(&self.weights, bases, a))
     }
 
     /// The greedy action of a state, ties broken towards the lowest action index (the rule of the

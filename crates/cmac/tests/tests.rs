@@ -636,9 +636,14 @@ mod fast {
                 let mut per_action = vec![0.0; n_actions];
                 for (l, v) in a.iter().enumerate() {
                     qf.action_values(next.row(l), &mut per_action);
+                    // The max propagates NaN; the greedy action never prefers it.
                     let max = per_action.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                    prop_assert_eq!(v.to_bits(), max.to_bits());
-                    prop_assert_eq!(per_action[qf.greedy_action(next.row(l))], max);
+                    if per_action.iter().any(|x| x.is_nan()) {
+                        prop_assert!(v.is_nan());
+                    } else {
+                        prop_assert_eq!(v.to_bits(), max.to_bits());
+                        prop_assert_eq!(per_action[qf.greedy_action(next.row(l))], max);
+                    }
                 }
                 qf.targets(&next, &rewards[..n], &terminal[..n], 0.98, &mut a).unwrap();
                 reference::targets(qp, &next, &rewards[..n], &terminal[..n], 0.98, &mut b).unwrap();
