@@ -28,7 +28,7 @@
 //! are memory-bound at acrobot size (726,000 weights = 5.8 MB): the passes prefetch the weights
 //! of the patterns a few steps ahead, and run without bounds checks, which is safe because a
 //! [`FeatureMatrix`] records its largest index when it is built and every pass compares it with
-//! the number of weights once. The plain loops of [`reference`] do the same arithmetic in the
+//! the number of weights once. The plain loops of [`reference`](mod@reference) do the same arithmetic in the
 //! same order, so the results are bit-identical (tested) and benchmarks report the ratio.
 //!
 //! Decisions where SPEC §4 is silent (each stated again where it applies):
@@ -91,6 +91,9 @@
 
 mod error;
 mod features;
+// FIXME(tiles): the public save/load functions arrive with `fqi-tiles` on main.
+#[allow(dead_code)]
+mod file;
 mod kernels;
 mod learner;
 mod params;

@@ -43,7 +43,7 @@ impl LearnerKind {
 
 impl std::fmt::Display for LearnerKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
+        f.pad(self.name())
     }
 }
 

@@ -26,12 +26,35 @@ pub enum Readout {
 /// actions) index the weights directly and panic on an out-of-range index, as slice indexing does;
 /// the batched passes take a [`FeatureMatrix`], check its bounds once in O(1) and return an error
 /// instead.
+///
+/// # Serde
+/// Serialized as its fields; deserializing validates them as [`from_weights`](Self::from_weights)
+/// does.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "QFunctionData")]
 pub struct QFunction {
     weights: Vec<f64>,
     n_grids: usize,
     n_actions: usize,
     readout: Readout,
+}
+
+/// The serialized fields of a [`QFunction`], before validation.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct QFunctionData {
+    weights: Vec<f64>,
+    n_grids: usize,
+    n_actions: usize,
+    readout: Readout,
+}
+
+impl TryFrom<QFunctionData> for QFunction {
+    type Error = CmacError;
+
+    fn try_from(d: QFunctionData) -> Result<Self, CmacError> {
+        Self::from_weights(d.weights, d.n_grids, d.n_actions, d.readout)
+    }
 }
 
 impl QFunction {
@@ -334,6 +357,35 @@ impl QFunction {
                 out,
             )
         };
+        Ok(())
+    }
+
+    /// The batched greedy pass: `out[l]` = the greedy action of the state with base indices
+    /// `bases.row(l)`, ties towards the lowest index (as [`greedy_action`](Self::greedy_action));
+    /// e.g. for many evaluation episodes stepped together.
+    ///
+    /// # Errors
+    /// As [`max_values`](Self::max_values).
+    pub fn greedy_actions(&self, bases: &FeatureMatrix, out: &mut [u32]) -> Result<(), CmacError> {
+        self.check_bases(bases)?;
+        check_len("length of out", bases.n_rows(), out.len())?;
+        let (m, idx) = (self.n_grids, bases.as_slice());
+        for (l, o) in out.iter_mut().enumerate() {
+            if let Some(ahead) = idx.get((l + kernels::PREFETCH_DISTANCE) * m..) {
+                if ahead.len() >= m {
+                    // SAFETY: `ahead` holds at least m readable indices.
+                    unsafe {
+                        kernels::prefetch_bases(
+                            self.weights.as_ptr(),
+                            ahead.as_ptr(),
+                            m,
+                            self.n_actions,
+                        )
+                    };
+                }
+            }
+            *o = self.greedy_action(&idx[l * m..(l + 1) * m]) as u32;
+        }
         Ok(())
     }
 

@@ -645,6 +645,11 @@ mod fast {
                         prop_assert_eq!(per_action[qf.greedy_action(next.row(l))], max);
                     }
                 }
+                let mut greedy = vec![0u32; n];
+                qf.greedy_actions(&next, &mut greedy).unwrap();
+                for (l, &g) in greedy.iter().enumerate() {
+                    prop_assert_eq!(g as usize, qf.greedy_action(next.row(l)));
+                }
                 qf.targets(&next, &rewards[..n], &terminal[..n], 0.98, &mut a).unwrap();
                 reference::targets(qp, &next, &rewards[..n], &terminal[..n], 0.98, &mut b).unwrap();
                 prop_assert_eq!(bits(&a), bits(&b));
