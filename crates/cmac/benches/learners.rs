@@ -8,10 +8,9 @@
 //! compiling at once, and wall time would count the time the thread waits for a core. The
 //! throughput line reads directly in ns per pattern update (fit) or per target (target pass).
 //!
-//! Inputs: episodes of a smooth random walk in the plant's state box (episode-like locality:
-//! consecutive states are close, as on real trajectories), random actions, encoded by the tiles
-//! contract's layout (`feature = base(grid, cell) + action`, the actions of a cell adjacent). This
-//! stands in for real plant episodes until `fqi-plants` and `fqi-tiles` are on main.
+//! Inputs: real random-action episodes of the plants of `fqi-plants` (the paper's first
+//! exploration round), encoded by SPEC §3's layout with the tiles contract's index order
+//! (`feature = base(grid, cell) + action`, the actions of a cell adjacent).
 
 // `criterion_group!` generates an undocumented public function.
 #![allow(missing_docs)]
@@ -19,6 +18,7 @@
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, reference};
+use fqi_plants::{Acrobot, BoxDimension, MountainCar, Plant};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -115,37 +115,31 @@ struct Problem {
     terminal: Vec<bool>,
 }
 
-/// Dimension of a state box: wrapping (n cells) or not (n + 1 cells).
-struct Dim {
-    wraps: bool,
-}
-
-/// Grid offsets per SPEC §3 (displacement δ), cell indices with floor; base index of (grid, cell).
+/// The base indices of a state by SPEC §3 (resolution 10, displacement offsets δ, floor, clamp
+/// or wrap), laid out as the tiles contract says: base = (grid · cells per grid + cell) · actions.
 fn bases(
     state: &[f64],
-    dims: &[Dim],
+    dims: &[BoxDimension],
     n_grids: usize,
     n_actions: usize,
     delta: &[u32],
     out: &mut [u32],
 ) {
-    const RES: usize = 10;
-    let cells: Vec<usize> = dims
-        .iter()
-        .map(|d| if d.wraps { RES } else { RES + 1 })
-        .collect();
+    const RES: i64 = 10;
+    let cells: Vec<usize> = dims.iter().map(|d| if d.wraps { 10 } else { 11 }).collect();
     let per_grid: usize = cells.iter().product();
     for (k, o) in out.iter_mut().enumerate() {
         let mut cell = 0usize;
         for (j, (&x, d)) in state.iter().zip(dims).enumerate() {
-            let w = 1.0 / RES as f64;
+            let w = (d.hi - d.lo) / RES as f64;
             let off =
                 ((k as u64 * u64::from(delta[j])) % n_grids as u64) as f64 / n_grids as f64 * w;
-            let c = ((x + off) / w).floor() as i64;
+            let x = if d.wraps { x } else { x.clamp(d.lo, d.hi) };
+            let c = ((x - d.lo + off) / w).floor() as i64;
             let c = if d.wraps {
-                c.rem_euclid(RES as i64)
+                c.rem_euclid(RES)
             } else {
-                c.clamp(0, RES as i64)
+                c.clamp(0, RES)
             } as usize;
             cell = cell * cells[j] + c;
         }
@@ -153,51 +147,49 @@ fn bases(
     }
 }
 
-/// Episodes of a smooth random walk in [0, 1]^d with random actions.
-fn problem(
+/// Random-action episodes of `plant` (goal starts skipped: they hold no transition), encoded.
+fn problem<P: Plant<D>, const D: usize>(
     name: &'static str,
+    plant: &P,
     n_transitions: usize,
-    dims: &[Dim],
     n_grids: usize,
-    n_actions: usize,
     delta: &[u32],
-    episode_len: usize,
+    max_steps: usize,
 ) -> Problem {
     let mut rng = ChaCha8Rng::seed_from_u64(2007);
-    let d = dims.len();
+    let dims = plant.state_box();
+    let n_actions = plant.n_actions();
     let per_grid: usize = dims.iter().map(|x| if x.wraps { 10 } else { 11 }).product();
     let n_features = n_grids * per_grid * n_actions;
     let (mut inputs, mut next) = (Vec::with_capacity(n_transitions * n_grids), Vec::new());
     let (mut rewards, mut terminal) = (Vec::new(), Vec::new());
-    let mut state = vec![0.0; d];
-    let mut velocity = vec![0.0; d];
     let mut b = vec![0u32; n_grids];
-    let mut step = episode_len;
-    for _ in 0..n_transitions {
-        if step == episode_len {
-            state.iter_mut().for_each(|x| *x = rng.random::<f64>());
-            velocity.iter_mut().for_each(|v| *v = 0.0);
-            step = 0;
+    while rewards.len() < n_transitions {
+        let mut state = plant.sample_start(&mut rng);
+        if plant.is_goal(&state) {
+            continue;
         }
-        let action = rng.random_range(0..n_actions) as u32;
-        bases(&state, dims, n_grids, n_actions, delta, &mut b);
-        inputs.extend(b.iter().map(|&x| x + action));
-        for (j, (x, v)) in state.iter_mut().zip(&mut velocity).enumerate() {
-            *v = 0.9 * *v
-                + 0.03 * (rng.random::<f64>() - 0.5)
-                + 0.002 * (action as f64 - 1.0) * (j % 2) as f64;
-            *x = if dims[j].wraps {
-                (*x + *v).rem_euclid(1.0)
-            } else {
-                (*x + *v).clamp(0.0, 1.0)
-            };
+        for _ in 0..max_steps {
+            let action = rng.random_range(0..n_actions);
+            let step = plant.step(&state, action);
+            bases(state.as_slice(), &dims, n_grids, n_actions, delta, &mut b);
+            inputs.extend(b.iter().map(|&x| x + action as u32));
+            bases(
+                step.next_state.as_slice(),
+                &dims,
+                n_grids,
+                n_actions,
+                delta,
+                &mut b,
+            );
+            next.extend_from_slice(&b);
+            rewards.push(step.reward);
+            terminal.push(step.status.is_terminal());
+            state = step.next_state;
+            if step.status.is_terminal() || rewards.len() == n_transitions {
+                break;
+            }
         }
-        bases(&state, dims, n_grids, n_actions, delta, &mut b);
-        next.extend_from_slice(&b);
-        step += 1;
-        let last = step == episode_len;
-        terminal.push(last && rng.random::<f64>() < 0.5);
-        rewards.push(if last { 0.0 } else { -1.0 });
     }
     Problem {
         name,
@@ -212,25 +204,22 @@ fn problem(
 }
 
 fn problems() -> Vec<Problem> {
-    let plain = |wraps| Dim { wraps };
     vec![
         problem(
             "mountain-car",
+            &MountainCar::paper(),
             18_600,
-            &[plain(false), plain(false)],
             10,
-            2,
             &[1, 3],
-            124,
+            300,
         ),
         problem(
             "acrobot",
+            &Acrobot::paper(),
             240_000,
-            &[plain(true), plain(true), plain(false), plain(false)],
             20,
-            3,
             &[1, 3, 7, 9],
-            400,
+            500,
         ),
     ]
 }
