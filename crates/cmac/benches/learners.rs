@@ -147,10 +147,11 @@ fn bases(
     }
 }
 
-/// Random-action episodes of `plant` (goal starts skipped: they hold no transition), encoded.
+/// Episodes of `plant` under `policy` (goal starts skipped: they hold no transition), encoded.
 fn problem<P: Plant<D>, const D: usize>(
     name: &'static str,
     plant: &P,
+    policy: impl Fn(&[f64], &mut ChaCha8Rng) -> usize,
     n_transitions: usize,
     n_grids: usize,
     delta: &[u32],
@@ -170,7 +171,7 @@ fn problem<P: Plant<D>, const D: usize>(
             continue;
         }
         for _ in 0..max_steps {
-            let action = rng.random_range(0..n_actions);
+            let action = policy(state.as_slice(), &mut rng);
             let step = plant.step(&state, action);
             bases(state.as_slice(), &dims, n_grids, n_actions, delta, &mut b);
             inputs.extend(b.iter().map(|&x| x + action as u32));
@@ -204,10 +205,26 @@ fn problem<P: Plant<D>, const D: usize>(
 }
 
 fn problems() -> Vec<Problem> {
+    let random2 = |_: &[f64], rng: &mut ChaCha8Rng| rng.random_range(0..2);
+    let random3 = |_: &[f64], rng: &mut ChaCha8Rng| rng.random_range(0..3);
+    // Later rounds explore ε-greedily on a learned policy that swings the acrobot up, and their
+    // episodes cover far more of the state box than random ones: an energy-pumping policy
+    // (torque along θ̇₁) with ε = 0.1 stands in for them.
+    let swing = |s: &[f64], rng: &mut ChaCha8Rng| {
+        if rng.random::<f64>() < 0.1 {
+            rng.random_range(0..3)
+        } else if s[2] > 0.0 {
+            2
+        } else {
+            0
+        }
+    };
+    let acrobot = Acrobot::paper();
     vec![
         problem(
             "mountain-car",
             &MountainCar::paper(),
+            random2,
             18_600,
             10,
             &[1, 3],
@@ -215,7 +232,17 @@ fn problems() -> Vec<Problem> {
         ),
         problem(
             "acrobot",
-            &Acrobot::paper(),
+            &acrobot,
+            random3,
+            240_000,
+            20,
+            &[1, 3, 7, 9],
+            500,
+        ),
+        problem(
+            "acrobot-swing",
+            &acrobot,
+            swing,
             240_000,
             20,
             &[1, 3, 7, 9],
