@@ -9,8 +9,8 @@
 //! throughput line reads directly in ns per pattern update (fit) or per target (target pass).
 //!
 //! Inputs: real random-action episodes of the plants of `fqi-plants` (the paper's first
-//! exploration round), encoded by SPEC §3's layout with the tiles contract's index order
-//! (`feature = base(grid, cell) + action`, the actions of a cell adjacent).
+//! exploration round) and of a swinging ε-greedy acrobot policy (standing in for later rounds),
+//! encoded with the paper's `fqi-tiles` layouts.
 
 // `criterion_group!` generates an undocumented public function.
 #![allow(missing_docs)]
@@ -18,7 +18,8 @@
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, reference};
-use fqi_plants::{Acrobot, BoxDimension, MountainCar, Plant};
+use fqi_plants::{Acrobot, MountainCar, Plant};
+use fqi_tiles::LayoutParams;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -115,53 +116,20 @@ struct Problem {
     terminal: Vec<bool>,
 }
 
-/// The base indices of a state by SPEC §3 (resolution 10, displacement offsets δ, floor, clamp
-/// or wrap), laid out as the tiles contract says: base = (grid · cells per grid + cell) · actions.
-fn bases(
-    state: &[f64],
-    dims: &[BoxDimension],
-    n_grids: usize,
-    n_actions: usize,
-    delta: &[u32],
-    out: &mut [u32],
-) {
-    const RES: i64 = 10;
-    let cells: Vec<usize> = dims.iter().map(|d| if d.wraps { 10 } else { 11 }).collect();
-    let per_grid: usize = cells.iter().product();
-    for (k, o) in out.iter_mut().enumerate() {
-        let mut cell = 0usize;
-        for (j, (&x, d)) in state.iter().zip(dims).enumerate() {
-            let w = (d.hi - d.lo) / RES as f64;
-            let off =
-                ((k as u64 * u64::from(delta[j])) % n_grids as u64) as f64 / n_grids as f64 * w;
-            let x = if d.wraps { x } else { x.clamp(d.lo, d.hi) };
-            let c = ((x - d.lo + off) / w).floor() as i64;
-            let c = if d.wraps {
-                c.rem_euclid(RES)
-            } else {
-                c.clamp(0, RES)
-            } as usize;
-            cell = cell * cells[j] + c;
-        }
-        *o = ((k * per_grid + cell) * n_actions) as u32;
-    }
-}
-
 /// Episodes of `plant` under `policy` (goal starts skipped: they hold no transition), encoded.
 fn problem<P: Plant<D>, const D: usize>(
     name: &'static str,
     plant: &P,
+    layout: &LayoutParams,
     policy: impl Fn(&[f64], &mut ChaCha8Rng) -> usize,
     n_transitions: usize,
-    n_grids: usize,
-    delta: &[u32],
     max_steps: usize,
 ) -> Problem {
+    let layout = layout.check().unwrap();
+    let n_grids = layout.n_grids();
     let mut rng = ChaCha8Rng::seed_from_u64(2007);
-    let dims = plant.state_box();
-    let n_actions = plant.n_actions();
-    let per_grid: usize = dims.iter().map(|x| if x.wraps { 10 } else { 11 }).product();
-    let n_features = n_grids * per_grid * n_actions;
+    let n_actions = layout.n_actions();
+    let n_features = layout.n_features();
     let (mut inputs, mut next) = (Vec::with_capacity(n_transitions * n_grids), Vec::new());
     let (mut rewards, mut terminal) = (Vec::new(), Vec::new());
     let mut b = vec![0u32; n_grids];
@@ -173,16 +141,9 @@ fn problem<P: Plant<D>, const D: usize>(
         for _ in 0..max_steps {
             let action = policy(state.as_slice(), &mut rng);
             let step = plant.step(&state, action);
-            bases(state.as_slice(), &dims, n_grids, n_actions, delta, &mut b);
+            layout.encode_base(state.as_slice(), &mut b);
             inputs.extend(b.iter().map(|&x| x + action as u32));
-            bases(
-                step.next_state.as_slice(),
-                &dims,
-                n_grids,
-                n_actions,
-                delta,
-                &mut b,
-            );
+            layout.encode_base(step.next_state.as_slice(), &mut b);
             next.extend_from_slice(&b);
             rewards.push(step.reward);
             terminal.push(step.status.is_terminal());
@@ -219,33 +180,24 @@ fn problems() -> Vec<Problem> {
             0
         }
     };
-    let acrobot = Acrobot::paper();
+    let (acrobot, acrobot_layout) = (Acrobot::paper(), LayoutParams::acrobot());
+    let mc_layout = LayoutParams::mountain_car();
     vec![
         problem(
             "mountain-car",
             &MountainCar::paper(),
+            &mc_layout,
             random2,
             18_600,
-            10,
-            &[1, 3],
             300,
         ),
-        problem(
-            "acrobot",
-            &acrobot,
-            random3,
-            240_000,
-            20,
-            &[1, 3, 7, 9],
-            500,
-        ),
+        problem("acrobot", &acrobot, &acrobot_layout, random3, 240_000, 500),
         problem(
             "acrobot-swing",
             &acrobot,
+            &acrobot_layout,
             swing,
             240_000,
-            20,
-            &[1, 3, 7, 9],
             500,
         ),
     ]

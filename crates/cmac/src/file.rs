@@ -25,6 +25,8 @@ use std::path::Path;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+use fqi_tiles::Layout;
+
 use crate::{CmacError, QFunction};
 
 /// The magic bytes of a Q-function file.
@@ -164,4 +166,82 @@ pub(crate) fn read(path: &Path) -> Result<Vec<u8>, CmacError> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+fn layout_agrees(layout: &Layout, q: &QFunction) -> Result<(), String> {
+    let pairs = [
+        ("n_features", layout.n_features(), q.n_features()),
+        ("n_grids", layout.n_grids(), q.n_grids()),
+        ("n_actions", layout.n_actions(), q.n_actions()),
+    ];
+    for (what, l, f) in pairs {
+        if l != f {
+            return Err(format!(
+                "the layout has {what} = {l}, but the q-function has {f}"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Encodes a Q-function and its layout in the Q-function file format (see
+/// [`save_q_function`]).
+///
+/// # Errors
+/// [`CmacError::ShapeMismatch`] if the layout and the Q-function disagree on the number of
+/// features, grids or actions.
+pub fn encode_q_function(layout: &Layout, q: &QFunction) -> Result<Vec<u8>, CmacError> {
+    let pairs = [
+        (
+            "n_features of the layout",
+            q.n_features(),
+            layout.n_features(),
+        ),
+        ("n_grids of the layout", q.n_grids(), layout.n_grids()),
+        ("n_actions of the layout", q.n_actions(), layout.n_actions()),
+    ];
+    for (what, expected, actual) in pairs {
+        if expected != actual {
+            return Err(CmacError::ShapeMismatch {
+                what,
+                expected,
+                actual,
+            });
+        }
+    }
+    encode(layout, q)
+}
+
+/// Decodes a Q-function file's bytes (see [`load_q_function`]).
+///
+/// # Errors
+/// As [`load_q_function`], without the I/O error.
+pub fn decode_q_function(bytes: &[u8]) -> Result<(Layout, QFunction), CmacError> {
+    decode(bytes, layout_agrees)
+}
+
+/// Saves a learned Q-function with its tile-coding layout, atomically (a temporary file beside
+/// `path`, then a rename), in the versioned, checksummed format of this module: magic
+/// `FQICMACQ`, version, payload length, number of weights, CRC32, then the bincode payload.
+///
+/// # Errors
+/// [`CmacError::ShapeMismatch`] if layout and Q-function disagree; [`CmacError::Io`] with the
+/// path if the file cannot be written.
+pub fn save_q_function(
+    path: impl AsRef<Path>,
+    layout: &Layout,
+    q: &QFunction,
+) -> Result<(), CmacError> {
+    write_atomic(path.as_ref(), &encode_q_function(layout, q)?)
+}
+
+/// Loads a Q-function and its layout saved by [`save_q_function`].
+///
+/// # Errors
+/// [`CmacError::Io`] if the file cannot be read; [`CmacError::BadMagic`],
+/// [`CmacError::UnsupportedVersion`], [`CmacError::Truncated`], [`CmacError::ChecksumMismatch`]
+/// or [`CmacError::InvalidFile`] if it is not an intact Q-function file of a version this build
+/// reads. Never panics, whatever the file holds.
+pub fn load_q_function(path: impl AsRef<Path>) -> Result<(Layout, QFunction), CmacError> {
+    decode_q_function(&read(path.as_ref())?)
 }

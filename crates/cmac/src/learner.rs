@@ -98,6 +98,22 @@ impl Learner {
         })
     }
 
+    /// A learner for the features of a tile-coding layout.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new) (a layout's sizes always pass).
+    pub fn for_layout(
+        params: &ValidLearnerParams,
+        layout: &fqi_tiles::Layout,
+    ) -> Result<Self, CmacError> {
+        Self::new(
+            params,
+            layout.n_features(),
+            layout.n_grids(),
+            layout.n_actions(),
+        )
+    }
+
     /// The parameters the learner was built with.
     pub fn params(&self) -> &ValidLearnerParams {
         &self.params

@@ -91,8 +91,6 @@
 
 mod error;
 mod features;
-// FIXME(tiles): the public save/load functions arrive with `fqi-tiles` on main.
-#[allow(dead_code)]
 mod file;
 mod kernels;
 mod learner;
@@ -102,6 +100,7 @@ pub mod reference;
 
 pub use error::CmacError;
 pub use features::FeatureMatrix;
+pub use file::{decode_q_function, encode_q_function, load_q_function, save_q_function};
 pub use learner::{FitReport, Learner};
 pub use params::{LearnerKind, LearnerParams, LmsStep, Order, ValidLearnerParams};
 pub use qfunction::{QFunction, Readout};

@@ -874,3 +874,162 @@ mod validation {
         assert_eq!(grow.n_rows(), 2);
     }
 }
+
+mod files {
+    use super::*;
+    use fqi_cmac::{decode_q_function, encode_q_function, load_q_function, save_q_function};
+    use fqi_tiles::{DimensionParams, Layout, LayoutParams};
+
+    /// A learned Q-function on `layout`: one A-CMAC fit on a few encoded states.
+    fn learned(layout: &Layout) -> fqi_cmac::QFunction {
+        let params = LearnerParams::acmac().check().unwrap();
+        let mut l = Learner::for_layout(&params, layout).unwrap();
+        let d = layout.dim();
+        let states: Vec<f64> = (0..40 * d)
+            .map(|i| ((i * 37) % 101) as f64 / 50.0 - 1.0)
+            .collect();
+        let actions: Vec<u32> = (0..40).map(|i| (i % layout.n_actions()) as u32).collect();
+        let inputs =
+            FeatureMatrix::from_vec(layout.encode_batch(&states, &actions), layout.n_grids())
+                .unwrap();
+        let targets: Vec<f64> = (0..40).map(|i| -(i as f64) * 0.75).collect();
+        l.fit(&inputs, &targets).unwrap();
+        l.into_q_function()
+    }
+
+    fn small_layout() -> Layout {
+        LayoutParams::new(2, vec![DimensionParams::bounded(-1.0, 1.0, 2)], 2)
+            .check()
+            .unwrap()
+    }
+
+    fn temp_path(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("fqi-cmac-tests-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    #[test]
+    fn round_trip_through_a_file() {
+        let layout = Layout::try_from(LayoutParams::mountain_car()).unwrap();
+        let q = learned(&layout);
+        assert!(q.weights().iter().any(|&w| w != 0.0));
+        let path = temp_path("mc.fqq");
+        save_q_function(&path, &layout, &q).unwrap();
+        let (layout2, q2) = load_q_function(&path).unwrap();
+        assert_eq!(layout2, layout);
+        assert_eq!(bits(q2.weights()), bits(q.weights()));
+        assert_eq!(
+            (q2.n_grids(), q2.n_actions(), q2.readout()),
+            (q.n_grids(), q.n_actions(), q.readout())
+        );
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[..8], b"FQICMACQ");
+        assert_eq!(bytes, encode_q_function(&layout, &q).unwrap());
+        std::fs::remove_file(&path).unwrap();
+        assert!(matches!(load_q_function(&path), Err(CmacError::Io { .. })));
+    }
+
+    #[test]
+    fn saving_checks_that_layout_and_q_function_agree() {
+        let q = learned(&small_layout());
+        let other = Layout::try_from(LayoutParams::mountain_car()).unwrap();
+        assert!(matches!(
+            encode_q_function(&other, &q),
+            Err(CmacError::ShapeMismatch { .. })
+        ));
+        let missing = std::env::temp_dir()
+            .join("fqi-cmac-no-such-dir")
+            .join("q.fqq");
+        assert!(matches!(
+            save_q_function(&missing, &small_layout(), &q),
+            Err(CmacError::Io { .. })
+        ));
+    }
+
+    /// Every truncation and every single-bit flip of a small file is a typed error.
+    #[test]
+    fn damaged_files_are_typed_errors() {
+        let layout = small_layout();
+        let bytes = encode_q_function(&layout, &learned(&layout)).unwrap();
+        assert!(decode_q_function(&bytes).is_ok());
+        for len in 0..bytes.len() {
+            match decode_q_function(&bytes[..len]) {
+                Err(CmacError::BadMagic { .. }) => assert!(len < 8, "length {len}"),
+                Err(CmacError::Truncated { actual, .. }) => assert_eq!(actual, len as u64),
+                other => panic!("truncation to {len} bytes: {other:?}"),
+            }
+        }
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(matches!(
+            decode_q_function(&longer),
+            Err(CmacError::Truncated { .. })
+        ));
+        for bit in 0..bytes.len() * 8 {
+            let mut damaged = bytes.clone();
+            damaged[bit / 8] ^= 1 << (bit % 8);
+            let byte = bit / 8;
+            match decode_q_function(&damaged) {
+                Err(CmacError::BadMagic { .. }) => assert!(byte < 8),
+                Err(CmacError::UnsupportedVersion { .. }) => assert!((8..12).contains(&byte)),
+                Err(CmacError::Truncated { .. }) => assert!((12..20).contains(&byte)),
+                Err(CmacError::InvalidFile(_)) => assert!((20..28).contains(&byte)),
+                Err(CmacError::ChecksumMismatch { .. }) => assert!(byte >= 20),
+                other => panic!("bit {bit} flipped: {other:?}"),
+            }
+        }
+    }
+
+    /// Payloads with a valid checksum but wrong contents: still typed errors, no panic, no
+    /// allocation beyond the file.
+    #[test]
+    fn crafted_payloads_are_typed_errors() {
+        let layout = small_layout();
+        let bytes = encode_q_function(&layout, &learned(&layout)).unwrap();
+        let reseal = |mut b: Vec<u8>| {
+            let payload_len = (b.len() - 32) as u64;
+            b[12..20].copy_from_slice(&payload_len.to_le_bytes());
+            let mut h = crc32fast::Hasher::new();
+            h.update(&b[8..28]);
+            h.update(&b[32..]);
+            let crc = h.finalize();
+            b[28..32].copy_from_slice(&crc.to_le_bytes());
+            b
+        };
+        // A valid checksum over a truncated or altered payload.
+        for cut in [1, 8, 20] {
+            let b = reseal(bytes[..bytes.len() - cut].to_vec());
+            assert!(
+                matches!(decode_q_function(&b), Err(CmacError::InvalidFile(_))),
+                "cut {cut}"
+            );
+        }
+        // The payload claims 2^60 weights: no allocation of that size, an error.
+        let mut huge = bytes.clone();
+        let len_at = find_weights_len(&huge, 12);
+        huge[len_at..len_at + 8].copy_from_slice(&(1u64 << 60).to_le_bytes());
+        assert!(matches!(
+            decode_q_function(&reseal(huge)),
+            Err(CmacError::InvalidFile(_))
+        ));
+        // A newer version.
+        let mut newer = bytes.clone();
+        newer[8..12].copy_from_slice(&2u32.to_le_bytes());
+        assert!(matches!(
+            decode_q_function(&newer),
+            Err(CmacError::UnsupportedVersion { found: 2, .. })
+        ));
+    }
+
+    /// The offset of the weights' length prefix: the u64 `n` followed by n f64 that end 24 bytes
+    /// before the end (n_grids, n_actions, readout follow the weights).
+    fn find_weights_len(bytes: &[u8], n: u64) -> usize {
+        (32..bytes.len() - 8)
+            .find(|&i| {
+                bytes[i..i + 8] == n.to_le_bytes()
+                    && i + 8 + 8 * n as usize + 8 + 8 + 4 == bytes.len()
+            })
+            .expect("weights length prefix")
+    }
+}
