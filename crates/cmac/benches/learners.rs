@@ -17,7 +17,7 @@
 
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, reference};
+use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, Order, reference};
 use fqi_plants::{Acrobot, MountainCar, Plant};
 use fqi_tiles::LayoutParams;
 use rand::{Rng, SeedableRng};
@@ -204,8 +204,8 @@ fn problems() -> Vec<Problem> {
 }
 
 /// A learner after one fit (warm weights, flags set) and the targets of the next iteration.
-fn warmed(p: &Problem, kind: LearnerKind) -> (Learner, Vec<f64>) {
-    let params = LearnerParams::paper(kind).check().unwrap();
+fn warmed(p: &Problem, params: &LearnerParams) -> (Learner, Vec<f64>) {
+    let params = params.check().unwrap();
     let mut l = Learner::new(&params, p.n_features, p.n_grids, p.n_actions).unwrap();
     let minus_one = vec![-1.0; p.inputs.n_rows()];
     l.fit(&p.inputs, &minus_one).unwrap();
@@ -217,26 +217,41 @@ fn warmed(p: &Problem, kind: LearnerKind) -> (Learner, Vec<f64>) {
 }
 
 fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
+    let shuffled = LearnerParams {
+        order: Order::Shuffled { seed: 2007 },
+        ..LearnerParams::cmac()
+    };
     for p in problems() {
         let mut group = c.benchmark_group(format!("fit/{}", p.name));
         group.sample_size(10);
         group.throughput(Throughput::Elements(p.inputs.n_rows() as u64 * 10));
-        for kind in [
-            LearnerKind::Cmac,
-            LearnerKind::ACmac,
-            LearnerKind::AeCmac,
-            LearnerKind::AeCmacExact,
-        ] {
-            let (start, y) = warmed(&p, kind);
-            group.bench_function(BenchmarkId::new(kind.name(), "fast"), |b| {
+        let learners = [
+            ("cmac", LearnerParams::cmac()),
+            ("acmac", LearnerParams::acmac()),
+            ("aecmac", LearnerParams::aecmac()),
+            ("aecmac-exact", LearnerParams::aecmac_exact()),
+            ("cmac-shuffled", shuffled),
+        ];
+        for (name, params) in learners {
+            let (start, y) = warmed(&p, &params);
+            group.bench_function(BenchmarkId::new(name, "fast"), |b| {
                 b.iter_batched_ref(
                     || start.clone(),
                     |l| l.fit(&p.inputs, &y).unwrap(),
                     BatchSize::LargeInput,
                 )
             });
-            if kind != LearnerKind::AeCmacExact {
-                group.bench_function(BenchmarkId::new(kind.name(), "plain"), |b| {
+            if params.kind != LearnerKind::AeCmacExact {
+                let mut unprefetched = start.clone();
+                unprefetched.set_prefetch(false);
+                group.bench_function(BenchmarkId::new(name, "fast-no-prefetch"), |b| {
+                    b.iter_batched_ref(
+                        || unprefetched.clone(),
+                        |l| l.fit(&p.inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+                group.bench_function(BenchmarkId::new(name, "plain"), |b| {
                     b.iter_batched_ref(
                         || start.clone(),
                         |l| reference::fit(l, &p.inputs, &y).unwrap(),
@@ -254,7 +269,7 @@ fn target_passes(c: &mut Criterion<ThreadCpuTime>) {
         let mut group = c.benchmark_group(format!("targets/{}", p.name));
         group.sample_size(20);
         group.throughput(Throughput::Elements(p.inputs.n_rows() as u64));
-        let (l, _) = warmed(&p, LearnerKind::Cmac);
+        let (l, _) = warmed(&p, &LearnerParams::cmac());
         let q = l.q_function();
         let mut out = vec![0.0; p.inputs.n_rows()];
         group.bench_function("fast", |b| {

@@ -281,6 +281,7 @@ pub(crate) unsafe fn present_fast<R: Rule>(
     m: usize,
     targets: &[f64],
     seq: Sequence<'_>,
+    prefetch_rows: bool,
 ) {
     let n = targets.len();
     let wp = w.as_mut_ptr();
@@ -292,7 +293,7 @@ pub(crate) unsafe fn present_fast<R: Rule>(
         Sequence::Sweeps(d) => {
             for _ in 0..d {
                 for l in 0..n {
-                    if l + PREFETCH_DISTANCE < n {
+                    if prefetch_rows && l + PREFETCH_DISTANCE < n {
                         unsafe { prefetch_row(wp, ip.add((l + PREFETCH_DISTANCE) * m), m) };
                     }
                     unsafe { rule.apply_unchecked(wp, ip.add(l * m), m, *yp.add(l)) };
@@ -302,7 +303,7 @@ pub(crate) unsafe fn present_fast<R: Rule>(
         Sequence::Consecutive(d) => {
             for l in 0..n {
                 // The next row is needed d patterns later: one row ahead is enough.
-                if l + 1 < n {
+                if prefetch_rows && l + 1 < n {
                     unsafe { prefetch_row(wp, ip.add((l + 1) * m), m) };
                 }
                 let y = unsafe { *yp.add(l) };
@@ -316,11 +317,11 @@ pub(crate) unsafe fn present_fast<R: Rule>(
             let op = order.as_ptr();
             for p in 0..len {
                 // Random rows: first bring the index row itself in, then (later) its weights.
-                if p + 2 * PREFETCH_DISTANCE < len {
+                if prefetch_rows && p + 2 * PREFETCH_DISTANCE < len {
                     let l = unsafe { *op.add(p + 2 * PREFETCH_DISTANCE) } as usize;
                     prefetch(ip.wrapping_add(l * m));
                 }
-                if p + PREFETCH_DISTANCE < len {
+                if prefetch_rows && p + PREFETCH_DISTANCE < len {
                     let l = unsafe { *op.add(p + PREFETCH_DISTANCE) } as usize;
                     unsafe { prefetch_row(wp, ip.add(l * m), m) };
                 }

@@ -43,6 +43,8 @@ pub struct Learner {
     /// Per-feature sums and counts of the exact-mean CMAC, reused between fits.
     sums: Vec<f64>,
     counts: Vec<u32>,
+    /// Whether the fit prefetches the weights of the patterns ahead.
+    prefetch: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -94,6 +96,7 @@ impl Learner {
             } else {
                 Vec::new()
             },
+            prefetch: true,
             q,
         })
     }
@@ -112,6 +115,20 @@ impl Learner {
             layout.n_grids(),
             layout.n_actions(),
         )
+    }
+
+    /// Turns the software prefetching of the fit on or off (on by default). The numbers are the
+    /// same either way; only the speed differs: prefetching hides the latency of weights that
+    /// are not in cache (scattered training inputs, shuffled order, weights larger than the
+    /// caches) and costs a few percent where the hardware already has them (see the crate's
+    /// benchmark notes).
+    pub fn set_prefetch(&mut self, on: bool) {
+        self.prefetch = on;
+    }
+
+    /// Whether the fit prefetches.
+    pub fn prefetch(&self) -> bool {
+        self.prefetch
     }
 
     /// The parameters the learner was built with.
@@ -246,14 +263,23 @@ impl Learner {
                     LmsStep::PerWeight => alpha,
                     LmsStep::Normalized => alpha / m as f64,
                 };
-                run(&mut Lms { scale }, w, idx, m, targets, seq, kernel);
+                run(
+                    &mut Lms { scale },
+                    w,
+                    idx,
+                    m,
+                    targets,
+                    seq,
+                    kernel,
+                    self.prefetch,
+                );
             }
             _ => {
                 let mut rule = Averager {
                     alpha,
                     updated: &mut self.updated,
                 };
-                run(&mut rule, w, idx, m, targets, seq, kernel);
+                run(&mut rule, w, idx, m, targets, seq, kernel, self.prefetch);
             }
         }
     }
@@ -280,6 +306,7 @@ impl Learner {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run<R: kernels::Rule>(
     rule: &mut R,
     w: &mut [f64],
@@ -288,13 +315,14 @@ fn run<R: kernels::Rule>(
     targets: &[f64],
     seq: Sequence<'_>,
     kernel: Kernel,
+    prefetch: bool,
 ) {
     match kernel {
         Kernel::Plain => kernels::present(rule, w, idx, m, targets, seq),
         // SAFETY: `fit_with` checked that every index is below n_features = w.len() (the bit set
         // of an averager covers n_features bits), that idx holds m indices per target, and the
         // shuffled order holds row ids below targets.len().
-        Kernel::Fast => unsafe { kernels::present_fast(rule, w, idx, m, targets, seq) },
+        Kernel::Fast => unsafe { kernels::present_fast(rule, w, idx, m, targets, seq, prefetch) },
     }
 }
 
