@@ -17,7 +17,7 @@
 
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, Order, reference};
+use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, Order, Prefetch, reference};
 use fqi_plants::{Acrobot, MountainCar, Plant};
 use fqi_tiles::LayoutParams;
 use rand::{Rng, SeedableRng};
@@ -242,11 +242,16 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
                 )
             });
             if params.kind != LearnerKind::AeCmacExact {
-                let mut unprefetched = start.clone();
-                unprefetched.set_prefetch(false);
-                group.bench_function(BenchmarkId::new(name, "fast-no-prefetch"), |b| {
+                // The other prefetch choice than the default's for this order.
+                let mut other = start.clone();
+                let (other_name, other_choice) = match params.order {
+                    Order::Shuffled { .. } => ("fast-no-prefetch", Prefetch::Never),
+                    _ => ("fast-prefetch", Prefetch::Always),
+                };
+                other.set_prefetch(other_choice);
+                group.bench_function(BenchmarkId::new(name, other_name), |b| {
                     b.iter_batched_ref(
-                        || unprefetched.clone(),
+                        || other.clone(),
                         |l| l.fit(&p.inputs, &y).unwrap(),
                         BatchSize::LargeInput,
                     )

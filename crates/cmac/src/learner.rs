@@ -9,6 +9,24 @@ use crate::{
     CmacError, FeatureMatrix, LearnerKind, LmsStep, Order, QFunction, Readout, ValidLearnerParams,
 };
 
+/// When a fit prefetches the weights of the patterns a few steps ahead (software prefetch on
+/// x86_64, nothing elsewhere). The fit's numbers do not depend on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Prefetch {
+    /// Prefetch when the presentation order scatters the accesses ([`Order::Shuffled`]), not for
+    /// [`Order::Sweeps`] and [`Order::Consecutive`]: in collection order, consecutive episode
+    /// transitions share most of their cells and the hardware already has their weights, so
+    /// prefetching costs a few percent there (measured in the crate's benches: no gain on real
+    /// acrobot and mountain-car episodes, 1.8× on a shuffled acrobot-size fit).
+    #[default]
+    Auto,
+    /// Always prefetch (e.g. for scattered training inputs in collection order, or weights far
+    /// larger than the caches).
+    Always,
+    /// Never prefetch.
+    Never,
+}
+
 /// What one fit did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitReport {
@@ -43,8 +61,8 @@ pub struct Learner {
     /// Per-feature sums and counts of the exact-mean CMAC, reused between fits.
     sums: Vec<f64>,
     counts: Vec<u32>,
-    /// Whether the fit prefetches the weights of the patterns ahead.
-    prefetch: bool,
+    /// When the fit prefetches the weights of the patterns ahead.
+    prefetch: Prefetch,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -96,7 +114,7 @@ impl Learner {
             } else {
                 Vec::new()
             },
-            prefetch: true,
+            prefetch: Prefetch::Auto,
             q,
         })
     }
@@ -117,17 +135,14 @@ impl Learner {
         )
     }
 
-    /// Turns the software prefetching of the fit on or off (on by default). The numbers are the
-    /// same either way; only the speed differs: prefetching hides the latency of weights that
-    /// are not in cache (scattered training inputs, shuffled order, weights larger than the
-    /// caches) and costs a few percent where the hardware already has them (see the crate's
-    /// benchmark notes).
-    pub fn set_prefetch(&mut self, on: bool) {
-        self.prefetch = on;
+    /// Sets when the fit prefetches the weights of the patterns ahead (default
+    /// [`Prefetch::Auto`]). The numbers are the same in every case; only the speed differs.
+    pub fn set_prefetch(&mut self, prefetch: Prefetch) {
+        self.prefetch = prefetch;
     }
 
-    /// Whether the fit prefetches.
-    pub fn prefetch(&self) -> bool {
+    /// When the fit prefetches.
+    pub fn prefetch(&self) -> Prefetch {
         self.prefetch
     }
 
@@ -256,6 +271,11 @@ impl Learner {
             Order::Consecutive => Sequence::Consecutive(d),
             Order::Shuffled { .. } => Sequence::Rows(&self.order),
         };
+        let prefetch = match self.prefetch {
+            Prefetch::Always => true,
+            Prefetch::Never => false,
+            Prefetch::Auto => matches!(self.params.order(), Order::Shuffled { .. }),
+        };
         let w = self.q.weights_vec_mut().as_mut_slice();
         match kind {
             LearnerKind::Cmac => {
@@ -271,7 +291,7 @@ impl Learner {
                     targets,
                     seq,
                     kernel,
-                    self.prefetch,
+                    prefetch,
                 );
             }
             _ => {
@@ -279,7 +299,7 @@ impl Learner {
                     alpha,
                     updated: &mut self.updated,
                 };
-                run(&mut rule, w, idx, m, targets, seq, kernel, self.prefetch);
+                run(&mut rule, w, idx, m, targets, seq, kernel, prefetch);
             }
         }
     }

@@ -24,12 +24,17 @@
 //!
 //! The learners see feature indices and targets, never states or plants. The inference loop's
 //! inputs never change between iterations, so fitted Q iteration encodes its transition set once
-//! and every iteration is two passes over flat index arrays (SPEC §4, last points). Those passes
-//! are memory-bound at acrobot size (726,000 weights = 5.8 MB): the passes prefetch the weights
-//! of the patterns a few steps ahead, and run without bounds checks, which is safe because a
-//! [`FeatureMatrix`] records its largest index when it is built and every pass compares it with
-//! the number of weights once. The plain loops of [`reference`](mod@reference) do the same arithmetic in the
-//! same order, so the results are bit-identical (tested) and benchmarks report the ratio.
+//! and every iteration is two passes over flat index arrays (SPEC §4, last points). The passes
+//! run without bounds checks, which is safe because a [`FeatureMatrix`] records its largest index
+//! when it is built and every pass compares it with the number of weights once; sums of active
+//! weights run in four partial sums, which shortens the chain of dependent additions that each
+//! LMS update waits on; the target pass reads the actions of a (grid, cell) from adjacent memory
+//! and prefetches the weights of the rows a few steps ahead. The fit prefetches too where the
+//! order scatters the accesses ([`Prefetch`]): on episode data in collection order the hardware
+//! already holds the weights (consecutive transitions share most cells), and prefetching there
+//! measured as a small loss, while a shuffled acrobot-size fit gains 1.8×. The plain loops of
+//! [`reference`](mod@reference) do the same arithmetic in the same order, so the results are
+//! bit-identical (tested) and the benchmarks report the ratio.
 //!
 //! Decisions where SPEC §4 is silent (each stated again where it applies):
 //! - A sum of active weights is taken in 4 partial sums (lane j adds the terms k ≡ j mod 4 in
@@ -101,6 +106,6 @@ pub mod reference;
 pub use error::CmacError;
 pub use features::FeatureMatrix;
 pub use file::{decode_q_function, encode_q_function, load_q_function, save_q_function};
-pub use learner::{FitReport, Learner};
+pub use learner::{FitReport, Learner, Prefetch};
 pub use params::{LearnerKind, LearnerParams, LmsStep, Order, ValidLearnerParams};
 pub use qfunction::{QFunction, Readout};
