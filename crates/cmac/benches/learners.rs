@@ -276,18 +276,18 @@ fn target_passes(c: &mut Criterion<ThreadCpuTime>) {
         group.throughput(Throughput::Elements(p.inputs.n_rows() as u64));
         let (l, _) = warmed(&p, &LearnerParams::cmac());
         let q = l.q_function();
+        let mut prefetching = q.clone();
+        prefetching.set_prefetch(Prefetch::Always);
         let mut out = vec![0.0; p.inputs.n_rows()];
+        let (next, r, t) = (&p.next_bases, &p.rewards, &p.terminal);
         group.bench_function("fast", |b| {
-            b.iter(|| {
-                q.targets(&p.next_bases, &p.rewards, &p.terminal, 0.98, &mut out)
-                    .unwrap()
-            })
+            b.iter(|| q.targets(next, r, t, 0.98, &mut out).unwrap())
+        });
+        group.bench_function("fast-prefetch", |b| {
+            b.iter(|| prefetching.targets(next, r, t, 0.98, &mut out).unwrap())
         });
         group.bench_function("plain", |b| {
-            b.iter(|| {
-                reference::targets(q, &p.next_bases, &p.rewards, &p.terminal, 0.98, &mut out)
-                    .unwrap()
-            })
+            b.iter(|| reference::targets(q, next, r, t, 0.98, &mut out).unwrap())
         });
         group.bench_function("values-fast", |b| {
             b.iter(|| q.values(&p.inputs, &mut out).unwrap())

@@ -2,51 +2,42 @@
 //! action 0 moves left by 0.1 and action 1 right by 0.1 (plus a little noise), every step costs −1,
 //! and reaching x ≥ 1 ends the episode with reward 0. The optimal policy always moves right.
 //!
-//! The example builds its own tiny tile coding (4 grids of 10 cells, shifted by a quarter cell
-//! each) that follows the `fqi-tiles` layout contract (feature = base(grid, cell) + action), so
-//! that it shows the learner interface alone. Run it with
-//! `cargo run -p fqi-cmac --example chain_walk`.
+//! The features come from an `fqi-tiles` layout of 4 grids of resolution 10 over [0, 1]; the
+//! transition set is encoded once, and every iteration is one target pass and one fit. Run it
+//! with `cargo run -p fqi-cmac --example chain_walk`.
 
 // An example talks to its reader.
 #![allow(clippy::print_stdout)]
 
-use fqi_cmac::{CmacError, FeatureMatrix, Learner, LearnerKind, LearnerParams};
+use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams};
+use fqi_tiles::{DimensionParams, LayoutParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const N_GRIDS: usize = 4;
-const CELLS: usize = 11; // 10 cells plus the clamped edge cell, as for a non-wrapping dimension
-const N_ACTIONS: usize = 2;
-
-/// The base indices (features of action 0) of state x.
-fn bases(x: f64) -> [u32; N_GRIDS] {
-    let mut out = [0; N_GRIDS];
-    for (k, b) in out.iter_mut().enumerate() {
-        let offset = k as f64 / N_GRIDS as f64 * 0.1;
-        let cell = ((x.clamp(0.0, 1.0) + offset) / 0.1).floor() as usize;
-        *b = ((k * CELLS + cell.min(CELLS - 1)) * N_ACTIONS) as u32;
-    }
-    out
-}
-
-fn main() -> Result<(), CmacError> {
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let layout = LayoutParams::new(4, vec![DimensionParams::bounded(0.0, 1.0, 10)], 2).check()?;
+    let bases = |x: f64| {
+        let mut b = vec![0; layout.n_grids()];
+        layout.encode_base(&[x], &mut b);
+        b
+    };
     // Collect 2,000 random transitions once.
     let mut rng = ChaCha8Rng::seed_from_u64(2007);
     let (mut inputs, mut next, mut rewards, mut terminal) = (vec![], vec![], vec![], vec![]);
     for _ in 0..2000 {
         let x: f64 = rng.random();
-        let action = rng.random_range(0..N_ACTIONS);
+        let action = rng.random_range(0..2);
         let step = if action == 1 { 0.1 } else { -0.1 };
         let x2 = (x + step + 0.01 * (rng.random::<f64>() - 0.5)).max(0.0);
-        inputs.extend(bases(x).map(|b| b + action as u32));
+        inputs.extend(bases(x).iter().map(|b| b + action as u32));
         next.extend(bases(x2));
         let goal = x2 >= 1.0;
         rewards.push(if goal { 0.0 } else { -1.0 });
         terminal.push(goal);
     }
     // The features never change between iterations: build the matrices once.
-    let inputs = FeatureMatrix::from_vec(inputs, N_GRIDS)?;
-    let next = FeatureMatrix::from_vec(next, N_GRIDS)?;
+    let inputs = FeatureMatrix::from_vec(inputs, layout.n_grids())?;
+    let next = FeatureMatrix::from_vec(next, layout.n_grids())?;
 
     for kind in [
         LearnerKind::Cmac,
@@ -55,7 +46,7 @@ fn main() -> Result<(), CmacError> {
         LearnerKind::AeCmacExact,
     ] {
         let params = LearnerParams::paper(kind).check()?;
-        let mut learner = Learner::new(&params, N_GRIDS * CELLS * N_ACTIONS, N_GRIDS, N_ACTIONS)?;
+        let mut learner = Learner::for_layout(&params, &layout)?;
         let mut targets = vec![0.0; rewards.len()];
         for _iteration in 0..60 {
             // y = r for terminal transitions, r + γ max_a Q̂(s′, a) otherwise; then fit.
@@ -81,7 +72,7 @@ fn main() -> Result<(), CmacError> {
         println!(
             "{kind:>12}: V(0) = {:8.3}, greedy actions at x = 0.0, 0.1, …, 0.9: {policy}",
             {
-                let mut v = [0.0; N_ACTIONS];
+                let mut v = [0.0; 2];
                 q.action_values(&bases(0.0), &mut v);
                 v[0].max(v[1])
             }

@@ -353,6 +353,7 @@ pub(crate) unsafe fn values_fast(
     m: usize,
     divisor: Option<f64>,
     out: &mut [f64],
+    prefetch_rows: bool,
 ) {
     let n = out.len();
     let wp = w.as_ptr();
@@ -360,7 +361,7 @@ pub(crate) unsafe fn values_fast(
     for (l, o) in out.iter_mut().enumerate() {
         // SAFETY: by the precondition, rows l < n are inside `idx` and index `w` in bounds.
         unsafe {
-            if l + PREFETCH_DISTANCE < n {
+            if prefetch_rows && l + PREFETCH_DISTANCE < n {
                 prefetch_row(wp, ip.add((l + PREFETCH_DISTANCE) * m), m);
             }
             let s = sum_row_unchecked(wp, ip.add(l * m), m);
@@ -405,36 +406,34 @@ unsafe fn max_action_sum_unchecked<const A: usize>(
         // are unrolled over the lanes so that the A × 4 partial sums stay in registers; every
         // sum still adds its terms k ≡ j (mod 4) in row order, so the numbers equal the plain
         // loop's.
-        let mut acc = [[0.0f64; LANES]; 8];
+        // Lane-major accumulators: acc[j] holds lane j of every action, so that adding the A
+        // adjacent weights of a (grid, cell) is one contiguous add the compiler vectorises.
+        let mut acc = [[0.0f64; A]; LANES];
         // SAFETY (all reads): forwarded precondition; a < A = n_actions.
         let at = |k: usize, a: usize| unsafe { *w.add(*row.add(k) as usize + a) };
         let full = m - m % LANES;
         let mut k = 0;
         while k < full {
-            for (a, acc) in acc.iter_mut().enumerate().take(A) {
-                acc[0] += at(k, a);
-                acc[1] += at(k + 1, a);
-                acc[2] += at(k + 2, a);
-                acc[3] += at(k + 3, a);
+            for (j, lane) in acc.iter_mut().enumerate() {
+                for (a, acc) in lane.iter_mut().enumerate() {
+                    *acc += at(k + j, a);
+                }
             }
             k += LANES;
         }
         // Constant lane indices keep the partial sums in registers.
         let rem = m - full;
-        for (a, acc) in acc.iter_mut().enumerate().take(A) {
-            if rem > 0 {
-                acc[0] += at(full, a);
-            }
-            if rem > 1 {
-                acc[1] += at(full + 1, a);
-            }
-            if rem > 2 {
-                acc[2] += at(full + 2, a);
+        for j in 0..LANES - 1 {
+            if rem > j {
+                for (a, acc) in acc[j].iter_mut().enumerate() {
+                    *acc += at(full + j, a);
+                }
             }
         }
         let mut best = f64::NEG_INFINITY;
-        for &l in acc.iter().take(A) {
-            best = max_update(best, combine(l));
+        #[allow(clippy::needless_range_loop)] // reads column a of every lane
+        for a in 0..A {
+            best = max_update(best, combine([acc[0][a], acc[1][a], acc[2][a], acc[3][a]]));
         }
         best
     } else {
@@ -488,6 +487,7 @@ pub(crate) fn targets(
 /// # Safety
 /// `bases.len() == out.len() * m`; every base + n_actions − 1 below `w.len()`; `n_actions` in
 /// 1..=8 or any value ≥ 1 (the general path); `rewards` and `terminal` at least `out.len()` long.
+#[allow(clippy::too_many_arguments)]
 pub(crate) unsafe fn targets_fast(
     w: &[f64],
     bases: &[u32],
@@ -496,19 +496,21 @@ pub(crate) unsafe fn targets_fast(
     divisor: Option<f64>,
     bellman: Option<(&[f64], &[bool], f64)>,
     out: &mut [f64],
+    prefetch_rows: bool,
 ) {
     // SAFETY: forwarded precondition.
     unsafe {
         match n_actions {
-            2 => targets_fast_n::<2>(w, bases, m, n_actions, divisor, bellman, out),
-            3 => targets_fast_n::<3>(w, bases, m, n_actions, divisor, bellman, out),
-            4 => targets_fast_n::<4>(w, bases, m, n_actions, divisor, bellman, out),
-            _ => targets_fast_n::<0>(w, bases, m, n_actions, divisor, bellman, out),
+            2 => targets_fast_n::<2>(w, bases, m, n_actions, divisor, bellman, out, prefetch_rows),
+            3 => targets_fast_n::<3>(w, bases, m, n_actions, divisor, bellman, out, prefetch_rows),
+            4 => targets_fast_n::<4>(w, bases, m, n_actions, divisor, bellman, out, prefetch_rows),
+            _ => targets_fast_n::<0>(w, bases, m, n_actions, divisor, bellman, out, prefetch_rows),
         }
     }
 }
 
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 unsafe fn targets_fast_n<const A: usize>(
     w: &[f64],
     bases: &[u32],
@@ -517,6 +519,7 @@ unsafe fn targets_fast_n<const A: usize>(
     divisor: Option<f64>,
     bellman: Option<(&[f64], &[bool], f64)>,
     out: &mut [f64],
+    prefetch_rows: bool,
 ) {
     let n = out.len();
     let wp = w.as_ptr();
@@ -530,7 +533,7 @@ unsafe fn targets_fast_n<const A: usize>(
         }
     };
     for l in 0..n {
-        if l + PREFETCH_DISTANCE < n {
+        if prefetch_rows && l + PREFETCH_DISTANCE < n {
             // SAFETY: the row is inside `bases`.
             unsafe { prefetch_bases(wp, bp.add((l + PREFETCH_DISTANCE) * m), m, n_actions) };
         }

@@ -3,7 +3,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::{CmacError, FeatureMatrix, kernels};
+use crate::{CmacError, FeatureMatrix, Prefetch, kernels};
 
 /// How a Q-function reads its active weights.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -37,6 +37,9 @@ pub struct QFunction {
     n_grids: usize,
     n_actions: usize,
     readout: Readout,
+    /// When the batched passes prefetch (a run-time setting, not serialized).
+    #[serde(skip_serializing)]
+    prefetch: Prefetch,
 }
 
 /// The serialized fields of a [`QFunction`], before validation.
@@ -108,7 +111,26 @@ impl QFunction {
             n_grids,
             n_actions,
             readout,
+            prefetch: Prefetch::Auto,
         })
+    }
+
+    /// Sets when the batched passes ([`values`](Self::values), [`max_values`](Self::max_values),
+    /// [`targets`](Self::targets)) prefetch the weights of the rows a few steps ahead. With
+    /// [`Prefetch::Auto`] (the default) they do not: their rows come in collection order, whose
+    /// locality the hardware already exploits (prefetching measured as a loss of up to 10 % on
+    /// real episodes); [`Prefetch::Always`] suits scattered rows. The numbers never change.
+    pub fn set_prefetch(&mut self, prefetch: Prefetch) {
+        self.prefetch = prefetch;
+    }
+
+    /// When the batched passes prefetch.
+    pub fn prefetch(&self) -> Prefetch {
+        self.prefetch
+    }
+
+    fn prefetch_rows(&self) -> bool {
+        self.prefetch == Prefetch::Always
     }
 
     /// The weights, one per feature.
@@ -330,6 +352,7 @@ impl QFunction {
                 self.n_grids,
                 self.divisor(),
                 out,
+                self.prefetch_rows(),
             )
         };
         Ok(())
@@ -355,6 +378,7 @@ impl QFunction {
                 self.divisor(),
                 None,
                 out,
+                self.prefetch_rows(),
             )
         };
         Ok(())
@@ -371,7 +395,9 @@ impl QFunction {
         check_len("length of out", bases.n_rows(), out.len())?;
         let (m, idx) = (self.n_grids, bases.as_slice());
         for (l, o) in out.iter_mut().enumerate() {
-            if let Some(ahead) = idx.get((l + kernels::PREFETCH_DISTANCE) * m..) {
+            if !self.prefetch_rows() {
+                // No prefetch.
+            } else if let Some(ahead) = idx.get((l + kernels::PREFETCH_DISTANCE) * m..) {
                 if ahead.len() >= m {
                     // SAFETY: `ahead` holds at least m readable indices.
                     unsafe {
@@ -415,6 +441,7 @@ impl QFunction {
                 self.divisor(),
                 Some((rewards, terminal, discount)),
                 out,
+                self.prefetch_rows(),
             )
         };
         Ok(())

@@ -615,7 +615,9 @@ mod fast {
             let next = FeatureMatrix::from_vec(bases, m).unwrap();
             let mut fast = Learner::new(&params, n_features, m, n_actions).unwrap();
             let mut plain = fast.clone();
-            fast.set_prefetch([fqi_cmac::Prefetch::Auto, fqi_cmac::Prefetch::Always, fqi_cmac::Prefetch::Never][(seed % 3) as usize]);
+            let choices = [fqi_cmac::Prefetch::Auto, fqi_cmac::Prefetch::Always, fqi_cmac::Prefetch::Never];
+            fast.set_prefetch(choices[(seed % 3) as usize]);
+            fast.q_function_mut().set_prefetch(choices[(seed / 3 % 3) as usize]);
             let mut targets: Vec<f64> = rewards[..n].to_vec();
             for _iteration in 0..3 {
                 let rf = fast.fit(&inputs, &targets).unwrap();
