@@ -1,6 +1,6 @@
 //! The inner loops, in two versions with the same arithmetic in the same order: the plain loops
-//! (checked indexing, no prefetch; used by [`crate::reference`]) and the fast loops (software
-//! prefetch of the weights a few patterns ahead, no bounds checks).
+//! (checked indexing, no prefetch; used by [`crate::reference`]) and the fast loops (no bounds
+//! checks, optional software prefetch of the weights a few patterns ahead).
 //!
 //! Every fast loop is `unsafe` with one precondition, established once per pass by its caller from
 //! a [`FeatureMatrix`](crate::FeatureMatrix)'s recorded maximum: every weight index it touches is

@@ -29,12 +29,13 @@
 //! when it is built and every pass compares it with the number of weights once; sums of active
 //! weights run in four partial sums, which shortens the chain of dependent additions that each
 //! LMS update waits on; the target pass reads the actions of a (grid, cell) from adjacent memory
-//! and prefetches the weights of the rows a few steps ahead. The fit prefetches too where the
-//! order scatters the accesses ([`Prefetch`]): on episode data in collection order the hardware
-//! already holds the weights (consecutive transitions share most cells), and prefetching there
-//! measured as a small loss, while a shuffled acrobot-size fit gains 1.8×. The plain loops of
-//! [`reference`](mod@reference) do the same arithmetic in the same order, so the results are
-//! bit-identical (tested) and the benchmarks report the ratio.
+//! with one vectorisable add per cell. Software prefetching of the weights a few rows ahead is
+//! there ([`Prefetch`], on `Learner` and `QFunction`) but by default only for shuffled fits: on
+//! real episode data in collection order the hardware already holds the weights (consecutive
+//! transitions share most cells), and prefetching measured as a 10–20 % loss there, while a
+//! shuffled acrobot-size fit gains 1.7–2×. The plain loops of [`reference`](mod@reference) do the
+//! same arithmetic in the same order, so the results are bit-identical (tested) and the benchmarks
+//! report the ratio.
 //!
 //! Decisions where SPEC §4 is silent (each stated again where it applies):
 //! - A sum of active weights is taken in 4 partial sums (lane j adds the terms k ≡ j mod 4 in
