@@ -1,0 +1,307 @@
+//! Criterion benches of the fit pass of each learner and of the target pass, at mountain-car size
+//! (18,600 transitions, 10 grids, 2,420 features) and acrobot size (240,000 transitions, 20 grids,
+//! 726,000 features), for the crate's prefetching passes and the plain loops of
+//! `fqi_cmac::reference`, measured in the same run (SPEC §8 P3).
+//!
+//! The clock is the benchmark thread's own CPU time (`/proc/thread-self/schedstat`, in ns; wall
+//! time where that file is missing): the reference machine is shared by several engineers
+//! compiling at once, and wall time would count the time the thread waits for a core. The
+//! throughput line reads directly in ns per pattern update (fit) or per target (target pass).
+//!
+//! Inputs: real random-action episodes of the plants of `fqi-plants` (the paper's first
+//! exploration round) and of a swinging ε-greedy acrobot policy (standing in for later rounds),
+//! encoded with the paper's `fqi-tiles` layouts.
+
+// `criterion_group!` generates an undocumented public function.
+#![allow(missing_docs)]
+
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, Order, Prefetch, reference};
+use fqi_plants::{Acrobot, MountainCar, Plant};
+use fqi_tiles::LayoutParams;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// CPU time of the calling thread in ns, or wall time since `origin` if schedstat is missing.
+struct ThreadCpuTime {
+    schedstat: bool,
+    origin: std::time::Instant,
+}
+
+impl ThreadCpuTime {
+    fn new() -> Self {
+        let mut m = Self {
+            schedstat: true,
+            origin: std::time::Instant::now(),
+        };
+        m.schedstat = m.read_schedstat().is_some();
+        m
+    }
+
+    fn read_schedstat(&self) -> Option<u64> {
+        let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+        s.split_whitespace().next()?.parse().ok()
+    }
+
+    fn now(&self) -> u64 {
+        if self.schedstat {
+            self.read_schedstat().unwrap_or(0)
+        } else {
+            self.origin.elapsed().as_nanos() as u64
+        }
+    }
+}
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        self.now()
+    }
+    fn end(&self, start: u64) -> u64 {
+        self.now().saturating_sub(start)
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &NsFormatter
+    }
+}
+
+/// Times in ms; throughputs as ns per element.
+struct NsFormatter;
+
+impl ValueFormatter for NsFormatter {
+    fn scale_values(&self, _typical: f64, values: &mut [f64]) -> &'static str {
+        values.iter_mut().for_each(|v| *v /= 1e6);
+        "ms (cpu)"
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        throughput: &Throughput,
+        values: &mut [f64],
+    ) -> &'static str {
+        let n = match *throughput {
+            Throughput::Elements(n) | Throughput::Bytes(n) | Throughput::BytesDecimal(n) => {
+                n as f64
+            }
+        };
+        // `values` are times per iteration in ns; one iteration handles n elements.
+        values.iter_mut().for_each(|v| *v /= n);
+        "ns/elem"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+/// One benchmark problem: training inputs, next-state bases, rewards, terminal flags.
+struct Problem {
+    name: &'static str,
+    n_features: usize,
+    n_grids: usize,
+    n_actions: usize,
+    inputs: FeatureMatrix,
+    next_bases: FeatureMatrix,
+    rewards: Vec<f64>,
+    terminal: Vec<bool>,
+}
+
+/// Episodes of `plant` under `policy` (goal starts skipped: they hold no transition), encoded.
+fn problem<P: Plant<D>, const D: usize>(
+    name: &'static str,
+    plant: &P,
+    layout: &LayoutParams,
+    policy: impl Fn(&[f64], &mut ChaCha8Rng) -> usize,
+    n_transitions: usize,
+    max_steps: usize,
+) -> Problem {
+    let layout = layout.check().unwrap();
+    let n_grids = layout.n_grids();
+    let mut rng = ChaCha8Rng::seed_from_u64(2007);
+    let n_actions = layout.n_actions();
+    let n_features = layout.n_features();
+    let (mut inputs, mut next) = (Vec::with_capacity(n_transitions * n_grids), Vec::new());
+    let (mut rewards, mut terminal) = (Vec::new(), Vec::new());
+    let mut b = vec![0u32; n_grids];
+    while rewards.len() < n_transitions {
+        let mut state = plant.sample_start(&mut rng);
+        if plant.is_goal(&state) {
+            continue;
+        }
+        for _ in 0..max_steps {
+            let action = policy(state.as_slice(), &mut rng);
+            let step = plant.step(&state, action);
+            layout.encode_base(state.as_slice(), &mut b);
+            inputs.extend(b.iter().map(|&x| x + action as u32));
+            layout.encode_base(step.next_state.as_slice(), &mut b);
+            next.extend_from_slice(&b);
+            rewards.push(step.reward);
+            terminal.push(step.status.is_terminal());
+            state = step.next_state;
+            if step.status.is_terminal() || rewards.len() == n_transitions {
+                break;
+            }
+        }
+    }
+    Problem {
+        name,
+        n_features,
+        n_grids,
+        n_actions,
+        inputs: FeatureMatrix::from_vec(inputs, n_grids).unwrap(),
+        next_bases: FeatureMatrix::from_vec(next, n_grids).unwrap(),
+        rewards,
+        terminal,
+    }
+}
+
+fn problems() -> Vec<Problem> {
+    let random2 = |_: &[f64], rng: &mut ChaCha8Rng| rng.random_range(0..2);
+    let random3 = |_: &[f64], rng: &mut ChaCha8Rng| rng.random_range(0..3);
+    // Later rounds explore ε-greedily on a learned policy that swings the acrobot up, and their
+    // episodes cover far more of the state box than random ones: an energy-pumping policy
+    // (torque along θ̇₁) with ε = 0.1 stands in for them.
+    let swing = |s: &[f64], rng: &mut ChaCha8Rng| {
+        if rng.random::<f64>() < 0.1 {
+            rng.random_range(0..3)
+        } else if s[2] > 0.0 {
+            2
+        } else {
+            0
+        }
+    };
+    let (acrobot, acrobot_layout) = (Acrobot::paper(), LayoutParams::acrobot());
+    let mc_layout = LayoutParams::mountain_car();
+    vec![
+        problem(
+            "mountain-car",
+            &MountainCar::paper(),
+            &mc_layout,
+            random2,
+            18_600,
+            300,
+        ),
+        problem("acrobot", &acrobot, &acrobot_layout, random3, 240_000, 500),
+        problem(
+            "acrobot-swing",
+            &acrobot,
+            &acrobot_layout,
+            swing,
+            240_000,
+            500,
+        ),
+    ]
+}
+
+/// A learner after one fit (warm weights, flags set) and the targets of the next iteration.
+fn warmed(p: &Problem, params: &LearnerParams) -> (Learner, Vec<f64>) {
+    let params = params.check().unwrap();
+    let mut l = Learner::new(&params, p.n_features, p.n_grids, p.n_actions).unwrap();
+    let minus_one = vec![-1.0; p.inputs.n_rows()];
+    l.fit(&p.inputs, &minus_one).unwrap();
+    let mut y = vec![0.0; p.inputs.n_rows()];
+    l.q_function()
+        .targets(&p.next_bases, &p.rewards, &p.terminal, 0.98, &mut y)
+        .unwrap();
+    (l, y)
+}
+
+fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
+    let shuffled = LearnerParams {
+        order: Order::Shuffled { seed: 2007 },
+        ..LearnerParams::cmac()
+    };
+    for p in problems() {
+        let mut group = c.benchmark_group(format!("fit/{}", p.name));
+        group.sample_size(10);
+        group.throughput(Throughput::Elements(p.inputs.n_rows() as u64 * 10));
+        let learners = [
+            ("cmac", LearnerParams::cmac()),
+            ("acmac", LearnerParams::acmac()),
+            ("aecmac", LearnerParams::aecmac()),
+            ("aecmac-exact", LearnerParams::aecmac_exact()),
+            ("cmac-shuffled", shuffled),
+        ];
+        for (name, params) in learners {
+            let (start, y) = warmed(&p, &params);
+            group.bench_function(BenchmarkId::new(name, "fast"), |b| {
+                b.iter_batched_ref(
+                    || start.clone(),
+                    |l| l.fit(&p.inputs, &y).unwrap(),
+                    BatchSize::LargeInput,
+                )
+            });
+            if params.kind != LearnerKind::AeCmacExact {
+                // The other prefetch choice than the default's for this order.
+                let mut other = start.clone();
+                let (other_name, other_choice) = match params.order {
+                    Order::Shuffled { .. } => ("fast-no-prefetch", Prefetch::Never),
+                    _ => ("fast-prefetch", Prefetch::Always),
+                };
+                other.set_prefetch(other_choice);
+                group.bench_function(BenchmarkId::new(name, other_name), |b| {
+                    b.iter_batched_ref(
+                        || other.clone(),
+                        |l| l.fit(&p.inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+                group.bench_function(BenchmarkId::new(name, "plain"), |b| {
+                    b.iter_batched_ref(
+                        || start.clone(),
+                        |l| reference::fit(l, &p.inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+            }
+        }
+        group.finish();
+    }
+}
+
+fn target_passes(c: &mut Criterion<ThreadCpuTime>) {
+    for p in problems() {
+        let mut group = c.benchmark_group(format!("targets/{}", p.name));
+        group.sample_size(20);
+        group.throughput(Throughput::Elements(p.inputs.n_rows() as u64));
+        let (l, _) = warmed(&p, &LearnerParams::cmac());
+        let q = l.q_function();
+        let mut prefetching = q.clone();
+        prefetching.set_prefetch(Prefetch::Always);
+        let mut out = vec![0.0; p.inputs.n_rows()];
+        let (next, r, t) = (&p.next_bases, &p.rewards, &p.terminal);
+        group.bench_function("fast", |b| {
+            b.iter(|| q.targets(next, r, t, 0.98, &mut out).unwrap())
+        });
+        group.bench_function("fast-prefetch", |b| {
+            b.iter(|| prefetching.targets(next, r, t, 0.98, &mut out).unwrap())
+        });
+        group.bench_function("plain", |b| {
+            b.iter(|| reference::targets(q, next, r, t, 0.98, &mut out).unwrap())
+        });
+        group.bench_function("values-fast", |b| {
+            b.iter(|| q.values(&p.inputs, &mut out).unwrap())
+        });
+        group.bench_function("values-plain", |b| {
+            b.iter(|| reference::values(q, &p.inputs, &mut out).unwrap())
+        });
+        group.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().with_measurement(ThreadCpuTime::new());
+    targets = fit_passes, target_passes
+}
+criterion_main!(benches);
