@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod bench;
 mod report;
 mod rollout;
 mod transitions;
@@ -28,6 +29,8 @@ enum Command {
     Transitions(transitions::TransitionsArgs),
     /// Rebuild summaries, figures and REPORT.md from the results present (merging shards).
     Report(report::ReportArgs),
+    /// Measures the performance figures of SPEC §8 (a table, or one JSON object with --json).
+    Bench(bench::BenchArgs),
 }
 
 /// An error that ends a task: its message goes to standard error, its code is the exit status.
@@ -66,6 +69,7 @@ fn main() -> ExitCode {
             Command::Rollout(args) => rollout::run(&args),
             Command::Transitions(args) => transitions::run(args),
             Command::Report(args) => report::run(&args),
+            Command::Bench(args) => bench::run(&args),
         },
     };
     match result {

@@ -1,0 +1,745 @@
+//! `cargo xtask bench [--json] [--quick]`: the performance figures of SPEC §8, measured in one
+//! process.
+//!
+//! Every figure is the **median** over `--repetitions` repetitions (default 5) of the thread's
+//! CPU time ([`clock`]), each repetition at least 0.3 s long (the operation is repeated to fill
+//! it). The median, not the minimum: on the shared machine the slowdowns that thread CPU time
+//! still sees (a sibling hyper-thread or another process thrashing the shared cache) are not
+//! rare outliers but the normal state, and the median describes what a run meets, while a
+//! minimum would report the one quiet moment. Figures that are compared (a pass and its plain
+//! reference loop, batched and one-at-a-time stepping) are measured round-robin in the same
+//! repetitions, so that a change of load falls on both and their ratio holds.
+//!
+//! What is measured:
+//! - Learners (P3): one fit pass of the LMS CMAC and of the A-CMAC (ns per pattern update:
+//!   transitions × 10 duplicates, sweeps in collection order, `Prefetch::Auto`) and the target
+//!   pass (ns per transition), on warm weights, with the plain loops of `fqi_cmac::reference`
+//!   over the same precomputed indices beside them. Acrobot size: 240,000 transitions of random
+//!   acrobot episodes (the paper's first round), 20 grids (726,000 features); also on ε-greedy
+//!   swinging episodes (`_acrobot_swing`, the wider state coverage of later rounds). Mountain car
+//!   size: 18,600 transitions of random episodes, 10 grids (2,420 features).
+//! - `tile_encode_ns_*`: `Layout::encode_base` of the states of those transition sets, per state.
+//! - Plant steps (P5): the acrobot under random actions, one episode after another (each step
+//!   needs the previous state; test limit 1000 steps); the mountain car one episode after another
+//!   and 1000 episodes at a time through `MountainCar::step_batch` (the evaluation path), under
+//!   an energy-pumping policy (push along the velocity) that, like a learned greedy policy,
+//!   crosses the hill's kink at x = 0 and reaches the goal; test limit 300 steps.
+//!
+//! `--quick` shrinks the acrobot problems to 24,000 transitions and the repetitions to 2 of
+//! 5 ms: a smoke test of the figures' plumbing, not a measurement of the targets.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use clap::Args;
+use fqi_cmac::{Learner, LearnerParams, reference};
+use fqi_plants::{Acrobot, MountainCar, Plant, Status, Step};
+use fqi_tiles::LayoutParams;
+use nalgebra::{SVector, Vector2};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::Failure;
+
+mod clock;
+mod data;
+
+use clock::{Clock, Job, Plan, measure};
+use data::Problem;
+
+/// Arguments of `cargo xtask bench`.
+#[derive(Debug, Args)]
+pub(crate) struct BenchArgs {
+    /// Print one JSON object (the figures, the machine and the method) instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// A few seconds: smaller acrobot problems and short repetitions (a smoke test of the
+    /// figures, not a measurement against the targets).
+    #[arg(long)]
+    quick: bool,
+    /// Repetitions per figure; each figure is their median (default 5, 2 with --quick).
+    #[arg(long)]
+    repetitions: Option<usize>,
+}
+
+/// Transitions of the acrobot problems (SPEC §8 P3's acrobot size).
+const ACROBOT_TRANSITIONS: usize = 240_000;
+/// Transitions of the acrobot problems with `--quick`.
+const ACROBOT_TRANSITIONS_QUICK: usize = 24_000;
+/// Transitions of the mountain-car problem (the paper's mc-150 scale).
+const MOUNTAIN_CAR_TRANSITIONS: usize = 18_600;
+/// Episodes stepped together by the batched mountain car (the evaluation's test episodes).
+const LANES: usize = 1000;
+/// The discount of the target passes (any value in (0, 1) costs the same).
+const DISCOUNT: f64 = 0.98;
+
+/// The figures, in the order of SPEC §8, and how they were taken.
+#[derive(Debug, Serialize)]
+struct Figures {
+    /// P2: one mc-150 CMAC run. Absent until the `fqi` crate has landed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mc150_cmac_run_seconds: Option<f64>,
+    lms_ns_per_pattern_acrobot: f64,
+    acmac_ns_per_pattern_acrobot: f64,
+    target_ns_per_transition_acrobot: f64,
+    reference_lms_ns_per_pattern_acrobot: f64,
+    reference_target_ns_per_transition_acrobot: f64,
+    lms_ns_per_pattern_acrobot_swing: f64,
+    acmac_ns_per_pattern_acrobot_swing: f64,
+    target_ns_per_transition_acrobot_swing: f64,
+    reference_lms_ns_per_pattern_acrobot_swing: f64,
+    reference_target_ns_per_transition_acrobot_swing: f64,
+    lms_ns_per_pattern_mountain_car: f64,
+    acmac_ns_per_pattern_mountain_car: f64,
+    target_ns_per_transition_mountain_car: f64,
+    reference_lms_ns_per_pattern_mountain_car: f64,
+    reference_target_ns_per_transition_mountain_car: f64,
+    tile_encode_ns_acrobot: f64,
+    tile_encode_ns_mountain_car: f64,
+    acrobot_steps_per_second: f64,
+    mountain_car_steps_per_second: f64,
+    mountain_car_batched_steps_per_second: f64,
+    /// The batched mountain car on the baseline instruction set (no AVX2), for the ratio.
+    mountain_car_batched_portable_steps_per_second: f64,
+    machine: Machine,
+    method: Method,
+}
+
+/// The machine the figures were taken on.
+#[derive(Debug, Serialize)]
+struct Machine {
+    /// Logical cores the process may use.
+    cores: usize,
+    /// `model name` of /proc/cpuinfo ("unknown" where it is missing).
+    cpu_model: String,
+    /// Whether the CPU has AVX2 (the batched mountain car's fast path).
+    avx2: bool,
+}
+
+/// How the figures were taken.
+#[derive(Debug, Serialize)]
+struct Method {
+    clock: &'static str,
+    statistic: &'static str,
+    repetitions: usize,
+    min_repetition_seconds: f64,
+    quick: bool,
+    acrobot_transitions: usize,
+    mountain_car_transitions: usize,
+    n_duplicates: u32,
+}
+
+/// Runs the task: measures, then prints the table or the JSON object to standard output.
+pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
+    let repetitions = args.repetitions.unwrap_or(if args.quick { 2 } else { 5 });
+    if repetitions == 0 {
+        return Err(Failure::input(
+            "--repetitions should be at least 1, but is 0",
+        ));
+    }
+    let plan = Plan {
+        repetitions,
+        min_repetition: if args.quick {
+            Duration::from_millis(5)
+        } else {
+            Duration::from_millis(300)
+        },
+    };
+    let acrobot_n = if args.quick {
+        ACROBOT_TRANSITIONS_QUICK
+    } else {
+        ACROBOT_TRANSITIONS
+    };
+    let figures = measure_all(plan, acrobot_n, args.quick);
+    let text = if args.json {
+        serde_json::to_string_pretty(&figures)
+            .map_err(|e| Failure::input(format!("cannot write the figures as json: {e}")))?
+    } else {
+        table(&figures)
+    };
+    #[allow(clippy::print_stdout)]
+    {
+        println!("{text}");
+    }
+    Ok(())
+}
+
+/// A progress line on standard error (the figures go to standard output).
+fn progress(what: &str) {
+    #[allow(clippy::print_stderr)]
+    {
+        eprintln!("bench: {what}");
+    }
+}
+
+/// The learner figures of one problem, in ns per pattern update or per transition.
+struct LearnerFigures {
+    lms: f64,
+    acmac: f64,
+    target: f64,
+    reference_lms: f64,
+    reference_target: f64,
+}
+
+fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
+    let clock = Clock::new();
+    let acrobot = Acrobot::paper();
+    let n_duplicates = LearnerParams::cmac().n_duplicates;
+
+    progress("building the problems from real episodes");
+    let mc = data::problem(
+        &MountainCar::paper(),
+        &LayoutParams::mountain_car(),
+        data::random_policy(2),
+        MOUNTAIN_CAR_TRANSITIONS,
+        300,
+    );
+    let ac = data::problem(
+        &acrobot,
+        &LayoutParams::acrobot(),
+        data::random_policy(3),
+        acrobot_n,
+        500,
+    );
+    let swing = data::problem(
+        &acrobot,
+        &LayoutParams::acrobot(),
+        data::swing_policy,
+        acrobot_n,
+        500,
+    );
+
+    progress("learners at acrobot size (random episodes)");
+    let ac_fig = learners(&clock, plan, &ac);
+    progress("learners at acrobot size (swinging episodes)");
+    let swing_fig = learners(&clock, plan, &swing);
+    progress("learners at mountain-car size");
+    let mc_fig = learners(&clock, plan, &mc);
+
+    progress("tile encoding");
+    let encode = measure(&clock, plan, &mut [encode_job(&ac), encode_job(&mc)]);
+
+    progress("plant steps");
+    let steps = measure(
+        &clock,
+        plan,
+        &mut [
+            acrobot_job(),
+            mountain_car_job(),
+            mountain_car_batched_job(false),
+            mountain_car_batched_job(true),
+        ],
+    );
+    let per_second = |ns: f64| 1e9 / ns;
+
+    Figures {
+        mc150_cmac_run_seconds: None,
+        lms_ns_per_pattern_acrobot: ac_fig.lms,
+        acmac_ns_per_pattern_acrobot: ac_fig.acmac,
+        target_ns_per_transition_acrobot: ac_fig.target,
+        reference_lms_ns_per_pattern_acrobot: ac_fig.reference_lms,
+        reference_target_ns_per_transition_acrobot: ac_fig.reference_target,
+        lms_ns_per_pattern_acrobot_swing: swing_fig.lms,
+        acmac_ns_per_pattern_acrobot_swing: swing_fig.acmac,
+        target_ns_per_transition_acrobot_swing: swing_fig.target,
+        reference_lms_ns_per_pattern_acrobot_swing: swing_fig.reference_lms,
+        reference_target_ns_per_transition_acrobot_swing: swing_fig.reference_target,
+        lms_ns_per_pattern_mountain_car: mc_fig.lms,
+        acmac_ns_per_pattern_mountain_car: mc_fig.acmac,
+        target_ns_per_transition_mountain_car: mc_fig.target,
+        reference_lms_ns_per_pattern_mountain_car: mc_fig.reference_lms,
+        reference_target_ns_per_transition_mountain_car: mc_fig.reference_target,
+        tile_encode_ns_acrobot: encode[0],
+        tile_encode_ns_mountain_car: encode[1],
+        acrobot_steps_per_second: per_second(steps[0]),
+        mountain_car_steps_per_second: per_second(steps[1]),
+        mountain_car_batched_steps_per_second: per_second(steps[2]),
+        mountain_car_batched_portable_steps_per_second: per_second(steps[3]),
+        machine: machine(),
+        method: Method {
+            clock: clock.source().name(),
+            statistic: "median",
+            repetitions: plan.repetitions,
+            min_repetition_seconds: plan.min_repetition.as_secs_f64(),
+            quick,
+            acrobot_transitions: acrobot_n,
+            mountain_car_transitions: MOUNTAIN_CAR_TRANSITIONS,
+            n_duplicates,
+        },
+    }
+}
+
+/// Fit passes (LMS CMAC, A-CMAC, plain LMS) and target passes (fast, plain) on `p`, from weights
+/// warmed by one fit to −1 targets and with the targets that those weights give.
+fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
+    let warm = |params: LearnerParams| {
+        let params = params
+            .check()
+            .expect("the paper's learner parameters are valid");
+        let mut l = Learner::for_layout(&params, &p.layout).expect("a layout's sizes are valid");
+        l.fit(&p.inputs, &vec![-1.0; p.len()])
+            .expect("inputs of the layout and one target per row");
+        l
+    };
+    let mut lms = warm(LearnerParams::cmac());
+    let mut acmac = warm(LearnerParams::acmac());
+    let mut plain_lms = lms.clone();
+    let q = lms.q_function().clone();
+    let mut y = vec![0.0; p.len()];
+    q.targets(&p.next_bases, &p.rewards, &p.terminal, DISCOUNT, &mut y)
+        .expect("next bases of the layout, one reward and flag per row");
+    let patterns = p.len() * LearnerParams::cmac().n_duplicates as usize;
+    let (mut out_fast, mut out_plain) = (vec![0.0; p.len()], vec![0.0; p.len()]);
+    let (y, q) = (&y, &q);
+    let fit_error = "inputs of the layout and one target per row";
+    let target_error = "next bases of the layout, one reward and flag per row";
+    let ns = measure(
+        clock,
+        plan,
+        &mut [
+            Job::new(patterns, || {
+                black_box(lms.fit(&p.inputs, y).expect(fit_error));
+            }),
+            Job::new(patterns, || {
+                black_box(reference::fit(&mut plain_lms, &p.inputs, y).expect(fit_error));
+            }),
+            Job::new(patterns, || {
+                black_box(acmac.fit(&p.inputs, y).expect(fit_error));
+            }),
+            Job::new(p.len(), || {
+                q.targets(
+                    &p.next_bases,
+                    &p.rewards,
+                    &p.terminal,
+                    DISCOUNT,
+                    &mut out_fast,
+                )
+                .expect(target_error);
+                black_box(&out_fast);
+            }),
+            Job::new(p.len(), || {
+                reference::targets(
+                    q,
+                    &p.next_bases,
+                    &p.rewards,
+                    &p.terminal,
+                    DISCOUNT,
+                    &mut out_plain,
+                )
+                .expect(target_error);
+                black_box(&out_plain);
+            }),
+        ],
+    );
+    LearnerFigures {
+        lms: ns[0],
+        reference_lms: ns[1],
+        acmac: ns[2],
+        target: ns[3],
+        reference_target: ns[4],
+    }
+}
+
+/// `encode_base` of every state of `p`, per state.
+fn encode_job(p: &Problem) -> Job<'_> {
+    let mut out = vec![0u32; p.layout.n_grids()];
+    Job::new(p.len(), move || {
+        let mut sum = 0u32;
+        for state in p.states.chunks_exact(p.layout.dim()) {
+            p.layout.encode_base(black_box(state), &mut out);
+            sum = sum.wrapping_add(out[0]);
+        }
+        black_box(sum);
+    })
+}
+
+/// Steps per call of the one-at-a-time plant jobs.
+const CHAINED_STEPS: usize = 100_000;
+
+/// Non-goal start states of `plant`, drawn from a ChaCha8 stream: the restarts of the chained
+/// and batched episodes (a power of two of them, cycled).
+fn starts<P: Plant<D>, const D: usize>(plant: &P) -> Vec<SVector<f64, D>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    std::iter::repeat_with(|| plant.sample_start(&mut rng))
+        .filter(|s| !plant.is_goal(s))
+        .take(1024)
+        .collect()
+}
+
+/// One episode after another: each step starts from the previous step's state; a terminal step
+/// or the step limit restarts from the next start state.
+fn chained_job<'a, P: Plant<D> + 'a, const D: usize>(
+    plant: P,
+    max_steps: usize,
+    policy: impl Fn(&SVector<f64, D>, usize) -> usize + 'a,
+) -> Job<'a> {
+    let starts = starts(&plant);
+    let (mut state, mut k, mut t, mut restart) = (starts[0], 0usize, 0usize, 1usize);
+    Job::new(CHAINED_STEPS, move || {
+        for _ in 0..CHAINED_STEPS {
+            let step = plant.step(black_box(&state), policy(&state, k));
+            k = k.wrapping_add(1);
+            t += 1;
+            if step.status.is_terminal() || t == max_steps {
+                state = starts[restart % starts.len()];
+                restart += 1;
+                t = 0;
+            } else {
+                state = step.next_state;
+            }
+        }
+        black_box(&state);
+    })
+}
+
+/// 4096 uniformly random actions below `n`, cycled by the acrobot's policy.
+fn random_actions(n: usize) -> Vec<usize> {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    (0..4096).map(|_| rng.random_range(0..n)).collect()
+}
+
+fn acrobot_job() -> Job<'static> {
+    let actions = random_actions(3);
+    chained_job(Acrobot::paper(), 1000, move |_, k| {
+        actions[k % actions.len()]
+    })
+}
+
+/// The mountain car's energy-pumping policy: push along the velocity.
+fn pump(s: &Vector2<f64>) -> usize {
+    usize::from(s[1] >= 0.0)
+}
+
+fn mountain_car_job() -> Job<'static> {
+    chained_job(MountainCar::paper(), 300, |s, _| pump(s))
+}
+
+/// [`LANES`] episodes at once through `step_batch` (or its baseline-instruction-set twin): after
+/// each batch, every lane takes its next state, or restarts when its episode is over.
+fn mountain_car_batched_job(portable: bool) -> Job<'static> {
+    const BATCHES: usize = 100;
+    let plant = MountainCar::paper();
+    let starts = starts(&plant);
+    let mut states: Vec<Vector2<f64>> = starts.iter().cycle().take(LANES).copied().collect();
+    let mut actions: Vec<usize> = states.iter().map(pump).collect();
+    let mut t = vec![0usize; LANES];
+    let mut restart = LANES;
+    let mut next = vec![
+        Step {
+            next_state: Vector2::zeros(),
+            reward: 0.0,
+            status: Status::Continuing,
+        };
+        LANES
+    ];
+    Job::new(LANES * BATCHES, move || {
+        for _ in 0..BATCHES {
+            if portable {
+                plant.step_batch_portable(black_box(&states), &actions, &mut next);
+            } else {
+                plant.step_batch(black_box(&states), &actions, &mut next);
+            }
+            for i in 0..LANES {
+                t[i] += 1;
+                if next[i].status.is_terminal() || t[i] == 300 {
+                    states[i] = starts[restart % starts.len()];
+                    restart += 1;
+                    t[i] = 0;
+                } else {
+                    states[i] = next[i].next_state;
+                }
+                actions[i] = pump(&states[i]);
+            }
+        }
+        black_box(&states);
+    })
+}
+
+fn machine() -> Machine {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let cpu_model = cpuinfo
+        .lines()
+        .find_map(|l| {
+            let (key, value) = l.split_once(':')?;
+            (key.trim() == "model name").then(|| value.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".to_string());
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = false;
+    Machine {
+        cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        cpu_model,
+        avx2,
+    }
+}
+
+/// How a figure compares with its target.
+#[derive(Clone, Copy)]
+enum Target {
+    /// At most this much.
+    AtMost(f64),
+    /// At least this much.
+    AtLeast(f64),
+    /// No target (a figure for a ratio or for information).
+    None,
+}
+
+/// The table of the figures, each with its SPEC §8 target and verdict.
+fn table(f: &Figures) -> String {
+    use std::fmt::Write as _;
+    let p3 = Target::AtMost(30.0);
+    let mut rows: Vec<(&str, String, &str, Target, &str)> = Vec::new();
+    let mut row = |name, value: Option<f64>, unit, target, label| {
+        let shown = value.map_or_else(|| "not measured".to_string(), |v| format_value(v, unit));
+        rows.push((name, shown, label, target, ""));
+        if let (Some(v), Some(last)) = (value, rows.last_mut()) {
+            last.4 = match target {
+                Target::AtMost(t) if v <= t => "pass",
+                Target::AtLeast(t) if v >= t => "pass",
+                Target::None => "",
+                _ => "FAIL",
+            };
+        }
+    };
+    row(
+        "mc150_cmac_run_seconds",
+        f.mc150_cmac_run_seconds,
+        "s",
+        Target::AtMost(2.0),
+        "P2 <= 2 s",
+    );
+    row(
+        "lms_ns_per_pattern_acrobot",
+        Some(f.lms_ns_per_pattern_acrobot),
+        "ns",
+        p3,
+        "P3 <= 30 ns",
+    );
+    row(
+        "acmac_ns_per_pattern_acrobot",
+        Some(f.acmac_ns_per_pattern_acrobot),
+        "ns",
+        Target::None,
+        "-",
+    );
+    row(
+        "target_ns_per_transition_acrobot",
+        Some(f.target_ns_per_transition_acrobot),
+        "ns",
+        p3,
+        "P3 <= 30 ns",
+    );
+    row(
+        "reference_lms_ns_per_pattern_acrobot",
+        Some(f.reference_lms_ns_per_pattern_acrobot),
+        "ns",
+        Target::None,
+        "(plain loop)",
+    );
+    row(
+        "reference_target_ns_per_transition_acrobot",
+        Some(f.reference_target_ns_per_transition_acrobot),
+        "ns",
+        Target::None,
+        "(plain loop)",
+    );
+    row(
+        "lms_ns_per_pattern_acrobot_swing",
+        Some(f.lms_ns_per_pattern_acrobot_swing),
+        "ns",
+        p3,
+        "P3 <= 30 ns",
+    );
+    row(
+        "acmac_ns_per_pattern_acrobot_swing",
+        Some(f.acmac_ns_per_pattern_acrobot_swing),
+        "ns",
+        Target::None,
+        "-",
+    );
+    row(
+        "target_ns_per_transition_acrobot_swing",
+        Some(f.target_ns_per_transition_acrobot_swing),
+        "ns",
+        p3,
+        "P3 <= 30 ns",
+    );
+    row(
+        "reference_lms_ns_per_pattern_acrobot_swing",
+        Some(f.reference_lms_ns_per_pattern_acrobot_swing),
+        "ns",
+        Target::None,
+        "(plain loop)",
+    );
+    row(
+        "reference_target_ns_per_transition_acrobot_swing",
+        Some(f.reference_target_ns_per_transition_acrobot_swing),
+        "ns",
+        Target::None,
+        "(plain loop)",
+    );
+    for (name, v, label) in [
+        (
+            "lms_ns_per_pattern_mountain_car",
+            f.lms_ns_per_pattern_mountain_car,
+            "-",
+        ),
+        (
+            "acmac_ns_per_pattern_mountain_car",
+            f.acmac_ns_per_pattern_mountain_car,
+            "-",
+        ),
+        (
+            "target_ns_per_transition_mountain_car",
+            f.target_ns_per_transition_mountain_car,
+            "-",
+        ),
+        (
+            "reference_lms_ns_per_pattern_mountain_car",
+            f.reference_lms_ns_per_pattern_mountain_car,
+            "(plain loop)",
+        ),
+        (
+            "reference_target_ns_per_transition_mountain_car",
+            f.reference_target_ns_per_transition_mountain_car,
+            "(plain loop)",
+        ),
+    ] {
+        row(name, Some(v), "ns", Target::None, label);
+    }
+    row(
+        "tile_encode_ns_acrobot",
+        Some(f.tile_encode_ns_acrobot),
+        "ns",
+        Target::AtMost(40.0),
+        "<= 40 ns (issue 3)",
+    );
+    row(
+        "tile_encode_ns_mountain_car",
+        Some(f.tile_encode_ns_mountain_car),
+        "ns",
+        Target::None,
+        "-",
+    );
+    row(
+        "acrobot_steps_per_second",
+        Some(f.acrobot_steps_per_second),
+        "/s",
+        Target::AtLeast(3e6),
+        "P5 >= 3 M/s",
+    );
+    row(
+        "mountain_car_steps_per_second",
+        Some(f.mountain_car_steps_per_second),
+        "/s",
+        Target::AtLeast(1e6),
+        "P5 >= 1 M/s",
+    );
+    row(
+        "mountain_car_batched_steps_per_second",
+        Some(f.mountain_car_batched_steps_per_second),
+        "/s",
+        Target::AtLeast(4e6),
+        "P5 >= 4 M/s",
+    );
+    row(
+        "mountain_car_batched_portable_steps_per_second",
+        Some(f.mountain_car_batched_portable_steps_per_second),
+        "/s",
+        Target::None,
+        "(no AVX2)",
+    );
+
+    let mut s = String::new();
+    let m = &f.method;
+    let _ = writeln!(
+        s,
+        "machine: {} cores, {}{}",
+        f.machine.cores,
+        f.machine.cpu_model,
+        if f.machine.avx2 { " (avx2)" } else { "" }
+    );
+    let _ = writeln!(
+        s,
+        "method: {}, median of {} repetitions of at least {} s{}",
+        m.clock,
+        m.repetitions,
+        m.min_repetition_seconds,
+        if m.quick {
+            " (--quick: a smoke test, not a measurement)"
+        } else {
+            ""
+        }
+    );
+    let _ = writeln!(
+        s,
+        "sizes: acrobot {} transitions x 20 grids, mountain car {} x 10 grids, {} duplicates\n",
+        m.acrobot_transitions, m.mountain_car_transitions, m.n_duplicates
+    );
+    let _ = writeln!(
+        s,
+        "{:<50} {:>14}  {:<20} verdict",
+        "figure", "measured", "target (SPEC §8)"
+    );
+    for (name, value, label, _, verdict) in &rows {
+        let _ = writeln!(s, "{name:<50} {value:>14}  {label:<20} {verdict}");
+    }
+    let ratio = |a: f64, b: f64| a / b;
+    let _ = writeln!(
+        s,
+        "\nratios in this run: plain/fast LMS {:.2}x (acrobot), {:.2}x (swing), {:.2}x (mountain car); \
+         plain/fast targets {:.2}x, {:.2}x, {:.2}x; mountain car batched/one-at-a-time {:.2}x, \
+         batched AVX2/portable {:.2}x",
+        ratio(
+            f.reference_lms_ns_per_pattern_acrobot,
+            f.lms_ns_per_pattern_acrobot
+        ),
+        ratio(
+            f.reference_lms_ns_per_pattern_acrobot_swing,
+            f.lms_ns_per_pattern_acrobot_swing
+        ),
+        ratio(
+            f.reference_lms_ns_per_pattern_mountain_car,
+            f.lms_ns_per_pattern_mountain_car
+        ),
+        ratio(
+            f.reference_target_ns_per_transition_acrobot,
+            f.target_ns_per_transition_acrobot
+        ),
+        ratio(
+            f.reference_target_ns_per_transition_acrobot_swing,
+            f.target_ns_per_transition_acrobot_swing
+        ),
+        ratio(
+            f.reference_target_ns_per_transition_mountain_car,
+            f.target_ns_per_transition_mountain_car
+        ),
+        ratio(
+            f.mountain_car_batched_steps_per_second,
+            f.mountain_car_steps_per_second
+        ),
+        ratio(
+            f.mountain_car_batched_steps_per_second,
+            f.mountain_car_batched_portable_steps_per_second
+        ),
+    );
+    if f.mc150_cmac_run_seconds.is_none() {
+        let _ = writeln!(
+            s,
+            "mc150_cmac_run_seconds: not measured (the fqi crate's run loop is not available yet)"
+        );
+    }
+    s
+}
+
+/// A value with its unit: ns with two decimals, seconds with three, rates in millions.
+fn format_value(v: f64, unit: &str) -> String {
+    match unit {
+        "/s" => format!("{:.2} M/s", v / 1e6),
+        "s" => format!("{v:.3} s"),
+        _ => format!("{v:.2} ns"),
+    }
+}

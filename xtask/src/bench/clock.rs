@@ -1,0 +1,171 @@
+//! The clock of `cargo xtask bench`: the calling thread's CPU time, and the repetition scheme.
+//!
+//! The reference machine is shared by several engineers compiling at once; wall time would count
+//! the time this thread waits for a core, so every figure is taken on the thread's own CPU time,
+//! `sum_exec_runtime` of `/proc/thread-self/schedstat` (ns; wall time where that file is missing).
+//!
+//! The kernel brings that counter up to date only at scheduler ticks (every 4 ms at HZ = 250) and
+//! at context switches, so a plain read is up to one tick stale. [`Clock::time`] therefore starts
+//! on a tick (it spins until the counter moves, so the value it starts from is fresh) and ends on
+//! one (spins again, and subtracts the spin's own wall time): the error of one measurement is then
+//! the few µs of a read, not a tick.
+
+use std::time::{Duration, Instant};
+
+/// Where the time comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Source {
+    /// The thread's CPU time (`/proc/thread-self/schedstat`).
+    ThreadCpu,
+    /// Wall time (`schedstat` is missing: not Linux, or a kernel without it).
+    Wall,
+}
+
+impl Source {
+    /// The name written in the JSON and the table.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Self::ThreadCpu => "thread-cpu-time (/proc/thread-self/schedstat)",
+            Self::Wall => "wall-time (schedstat missing)",
+        }
+    }
+}
+
+/// The thread's CPU time, tick-synchronised (see the module docs).
+#[derive(Debug)]
+pub(crate) struct Clock {
+    source: Source,
+}
+
+/// How long [`Clock::time`] waits for a tick before it takes the counter as it is (a kernel
+/// without periodic ticks on a busy core would otherwise spin forever).
+const MAX_SPIN: Duration = Duration::from_millis(25);
+
+impl Clock {
+    /// The thread CPU clock where `/proc/thread-self/schedstat` reads, else wall time.
+    pub(crate) fn new() -> Self {
+        let source = if read_schedstat().is_some() {
+            Source::ThreadCpu
+        } else {
+            Source::Wall
+        };
+        Self { source }
+    }
+
+    /// Where the time comes from.
+    pub(crate) fn source(&self) -> Source {
+        self.source
+    }
+
+    /// Runs `f` once and returns the ns it took.
+    pub(crate) fn time(&self, f: impl FnOnce()) -> f64 {
+        match self.source {
+            Source::Wall => {
+                let start = Instant::now();
+                f();
+                start.elapsed().as_nanos() as f64
+            }
+            Source::ThreadCpu => {
+                let (cpu0, _) = next_tick();
+                f();
+                let done = Instant::now();
+                let (cpu1, ticked) = next_tick();
+                let spun = ticked.duration_since(done).as_nanos() as f64;
+                let total = cpu1.saturating_sub(cpu0) as f64;
+                // A spin that was preempted took more wall than CPU time; never go below 0.
+                if spun < total { total - spun } else { total }
+            }
+        }
+    }
+}
+
+/// The thread's `sum_exec_runtime` in ns, if the file reads.
+fn read_schedstat() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// Spins until the counter moves (a tick or a context switch brought it up to date), and returns
+/// the new value and the instant it was seen.
+fn next_tick() -> (u64, Instant) {
+    let start = Instant::now();
+    let first = read_schedstat().unwrap_or(0);
+    loop {
+        let now = read_schedstat().unwrap_or(0);
+        let at = Instant::now();
+        if now != first || at.duration_since(start) > MAX_SPIN {
+            return (now, at);
+        }
+    }
+}
+
+/// How many repetitions, and how long each at least.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Plan {
+    /// Repetitions of each measurement; the figure is their median.
+    pub(crate) repetitions: usize,
+    /// The least CPU time of one repetition: a measured operation is run as many times in a row
+    /// as it takes to fill it.
+    pub(crate) min_repetition: Duration,
+}
+
+/// One operation to measure: `f` does `units` units of work (patterns, transitions, steps).
+pub(crate) struct Job<'a> {
+    /// Units of work per call of `f`.
+    pub(crate) units: f64,
+    /// The operation.
+    pub(crate) f: Box<dyn FnMut() + 'a>,
+}
+
+impl<'a> Job<'a> {
+    /// A job of `units` units per call.
+    pub(crate) fn new(units: usize, f: impl FnMut() + 'a) -> Self {
+        Self {
+            units: units as f64,
+            f: Box::new(f),
+        }
+    }
+}
+
+/// Measures the jobs together and returns each one's median ns per unit.
+///
+/// Every job is called once untimed (caches, branch predictors, lazily set flags), then once
+/// timed to choose how many calls fill a repetition; then the repetitions go round-robin over
+/// the jobs (A B C A B C …), so that a change in the machine's load falls on all of them alike
+/// and their ratios hold.
+pub(crate) fn measure(clock: &Clock, plan: Plan, jobs: &mut [Job<'_>]) -> Vec<f64> {
+    let min_ns = plan.min_repetition.as_nanos() as f64;
+    let calls: Vec<usize> = jobs
+        .iter_mut()
+        .map(|job| {
+            (job.f)();
+            let once = clock.time(|| (job.f)()).max(1.0);
+            ((min_ns / once).ceil() as usize).max(1)
+        })
+        .collect();
+    let mut samples = vec![Vec::with_capacity(plan.repetitions); jobs.len()];
+    for _ in 0..plan.repetitions.max(1) {
+        for ((job, &n), s) in jobs.iter_mut().zip(&calls).zip(&mut samples) {
+            let ns = clock.time(|| {
+                for _ in 0..n {
+                    (job.f)();
+                }
+            });
+            s.push(ns / (n as f64 * job.units));
+        }
+    }
+    samples.into_iter().map(median).collect()
+}
+
+/// The median (the mean of the two middle values for an even count).
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}

@@ -1,0 +1,122 @@
+//! `cargo xtask bench --json --quick` end to end: the built binary prints one JSON object with
+//! every figure of SPEC §8 (P2 once the `fqi` run loop exists), each a positive finite number.
+//! No timing is asserted here: performance targets are met in benchmarks, not in tests.
+
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn bench(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .arg("bench")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The figures SPEC §8 and issue 7 require, plus the extra ones this task reports.
+const FIGURES: &[&str] = &[
+    "lms_ns_per_pattern_acrobot",
+    "acmac_ns_per_pattern_acrobot",
+    "target_ns_per_transition_acrobot",
+    "reference_lms_ns_per_pattern_acrobot",
+    "reference_target_ns_per_transition_acrobot",
+    "lms_ns_per_pattern_acrobot_swing",
+    "acmac_ns_per_pattern_acrobot_swing",
+    "target_ns_per_transition_acrobot_swing",
+    "reference_lms_ns_per_pattern_acrobot_swing",
+    "reference_target_ns_per_transition_acrobot_swing",
+    "lms_ns_per_pattern_mountain_car",
+    "acmac_ns_per_pattern_mountain_car",
+    "target_ns_per_transition_mountain_car",
+    "reference_lms_ns_per_pattern_mountain_car",
+    "reference_target_ns_per_transition_mountain_car",
+    "tile_encode_ns_acrobot",
+    "tile_encode_ns_mountain_car",
+    "acrobot_steps_per_second",
+    "mountain_car_steps_per_second",
+    "mountain_car_batched_steps_per_second",
+    "mountain_car_batched_portable_steps_per_second",
+];
+
+#[track_caller]
+fn check_positive(object: &Value, field: &str) {
+    let value = object
+        .get(field)
+        .unwrap_or_else(|| panic!("field `{field}` is missing from {object}"));
+    let x = value
+        .as_f64()
+        .unwrap_or_else(|| panic!("field `{field}` is not a number: {value}"));
+    assert!(
+        x.is_finite() && x > 0.0,
+        "field `{field}` is not a positive finite number: {x}"
+    );
+}
+
+#[test]
+fn json_has_every_figure_as_a_positive_finite_number() {
+    let out = bench(&["--json", "--quick"]);
+    assert!(
+        out.status.success(),
+        "bench failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+    for field in FIGURES {
+        check_positive(&json, field);
+    }
+    // P2 is present exactly when the run loop exists; when present it is a positive number.
+    if json.get("mc150_cmac_run_seconds").is_some() {
+        check_positive(&json, "mc150_cmac_run_seconds");
+    }
+    // Every top-level number is a figure: none is zero, negative or non-finite.
+    for (name, value) in json.as_object().unwrap() {
+        if value.is_number() {
+            check_positive(&json, name);
+        }
+    }
+    let machine = &json["machine"];
+    check_positive(machine, "cores");
+    let model = machine["cpu_model"]
+        .as_str()
+        .expect("cpu_model is a string");
+    assert!(!model.is_empty());
+    assert!(machine["avx2"].is_boolean());
+    let method = &json["method"];
+    assert_eq!(method["statistic"], "median");
+    assert_eq!(method["quick"], true);
+    for field in [
+        "repetitions",
+        "min_repetition_seconds",
+        "acrobot_transitions",
+        "mountain_car_transitions",
+        "n_duplicates",
+    ] {
+        check_positive(method, field);
+    }
+    assert_eq!(method["mountain_car_transitions"], 18_600);
+}
+
+#[test]
+fn table_names_every_figure_and_its_verdict() {
+    let out = bench(&["--quick", "--repetitions", "1"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for field in FIGURES {
+        assert!(text.contains(field), "the table lacks {field}:\n{text}");
+    }
+    assert!(text.contains("mc150_cmac_run_seconds"));
+    assert!(text.contains("P3 <= 30 ns") && text.contains("P5 >= 4 M/s"));
+}
+
+#[test]
+fn zero_repetitions_is_an_input_error() {
+    let out = bench(&["--json", "--repetitions", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("--repetitions") && err.contains("at least 1"),
+        "{err}"
+    );
+}
