@@ -18,7 +18,10 @@
 //!   acrobot episodes (the paper's first round), 20 grids (726,000 features); also on ε-greedy
 //!   swinging episodes (`_acrobot_swing`, the wider state coverage of later rounds). Mountain car
 //!   size: 18,600 transitions of random episodes, 10 grids (2,420 features).
-//! - `tile_encode_ns_*`: `Layout::encode_base` of the states of those transition sets, per state.
+//! - `tile_encode_ns_*`: `Layout::encode_base` of 4096 consecutive states of those transition
+//!   sets, per state. They stay in cache, as a state just stepped to is when fitted Q iteration
+//!   encodes it; streaming all 240,000 acrobot states from memory instead measured 57 ns against
+//!   48 ns per state in one run (and 47 ns on uniform random states of the box).
 //! - Plant steps (P5): the acrobot under random actions, one episode after another (each step
 //!   needs the previous state; test limit 1000 steps); the mountain car one episode after another
 //!   and 1000 episodes at a time through `MountainCar::step_batch` (the evaluation path), under
@@ -341,12 +344,18 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
     }
 }
 
-/// `encode_base` of every state of `p`, per state.
+/// States per call of the encoding jobs.
+const ENCODED_STATES: usize = 4096;
+
+/// `encode_base` of the first [`ENCODED_STATES`] states of `p` (consecutive episode states,
+/// cache-resident like a state just stepped to), per state.
 fn encode_job(p: &Problem) -> Job<'_> {
     let mut out = vec![0u32; p.layout.n_grids()];
-    Job::new(p.len(), move || {
+    let d = p.layout.dim();
+    let states = &p.states[..ENCODED_STATES.min(p.len()) * d];
+    Job::new(states.len() / d, move || {
         let mut sum = 0u32;
-        for state in p.states.chunks_exact(p.layout.dim()) {
+        for state in states.chunks_exact(d) {
             p.layout.encode_base(black_box(state), &mut out);
             sum = sum.wrapping_add(out[0]);
         }
