@@ -1,0 +1,501 @@
+//! Configurations: what one run and one experiment need, as serde data (TOML), and their checks.
+//!
+//! Every struct rejects unknown fields. Counts are read as signed integers so that a negative
+//! value reaches [`ExperimentConfig::check`] and gets an error that names its field, instead of a
+//! parser message about an unsigned type. Checked configurations ([`Experiment`],
+//! [`ValidRunConfig`]) can only be made by `check()`, and only they can be run.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::FqiError;
+
+/// The plant and its parameters; `name` selects the plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum PlantConfig {
+    /// The car on the hill (SPEC §1.3), state (x, ẋ).
+    MountainCar(MountainCarConfig),
+    /// The acrobot (SPEC §1.4), state (θ₁, θ₂, θ̇₁, θ̇₂).
+    Acrobot(AcrobotConfig),
+}
+
+impl PlantConfig {
+    /// The plant's name, in kebab case, as in the TOML `name` field.
+    pub fn name(&self) -> &'static str {
+        match self {
+            PlantConfig::MountainCar(_) => "mountain-car",
+            PlantConfig::Acrobot(_) => "acrobot",
+        }
+    }
+}
+
+/// Parameters of the mountain car.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountainCarConfig {
+    /// RK4 sub-steps per control step of 0.1 s (20 by default, SPEC §1.3), at least 1.
+    pub n_substeps: i64,
+}
+
+/// What the acrobot does when a velocity leaves its bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VelocityBounds {
+    /// The episode ends in failure (the paper's reading).
+    Terminate,
+    /// The velocity is clipped to the bound (Gymnasium's).
+    Clip,
+}
+
+/// Parameters of the acrobot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AcrobotConfig {
+    /// RK4 sub-steps per control step of 0.2 s (1 by default, as Gymnasium), at least 1.
+    pub n_substeps: i64,
+    /// Failure or clipping at the velocity bounds (`terminate` in the paper).
+    pub velocity_bounds: VelocityBounds,
+    /// Draw a start state again when it is a goal state (off in the paper).
+    pub redraw_goal_starts: bool,
+}
+
+/// How the grids of a layout are displaced against each other (SPEC §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Offsets {
+    /// δ = the first d odd integers coprime with `n_grids` (the default).
+    OddCoprime,
+    /// δ = (1, 1, …): every grid shifted along the diagonal.
+    Uniform,
+    /// Seeded random offsets; the seed derives from (master seed, seed key), see [`crate::seeds`].
+    Random,
+}
+
+/// The tile-coding layout over the plant's state box.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TilesConfig {
+    /// Number of overlapping grids m (10 for the mountain car, 20 for the acrobot), at least 1.
+    pub n_grids: i64,
+    /// Cells per dimension n (10 in the paper), at least 1.
+    pub resolution: i64,
+    /// Grid displacement.
+    pub offsets: Offsets,
+}
+
+/// The learner (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LearnerKind {
+    /// The LMS CMAC, the paper's rule (2).
+    Cmac,
+    /// The averager A-CMAC, rule (4).
+    Acmac,
+    /// The A-CMAC rule with α = 1/|TF|.
+    Aecmac,
+    /// Exact means of the targets per feature (an extension).
+    AecmacExact,
+}
+
+impl LearnerKind {
+    /// The name used in result paths and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LearnerKind::Cmac => "cmac",
+            LearnerKind::Acmac => "acmac",
+            LearnerKind::Aecmac => "aecmac",
+            LearnerKind::AecmacExact => "aecmac-exact",
+        }
+    }
+}
+
+/// How the LMS CMAC moves each active weight (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LmsStep {
+    /// Each active weight moves by α e (the paper's rule (2)).
+    PerWeight,
+    /// Each active weight moves by α e / m (Sutton & Barto's convention).
+    Normalized,
+}
+
+/// The order in which the training set TF is presented (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Order {
+    /// `n_duplicates` passes over the transitions in collection order (the paper's).
+    Sweeps,
+    /// Each pattern `n_duplicates` times in a row.
+    Consecutive,
+    /// One seeded shuffle of TF per iteration.
+    Shuffled,
+}
+
+/// One learner of an experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnerConfig {
+    /// Which learner.
+    pub kind: LearnerKind,
+    /// Learning rate α in (0, 1] (0.01 in the paper). The AE-CMAC uses 1/|TF| and the
+    /// exact-mean CMAC no rate; for them α is checked but not used.
+    pub alpha: f64,
+    /// The LMS step rule (used by `cmac` only).
+    pub lms_step: LmsStep,
+    /// Start every iteration from zero weights (the paper's last experiment) instead of the
+    /// previous iteration's weights.
+    pub weight_reset: bool,
+}
+
+impl LearnerConfig {
+    /// A learner of the paper's setting: α = 0.01, per-weight LMS step, warm start.
+    pub fn paper(kind: LearnerKind) -> Self {
+        LearnerConfig {
+            kind,
+            alpha: 0.01,
+            lms_step: LmsStep::PerWeight,
+            weight_reset: false,
+        }
+    }
+
+    /// The name of the learner in result paths: the kind, with `-reset` for weight reset
+    /// (`cmac`, `acmac`, `aecmac`, `aecmac-exact`, `cmac-reset`).
+    pub fn name(&self) -> String {
+        if self.weight_reset {
+            format!("{}-reset", self.kind.as_str())
+        } else {
+            self.kind.as_str().to_owned()
+        }
+    }
+}
+
+/// The seeds of an experiment (SPEC §5).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeedConfig {
+    /// The master seed (2007 by default).
+    pub master: u64,
+    /// The experiment's seed key: its id, or another experiment's id to share its runs.
+    pub key: String,
+}
+
+/// The settings of the algorithm (the paper's Fig. 1 with its evaluation).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FqiSettings {
+    /// Rounds of the main loop (explore, then infer), at least 1.
+    pub rounds: i64,
+    /// New episodes per round, at least 0 (0 with a transition file: pure batch mode).
+    pub episodes_per_round: i64,
+    /// Iterations of the inference loop per round, at least 1.
+    pub iterations_per_round: i64,
+    /// Exploration rate ε in [0, 1] (1: pure random exploration).
+    pub epsilon: f64,
+    /// Discount γ in [0, 1) (0.98 in the paper).
+    pub discount: f64,
+    /// Copies of each transition in the training set TF (10 in the paper), at least 1.
+    pub n_duplicates: i64,
+    /// Presentation order of TF.
+    pub order: Order,
+    /// Evaluate the greedy policy every this many iterations (and after the last), at least 1.
+    pub eval_every: i64,
+    /// Test episodes per evaluation (1000 in the paper), at least 0 (0: no evaluation).
+    pub n_eval_episodes: i64,
+    /// Step limit of an exploration episode, at least 1.
+    pub max_steps_learn: i64,
+    /// Step limit of a test episode, at least 1.
+    pub max_steps_test: i64,
+}
+
+/// The configuration of one run: one plant, one layout, one learner, one schedule, one seed key.
+///
+/// It is what a result file records as `config`, and what its `config_hash` is computed from
+/// (together with the run index): two experiments that share a run configuration share results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Seeds.
+    pub seed: SeedConfig,
+    /// A transition file (`.fqt`) whose transitions form F before the first round (offline mode,
+    /// SPEC §7); with `episodes_per_round = 0` FQI iterates on that fixed set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transitions: Option<PathBuf>,
+    /// The algorithm's settings.
+    pub fqi: FqiSettings,
+    /// The plant.
+    pub plant: PlantConfig,
+    /// The layout.
+    pub tiles: TilesConfig,
+    /// The learner.
+    pub learner: LearnerConfig,
+}
+
+/// A run configuration that passed [`RunConfig::check`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidRunConfig(RunConfig);
+
+impl std::ops::Deref for ValidRunConfig {
+    type Target = RunConfig;
+    fn deref(&self) -> &RunConfig {
+        &self.0
+    }
+}
+
+impl ValidRunConfig {
+    /// The configuration as data.
+    pub fn config(&self) -> &RunConfig {
+        &self.0
+    }
+}
+
+/// An experiment (SPEC §6): a base configuration, the learners to compare and the number of runs.
+///
+/// Printed with [`ExperimentConfig::to_toml`], it parses back with
+/// [`ExperimentConfig::from_toml`] to the same value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// The experiment's id (`mc-50`, …), used in result paths.
+    pub id: String,
+    /// Runs per learner, at least 1.
+    pub runs: i64,
+    /// Seeds.
+    pub seed: SeedConfig,
+    /// A transition file for offline mode (see [`RunConfig::transitions`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transitions: Option<PathBuf>,
+    /// The algorithm's settings.
+    pub fqi: FqiSettings,
+    /// The plant.
+    pub plant: PlantConfig,
+    /// The layout.
+    pub tiles: TilesConfig,
+    /// The learners, at least one, with distinct names.
+    pub learners: Vec<LearnerConfig>,
+}
+
+/// An experiment that passed [`ExperimentConfig::check`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    config: ExperimentConfig,
+    run_configs: Vec<ValidRunConfig>,
+}
+
+impl Experiment {
+    /// The experiment as data.
+    pub fn config(&self) -> &ExperimentConfig {
+        &self.config
+    }
+
+    /// The experiment's id.
+    pub fn id(&self) -> &str {
+        &self.config.id
+    }
+
+    /// Runs per learner.
+    pub fn runs(&self) -> u32 {
+        self.config.runs as u32
+    }
+
+    /// The run configuration of each learner, in the order of `learners`.
+    pub fn run_configs(&self) -> &[ValidRunConfig] {
+        &self.run_configs
+    }
+}
+
+fn at_least(field: &str, value: i64, min: i64) -> Result<(), FqiError> {
+    if value < min {
+        return Err(FqiError::range(field, format!("at least {min}"), value));
+    }
+    Ok(())
+}
+
+fn in_range(field: &str, value: f64, ok: bool, expected: &str) -> Result<(), FqiError> {
+    if !ok || !value.is_finite() {
+        return Err(FqiError::range(field, expected, value));
+    }
+    Ok(())
+}
+
+// The largest count a field may take: u32, so that counts fit every index type used below.
+const MAX_COUNT: i64 = u32::MAX as i64;
+
+fn count(field: &str, value: i64, min: i64) -> Result<(), FqiError> {
+    at_least(field, value, min)?;
+    if value > MAX_COUNT {
+        return Err(FqiError::range(
+            field,
+            format!("at most {MAX_COUNT}"),
+            value,
+        ));
+    }
+    Ok(())
+}
+
+impl FqiSettings {
+    fn check(&self, offline: bool) -> Result<(), FqiError> {
+        count("fqi.rounds", self.rounds, 1)?;
+        count("fqi.episodes_per_round", self.episodes_per_round, 0)?;
+        if !offline && self.episodes_per_round == 0 {
+            return Err(FqiError::range(
+                "fqi.episodes_per_round",
+                "at least 1 without a transition file",
+                0,
+            ));
+        }
+        count("fqi.iterations_per_round", self.iterations_per_round, 1)?;
+        let total = self.rounds.saturating_mul(self.iterations_per_round);
+        if total > MAX_COUNT {
+            return Err(FqiError::range(
+                "fqi.iterations_per_round",
+                format!("at most {MAX_COUNT} iterations in all (rounds × iterations_per_round)"),
+                self.iterations_per_round,
+            ));
+        }
+        in_range(
+            "fqi.epsilon",
+            self.epsilon,
+            (0.0..=1.0).contains(&self.epsilon),
+            "in [0, 1]",
+        )?;
+        in_range(
+            "fqi.discount",
+            self.discount,
+            (0.0..1.0).contains(&self.discount),
+            "in [0, 1)",
+        )?;
+        count("fqi.n_duplicates", self.n_duplicates, 1)?;
+        count("fqi.eval_every", self.eval_every, 1)?;
+        count("fqi.n_eval_episodes", self.n_eval_episodes, 0)?;
+        count("fqi.max_steps_learn", self.max_steps_learn, 1)?;
+        count("fqi.max_steps_test", self.max_steps_test, 1)?;
+        Ok(())
+    }
+}
+
+impl PlantConfig {
+    fn check(&self) -> Result<(), FqiError> {
+        match self {
+            PlantConfig::MountainCar(p) => count("plant.n_substeps", p.n_substeps, 1),
+            PlantConfig::Acrobot(p) => count("plant.n_substeps", p.n_substeps, 1),
+        }
+    }
+}
+
+impl TilesConfig {
+    fn check(&self) -> Result<(), FqiError> {
+        count("tiles.n_grids", self.n_grids, 1)?;
+        count("tiles.resolution", self.resolution, 1)?;
+        Ok(())
+    }
+}
+
+impl LearnerConfig {
+    fn check(&self, field: &str) -> Result<(), FqiError> {
+        in_range(
+            &format!("{field}.alpha"),
+            self.alpha,
+            self.alpha > 0.0 && self.alpha <= 1.0,
+            "in (0, 1]",
+        )
+    }
+}
+
+impl RunConfig {
+    /// Checks every field against its range.
+    ///
+    /// # Errors
+    /// [`FqiError::OutOfRange`] naming the first field out of range.
+    pub fn check(self) -> Result<ValidRunConfig, FqiError> {
+        self.fqi.check(self.transitions.is_some())?;
+        self.plant.check()?;
+        self.tiles.check()?;
+        self.learner.check("learner")?;
+        Ok(ValidRunConfig(self))
+    }
+
+    /// Parses a run configuration from TOML (unchecked).
+    ///
+    /// # Errors
+    /// [`FqiError::Toml`] on a syntax error, an unknown field or a wrong type.
+    pub fn from_toml(text: &str) -> Result<Self, FqiError> {
+        Ok(toml::from_str(text)?)
+    }
+
+    /// Prints the configuration as TOML.
+    ///
+    /// # Errors
+    /// [`FqiError::TomlPrint`] if a value has no TOML form (a non-finite float).
+    pub fn to_toml(&self) -> Result<String, FqiError> {
+        Ok(toml::to_string(self)?)
+    }
+}
+
+impl ExperimentConfig {
+    /// Checks every field against its range, and that learner names are distinct.
+    ///
+    /// # Errors
+    /// [`FqiError::OutOfRange`] naming the first field out of range.
+    pub fn check(self) -> Result<Experiment, FqiError> {
+        count("runs", self.runs, 1)?;
+        if self.id.is_empty() {
+            return Err(FqiError::range("id", "a non-empty name", "\"\""));
+        }
+        if self.learners.is_empty() {
+            return Err(FqiError::range(
+                "learners",
+                "a list of at least one learner",
+                "[]",
+            ));
+        }
+        let mut run_configs = Vec::with_capacity(self.learners.len());
+        for (i, learner) in self.learners.iter().enumerate() {
+            learner.check(&format!("learners[{i}]"))?;
+            if self.learners[..i]
+                .iter()
+                .any(|l| l.name() == learner.name())
+            {
+                return Err(FqiError::range(
+                    format!("learners[{i}]"),
+                    "a learner whose name (kind, with -reset for weight reset) is not already listed",
+                    learner.name(),
+                ));
+            }
+            run_configs.push(self.run_config(learner.clone()).check()?);
+        }
+        Ok(Experiment {
+            config: self,
+            run_configs,
+        })
+    }
+
+    /// The (unchecked) run configuration of `learner` in this experiment.
+    pub fn run_config(&self, learner: LearnerConfig) -> RunConfig {
+        RunConfig {
+            seed: self.seed.clone(),
+            transitions: self.transitions.clone(),
+            fqi: self.fqi.clone(),
+            plant: self.plant.clone(),
+            tiles: self.tiles.clone(),
+            learner,
+        }
+    }
+
+    /// Parses an experiment from TOML (unchecked).
+    ///
+    /// # Errors
+    /// [`FqiError::Toml`] on a syntax error, an unknown field or a wrong type.
+    pub fn from_toml(text: &str) -> Result<Self, FqiError> {
+        Ok(toml::from_str(text)?)
+    }
+
+    /// Prints the experiment as TOML, in the format that [`ExperimentConfig::from_toml`] reads.
+    ///
+    /// # Errors
+    /// [`FqiError::TomlPrint`] if a value has no TOML form (a non-finite float).
+    pub fn to_toml(&self) -> Result<String, FqiError> {
+        Ok(toml::to_string(self)?)
+    }
+}

@@ -1,0 +1,164 @@
+//! The five experiments of SPEC §6 as named presets.
+//!
+//! A preset is data: print it with [`ExperimentConfig::to_toml`], edit it, read it back with
+//! [`ExperimentConfig::from_toml`]. Common to all (the paper's §IV): resolution 10 in every state
+//! dimension, one cell per action, γ = 0.98, α = 0.01, 10 duplicates, sweeps in collection order,
+//! warm start, evaluation every 10 iterations (25 in `acrobot-large`) on 1000 test episodes.
+
+use crate::config::{
+    AcrobotConfig, ExperimentConfig, FqiSettings, LearnerConfig, LearnerKind, MountainCarConfig,
+    Offsets, Order, PlantConfig, SeedConfig, TilesConfig, VelocityBounds,
+};
+use crate::error::FqiError;
+
+/// The ids of the presets, in the order of SPEC §6.
+pub const PRESET_NAMES: [&str; 5] = [
+    "mc-50",
+    "mc-150",
+    "acrobot",
+    "acrobot-large",
+    "acrobot-reset",
+];
+
+/// The master seed of every preset (SPEC §5).
+const MASTER_SEED: u64 = 2007;
+
+const ALL_FOUR: [LearnerKind; 4] = [
+    LearnerKind::Cmac,
+    LearnerKind::Acmac,
+    LearnerKind::Aecmac,
+    LearnerKind::AecmacExact,
+];
+
+fn mountain_car(id: &str, episodes: i64) -> ExperimentConfig {
+    ExperimentConfig {
+        id: id.to_owned(),
+        runs: 20,
+        seed: SeedConfig {
+            master: MASTER_SEED,
+            key: id.to_owned(),
+        },
+        transitions: None,
+        fqi: FqiSettings {
+            rounds: 1,
+            episodes_per_round: episodes,
+            iterations_per_round: 500,
+            epsilon: 1.0,
+            discount: 0.98,
+            n_duplicates: 10,
+            order: Order::Sweeps,
+            eval_every: 10,
+            n_eval_episodes: 1000,
+            max_steps_learn: 300,
+            max_steps_test: 300,
+        },
+        plant: PlantConfig::MountainCar(MountainCarConfig { n_substeps: 20 }),
+        tiles: TilesConfig {
+            n_grids: 10,
+            resolution: 10,
+            offsets: Offsets::OddCoprime,
+        },
+        learners: ALL_FOUR.iter().map(|&k| LearnerConfig::paper(k)).collect(),
+    }
+}
+
+fn acrobot_base(id: &str, rounds: i64, episodes: i64, iterations: i64) -> ExperimentConfig {
+    ExperimentConfig {
+        id: id.to_owned(),
+        runs: 10,
+        seed: SeedConfig {
+            master: MASTER_SEED,
+            key: id.to_owned(),
+        },
+        transitions: None,
+        fqi: FqiSettings {
+            rounds,
+            episodes_per_round: episodes,
+            iterations_per_round: iterations,
+            epsilon: 0.1,
+            discount: 0.98,
+            n_duplicates: 10,
+            order: Order::Sweeps,
+            eval_every: 10,
+            n_eval_episodes: 1000,
+            max_steps_learn: 500,
+            max_steps_test: 1000,
+        },
+        plant: PlantConfig::Acrobot(AcrobotConfig {
+            n_substeps: 1,
+            velocity_bounds: VelocityBounds::Terminate,
+            redraw_goal_starts: false,
+        }),
+        tiles: TilesConfig {
+            n_grids: 20,
+            resolution: 10,
+            offsets: Offsets::OddCoprime,
+        },
+        learners: ALL_FOUR.iter().map(|&k| LearnerConfig::paper(k)).collect(),
+    }
+}
+
+impl ExperimentConfig {
+    /// `mc-50` (the paper's Figs. 4–7): mountain car, 50 random episodes (ε = 1) in one round,
+    /// 500 iterations, 20 runs of CMAC, A-CMAC, AE-CMAC and the exact-mean CMAC; 10 grids,
+    /// step limit 300 when learning and testing. The paper reports about 6,200 transitions.
+    pub fn mc_50() -> Self {
+        mountain_car("mc-50", 50)
+    }
+
+    /// `mc-150` (Figs. 8–11): as `mc-50` with 150 random episodes (about 18,600 transitions).
+    pub fn mc_150() -> Self {
+        mountain_car("mc-150", 150)
+    }
+
+    /// `acrobot` (Figs. 12–13, Table I): 6 rounds of 100 ε-greedy episodes (ε = 0.1), 100
+    /// iterations per round (600 in all), 10 runs of the four learners; 20 grids, step limits
+    /// 500 when learning and 1000 when testing.
+    pub fn acrobot() -> Self {
+        acrobot_base("acrobot", 6, 100, 100)
+    }
+
+    /// `acrobot-large` (Figs. 14–15): 3 rounds of 500 episodes, 500 iterations per round,
+    /// evaluation every 25 iterations, CMAC and A-CMAC. The paper reports about 242,720
+    /// transitions and about 55 steps for the A-CMAC.
+    pub fn acrobot_large() -> Self {
+        let mut e = acrobot_base("acrobot-large", 3, 500, 500);
+        e.fqi.eval_every = 25;
+        e.learners = vec![
+            LearnerConfig::paper(LearnerKind::Cmac),
+            LearnerConfig::paper(LearnerKind::Acmac),
+        ];
+        e
+    }
+
+    /// `acrobot-reset` (Fig. 16): the `acrobot` setting with the CMAC's weights reset before
+    /// every iteration, against the A-CMAC. Its seed key is `acrobot`, so its A-CMAC runs are
+    /// exactly `acrobot`'s (same run configuration, same `config_hash`).
+    pub fn acrobot_reset() -> Self {
+        let mut e = acrobot_base("acrobot-reset", 6, 100, 100);
+        e.seed.key = "acrobot".to_owned();
+        let mut reset = LearnerConfig::paper(LearnerKind::Cmac);
+        reset.weight_reset = true;
+        e.learners = vec![reset, LearnerConfig::paper(LearnerKind::Acmac)];
+        e
+    }
+
+    /// The preset of id `name` (one of [`PRESET_NAMES`]).
+    ///
+    /// # Errors
+    /// [`FqiError::UnknownName`] for any other name.
+    pub fn preset(name: &str) -> Result<Self, FqiError> {
+        match name {
+            "mc-50" => Ok(Self::mc_50()),
+            "mc-150" => Ok(Self::mc_150()),
+            "acrobot" => Ok(Self::acrobot()),
+            "acrobot-large" => Ok(Self::acrobot_large()),
+            "acrobot-reset" => Ok(Self::acrobot_reset()),
+            _ => Err(FqiError::UnknownName {
+                what: "experiment",
+                name: name.to_owned(),
+                expected: PRESET_NAMES.join(", "),
+            }),
+        }
+    }
+}

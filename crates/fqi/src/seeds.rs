@@ -1,0 +1,116 @@
+//! Random streams (SPEC §5): ChaCha8 generators derived from the master seed, the experiment's
+//! seed key and the run.
+//!
+//! # Derivation
+//! A stream is named by a purpose tag and a list of parts. Its 64-bit seed is the FNV-1a hash
+//! (offset basis `0xcbf29ce484222325`, prime `0x100000001b3`) of the byte string
+//! `tag 0xff part 0xff part 0xff …`, where an integer part is its 8 little-endian bytes and a
+//! string part its UTF-8 bytes. The 32-byte ChaCha8 key is four outputs of SplitMix64 started at
+//! that seed, each written little-endian; the stream is `ChaCha8Rng::from_seed(key)` (stream 0,
+//! word position 0). Neither step depends on `std::hash`, the platform or the Rust version.
+//!
+//! | stream | tag | parts |
+//! |---|---|---|
+//! | exploration of run k | `explore` | master, key, k |
+//! | learner randomness (shuffles) | `learner` | master, key, learner name, k |
+//! | evaluation start states | `eval` | master, key |
+//! | random tile offsets | `tiles` | master, key |
+//!
+//! Exploration does not depend on the learner, so with ε = 1 every learner of run k sees the same
+//! transition set (common random numbers).
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// One part of a stream's name.
+#[derive(Debug, Clone, Copy)]
+pub enum SeedPart<'a> {
+    /// An integer (written as 8 little-endian bytes).
+    Int(u64),
+    /// A string (written as its UTF-8 bytes).
+    Str(&'a str),
+}
+
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
+
+/// FNV-1a, 64 bits, of `bytes`, continuing from `hash`.
+pub(crate) fn fnv1a(mut hash: u64, bytes: &[u8]) -> u64 {
+    for &b in bytes {
+        hash ^= u64::from(b);
+        hash = hash.wrapping_mul(FNV_PRIME);
+    }
+    hash
+}
+
+/// FNV-1a, 64 bits, of `bytes` from the offset basis.
+pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
+    fnv1a(FNV_OFFSET, bytes)
+}
+
+/// One step of SplitMix64 (Steele, Lea & Flood 2014).
+fn splitmix64(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// The 64-bit seed of the stream `tag` with `parts` (see the module docs).
+pub fn stream_seed(tag: &str, parts: &[SeedPart<'_>]) -> u64 {
+    let mut h = fnv1a64(tag.as_bytes());
+    for part in parts {
+        h = fnv1a(h, &[0xff]);
+        h = match part {
+            SeedPart::Int(v) => fnv1a(h, &v.to_le_bytes()),
+            SeedPart::Str(s) => fnv1a(h, s.as_bytes()),
+        };
+    }
+    h
+}
+
+/// The ChaCha8 generator of a 64-bit stream seed: four SplitMix64 outputs as the key.
+pub fn rng_from_seed(seed: u64) -> ChaCha8Rng {
+    let mut state = seed;
+    let mut key = [0u8; 32];
+    for chunk in key.chunks_exact_mut(8) {
+        chunk.copy_from_slice(&splitmix64(&mut state).to_le_bytes());
+    }
+    ChaCha8Rng::from_seed(key)
+}
+
+/// The seed of run `run`'s exploration stream.
+pub fn exploration_seed(master: u64, key: &str, run: u32) -> u64 {
+    stream_seed(
+        "explore",
+        &[
+            SeedPart::Int(master),
+            SeedPart::Str(key),
+            SeedPart::Int(u64::from(run)),
+        ],
+    )
+}
+
+/// The seed of the learner-internal stream of `learner` (its name) in run `run`.
+pub fn learner_seed(master: u64, key: &str, learner: &str, run: u32) -> u64 {
+    stream_seed(
+        "learner",
+        &[
+            SeedPart::Int(master),
+            SeedPart::Str(key),
+            SeedPart::Str(learner),
+            SeedPart::Int(u64::from(run)),
+        ],
+    )
+}
+
+/// The seed of the stream that draws an experiment's evaluation start states.
+pub fn evaluation_seed(master: u64, key: &str) -> u64 {
+    stream_seed("eval", &[SeedPart::Int(master), SeedPart::Str(key)])
+}
+
+/// The seed of random tile offsets.
+pub fn tiles_seed(master: u64, key: &str) -> u64 {
+    stream_seed("tiles", &[SeedPart::Int(master), SeedPart::Str(key)])
+}

@@ -1,0 +1,6 @@
+//! Integration tests of the `fqi` crate, one module per topic.
+
+mod config;
+mod presets;
+mod results;
+mod seeds;
