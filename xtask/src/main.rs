@@ -7,6 +7,10 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod report;
+mod rollout;
+mod transitions;
+
 /// Project tasks for fqi-cmac.
 #[derive(Debug, Parser)]
 #[command(name = "cargo xtask", version, about, long_about = None)]
@@ -17,7 +21,14 @@ struct Cli {
 
 /// The tasks.
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Steps a plant open-loop from a state and prints the trajectory as CSV.
+    Rollout(rollout::RolloutArgs),
+    /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
+    Transitions(transitions::TransitionsArgs),
+    /// Rebuild summaries, figures and REPORT.md from the results present (merging shards).
+    Report(report::ReportArgs),
+}
 
 /// An error that ends a task: its message goes to standard error, its code is the exit status.
 #[derive(Debug)]
@@ -51,7 +62,11 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
-        Some(command) => match command {},
+        Some(command) => match command {
+            Command::Rollout(args) => rollout::run(&args),
+            Command::Transitions(args) => transitions::run(args),
+            Command::Report(args) => report::run(&args),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
