@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod preset;
 mod report;
 mod rollout;
 mod transitions;
@@ -22,6 +23,8 @@ struct Cli {
 /// The tasks.
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Prints an experiment of the paper (SPEC §6) as TOML, the format that `run` reads.
+    Preset(preset::PresetArgs),
     /// Steps a plant open-loop from a state and prints the trajectory as CSV.
     Rollout(rollout::RolloutArgs),
     /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
@@ -63,6 +66,7 @@ fn main() -> ExitCode {
             Ok(())
         }
         Some(command) => match command {
+            Command::Preset(args) => preset::run(&args),
             Command::Rollout(args) => rollout::run(&args),
             Command::Transitions(args) => transitions::run(args),
             Command::Report(args) => report::run(&args),

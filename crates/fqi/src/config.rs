@@ -9,64 +9,50 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use fqi_cmac::{LearnerKind, LmsStep};
+use fqi_plants::{AcrobotParams, MountainCarParams, Plant};
+
 use crate::error::FqiError;
 
-/// The plant and its parameters; `name` selects the plant.
+/// The plant and its parameters; `name` selects the plant, the other fields are the plant's
+/// parameter struct (`fqi_plants::MountainCarParams`, `fqi_plants::AcrobotParams`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum PlantConfig {
     /// The car on the hill (SPEC §1.3), state (x, ẋ).
-    MountainCar(MountainCarConfig),
+    MountainCar(MountainCarParams),
     /// The acrobot (SPEC §1.4), state (θ₁, θ₂, θ̇₁, θ̇₂).
-    Acrobot(AcrobotConfig),
+    Acrobot(AcrobotParams),
+    /// A plant of the caller's, run with [`crate::fitted_q_iteration_on`]; `label` names it in
+    /// results.
+    Custom(CustomPlantConfig),
 }
 
 impl PlantConfig {
     /// The plant's name, in kebab case, as in the TOML `name` field.
-    pub fn name(&self) -> &'static str {
+    pub fn name(&self) -> &str {
         match self {
             PlantConfig::MountainCar(_) => "mountain-car",
             PlantConfig::Acrobot(_) => "acrobot",
+            PlantConfig::Custom(c) => &c.label,
         }
     }
 }
 
-/// Parameters of the mountain car.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A plant that the caller builds and hands to [`crate::fitted_q_iteration_on`].
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct MountainCarConfig {
-    /// RK4 sub-steps per control step of 0.1 s (20 by default, SPEC §1.3), at least 1.
-    pub n_substeps: i64,
-}
-
-/// What the acrobot does when a velocity leaves its bound.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum VelocityBounds {
-    /// The episode ends in failure (the paper's reading).
-    Terminate,
-    /// The velocity is clipped to the bound (Gymnasium's).
-    Clip,
-}
-
-/// Parameters of the acrobot.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AcrobotConfig {
-    /// RK4 sub-steps per control step of 0.2 s (1 by default, as Gymnasium), at least 1.
-    pub n_substeps: i64,
-    /// Failure or clipping at the velocity bounds (`terminate` in the paper).
-    pub velocity_bounds: VelocityBounds,
-    /// Draw a start state again when it is a goal state (off in the paper).
-    pub redraw_goal_starts: bool,
+pub struct CustomPlantConfig {
+    /// The plant's name, recorded in results.
+    pub label: String,
 }
 
 /// How the grids of a layout are displaced against each other (SPEC §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Offsets {
-    /// δ = the first d odd integers coprime with `n_grids` (the default).
-    OddCoprime,
+    /// δ = the first d odd integers coprime with `n_grids` (the default displacement).
+    Displacement,
     /// δ = (1, 1, …): every grid shifted along the diagonal.
     Uniform,
     /// Seeded random offsets; the seed derives from (master seed, seed key), see [`crate::seeds`].
@@ -83,42 +69,6 @@ pub struct TilesConfig {
     pub resolution: i64,
     /// Grid displacement.
     pub offsets: Offsets,
-}
-
-/// The learner (SPEC §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LearnerKind {
-    /// The LMS CMAC, the paper's rule (2).
-    Cmac,
-    /// The averager A-CMAC, rule (4).
-    Acmac,
-    /// The A-CMAC rule with α = 1/|TF|.
-    Aecmac,
-    /// Exact means of the targets per feature (an extension).
-    AecmacExact,
-}
-
-impl LearnerKind {
-    /// The name used in result paths and on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            LearnerKind::Cmac => "cmac",
-            LearnerKind::Acmac => "acmac",
-            LearnerKind::Aecmac => "aecmac",
-            LearnerKind::AecmacExact => "aecmac-exact",
-        }
-    }
-}
-
-/// How the LMS CMAC moves each active weight (SPEC §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LmsStep {
-    /// Each active weight moves by α e (the paper's rule (2)).
-    PerWeight,
-    /// Each active weight moves by α e / m (Sutton & Barto's convention).
-    Normalized,
 }
 
 /// The order in which the training set TF is presented (SPEC §4).
@@ -164,9 +114,9 @@ impl LearnerConfig {
     /// (`cmac`, `acmac`, `aecmac`, `aecmac-exact`, `cmac-reset`).
     pub fn name(&self) -> String {
         if self.weight_reset {
-            format!("{}-reset", self.kind.as_str())
+            format!("{}-reset", self.kind.name())
         } else {
-            self.kind.as_str().to_owned()
+            self.kind.name().to_owned()
         }
     }
 }
@@ -378,9 +328,15 @@ impl FqiSettings {
 impl PlantConfig {
     fn check(&self) -> Result<(), FqiError> {
         match self {
-            PlantConfig::MountainCar(p) => count("plant.n_substeps", p.n_substeps, 1),
-            PlantConfig::Acrobot(p) => count("plant.n_substeps", p.n_substeps, 1),
+            PlantConfig::MountainCar(p) => p.check()?,
+            PlantConfig::Acrobot(p) => p.check()?,
+            PlantConfig::Custom(c) => {
+                if c.label.is_empty() {
+                    return Err(FqiError::range("plant.label", "a non-empty name", "\"\""));
+                }
+            }
         }
+        Ok(())
     }
 }
 
@@ -413,6 +369,22 @@ impl RunConfig {
         self.plant.check()?;
         self.tiles.check()?;
         self.learner.check("learner")?;
+        // The combination: the layout over the plant's box, and the learner's own checks.
+        let built_in = match &self.plant {
+            PlantConfig::MountainCar(p) => {
+                let plant = fqi_plants::MountainCar::new(*p)?;
+                Some((plant.state_box().to_vec(), plant.n_actions()))
+            }
+            PlantConfig::Acrobot(p) => {
+                let plant = fqi_plants::Acrobot::new(*p)?;
+                Some((plant.state_box().to_vec(), plant.n_actions()))
+            }
+            PlantConfig::Custom(_) => None,
+        };
+        if let Some((state_box, n_actions)) = built_in {
+            crate::run::layout_params(&state_box, n_actions, &self).check()?;
+        }
+        crate::run::learner_params(&self, 0)?;
         Ok(ValidRunConfig(self))
     }
 

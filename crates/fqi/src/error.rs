@@ -1,7 +1,5 @@
 //! The crate's error type.
 
-use std::path::PathBuf;
-
 /// Everything that can go wrong when configuring or running fitted Q iteration.
 ///
 /// Configuration errors name the field (as a dotted path in the TOML file, such as
@@ -25,6 +23,18 @@ pub enum FqiError {
     /// A configuration could not be printed as TOML.
     #[error("cannot print the configuration as toml: {0}")]
     TomlPrint(#[from] toml::ser::Error),
+    /// The plant's parameters are invalid (the message names the field, under `plant.`).
+    #[error("plant.{0}")]
+    Plant(#[from] fqi_plants::PlantsError),
+    /// The tile layout is invalid for the plant's state box.
+    #[error("tiles: {0}")]
+    Tiles(#[from] fqi_tiles::Error),
+    /// A learner rejected its parameters or inputs.
+    #[error("learner: {0}")]
+    Learner(#[from] fqi_cmac::CmacError),
+    /// A plant that only the caller can build was given to [`crate::fitted_q_iteration`].
+    #[error("plant `{0}` is not built in: run it with fitted_q_iteration_on")]
+    CustomPlant(String),
     /// A name that should be one of a fixed list is not.
     #[error("unknown {what} `{name}`; expected one of: {expected}")]
     UnknownName {
@@ -35,16 +45,15 @@ pub enum FqiError {
         /// The names allowed, comma-separated.
         expected: String,
     },
-    /// A transition file does not fit the plant of the configuration.
-    #[error("transition file {path} does not fit the plant `{plant}`: {reason}")]
+    /// A transition set does not fit the plant or layout of the configuration.
+    #[error("the transitions do not fit the plant: {reason}")]
     TransitionsMismatch {
-        /// The file.
-        path: PathBuf,
-        /// The plant of the configuration.
-        plant: String,
-        /// What does not fit.
+        /// What does not fit (with the file, if there is one).
         reason: String,
     },
+    /// A transition set or file could not be built, read or written.
+    #[error("transitions: {0}")]
+    Transitions(#[from] fqi_transitions::Error),
 }
 
 impl FqiError {

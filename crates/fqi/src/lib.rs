@@ -5,30 +5,94 @@
 //! (`fqi-tiles`) and learners (`fqi-cmac`):
 //!
 //! - [`ExperimentConfig`] / [`RunConfig`]: serde data (TOML) that rejects unknown fields;
-//!   `check()` turns them into [`Experiment`] / [`ValidRunConfig`], naming any field out of range.
-//! - The five experiments of SPEC §6 as presets: [`ExperimentConfig::mc_50`], …,
-//!   [`ExperimentConfig::preset`].
-//! - [`seeds`]: the documented derivation of every random stream from (master seed, key, …).
-//! - [`RunResult`]: the fields of a `run-<k>.json` file.
+//!   `check()` turns them into [`Experiment`] / [`ValidRunConfig`], naming any field out of range
+//!   with its allowed range. Only checked configurations run.
+//! - The five experiments of SPEC §6 as presets ([`ExperimentConfig::mc_50`], …,
+//!   [`ExperimentConfig::preset`]), printable as TOML in the format that is read back.
+//! - [`fitted_q_iteration`] (one run on a built-in plant), [`fitted_q_iteration_on`] (on a plant of
+//!   yours), [`run_experiment`] (every run, in parallel, bit-identical for any thread count).
+//! - [`RunResult`]: the fields of a `run-<k>.json` file; [`seeds`]: how every random stream is
+//!   derived; [`theorem1_check`]: the check of the paper's Theorem 1 on a fixed transition set.
+//!
+//! # Design
+//!
+//! A run encodes every transition once, when it enters F ([`EncodedTransitions`]): the active
+//! features of (s, u) and the base features of s′. An iteration is then the learner's fused
+//! target pass, its fit, and one value pass for the Bellman residual, all on flat index arrays.
+//! Evaluation steps all test episodes together, so that the mountain car steps them in lanes.
+//!
+//! Decisions where SPEC §5 is silent:
+//! - The ε coin is drawn at every exploration step (also for ε = 1), and a greedy step draws a
+//!   tie-break number only when actions tie; exploration draws from the run's stream only, so
+//!   with ε = 1 the learners of a run see identical transition sets.
+//! - An episode cut by `max_steps_learn` ends truncated: its last transition is `continuing` and
+//!   bootstraps. An episode that starts in a goal state counts as an episode with no transition.
+//! - BR_N is over the distinct transitions of F at iteration N, Q̂_{N−1} included: after a
+//!   round's exploration, Q̂_{N−1} is evaluated on the grown F. It is 0 for an empty F.
+//! - Divergence is detected when a target or a weight becomes non-finite (the learner reports
+//!   the weights after each fit). The run then stops: the iteration is recorded with a null
+//!   residual, no further rounds are explored, and every remaining evaluation point (every
+//!   `eval_every`-th iteration and the last) is reported with success 0, mean steps over
+//!   successes null and mean capped steps at the limit.
+//! - Evaluation points are the multiples of `eval_every` and the last iteration.
+//! - The AE-CMAC and the exact-mean CMAC do not use α, but it is checked for every learner, so
+//!   that a configuration is valid whatever its learners.
+//! - Offline mode: a transition file's transitions form F before the first round; each round
+//!   then explores `episodes_per_round` new episodes (0: pure batch). Without a file
+//!   `episodes_per_round` must be at least 1. The file must hold transitions of the configured
+//!   plant (its header's name) with its state dimension and action count.
+//! - `config_hash` covers the run configuration and the run index, not the experiment id, so
+//!   that identical runs of two experiments (`acrobot-reset`'s A-CMAC) share results.
+//! - Learner names are the kind's name, with `-reset` for weight reset (`cmac-reset`).
+//!
+//! # Example
+//!
+//! ```
+//! use fqi::{ExperimentConfig, LearnerKind};
+//!
+//! # fn main() -> Result<(), fqi::FqiError> {
+//! // The mc-50 preset, scaled down: 10 random episodes, 20 iterations, one learner.
+//! let mut experiment = ExperimentConfig::mc_50();
+//! experiment.fqi.episodes_per_round = 10;
+//! experiment.fqi.iterations_per_round = 20;
+//! experiment.fqi.n_eval_episodes = 20;
+//! experiment.learners.retain(|l| l.kind == LearnerKind::ACmac);
+//! // Presets are data: print one as TOML, edit it, read it back.
+//! let text = experiment.to_toml()?;
+//! let experiment = ExperimentConfig::from_toml(&text)?.check()?;
+//!
+//! let outcome = fqi::fitted_q_iteration(&experiment.run_configs()[0], 0, experiment.id())?;
+//! let result = &outcome.result;
+//! assert_eq!(result.iterations.len(), 20);
+//! assert_eq!(result.evaluations.len(), 2); // after iterations 10 and 20
+//! assert_eq!(result.rounds[0].episodes, 10);
+//! assert_eq!(result.rounds[0].transitions as usize, outcome.transitions.len());
+//! # Ok(())
+//! # }
+//! ```
 //!
 //! # References
-//! T. Timmer and M. Riedmiller, "Fitted Q Iteration with CMACs", IEEE ADPRL 2007, §II (Fig. 1)
-//! and §IV.
-#![allow(dead_code)] // FIXME: the loop is wired to fqi-tiles and fqi-cmac when they land.
+//! T. Timmer and M. Riedmiller, "Fitted Q Iteration with CMACs", IEEE ADPRL 2007, §II (Fig. 1),
+//! §III-B (Theorem 1) and §IV (the experiments).
 
-mod backend;
 mod config;
 mod error;
 mod presets;
 mod result;
 mod run;
 pub mod seeds;
+mod theorem1;
 
 pub use crate::config::{
-    AcrobotConfig, Experiment, ExperimentConfig, FqiSettings, LearnerConfig, LearnerKind, LmsStep,
-    MountainCarConfig, Offsets, Order, PlantConfig, RunConfig, SeedConfig, TilesConfig,
-    ValidRunConfig, VelocityBounds,
+    CustomPlantConfig, Experiment, ExperimentConfig, FqiSettings, LearnerConfig, Offsets, Order,
+    PlantConfig, RunConfig, SeedConfig, TilesConfig, ValidRunConfig,
 };
 pub use crate::error::FqiError;
 pub use crate::presets::PRESET_NAMES;
 pub use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult, config_hash};
+pub use crate::run::{
+    EncodedTransitions, RunOutcome, evaluation_starts, fitted_q_iteration, fitted_q_iteration_on,
+    run_experiment,
+};
+pub use crate::theorem1::{Theorem1Report, theorem1_check};
+pub use fqi_cmac::{LearnerKind, LmsStep};

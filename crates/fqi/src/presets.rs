@@ -5,9 +5,12 @@
 //! dimension, one cell per action, γ = 0.98, α = 0.01, 10 duplicates, sweeps in collection order,
 //! warm start, evaluation every 10 iterations (25 in `acrobot-large`) on 1000 test episodes.
 
+use fqi_cmac::LearnerKind;
+use fqi_plants::{AcrobotParams, MountainCarParams};
+
 use crate::config::{
-    AcrobotConfig, ExperimentConfig, FqiSettings, LearnerConfig, LearnerKind, MountainCarConfig,
-    Offsets, Order, PlantConfig, SeedConfig, TilesConfig, VelocityBounds,
+    ExperimentConfig, FqiSettings, LearnerConfig, Offsets, Order, PlantConfig, SeedConfig,
+    TilesConfig,
 };
 use crate::error::FqiError;
 
@@ -25,9 +28,9 @@ const MASTER_SEED: u64 = 2007;
 
 const ALL_FOUR: [LearnerKind; 4] = [
     LearnerKind::Cmac,
-    LearnerKind::Acmac,
-    LearnerKind::Aecmac,
-    LearnerKind::AecmacExact,
+    LearnerKind::ACmac,
+    LearnerKind::AeCmac,
+    LearnerKind::AeCmacExact,
 ];
 
 fn mountain_car(id: &str, episodes: i64) -> ExperimentConfig {
@@ -52,11 +55,11 @@ fn mountain_car(id: &str, episodes: i64) -> ExperimentConfig {
             max_steps_learn: 300,
             max_steps_test: 300,
         },
-        plant: PlantConfig::MountainCar(MountainCarConfig { n_substeps: 20 }),
+        plant: PlantConfig::MountainCar(MountainCarParams::paper()),
         tiles: TilesConfig {
             n_grids: 10,
             resolution: 10,
-            offsets: Offsets::OddCoprime,
+            offsets: Offsets::Displacement,
         },
         learners: ALL_FOUR.iter().map(|&k| LearnerConfig::paper(k)).collect(),
     }
@@ -84,15 +87,11 @@ fn acrobot_base(id: &str, rounds: i64, episodes: i64, iterations: i64) -> Experi
             max_steps_learn: 500,
             max_steps_test: 1000,
         },
-        plant: PlantConfig::Acrobot(AcrobotConfig {
-            n_substeps: 1,
-            velocity_bounds: VelocityBounds::Terminate,
-            redraw_goal_starts: false,
-        }),
+        plant: PlantConfig::Acrobot(AcrobotParams::paper()),
         tiles: TilesConfig {
             n_grids: 20,
             resolution: 10,
-            offsets: Offsets::OddCoprime,
+            offsets: Offsets::Displacement,
         },
         learners: ALL_FOUR.iter().map(|&k| LearnerConfig::paper(k)).collect(),
     }
@@ -126,7 +125,7 @@ impl ExperimentConfig {
         e.fqi.eval_every = 25;
         e.learners = vec![
             LearnerConfig::paper(LearnerKind::Cmac),
-            LearnerConfig::paper(LearnerKind::Acmac),
+            LearnerConfig::paper(LearnerKind::ACmac),
         ];
         e
     }
@@ -139,7 +138,7 @@ impl ExperimentConfig {
         e.seed.key = "acrobot".to_owned();
         let mut reset = LearnerConfig::paper(LearnerKind::Cmac);
         reset.weight_reset = true;
-        e.learners = vec![reset, LearnerConfig::paper(LearnerKind::Acmac)];
+        e.learners = vec![reset, LearnerConfig::paper(LearnerKind::ACmac)];
         e
     }
 

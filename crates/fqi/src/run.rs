@@ -1,228 +1,363 @@
-//! The loop of the paper's Fig. 1, with exploration, targets, the Bellman residual, evaluation
-//! and divergence handling (SPEC §5), generic over the plant, the encoder and the learner.
+//! The loop of the paper's Fig. 1 (SPEC §5): ε-greedy exploration, targets, fits, the Bellman
+//! residual, evaluation on fixed test starts and divergence handling.
 
-use fqi_plants::{Plant, Status};
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use fqi_cmac::{FeatureMatrix, Learner, LearnerParams, QFunction, ValidLearnerParams};
+use fqi_plants::{Acrobot, BoxDimension, MountainCar, Plant, Status, Step};
+use fqi_tiles::{DimensionParams, Layout, LayoutParams};
+use fqi_transitions::TransitionSet;
 use nalgebra::SVector;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
-use crate::backend::{Encoder, Learner};
-use crate::result::{EvaluationRecord, IterationRecord, RoundRecord};
+use crate::config::{Experiment, Offsets, Order, PlantConfig, RunConfig, ValidRunConfig};
+use crate::error::FqiError;
+use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult, config_hash};
+use crate::seeds;
 
-/// The transitions collected so far, with their features computed once.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct Data {
-    /// Active features per input.
-    pub(crate) m: usize,
-    /// State dimension.
-    pub(crate) dim: usize,
-    /// Row-major states (|F| × dim).
-    pub(crate) states: Vec<f64>,
-    /// Action index per transition.
-    pub(crate) actions: Vec<u32>,
-    /// Reward per transition.
-    pub(crate) rewards: Vec<f64>,
-    /// Row-major next states (|F| × dim).
-    pub(crate) next_states: Vec<f64>,
-    /// Status per transition (truncation is not a status: a truncated transition continues).
-    pub(crate) statuses: Vec<Status>,
-    /// Index of the first transition of each episode.
-    pub(crate) episode_starts: Vec<usize>,
-    /// Features of (s, u): |F| × m.
-    pub(crate) features: Vec<u32>,
-    /// Base features of s′: |F| × m.
-    pub(crate) next_bases: Vec<u32>,
+/// A transition set F with its features computed once (SPEC §4, last points): the m active
+/// features of every training input (s, u) and the m base features of every next state s′, next
+/// to the transitions themselves (an `fqi_transitions::TransitionSet`, in collection order).
+#[derive(Debug, Clone)]
+pub struct EncodedTransitions {
+    set: TransitionSet,
+    n_episodes: usize,
+    features: FeatureMatrix,
+    next_bases: FeatureMatrix,
+    terminal: Vec<bool>,
+    scratch: Vec<u32>,
 }
 
-impl Data {
-    pub(crate) fn new(dim: usize, m: usize) -> Self {
-        Data {
-            m,
-            dim,
-            ..Data::default()
+/// The status of a plant's step in the transition set's vocabulary.
+fn stored_status(status: Status) -> fqi_transitions::Status {
+    match status {
+        Status::Continuing => fqi_transitions::Status::Continuing,
+        Status::Goal => fqi_transitions::Status::Goal,
+        Status::Failure => fqi_transitions::Status::Failure,
+    }
+}
+
+impl EncodedTransitions {
+    /// An empty set for states of dimension `dim`, `n_actions` actions and a layout of
+    /// `n_grids` grids.
+    ///
+    /// # Errors
+    /// [`FqiError::Transitions`] for a dimension or action count the set does not take,
+    /// [`FqiError::Learner`] if `n_grids` is 0.
+    pub fn new(dim: usize, n_actions: usize, n_grids: usize) -> Result<Self, FqiError> {
+        Ok(EncodedTransitions {
+            set: TransitionSet::new(dim, n_actions)?,
+            n_episodes: 0,
+            features: FeatureMatrix::new(n_grids)?,
+            next_bases: FeatureMatrix::new(n_grids)?,
+            terminal: Vec::new(),
+            scratch: vec![0; n_grids],
+        })
+    }
+
+    /// Encodes every transition of `set` with `layout` (offline mode). An open last episode is
+    /// closed as truncated, so that new episodes start after it.
+    ///
+    /// # Errors
+    /// [`FqiError::TransitionsMismatch`] if the set's state dimension or number of actions is not
+    /// the layout's.
+    pub fn from_set(mut set: TransitionSet, layout: &Layout) -> Result<Self, FqiError> {
+        if set.state_dim() != layout.dim() || set.n_actions() != layout.n_actions() {
+            return Err(FqiError::TransitionsMismatch {
+                reason: format!(
+                    "the set has state dimension {} and {} actions, the plant {} and {}",
+                    set.state_dim(),
+                    set.n_actions(),
+                    layout.dim(),
+                    layout.n_actions()
+                ),
+            });
+        }
+        if set.has_open_episode() {
+            set.end_episode()?;
+        }
+        let m = layout.n_grids();
+        let mut out = EncodedTransitions::new(set.state_dim(), set.n_actions(), m)?;
+        let n = set.len();
+        let mut features = vec![0u32; n * m];
+        let mut next_bases = vec![0u32; n * m];
+        for i in 0..n {
+            let row = i * m..(i + 1) * m;
+            layout.encode(
+                set.state(i),
+                set.actions()[i] as usize,
+                &mut features[row.clone()],
+            );
+            layout.encode_base(set.next_state(i), &mut next_bases[row]);
+        }
+        out.features = FeatureMatrix::from_vec(features, m)?;
+        out.next_bases = FeatureMatrix::from_vec(next_bases, m)?;
+        out.terminal = set.terminal_flags().collect();
+        out.n_episodes = set.episodes().len();
+        out.set = set;
+        Ok(out)
+    }
+
+    /// The number of transitions |F|.
+    pub fn len(&self) -> usize {
+        self.terminal.len()
+    }
+
+    /// Whether F is empty.
+    pub fn is_empty(&self) -> bool {
+        self.terminal.is_empty()
+    }
+
+    /// The number of episodes, counting those that started in a goal state and so hold no
+    /// transition (the set itself stores only episodes with transitions).
+    pub fn n_episodes(&self) -> usize {
+        self.n_episodes
+    }
+
+    /// The transitions, in collection order.
+    pub fn transition_set(&self) -> &TransitionSet {
+        &self.set
+    }
+
+    /// Unwraps the transitions.
+    pub fn into_transition_set(self) -> TransitionSet {
+        self.set
+    }
+
+    /// The active features of every training input (s, u).
+    pub fn features(&self) -> &FeatureMatrix {
+        &self.features
+    }
+
+    /// The base features of every next state s′ (action a's are base + a).
+    pub fn next_bases(&self) -> &FeatureMatrix {
+        &self.next_bases
+    }
+
+    /// The reward of every transition.
+    pub fn rewards(&self) -> &[f64] {
+        self.set.rewards()
+    }
+
+    /// Whether each transition is terminal (its target is its reward alone).
+    pub fn terminal(&self) -> &[bool] {
+        &self.terminal
+    }
+
+    /// Counts a new episode (its transitions follow with [`push`](Self::push)).
+    pub fn begin_episode(&mut self) {
+        self.n_episodes += 1;
+    }
+
+    /// Ends the current episode by truncation (a step limit), if it holds transitions and has
+    /// not ended in a terminal state.
+    pub fn truncate_episode(&mut self) {
+        if self.set.has_open_episode() {
+            // Cannot fail: there is an open episode.
+            let _ = self.set.end_episode();
         }
     }
 
-    pub(crate) fn len(&self) -> usize {
-        self.actions.len()
-    }
-
-    pub(crate) fn n_episodes(&self) -> usize {
-        self.episode_starts.len()
-    }
-
-    pub(crate) fn begin_episode(&mut self) {
-        self.episode_starts.push(self.len());
-    }
-
-    /// Appends one transition and computes its features.
-    pub(crate) fn push<E: Encoder>(
+    /// Appends one transition and computes its features with `layout`.
+    ///
+    /// # Errors
+    /// [`FqiError::Transitions`] for a non-finite value or a dimension or action out of range
+    /// (nothing is appended).
+    pub fn push(
         &mut self,
-        encoder: &E,
+        layout: &Layout,
         state: &[f64],
         action: usize,
         reward: f64,
         next_state: &[f64],
         status: Status,
-    ) {
-        let m = self.m;
-        self.states.extend_from_slice(state);
-        self.actions.push(action as u32);
-        self.rewards.push(reward);
-        self.next_states.extend_from_slice(next_state);
-        self.statuses.push(status);
-        let at = self.features.len();
-        self.features.resize(at + m, 0);
-        encoder.encode_base(state, &mut self.features[at..]);
-        for f in &mut self.features[at..] {
-            *f += action as u32;
-        }
-        self.next_bases.resize(at + m, 0);
-        encoder.encode_base(next_state, &mut self.next_bases[at..]);
+    ) -> Result<(), FqiError> {
+        self.set.push(
+            state,
+            action as u32,
+            reward,
+            next_state,
+            stored_status(status),
+        )?;
+        self.terminal.push(status.is_terminal());
+        // The layout's indices are below n_features ≤ u32::MAX (checked when it was built), so
+        // the matrices accept them.
+        layout.encode(state, action, &mut self.scratch);
+        self.features.extend_from_slice(&self.scratch)?;
+        layout.encode_base(next_state, &mut self.scratch);
+        self.next_bases.extend_from_slice(&self.scratch)?;
+        Ok(())
     }
 }
 
-/// Reusable buffers for choosing actions.
-pub(crate) struct Scratch {
-    bases: Vec<u32>,
-    q: Vec<f64>,
-    ties: Vec<usize>,
+/// The layout parameters of a run: the plant's box with the configured resolution and offsets.
+pub(crate) fn layout_params(
+    state_box: &[BoxDimension],
+    n_actions: usize,
+    config: &RunConfig,
+) -> LayoutParams {
+    let resolution = config.tiles.resolution as u32;
+    let dims = state_box
+        .iter()
+        .map(|b| DimensionParams::new(b.lo, b.hi, resolution, b.wraps))
+        .collect();
+    let offsets = match config.tiles.offsets {
+        Offsets::Displacement => fqi_tiles::Offsets::Displacement,
+        Offsets::Uniform => fqi_tiles::Offsets::Uniform,
+        Offsets::Random => fqi_tiles::Offsets::Random {
+            seed: seeds::tiles_seed(config.seed.master, &config.seed.key),
+        },
+    };
+    LayoutParams::new(config.tiles.n_grids as usize, dims, n_actions).with_offsets(offsets)
 }
 
-impl Scratch {
-    pub(crate) fn new(m: usize, n_actions: usize) -> Self {
-        Scratch {
-            bases: vec![0; m],
-            q: vec![0.0; n_actions],
-            ties: Vec::with_capacity(n_actions),
-        }
+/// The learner parameters of run `run`: the configured learner with the experiment's
+/// duplicates and order (a shuffle's seed from the learner stream of SPEC §5).
+pub(crate) fn learner_params(config: &RunConfig, run: u32) -> Result<ValidLearnerParams, FqiError> {
+    let order = match config.fqi.order {
+        Order::Sweeps => fqi_cmac::Order::Sweeps,
+        Order::Consecutive => fqi_cmac::Order::Consecutive,
+        Order::Shuffled => fqi_cmac::Order::Shuffled {
+            seed: seeds::learner_seed(
+                config.seed.master,
+                &config.seed.key,
+                &config.learner.name(),
+                run,
+            ),
+        },
+    };
+    Ok(LearnerParams {
+        kind: config.learner.kind,
+        alpha: config.learner.alpha,
+        n_duplicates: config.fqi.n_duplicates as u32,
+        order,
+        lms_step: config.learner.lms_step,
+        weight_reset: config.learner.weight_reset,
     }
+    .check()?)
 }
 
-/// The ε-greedy action: with probability ε uniform, else greedy with ties broken uniformly.
-fn explore_action<E: Encoder, L: Learner>(
-    encoder: &E,
-    learner: &L,
-    state: &[f64],
-    epsilon: f64,
-    rng: &mut ChaCha8Rng,
-    scratch: &mut Scratch,
-) -> usize {
-    let n_actions = scratch.q.len();
-    // The coin is drawn even when ε = 1, so that the stream's use does not depend on ε's value
-    // beyond the outcomes.
-    if rng.random::<f64>() < epsilon {
-        return rng.random_range(0..n_actions);
-    }
-    encoder.encode_base(state, &mut scratch.bases);
-    learner.state_values(&scratch.bases, &mut scratch.q);
-    let best = scratch.q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    scratch.ties.clear();
-    scratch
-        .ties
-        .extend((0..n_actions).filter(|&a| scratch.q[a] == best));
-    match scratch.ties.len() {
-        // All values NaN: no greedy action exists; fall back to a uniform one.
-        0 => rng.random_range(0..n_actions),
-        1 => scratch.ties[0],
-        k => scratch.ties[rng.random_range(0..k)],
-    }
-}
-
-/// The greedy action with ties to the lowest action index (evaluation).
-pub(crate) fn greedy_action<E: Encoder, L: Learner>(
-    encoder: &E,
-    learner: &L,
-    state: &[f64],
-    scratch: &mut Scratch,
-) -> usize {
-    encoder.encode_base(state, &mut scratch.bases);
-    learner.state_values(&scratch.bases, &mut scratch.q);
-    let mut best = 0;
-    for a in 1..scratch.q.len() {
-        if scratch.q[a] > scratch.q[best] {
-            best = a;
-        }
-    }
-    best
-}
-
-/// Collects one ε-greedy episode into `data`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn explore_episode<const D: usize, P: Plant<D>, E: Encoder, L: Learner>(
+/// The experiment's test start states: `n` draws from the plant's start distribution on the
+/// evaluation stream of (master, key), common to every learner and run.
+pub fn evaluation_starts<const D: usize, P: Plant<D>>(
     plant: &P,
-    encoder: &E,
-    learner: &L,
+    master: u64,
+    key: &str,
+    n: usize,
+) -> Vec<SVector<f64, D>> {
+    let mut rng = seeds::rng_from_seed(seeds::evaluation_seed(master, key));
+    (0..n).map(|_| plant.sample_start(&mut rng)).collect()
+}
+
+/// Collects one ε-greedy episode into `data`: with probability ε a uniform action, else a greedy
+/// one with ties broken uniformly at random; the coin is drawn at every step, so the stream is
+/// used the same way for every ε.
+#[allow(clippy::too_many_arguments)]
+fn explore_episode<const D: usize, P: Plant<D>>(
+    plant: &P,
+    layout: &Layout,
+    q: &QFunction,
     epsilon: f64,
     max_steps: usize,
     rng: &mut ChaCha8Rng,
-    data: &mut Data,
-    scratch: &mut Scratch,
-) {
+    data: &mut EncodedTransitions,
+    bases: &mut [u32],
+) -> Result<(), FqiError> {
+    let n_actions = plant.n_actions();
     let mut state: SVector<f64, D> = plant.sample_start(rng);
     data.begin_episode();
     if plant.is_goal(&state) {
-        return;
+        return Ok(());
     }
     for _ in 0..max_steps {
-        let action = explore_action(encoder, learner, state.as_slice(), epsilon, rng, scratch);
+        let action = if rng.random::<f64>() < epsilon {
+            rng.random_range(0..n_actions)
+        } else {
+            layout.encode_base(state.as_slice(), bases);
+            q.greedy_action_random_ties(bases, rng)
+        };
         let step = plant.step(&state, action);
         data.push(
-            encoder,
+            layout,
             state.as_slice(),
             action,
             step.reward,
             step.next_state.as_slice(),
             step.status,
-        );
+        )?;
         if step.status.is_terminal() {
-            return;
+            return Ok(());
         }
         state = step.next_state;
     }
+    data.truncate_episode();
+    Ok(())
 }
 
-/// Runs the greedy policy from every start and summarises (SPEC §5).
-pub(crate) fn evaluate<const D: usize, P: Plant<D>, E: Encoder, L: Learner>(
+/// Steps many states at once: `out[i] = plant.step(states[i], actions[i])`.
+pub(crate) type StepBatch<'a, const D: usize> =
+    &'a (dyn Fn(&[SVector<f64, D>], &[usize], &mut [Step<D>]) + Sync);
+
+/// Runs the greedy policy (ties to the lowest action) from every start with the test step limit,
+/// all episodes together so that the plant can step them in lanes (SPEC §8 P5).
+#[allow(clippy::too_many_arguments)]
+fn evaluate<const D: usize, P: Plant<D>>(
     plant: &P,
-    encoder: &E,
-    learner: &L,
+    step_batch: StepBatch<'_, D>,
+    layout: &Layout,
+    q: &QFunction,
     starts: &[SVector<f64, D>],
     max_steps: usize,
     n: u32,
-    scratch: &mut Scratch,
+    bases: &mut [u32],
 ) -> EvaluationRecord {
     let mut successes = 0u64;
     let mut steps_success = 0u64;
     let mut steps_capped = 0u64;
-    for start in starts {
-        let mut state = *start;
-        let mut outcome = None;
-        if plant.is_goal(&state) {
-            outcome = Some(0);
+    let mut states: Vec<SVector<f64, D>> = Vec::with_capacity(starts.len());
+    for s in starts {
+        if plant.is_goal(s) {
+            successes += 1;
         } else {
-            for t in 1..=max_steps {
-                let action = greedy_action(encoder, learner, state.as_slice(), scratch);
-                let step = plant.step(&state, action);
-                match step.status {
-                    Status::Goal => {
-                        outcome = Some(t as u64);
-                        break;
-                    }
-                    Status::Failure => break,
-                    Status::Continuing => state = step.next_state,
-                }
-            }
-        }
-        match outcome {
-            Some(t) => {
-                successes += 1;
-                steps_success += t;
-                steps_capped += t;
-            }
-            None => steps_capped += max_steps as u64,
+            states.push(*s);
         }
     }
+    let mut actions = vec![0usize; states.len()];
+    let mut next = vec![
+        Step {
+            next_state: SVector::<f64, D>::zeros(),
+            reward: 0.0,
+            status: Status::Continuing,
+        };
+        states.len()
+    ];
+    for t in 1..=max_steps {
+        if states.is_empty() {
+            break;
+        }
+        let k = states.len();
+        for (s, a) in states.iter().zip(&mut actions[..k]) {
+            layout.encode_base(s.as_slice(), bases);
+            *a = q.greedy_action(bases);
+        }
+        step_batch(&states, &actions[..k], &mut next[..k]);
+        states.clear();
+        for step in &next[..k] {
+            match step.status {
+                Status::Goal => {
+                    successes += 1;
+                    steps_success += t as u64;
+                }
+                Status::Failure => {}
+                Status::Continuing => states.push(step.next_state),
+            }
+        }
+    }
+    let failures = starts.len() as u64 - successes;
+    steps_capped += steps_success + failures * max_steps as u64;
     evaluation_record(n, starts.len(), successes, steps_success, steps_capped)
 }
 
@@ -236,39 +371,23 @@ fn evaluation_record(
     let total = n_episodes as f64;
     EvaluationRecord {
         n,
-        success_rate: if n_episodes == 0 {
-            0.0
-        } else {
-            successes as f64 / total
-        },
+        success_rate: successes as f64 / total,
         mean_steps_success: if successes == 0 {
             f64::NAN
         } else {
             steps_success as f64 / successes as f64
         },
-        mean_steps_capped: if n_episodes == 0 {
-            f64::NAN
-        } else {
-            steps_capped as f64 / total
-        },
+        mean_steps_capped: steps_capped as f64 / total,
     }
 }
 
-/// The record of an evaluation point after divergence: no success, every episode at the limit.
-pub(crate) fn diverged_evaluation(n: u32, n_episodes: usize, max_steps: usize) -> EvaluationRecord {
-    evaluation_record(n, n_episodes, 0, 0, (n_episodes * max_steps) as u64)
-}
-
-/// What the loop needs besides the parts.
-pub(crate) struct Schedule {
-    pub(crate) rounds: usize,
-    pub(crate) episodes_per_round: usize,
-    pub(crate) iterations_per_round: usize,
-    pub(crate) epsilon: f64,
-    pub(crate) discount: f64,
-    pub(crate) eval_every: usize,
-    pub(crate) max_steps_learn: usize,
-    pub(crate) max_steps_test: usize,
+/// Mean squared difference of two prediction vectors (0 for an empty F).
+fn bellman_residual(new: &[f64], old: &[f64]) -> f64 {
+    if new.is_empty() {
+        return 0.0;
+    }
+    let sum: f64 = new.iter().zip(old).map(|(a, b)| (a - b) * (a - b)).sum();
+    sum / new.len() as f64
 }
 
 /// What the loop produces.
@@ -277,94 +396,68 @@ pub(crate) struct LoopOutput {
     pub(crate) evaluations: Vec<EvaluationRecord>,
     pub(crate) rounds: Vec<RoundRecord>,
     pub(crate) diverged_at: Option<u32>,
-    pub(crate) data: Data,
 }
 
-/// Targets of iteration N from Q̂_{N−1}: y = r for terminal transitions, else r + γ max Q̂(s′, ·).
-pub(crate) fn targets<L: Learner>(
-    learner: &L,
-    data: &Data,
-    discount: f64,
-    next_max: &mut Vec<f64>,
-    out: &mut Vec<f64>,
-) {
-    let n = data.len();
-    next_max.resize(n, 0.0);
-    out.resize(n, 0.0);
-    learner.max_values(&data.next_bases, next_max);
-    for l in 0..n {
-        out[l] = if data.statuses[l].is_terminal() {
-            data.rewards[l]
-        } else {
-            data.rewards[l] + discount * next_max[l]
-        };
-    }
-}
-
-/// Mean squared difference of two prediction vectors (0 for an empty F).
-pub(crate) fn bellman_residual(new: &[f64], old: &[f64]) -> f64 {
-    if new.is_empty() {
-        return 0.0;
-    }
-    let sum: f64 = new.iter().zip(old).map(|(a, b)| (a - b) * (a - b)).sum();
-    sum / new.len() as f64
-}
-
-/// The paper's Fig. 1 on a plant, an encoder and a learner; `data` holds F's initial contents
-/// (empty, or a transition file's in offline mode).
+/// The paper's Fig. 1 on one plant, layout and learner; `data` holds F's initial contents (empty,
+/// or a transition file's in offline mode) and receives the explored transitions.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn fqi_loop<const D: usize, P: Plant<D>, E: Encoder, L: Learner>(
+fn fqi_loop<const D: usize, P: Plant<D>>(
     plant: &P,
-    encoder: &E,
-    learner: &mut L,
-    schedule: &Schedule,
+    step_batch: StepBatch<'_, D>,
+    layout: &Layout,
+    learner: &mut Learner,
+    config: &RunConfig,
     eval_starts: &[SVector<f64, D>],
     rng: &mut ChaCha8Rng,
-    mut data: Data,
-) -> LoopOutput {
-    let m = encoder.n_grids();
-    let mut scratch = Scratch::new(m, plant.n_actions());
-    let total = schedule.rounds * schedule.iterations_per_round;
+    data: &mut EncodedTransitions,
+) -> Result<LoopOutput, FqiError> {
+    let s = &config.fqi;
+    let (rounds, iterations) = (s.rounds as usize, s.iterations_per_round as usize);
+    let eval_every = s.eval_every as usize;
+    let total = rounds * iterations;
+    let mut bases = vec![0u32; layout.n_grids()];
     let mut out = LoopOutput {
         iterations: Vec::with_capacity(total),
         evaluations: Vec::new(),
-        rounds: Vec::with_capacity(schedule.rounds),
+        rounds: Vec::with_capacity(rounds),
         diverged_at: None,
-        data: Data::default(),
     };
-    let (mut pred, mut pred_new, mut next_max, mut y) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut pred, mut pred_new, mut y) = (Vec::new(), Vec::new(), Vec::new());
     let mut n = 0usize;
-    'rounds: for _ in 0..schedule.rounds {
-        for _ in 0..schedule.episodes_per_round {
+    'rounds: for _ in 0..rounds {
+        for _ in 0..s.episodes_per_round {
             explore_episode(
                 plant,
-                encoder,
-                &*learner,
-                schedule.epsilon,
-                schedule.max_steps_learn,
+                layout,
+                learner.q_function(),
+                s.epsilon,
+                s.max_steps_learn as usize,
                 rng,
-                &mut data,
-                &mut scratch,
-            );
+                data,
+                &mut bases,
+            )?;
         }
         out.rounds.push(RoundRecord {
             episodes: data.n_episodes() as u64,
             transitions: data.len() as u64,
         });
-        pred.resize(data.len(), 0.0);
-        learner.values(&data.features, &mut pred);
-        for _ in 0..schedule.iterations_per_round {
+        let len = data.len();
+        pred.resize(len, 0.0);
+        pred_new.resize(len, 0.0);
+        y.resize(len, 0.0);
+        learner.q_function().values(&data.features, &mut pred)?;
+        for _ in 0..iterations {
             n += 1;
-            targets(&*learner, &data, schedule.discount, &mut next_max, &mut y);
+            learner.q_function().targets(
+                &data.next_bases,
+                data.set.rewards(),
+                &data.terminal,
+                s.discount,
+                &mut y,
+            )?;
             let mut finite = y.iter().all(|v| v.is_finite());
             if finite {
-                learner.fit(&data.features, &y);
-                pred_new.resize(data.len(), 0.0);
-                learner.values(&data.features, &mut pred_new);
-                // Every weight that a fit changes is active for some training input, so a
-                // non-finite weight shows in that input's value.
-                finite = pred_new.iter().all(|v| v.is_finite());
+                finite = learner.fit(&data.features, &y)?.finite;
             }
             if !finite {
                 out.diverged_at = Some(n as u32);
@@ -374,45 +467,246 @@ pub(crate) fn fqi_loop<const D: usize, P: Plant<D>, E: Encoder, L: Learner>(
                 });
                 break 'rounds;
             }
+            learner.q_function().values(&data.features, &mut pred_new)?;
             out.iterations.push(IterationRecord {
                 n: n as u32,
                 bellman_residual: bellman_residual(&pred_new, &pred),
             });
             std::mem::swap(&mut pred, &mut pred_new);
-            let eval_point = n % schedule.eval_every == 0 || n == total;
-            if eval_point && !eval_starts.is_empty() {
+            if (n % eval_every == 0 || n == total) && !eval_starts.is_empty() {
                 out.evaluations.push(evaluate(
                     plant,
-                    encoder,
-                    &*learner,
+                    step_batch,
+                    layout,
+                    learner.q_function(),
                     eval_starts,
-                    schedule.max_steps_test,
+                    s.max_steps_test as usize,
                     n as u32,
-                    &mut scratch,
+                    &mut bases,
                 ));
             }
         }
     }
-    if let Some(at) = out.diverged_at {
-        if !eval_starts.is_empty() {
-            let at = at as usize;
-            let mut points: Vec<usize> = (at.div_ceil(schedule.eval_every)
-                ..=total / schedule.eval_every)
-                .map(|k| k * schedule.eval_every)
-                .filter(|&p| p >= at && p > 0)
-                .collect();
-            if total % schedule.eval_every != 0 {
-                points.push(total);
+    if let (Some(at), false) = (out.diverged_at, eval_starts.is_empty()) {
+        let at = at as usize;
+        let limit = s.max_steps_test as usize;
+        let mut points: Vec<usize> = (at.div_ceil(eval_every)..=total / eval_every)
+            .map(|k| k * eval_every)
+            .collect();
+        if total % eval_every != 0 {
+            points.push(total);
+        }
+        for p in points {
+            let k = eval_starts.len();
+            out.evaluations
+                .push(evaluation_record(p as u32, k, 0, 0, (k * limit) as u64));
+        }
+    }
+    Ok(out)
+}
+
+/// One run's result and the transition set it collected.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The result, as written to `run-<k>.json`.
+    pub result: RunResult,
+    /// F at the end of the run, with its features.
+    pub transitions: EncodedTransitions,
+    /// The last Q-function (Q̂_N after the last fit; the diverged one if the run diverged).
+    pub q_function: QFunction,
+    /// The run's tile layout.
+    pub layout: Layout,
+}
+
+/// Fitted Q iteration (the paper's Fig. 1 with the evaluation of SPEC §5) on a built-in plant:
+/// run `run` of `config` in experiment `experiment`.
+///
+/// Deterministic: the result depends only on the configuration and `run` (bit for bit), never on
+/// the thread it runs on. A run whose weights or targets become non-finite records the iteration
+/// in `diverged_at` and stops; this is a result, not an error.
+///
+/// # Errors
+/// [`FqiError::CustomPlant`] for a `custom` plant (use [`fitted_q_iteration_on`]); errors of the
+/// layout or the learner that `check()` could not foresee.
+pub fn fitted_q_iteration(
+    config: &ValidRunConfig,
+    run: u32,
+    experiment: &str,
+) -> Result<RunOutcome, FqiError> {
+    match &config.plant {
+        PlantConfig::MountainCar(p) => {
+            let plant = MountainCar::new(*p)?;
+            let batch = |s: &[SVector<f64, 2>], a: &[usize], o: &mut [Step<2>]| {
+                plant.step_batch(s, a, o);
+            };
+            run_on(&plant, &batch, config, run, experiment)
+        }
+        PlantConfig::Acrobot(p) => {
+            let plant = Acrobot::new(*p)?;
+            let batch = |s: &[SVector<f64, 4>], a: &[usize], o: &mut [Step<4>]| {
+                step_each(&plant, s, a, o);
+            };
+            run_on(&plant, &batch, config, run, experiment)
+        }
+        PlantConfig::Custom(c) => Err(FqiError::CustomPlant(c.label.clone())),
+    }
+}
+
+fn step_each<const D: usize, P: Plant<D>>(
+    plant: &P,
+    states: &[SVector<f64, D>],
+    actions: &[usize],
+    out: &mut [Step<D>],
+) {
+    for ((s, &a), o) in states.iter().zip(actions).zip(out) {
+        *o = plant.step(s, a);
+    }
+}
+
+/// [`fitted_q_iteration`] on a plant of the caller's (the configuration's `plant` is recorded in
+/// the result as given; use a `custom` plant with a label that names yours).
+///
+/// # Errors
+/// [`FqiError::Tiles`] if the layout does not fit the plant's state box; errors of the learner.
+pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>>(
+    plant: &P,
+    config: &ValidRunConfig,
+    run: u32,
+    experiment: &str,
+) -> Result<RunOutcome, FqiError> {
+    let batch = |s: &[SVector<f64, D>], a: &[usize], o: &mut [Step<D>]| step_each(plant, s, a, o);
+    run_on(plant, &batch, config, run, experiment)
+}
+
+fn run_on<const D: usize, P: Plant<D>>(
+    plant: &P,
+    step_batch: StepBatch<'_, D>,
+    config: &ValidRunConfig,
+    run: u32,
+    experiment: &str,
+) -> Result<RunOutcome, FqiError> {
+    let started = Instant::now();
+    let layout = layout_params(&plant.state_box(), plant.n_actions(), config).check()?;
+    let params = learner_params(config, run)?;
+    let mut learner = Learner::new(
+        &params,
+        layout.n_features(),
+        layout.n_grids(),
+        layout.n_actions(),
+    )?;
+    let starts = evaluation_starts(
+        plant,
+        config.seed.master,
+        &config.seed.key,
+        config.fqi.n_eval_episodes as usize,
+    );
+    let seed = seeds::exploration_seed(config.seed.master, &config.seed.key, run);
+    let mut rng = seeds::rng_from_seed(seed);
+    let mut data = match &config.transitions {
+        None => EncodedTransitions::new(D, layout.n_actions(), layout.n_grids())?,
+        Some(path) => {
+            let set = TransitionSet::load(path)?;
+            if !set.plant().is_empty() && set.plant() != plant.name() {
+                return Err(FqiError::TransitionsMismatch {
+                    reason: format!(
+                        "{} holds transitions of the plant `{}`, not `{}`",
+                        path.display(),
+                        set.plant(),
+                        plant.name()
+                    ),
+                });
             }
-            for p in points {
-                out.evaluations.push(diverged_evaluation(
-                    p as u32,
-                    eval_starts.len(),
-                    schedule.max_steps_test,
-                ));
+            EncodedTransitions::from_set(set, &layout).map_err(|e| match e {
+                FqiError::TransitionsMismatch { reason } => FqiError::TransitionsMismatch {
+                    reason: format!("{}: {reason}", path.display()),
+                },
+                e => e,
+            })?
+        }
+    };
+    if config.transitions.is_none() {
+        data.set
+            .set_plant(plant.name(), plant_params(&config.plant))?;
+    }
+    let metadata = data.set.metadata_mut();
+    metadata.insert("experiment".into(), experiment.to_owned());
+    metadata.insert("learner".into(), config.learner.name());
+    metadata.insert("run".into(), run.to_string());
+    metadata.insert("config_hash".into(), config_hash(config, run));
+    let out = fqi_loop(
+        plant,
+        step_batch,
+        &layout,
+        &mut learner,
+        config,
+        &starts,
+        &mut rng,
+        &mut data,
+    )?;
+    let result = RunResult {
+        experiment: experiment.to_owned(),
+        learner: config.learner.name(),
+        run,
+        seed,
+        config: config.config().clone(),
+        config_hash: config_hash(config, run),
+        iterations: out.iterations,
+        evaluations: out.evaluations,
+        rounds: out.rounds,
+        diverged_at: out.diverged_at,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok(RunOutcome {
+        result,
+        transitions: data,
+        q_function: learner.into_q_function(),
+        layout,
+    })
+}
+
+/// The numeric parameters of a plant, for a transition file's header: every number of its
+/// configuration by field name (array elements as `name.i`, booleans as 0 or 1).
+fn plant_params(plant: &PlantConfig) -> BTreeMap<String, f64> {
+    let mut map = BTreeMap::new();
+    if let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(plant) {
+        for (k, v) in fields {
+            match v {
+                serde_json::Value::Number(x) => {
+                    map.insert(k, x.as_f64().unwrap_or(f64::NAN));
+                }
+                serde_json::Value::Bool(b) => {
+                    map.insert(k, f64::from(u8::from(b)));
+                }
+                serde_json::Value::Array(items) => {
+                    for (i, x) in items.iter().enumerate() {
+                        if let Some(x) = x.as_f64() {
+                            map.insert(format!("{k}.{i}"), x);
+                        }
+                    }
+                }
+                _ => {}
             }
         }
     }
-    out.data = data;
-    out
+    map
+}
+
+/// The results of every run of an experiment, learners in the order of the configuration and
+/// runs in order within each learner, computed in parallel on rayon's current pool (use
+/// `rayon::ThreadPool::install` to choose the number of threads). The results are the same bit
+/// for bit for any number of threads (except `wall_seconds`): runs are independent, each runs on
+/// one thread, and they are collected in a fixed order. Transition sets and Q-functions are
+/// dropped as each run ends, to bound memory; call [`fitted_q_iteration`] to keep them.
+///
+/// # Errors
+/// The first error of a run, in that order.
+pub fn run_experiment(experiment: &Experiment) -> Result<Vec<RunResult>, FqiError> {
+    let jobs: Vec<(usize, u32)> = (0..experiment.run_configs().len())
+        .flat_map(|l| (0..experiment.runs()).map(move |r| (l, r)))
+        .collect();
+    jobs.par_iter()
+        .map(|&(l, r)| {
+            fitted_q_iteration(&experiment.run_configs()[l], r, experiment.id()).map(|o| o.result)
+        })
+        .collect()
 }

@@ -15,6 +15,7 @@
 //! | learner randomness (shuffles) | `learner` | master, key, learner name, k |
 //! | evaluation start states | `eval` | master, key |
 //! | random tile offsets | `tiles` | master, key |
+//! | random weights of [`crate::theorem1_check`] | `theorem1` | its seed |
 //!
 //! Exploration does not depend on the learner, so with ε = 1 every learner of run k sees the same
 //! transition set (common random numbers).

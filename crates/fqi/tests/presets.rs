@@ -95,7 +95,7 @@ fn acrobot_reset_shares_acrobots_acmac_runs() {
         let l = e
             .learners
             .iter()
-            .find(|l| l.kind == LearnerKind::Acmac)
+            .find(|l| l.kind == LearnerKind::ACmac)
             .unwrap();
         e.run_config(l.clone())
     };

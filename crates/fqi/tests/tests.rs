@@ -1,6 +1,13 @@
 //! Integration tests of the `fqi` crate, one module per topic.
 
+mod chain;
+mod common;
 mod config;
+mod determinism;
+mod divergence;
+mod mc50;
+mod offline;
 mod presets;
 mod results;
 mod seeds;
+mod theorem1;

@@ -1,0 +1,202 @@
+//! The check of Theorem 1 (SPEC §6, T1) on a fixed transition set.
+//!
+//! Theorem 1 says that A-CMAC fitted Q iteration on a fixed F converges to one fixed point. In
+//! weights: a fit maps w to a·w_old + Σ β y(w_old) per feature, with a + Σ β = 1 and targets
+//! that are γ-Lipschitz in the weights, so the map contracts in the sup norm over the features
+//! that training inputs activate ("touched"). Features that no training input activates are
+//! never updated: they keep their initial value, and the next-state inputs that read them carry
+//! that value into every target. So the limit is unique given the untouched weights; two starts
+//! that agree on them meet, two that do not stay apart.
+//!
+//! Note on the A-CMAC rule: setting initial weights does not mark them as updated, so the first
+//! update of a touched weight replaces it with its target; the touched initial values still enter
+//! the first iteration's targets through next-state inputs.
+
+use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, Order};
+use rand::Rng;
+use serde::Serialize;
+
+use crate::error::FqiError;
+use crate::run::RunOutcome;
+use crate::seeds;
+
+/// The measurements of [`theorem1_check`], serialisable as the `theorem1.json` that
+/// `cargo xtask report` reads (non-finite numbers as null).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Theorem1Report {
+    /// The experiment whose transition set was used.
+    pub experiment: String,
+    /// The run whose transition set was used.
+    pub run: u32,
+    /// Features of the layout.
+    pub n_features: usize,
+    /// Features that some training input activates ("touched").
+    pub n_touched: usize,
+    /// Features that no training input activates.
+    pub n_untouched_features: usize,
+    /// Untouched features that some next-state input (s′, u) reads.
+    pub n_untouched_read: usize,
+    /// Per iteration N: sup over the training inputs and all (s′, u) of |Q̂_N − Q̂′_N| between the
+    /// zero start and the start that is random on the touched features.
+    pub distance: Vec<f64>,
+    /// Per iteration: the Bellman residual from zero weights.
+    pub residuals_from_zero: Vec<f64>,
+    /// Per iteration: the Bellman residual from the start random on the touched features.
+    pub residuals_from_random: Vec<f64>,
+    /// The last entry of `distance`: the two limits when the untouched features are equal (0).
+    pub max_difference_same_untouched: f64,
+    /// The same sup distance after the last iteration between the zero start and a start that is
+    /// random on the untouched features too.
+    pub max_difference_other_untouched: f64,
+}
+
+/// Runs A-CMAC fitted Q iteration (the run's α and `n_duplicates`, sweeps, warm start, its
+/// discount) for `n_iterations` on the final transition set of `outcome` from three starts: all
+/// weights 0; weights uniform in [−`amplitude`, 0) on the touched features and 0 elsewhere; and
+/// that start with the untouched features uniform in [−`amplitude`, 0) too. The random weights
+/// come from the stream `theorem1` of `seed` (see [`crate::seeds`]).
+///
+/// # Errors
+/// [`FqiError::Learner`] if the run's learner parameters are not valid for an A-CMAC.
+pub fn theorem1_check(
+    outcome: &RunOutcome,
+    n_iterations: usize,
+    amplitude: f64,
+    seed: u64,
+) -> Result<Theorem1Report, FqiError> {
+    let data = &outcome.transitions;
+    let n_features = outcome.layout.n_features();
+    let n_actions = outcome.layout.n_actions();
+    let config = &outcome.result.config;
+    let (alpha, n_duplicates) = (config.learner.alpha, config.fqi.n_duplicates as u32);
+    let discount = config.fqi.discount;
+    let params = LearnerParams {
+        kind: LearnerKind::ACmac,
+        alpha,
+        n_duplicates,
+        order: Order::Sweeps,
+        lms_step: fqi_cmac::LmsStep::PerWeight,
+        weight_reset: false,
+    }
+    .check()?;
+    let m = data.features().n_grids();
+    let mut touched = vec![false; n_features];
+    for &f in data.features().as_slice() {
+        touched[f as usize] = true;
+    }
+    // Every (s′, u) input, for the distance and the count of untouched features read.
+    let mut next_inputs = Vec::with_capacity(data.len() * m * n_actions);
+    for row in data.next_bases().rows() {
+        for a in 0..n_actions as u32 {
+            next_inputs.extend(row.iter().map(|b| b + a));
+        }
+    }
+    let mut read = vec![false; n_features];
+    for &f in &next_inputs {
+        if (f as usize) < n_features {
+            read[f as usize] = true;
+        }
+    }
+    let next_inputs = FeatureMatrix::from_vec(next_inputs, m)?;
+    let n_untouched_read = (0..n_features).filter(|&i| read[i] && !touched[i]).count();
+
+    let mut rng = seeds::rng_from_seed(seeds::stream_seed(
+        "theorem1",
+        &[seeds::SeedPart::Int(seed)],
+    ));
+    let random: Vec<f64> = (0..n_features)
+        .map(|_| -amplitude * rng.random::<f64>())
+        .collect();
+    let mut starts = Vec::with_capacity(3);
+    for variant in 0..3 {
+        let mut learner = Learner::new(&params, n_features, m, n_actions)?;
+        let w = learner.q_function_mut().weights_mut();
+        for i in 0..n_features {
+            w[i] = match (variant, touched[i]) {
+                (1 | 2, true) | (2, false) => random[i],
+                _ => 0.0,
+            };
+        }
+        starts.push(learner);
+    }
+
+    let n = data.len();
+    let mut y = vec![0.0; n];
+    let mut pred = vec![vec![0.0; n]; 3];
+    let mut pred_new = vec![0.0; n];
+    for (learner, p) in starts.iter().zip(&mut pred) {
+        learner.q_function().values(data.features(), p)?;
+    }
+    let n_touched = touched.iter().filter(|&&t| t).count();
+    let mut report = Theorem1Report {
+        experiment: outcome.result.experiment.clone(),
+        run: outcome.result.run,
+        n_features,
+        n_touched,
+        n_untouched_features: n_features - n_touched,
+        n_untouched_read,
+        distance: Vec::with_capacity(n_iterations),
+        residuals_from_zero: Vec::with_capacity(n_iterations),
+        residuals_from_random: Vec::with_capacity(n_iterations),
+        max_difference_same_untouched: f64::NAN,
+        max_difference_other_untouched: f64::NAN,
+    };
+    for _ in 0..n_iterations {
+        for (k, learner) in starts.iter_mut().enumerate() {
+            learner.q_function().targets(
+                data.next_bases(),
+                data.rewards(),
+                data.terminal(),
+                discount,
+                &mut y,
+            )?;
+            learner.fit(data.features(), &y)?;
+            learner
+                .q_function()
+                .values(data.features(), &mut pred_new)?;
+            let br = mean_square_difference(&pred_new, &pred[k]);
+            std::mem::swap(&mut pred[k], &mut pred_new);
+            match k {
+                0 => report.residuals_from_zero.push(br),
+                1 => report.residuals_from_random.push(br),
+                _ => {}
+            }
+        }
+        report.distance.push(sup_distance(
+            &starts[0],
+            &starts[1],
+            data.features(),
+            &next_inputs,
+        )?);
+    }
+    report.max_difference_same_untouched = report.distance.last().copied().unwrap_or(f64::NAN);
+    report.max_difference_other_untouched =
+        sup_distance(&starts[0], &starts[2], data.features(), &next_inputs)?;
+    Ok(report)
+}
+
+fn mean_square_difference(a: &[f64], b: &[f64]) -> f64 {
+    if a.is_empty() {
+        return 0.0;
+    }
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64
+}
+
+fn sup_distance(
+    a: &Learner,
+    b: &Learner,
+    features: &FeatureMatrix,
+    next_inputs: &FeatureMatrix,
+) -> Result<f64, FqiError> {
+    let mut sup: f64 = 0.0;
+    for inputs in [features, next_inputs] {
+        let mut va = vec![0.0; inputs.n_rows()];
+        let mut vb = vec![0.0; inputs.n_rows()];
+        a.q_function().values(inputs, &mut va)?;
+        b.q_function().values(inputs, &mut vb)?;
+        for (x, y) in va.iter().zip(&vb) {
+            sup = sup.max((x - y).abs());
+        }
+    }
+    Ok(sup)
+}
