@@ -11,6 +11,10 @@
 //! repetitions, so that a change of load falls on both and their ratio holds.
 //!
 //! What is measured:
+//! - `mc150_cmac_run_seconds` (P2): run 0 of the `mc-150` preset's CMAC, exploration (150 random
+//!   episodes), 500 iterations and 51 evaluations of 1000 test episodes included, on this
+//!   thread, from scratch (no warm-up run); `mc150_cmac_inference_seconds` is the same run
+//!   without its evaluations.
 //! - Learners (P3): one fit pass of the LMS CMAC and of the A-CMAC (ns per pattern update:
 //!   transitions × 10 duplicates, sweeps in collection order, `Prefetch::Auto`) and the target
 //!   pass (ns per transition), on warm weights, with the plain loops of `fqi_cmac::reference`
@@ -28,13 +32,15 @@
 //!   an energy-pumping policy (push along the velocity) that, like a learned greedy policy,
 //!   crosses the hill's kink at x = 0 and reaches the goal; test limit 300 steps.
 //!
-//! `--quick` shrinks the acrobot problems to 24,000 transitions and the repetitions to 2 of
-//! 5 ms: a smoke test of the figures' plumbing, not a measurement of the targets.
+//! `--quick` shrinks the acrobot problems to 24,000 transitions, the mc-150 runs to 20 iterations
+//! with 100 test episodes, and the repetitions to 2 of 5 ms: a smoke test of the figures'
+//! plumbing, not a measurement of the targets.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use clap::Args;
+use fqi::{ExperimentConfig, LearnerKind, ValidRunConfig};
 use fqi_cmac::{Learner, LearnerParams, reference};
 use fqi_plants::{Acrobot, MountainCar, Plant, Status, Step};
 use fqi_tiles::LayoutParams;
@@ -80,9 +86,12 @@ const DISCOUNT: f64 = 0.98;
 /// The figures, in the order of SPEC §8, and how they were taken.
 #[derive(Debug, Serialize)]
 struct Figures {
-    /// P2: one mc-150 CMAC run. Absent until the `fqi` crate has landed.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    mc150_cmac_run_seconds: Option<f64>,
+    /// P2: one mc-150 CMAC run (run 0), exploration, 500 iterations and 51 evaluations of 1000
+    /// test episodes included, on this thread.
+    mc150_cmac_run_seconds: f64,
+    /// The same run without its evaluations (`n_eval_episodes` = 0): exploration, target passes,
+    /// fits and Bellman residuals, for comparison with SPEC §8's plain loop (1.1 s).
+    mc150_cmac_inference_seconds: f64,
     lms_ns_per_pattern_acrobot: f64,
     acmac_ns_per_pattern_acrobot: f64,
     target_ns_per_transition_acrobot: f64,
@@ -131,6 +140,9 @@ struct Method {
     acrobot_transitions: usize,
     mountain_car_transitions: usize,
     n_duplicates: u32,
+    /// The mc-150 runs' iterations and test episodes (500 and 1000; fewer with `--quick`).
+    mc150_iterations: i64,
+    mc150_test_episodes: i64,
 }
 
 /// Runs the task: measures, then prints the table or the JSON object to standard output.
@@ -213,6 +225,11 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         500,
     );
 
+    progress("mc-150 CMAC runs (P2)");
+    let (mc150_full, mc150_inference) = mc150_configs(quick);
+    let mc150 = mc150_seconds(&clock, plan.repetitions, &mc150_full);
+    let mc150_inference_s = mc150_seconds(&clock, plan.repetitions, &mc150_inference);
+
     progress("learners at acrobot size (random episodes)");
     let ac_fig = learners(&clock, plan, &ac);
     progress("learners at acrobot size (swinging episodes)");
@@ -237,7 +254,8 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     let per_second = |ns: f64| 1e9 / ns;
 
     Figures {
-        mc150_cmac_run_seconds: None,
+        mc150_cmac_run_seconds: mc150,
+        mc150_cmac_inference_seconds: mc150_inference_s,
         lms_ns_per_pattern_acrobot: ac_fig.lms,
         acmac_ns_per_pattern_acrobot: ac_fig.acmac,
         target_ns_per_transition_acrobot: ac_fig.target,
@@ -269,8 +287,45 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
             acrobot_transitions: acrobot_n,
             mountain_car_transitions: MOUNTAIN_CAR_TRANSITIONS,
             n_duplicates,
+            mc150_iterations: mc150_full.config().fqi.iterations_per_round,
+            mc150_test_episodes: mc150_full.config().fqi.n_eval_episodes,
         },
     }
+}
+
+/// The mc-150 preset's first CMAC run, and the same without evaluations. `--quick` cuts it to 20
+/// iterations and 100 test episodes.
+fn mc150_configs(quick: bool) -> (ValidRunConfig, ValidRunConfig) {
+    let config = |evaluate: bool| {
+        let mut e = ExperimentConfig::mc_150();
+        e.learners
+            .retain(|l| l.kind == LearnerKind::Cmac && !l.weight_reset);
+        if quick {
+            e.fqi.iterations_per_round = 20;
+            e.fqi.n_eval_episodes = 100;
+        }
+        if !evaluate {
+            e.fqi.n_eval_episodes = 0;
+        }
+        e.check().expect("the mc-150 preset is valid").run_configs()[0].clone()
+    };
+    (config(true), config(false))
+}
+
+/// The median seconds of `repetitions` runs of `config`, each from scratch (no warm-up: a run
+/// starts cold, and its first allocation and page faults are part of its cost).
+fn mc150_seconds(clock: &Clock, repetitions: usize, config: &ValidRunConfig) -> f64 {
+    let runs = (0..repetitions.max(1))
+        .map(|_| {
+            clock.time(|| {
+                black_box(
+                    fqi::fitted_q_iteration(black_box(config), 0, "mc-150")
+                        .expect("the mc-150 preset runs on a built-in plant"),
+                );
+            }) / 1e9
+        })
+        .collect();
+    clock::median(runs)
 }
 
 /// Fit passes (LMS CMAC, A-CMAC, plain LMS) and target passes (fast, plain) on `p`, from weights
@@ -515,10 +570,17 @@ fn table(f: &Figures) -> String {
     };
     row(
         "mc150_cmac_run_seconds",
-        f.mc150_cmac_run_seconds,
+        Some(f.mc150_cmac_run_seconds),
         "s",
         Target::AtMost(2.0),
         "P2 <= 2 s",
+    );
+    row(
+        "mc150_cmac_inference_seconds",
+        Some(f.mc150_cmac_inference_seconds),
+        "s",
+        Target::None,
+        "(no evaluation)",
     );
     row(
         "lms_ns_per_pattern_acrobot",
@@ -685,8 +747,13 @@ fn table(f: &Figures) -> String {
     );
     let _ = writeln!(
         s,
-        "sizes: acrobot {} transitions x 20 grids, mountain car {} x 10 grids, {} duplicates\n",
-        m.acrobot_transitions, m.mountain_car_transitions, m.n_duplicates
+        "sizes: acrobot {} transitions x 20 grids, mountain car {} x 10 grids, {} duplicates; \
+         mc-150 runs of {} iterations, {} test episodes per evaluation\n",
+        m.acrobot_transitions,
+        m.mountain_car_transitions,
+        m.n_duplicates,
+        m.mc150_iterations,
+        m.mc150_test_episodes
     );
     let _ = writeln!(
         s,
@@ -735,12 +802,6 @@ fn table(f: &Figures) -> String {
             f.mountain_car_batched_portable_steps_per_second
         ),
     );
-    if f.mc150_cmac_run_seconds.is_none() {
-        let _ = writeln!(
-            s,
-            "mc150_cmac_run_seconds: not measured (the fqi crate's run loop is not available yet)"
-        );
-    }
     s
 }
 

@@ -1,5 +1,5 @@
 //! `cargo xtask bench --json --quick` end to end: the built binary prints one JSON object with
-//! every figure of SPEC §8 (P2 once the `fqi` run loop exists), each a positive finite number.
+//! every figure of SPEC §8, each a positive finite number.
 //! No timing is asserted here: performance targets are met in benchmarks, not in tests.
 
 use std::process::{Command, Output};
@@ -16,6 +16,8 @@ fn bench(args: &[&str]) -> Output {
 
 /// The figures SPEC §8 and issue 7 require, plus the extra ones this task reports.
 const FIGURES: &[&str] = &[
+    "mc150_cmac_run_seconds",
+    "mc150_cmac_inference_seconds",
     "lms_ns_per_pattern_acrobot",
     "acmac_ns_per_pattern_acrobot",
     "target_ns_per_transition_acrobot",
@@ -65,10 +67,6 @@ fn json_has_every_figure_as_a_positive_finite_number() {
     for field in FIGURES {
         check_positive(&json, field);
     }
-    // P2 is present exactly when the run loop exists; when present it is a positive number.
-    if json.get("mc150_cmac_run_seconds").is_some() {
-        check_positive(&json, "mc150_cmac_run_seconds");
-    }
     // Every top-level number is a figure: none is zero, negative or non-finite.
     for (name, value) in json.as_object().unwrap() {
         if value.is_number() {
@@ -91,6 +89,8 @@ fn json_has_every_figure_as_a_positive_finite_number() {
         "acrobot_transitions",
         "mountain_car_transitions",
         "n_duplicates",
+        "mc150_iterations",
+        "mc150_test_episodes",
     ] {
         check_positive(method, field);
     }
@@ -105,8 +105,9 @@ fn table_names_every_figure_and_its_verdict() {
     for field in FIGURES {
         assert!(text.contains(field), "the table lacks {field}:\n{text}");
     }
-    assert!(text.contains("mc150_cmac_run_seconds"));
-    assert!(text.contains("P3 <= 30 ns") && text.contains("P5 >= 4 M/s"));
+    for target in ["P2 <= 2 s", "P3 <= 30 ns", "P5 >= 3 M/s", "P5 >= 4 M/s"] {
+        assert!(text.contains(target), "the table lacks {target}:\n{text}");
+    }
 }
 
 #[test]
