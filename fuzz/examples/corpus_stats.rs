@@ -40,7 +40,9 @@ fn main() -> Result<(), Box<dyn Error>> {
         let data = fs::read(entry?.path())?;
         files += 1;
         if kind == "csv" {
-            *counts.entry(outcome(&TransitionSet::read_csv(&data[..]))).or_default() += 1;
+            *counts
+                .entry(outcome(&TransitionSet::read_csv(&data[..])))
+                .or_default() += 1;
             continue;
         }
         let mut tried = vec![("raw", data.clone())];

@@ -29,7 +29,10 @@ fuzz_target!(|data: &[u8]| {
     let back = TransitionSet::parse_csv(&text).expect("exported csv re-imports");
     assert_identical(&set, &back);
     let again = back.to_csv_string().expect("a re-imported set exports");
-    assert!(again == text, "export is not a fixed point:\n{text}\n---\n{again}");
+    assert!(
+        again == text,
+        "export is not a fixed point:\n{text}\n---\n{again}"
+    );
     let bytes = set.to_bytes().expect("a read set encodes");
     let loaded = TransitionSet::from_bytes(&bytes).expect("its encoding loads");
     assert_identical(&set, &loaded);

@@ -32,7 +32,10 @@ fn check(bytes: &[u8]) {
     );
     if let Ok(set) = result {
         let again = set.to_bytes().expect("a loaded set encodes");
-        assert!(again == bytes, "re-encoding a loaded file changes its bytes");
+        assert!(
+            again == bytes,
+            "re-encoding a loaded file changes its bytes"
+        );
         let back = TransitionSet::from_bytes(&again).expect("re-encoded bytes load");
         assert_identical(&set, &back);
     }
