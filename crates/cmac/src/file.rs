@@ -14,10 +14,15 @@
 //!
 //! Loading checks, in this order: the magic, the version, that the file holds exactly the
 //! announced payload, that the payload can hold the announced weights, the checksum, then decodes
-//! and checks that layout and Q-function agree (features, grids, actions). Every failure is a
-//! typed [`CmacError`]; nothing panics. The loader reads the file once (so it allocates what the
-//! file holds) and decoding allocates only for data actually present (serde caps every
-//! preallocation, and the weights are checked against the payload's size first).
+//! the layout's parameters and the Q-function, checks that the layout's grids fit the weights
+//! present, builds the layout, and checks that layout and Q-function agree (features, grids,
+//! actions). Every failure is a typed [`CmacError`]; nothing panics. The loader reads the file
+//! once (so it allocates what the file holds) and decoding allocates only for data actually
+//! present (serde caps every preallocation, and the weights are checked against the payload's size
+//! first). Building a layout allocates tables of `n_grids` × d entries, and `n_grids` is a number
+//! in the file: it is checked first against the weights present (every grid has at least one
+//! feature), so that a forged `n_grids` of 2³¹ in a 200-byte file is an error, not an allocation
+//! of gigabytes (found by the `qfunction_from_bytes` fuzz target, see `docs/reliability.md`).
 
 use std::io::Write;
 use std::path::Path;
@@ -25,7 +30,7 @@ use std::path::Path;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use fqi_tiles::Layout;
+use fqi_tiles::{Layout, LayoutParams};
 
 use crate::{CmacError, QFunction};
 
@@ -217,7 +222,27 @@ pub fn encode_q_function(layout: &Layout, q: &QFunction) -> Result<Vec<u8>, Cmac
 /// # Errors
 /// As [`load_q_function`], without the I/O error.
 pub fn decode_q_function(bytes: &[u8]) -> Result<(Layout, QFunction), CmacError> {
-    decode(bytes, layout_agrees)
+    // `Layout` deserializes from `LayoutParams` (same bytes); decoding the parameters first lets
+    // `grids_fit` bound `n_grids` before the layout's per-grid tables are allocated.
+    let (params, q) = decode::<LayoutParams>(bytes, grids_fit)?;
+    let layout = params
+        .check()
+        .map_err(|e| CmacError::InvalidFile(format!("the layout is invalid: {e}")))?;
+    layout_agrees(&layout, &q).map_err(CmacError::InvalidFile)?;
+    Ok((layout, q))
+}
+
+/// Every grid of a valid layout has at least one feature, and the file holds one weight per
+/// feature: more grids than weights is a damaged file, caught before building the layout.
+fn grids_fit(params: &LayoutParams, q: &QFunction) -> Result<(), String> {
+    if params.n_grids > q.n_features() {
+        return Err(format!(
+            "the layout has n_grids = {}, but the file holds only {} weights (at least one per grid)",
+            params.n_grids,
+            q.n_features()
+        ));
+    }
+    Ok(())
 }
 
 /// Saves a learned Q-function with its tile-coding layout, atomically (a temporary file beside

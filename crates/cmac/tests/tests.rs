@@ -1036,3 +1036,152 @@ mod files {
             .expect("weights length prefix")
     }
 }
+
+/// Inputs found by the `qfunction_from_bytes` fuzz target (`fuzz/`, see `docs/reliability.md`).
+mod fuzz_regressions {
+    use std::alloc::{GlobalAlloc, Layout, System};
+    use std::cell::Cell;
+
+    use fqi_cmac::{CmacError, QFunction, Readout, decode_q_function, encode_q_function};
+    use fqi_tiles::{DimensionParams, LayoutParams};
+
+    thread_local! {
+        static LARGEST: Cell<usize> = const { Cell::new(0) };
+    }
+
+    /// Wraps the system allocator to record, per thread, the largest single allocation request,
+    /// so that a test can assert that the loader allocates no more than the file holds.
+    struct Recording;
+
+    fn record(size: usize) {
+        let _ = LARGEST.try_with(|c| c.set(c.get().max(size)));
+    }
+
+    // SAFETY: every call is forwarded unchanged to `System`.
+    unsafe impl GlobalAlloc for Recording {
+        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+            record(layout.size());
+            unsafe { System.alloc(layout) }
+        }
+
+        unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+            record(layout.size());
+            unsafe { System.alloc_zeroed(layout) }
+        }
+
+        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+            unsafe { System.dealloc(ptr, layout) }
+        }
+
+        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+            record(new_size);
+            unsafe { System.realloc(ptr, layout, new_size) }
+        }
+    }
+
+    #[global_allocator]
+    static ALLOCATOR: Recording = Recording;
+
+    /// The fuzzer's first crash (323 bytes, found after 1,741 executions), as the target tried it:
+    /// with its payload length and checksum rewritten ([`reseal`]). Its layout has `n_grids` =
+    /// 262,146 (bytes 32..40) for 24 weights. The loader built the layout first, allocating 2 MiB
+    /// of per-grid tables for a 323-byte file, and only then found that it disagrees with the
+    /// Q-function; with `n_grids` near 2³² such a file made it allocate tens of gigabytes.
+    const CRASH_670F67C8: [u8; 323] = [
+        0x46, 0x51, 0x49, 0x43, 0x4d, 0x41, 0x43, 0x51, 0x01, 0x00, 0x00, 0x00, 0x33, 0x01, 0x00,
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x18, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x0f, 0xb7,
+        0xa1, 0x43, 0x02, 0x00, 0x04, 0x00, 0x00, 0x00, 0x00, 0x00, 0x02, 0x00, 0x00, 0x00, 0x00,
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xc0, 0x00, 0x00, 0x00, 0x00,
+        0x00, 0x00, 0x00, 0x40, 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+        0x14, 0xc0, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x14, 0x40, 0x01, 0x00, 0x00, 0x00, 0x00,
+        0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x03, 0x00, 0x00, 0x00, 0x02, 0x00, 0x00,
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x0e, 0x00, 0x00,
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80,
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xe0, 0xbf, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xd0,
+        0xbf, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+        0xd0, 0x3f, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xe0, 0x3f, 0x00, 0x00, 0x00, 0x00, 0x00,
+        0x00, 0xe8, 0x3f, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xf0, 0x3f, 0x00, 0x00, 0x00, 0x00,
+        0x00, 0x08, 0xf4, 0x3f, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xf8, 0x3f, 0x00, 0x00, 0x00,
+        0x00, 0x00, 0x00, 0xfc, 0x3f, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x40, 0x00, 0x00,
+        0x00, 0x00, 0x00, 0x00, 0x02, 0x40, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x04, 0x40, 0x00,
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x06, 0x40, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x08, 0x40,
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x0a, 0x40, 0x00, 0x00, 0x00, 0x00, 0x00, 0x25, 0x0c,
+        0x40, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x0e, 0x40, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+        0x10, 0x40, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x11, 0x40, 0x00, 0x00, 0x00, 0x00, 0x00,
+        0x00, 0x12, 0x00, 0x80, 0x00, 0x00, 0x00, 0x40, 0x00, 0x00, 0x00, 0xe9, 0x4e, 0x02, 0x00,
+        0x00, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00,
+    ];
+
+    /// Rewrites the payload length and the CRC-32, as a writer would.
+    fn reseal(mut b: Vec<u8>) -> Vec<u8> {
+        let payload_len = (b.len() - 32) as u64;
+        b[12..20].copy_from_slice(&payload_len.to_le_bytes());
+        let mut h = crc32fast::Hasher::new();
+        h.update(&b[8..28]);
+        h.update(&b[32..]);
+        let crc = h.finalize();
+        b[28..32].copy_from_slice(&crc.to_le_bytes());
+        b
+    }
+
+    /// A valid file of 2 grids over one wrapping dimension of one cell, one action: 2 weights,
+    /// so that any `n_grids` up to 2³² − 1 passes the layout's own validation.
+    fn one_feature_per_grid() -> Vec<u8> {
+        let layout = LayoutParams::new(2, vec![DimensionParams::wrapping(-1.0, 1.0, 1)], 1)
+            .check()
+            .unwrap();
+        let q = QFunction::new(layout.n_features(), 2, 1, Readout::Mean).unwrap();
+        encode_q_function(&layout, &q).unwrap()
+    }
+
+    /// The same file with the layout's `n_grids` (the first field of the payload) forged.
+    fn with_n_grids(n_grids: u64) -> Vec<u8> {
+        let mut b = one_feature_per_grid();
+        b[32..40].copy_from_slice(&n_grids.to_le_bytes());
+        reseal(b)
+    }
+
+    /// Decodes `bytes`, expecting an invalid-file error with `message` and no single allocation
+    /// above 64 KiB (every file here is a few hundred bytes).
+    #[track_caller]
+    fn check(bytes: &[u8], message: &str) {
+        LARGEST.with(|c| c.set(0));
+        let result = decode_q_function(bytes);
+        let largest = LARGEST.with(Cell::get);
+        match result {
+            Err(CmacError::InvalidFile(m)) => assert_eq!(m, message),
+            other => panic!("expected an invalid-file error, got {other:?}"),
+        }
+        assert!(
+            largest <= 1 << 16,
+            "decoding {} bytes allocated {largest} bytes at once",
+            bytes.len()
+        );
+    }
+
+    #[test]
+    fn forged_grid_counts_are_rejected_before_the_layout_is_built() {
+        assert!(decode_q_function(&one_feature_per_grid()).is_ok());
+        // The recorder sees allocations (so the bound in `check` can fail).
+        LARGEST.with(|c| c.set(0));
+        let v = vec![0u8; 100_000];
+        assert!(LARGEST.with(Cell::get) >= v.len());
+        // Its payload then fails on the weights: the layout must not have been built before.
+        check(
+            &reseal(CRASH_670F67C8.to_vec()),
+            "cannot decode the payload: OtherString(\"n_features should be in [1, 2^32] and a \
+             multiple of n_actions, but is 0\")",
+        );
+        // 2²⁴ grids: before the fix, 64 MiB tables and a 2²⁴-step loop, then a mismatch error.
+        check(
+            &with_n_grids(1 << 24),
+            "the layout has n_grids = 16777216, but the file holds only 2 weights (at least one \
+             per grid)",
+        );
+        // A grid count equal to the weights is not caught early, and the layout check names it.
+        check(
+            &with_n_grids(1),
+            "the layout has n_features = 1, but the q-function has 2",
+        );
+    }
+}
