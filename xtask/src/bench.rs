@@ -555,99 +555,96 @@ enum Target {
 fn table(f: &Figures) -> String {
     use std::fmt::Write as _;
     let p3 = Target::AtMost(30.0);
-    let mut rows: Vec<(&str, String, &str, Target, &str)> = Vec::new();
-    let mut row = |name, value: Option<f64>, unit, target, label| {
-        let shown = value.map_or_else(|| "not measured".to_string(), |v| format_value(v, unit));
-        rows.push((name, shown, label, target, ""));
-        if let (Some(v), Some(last)) = (value, rows.last_mut()) {
-            last.4 = match target {
-                Target::AtMost(t) if v <= t => "pass",
-                Target::AtLeast(t) if v >= t => "pass",
-                Target::None => "",
-                _ => "FAIL",
-            };
-        }
+    let mut rows: Vec<(&str, String, &str, &str)> = Vec::new();
+    let mut row = |name, value: f64, unit, target, label| {
+        let verdict = match target {
+            Target::AtMost(t) if value <= t => "pass",
+            Target::AtLeast(t) if value >= t => "pass",
+            Target::None => "",
+            _ => "FAIL",
+        };
+        rows.push((name, format_value(value, unit), label, verdict));
     };
     row(
         "mc150_cmac_run_seconds",
-        Some(f.mc150_cmac_run_seconds),
+        f.mc150_cmac_run_seconds,
         "s",
         Target::AtMost(2.0),
         "P2 <= 2 s",
     );
     row(
         "mc150_cmac_inference_seconds",
-        Some(f.mc150_cmac_inference_seconds),
+        f.mc150_cmac_inference_seconds,
         "s",
         Target::None,
         "(no evaluation)",
     );
     row(
         "lms_ns_per_pattern_acrobot",
-        Some(f.lms_ns_per_pattern_acrobot),
+        f.lms_ns_per_pattern_acrobot,
         "ns",
         p3,
         "P3 <= 30 ns",
     );
     row(
         "acmac_ns_per_pattern_acrobot",
-        Some(f.acmac_ns_per_pattern_acrobot),
+        f.acmac_ns_per_pattern_acrobot,
         "ns",
         Target::None,
         "-",
     );
     row(
         "target_ns_per_transition_acrobot",
-        Some(f.target_ns_per_transition_acrobot),
+        f.target_ns_per_transition_acrobot,
         "ns",
         p3,
         "P3 <= 30 ns",
     );
     row(
         "reference_lms_ns_per_pattern_acrobot",
-        Some(f.reference_lms_ns_per_pattern_acrobot),
+        f.reference_lms_ns_per_pattern_acrobot,
         "ns",
         Target::None,
         "(plain loop)",
     );
     row(
         "reference_target_ns_per_transition_acrobot",
-        Some(f.reference_target_ns_per_transition_acrobot),
+        f.reference_target_ns_per_transition_acrobot,
         "ns",
         Target::None,
         "(plain loop)",
     );
     row(
         "lms_ns_per_pattern_acrobot_swing",
-        Some(f.lms_ns_per_pattern_acrobot_swing),
+        f.lms_ns_per_pattern_acrobot_swing,
         "ns",
         p3,
         "P3 <= 30 ns",
     );
     row(
         "acmac_ns_per_pattern_acrobot_swing",
-        Some(f.acmac_ns_per_pattern_acrobot_swing),
+        f.acmac_ns_per_pattern_acrobot_swing,
         "ns",
         Target::None,
         "-",
     );
     row(
         "target_ns_per_transition_acrobot_swing",
-        Some(f.target_ns_per_transition_acrobot_swing),
+        f.target_ns_per_transition_acrobot_swing,
         "ns",
         p3,
         "P3 <= 30 ns",
     );
     row(
         "reference_lms_ns_per_pattern_acrobot_swing",
-        Some(f.reference_lms_ns_per_pattern_acrobot_swing),
+        f.reference_lms_ns_per_pattern_acrobot_swing,
         "ns",
         Target::None,
         "(plain loop)",
     );
     row(
         "reference_target_ns_per_transition_acrobot_swing",
-        Some(f.reference_target_ns_per_transition_acrobot_swing),
+        f.reference_target_ns_per_transition_acrobot_swing,
         "ns",
         Target::None,
         "(plain loop)",
@@ -679,46 +676,46 @@ fn table(f: &Figures) -> String {
             "(plain loop)",
         ),
     ] {
-        row(name, Some(v), "ns", Target::None, label);
+        row(name, v, "ns", Target::None, label);
     }
     row(
         "tile_encode_ns_acrobot",
-        Some(f.tile_encode_ns_acrobot),
+        f.tile_encode_ns_acrobot,
         "ns",
         Target::AtMost(40.0),
         "<= 40 ns (issue 3)",
     );
     row(
         "tile_encode_ns_mountain_car",
-        Some(f.tile_encode_ns_mountain_car),
+        f.tile_encode_ns_mountain_car,
         "ns",
         Target::None,
         "-",
     );
     row(
         "acrobot_steps_per_second",
-        Some(f.acrobot_steps_per_second),
+        f.acrobot_steps_per_second,
         "/s",
         Target::AtLeast(3e6),
         "P5 >= 3 M/s",
     );
     row(
         "mountain_car_steps_per_second",
-        Some(f.mountain_car_steps_per_second),
+        f.mountain_car_steps_per_second,
         "/s",
         Target::AtLeast(1e6),
         "P5 >= 1 M/s",
     );
     row(
         "mountain_car_batched_steps_per_second",
-        Some(f.mountain_car_batched_steps_per_second),
+        f.mountain_car_batched_steps_per_second,
         "/s",
         Target::AtLeast(4e6),
         "P5 >= 4 M/s",
     );
     row(
         "mountain_car_batched_portable_steps_per_second",
-        Some(f.mountain_car_batched_portable_steps_per_second),
+        f.mountain_car_batched_portable_steps_per_second,
         "/s",
         Target::None,
         "(no AVX2)",
@@ -760,7 +757,7 @@ fn table(f: &Figures) -> String {
         "{:<50} {:>14}  {:<20} verdict",
         "figure", "measured", "target (SPEC §8)"
     );
-    for (name, value, label, _, verdict) in &rows {
+    for (name, value, label, verdict) in &rows {
         let _ = writeln!(s, "{name:<50} {value:>14}  {label:<20} {verdict}");
     }
     let ratio = |a: f64, b: f64| a / b;
