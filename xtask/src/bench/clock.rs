@@ -15,9 +15,10 @@ use std::time::{Duration, Instant};
 /// Where the time comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Source {
-    /// The thread's CPU time (`/proc/thread-self/schedstat`).
+    /// The thread's CPU time (`/proc/thread-self/schedstat`, where it reads and counts).
     ThreadCpu,
-    /// Wall time (`schedstat` is missing: not Linux, or a kernel without it).
+    /// Wall time (`schedstat` is missing or does not count: not Linux, or a kernel without
+    /// schedstats).
     Wall,
 }
 
@@ -26,7 +27,7 @@ impl Source {
     pub(crate) fn name(self) -> &'static str {
         match self {
             Self::ThreadCpu => "thread-cpu-time (/proc/thread-self/schedstat)",
-            Self::Wall => "wall-time (schedstat missing)",
+            Self::Wall => "wall-time (schedstat missing or not counting)",
         }
     }
 }
@@ -42,9 +43,19 @@ pub(crate) struct Clock {
 const MAX_SPIN: Duration = Duration::from_millis(25);
 
 impl Clock {
-    /// The thread CPU clock where `/proc/thread-self/schedstat` reads, else wall time.
+    /// The thread CPU clock where `/proc/thread-self/schedstat` reads and counts (a kernel
+    /// without schedstats writes zeros), else wall time.
     pub(crate) fn new() -> Self {
-        let source = if read_schedstat().is_some() {
+        let counts = read_schedstat().is_some_and(|first| {
+            let start = Instant::now();
+            while start.elapsed() < MAX_SPIN {
+                if read_schedstat().is_some_and(|now| now != first) {
+                    return true;
+                }
+            }
+            false
+        });
+        let source = if counts {
             Source::ThreadCpu
         } else {
             Source::Wall
