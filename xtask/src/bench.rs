@@ -12,9 +12,9 @@
 //!
 //! What is measured:
 //! - `mc150_cmac_run_seconds` (P2): run 0 of the `mc-150` preset's CMAC, exploration (150 random
-//!   episodes), 500 iterations and 51 evaluations of 1000 test episodes included, on this
-//!   thread, from scratch (no warm-up run); `mc150_cmac_inference_seconds` is the same run
-//!   without its evaluations.
+//!   episodes), 500 iterations and its evaluations of 1000 test episodes (every 10 iterations:
+//!   50) included, on this thread, from scratch (no warm-up run);
+//!   `mc150_cmac_inference_seconds` is the same run without its evaluations.
 //! - Learners (P3): one fit pass of the LMS CMAC and of the A-CMAC (ns per pattern update:
 //!   transitions × 10 duplicates, sweeps in collection order, `Prefetch::Auto`) and the target
 //!   pass (ns per transition), on warm weights, with the plain loops of `fqi_cmac::reference`
@@ -86,7 +86,7 @@ const DISCOUNT: f64 = 0.98;
 /// The figures, in the order of SPEC §8, and how they were taken.
 #[derive(Debug, Serialize)]
 struct Figures {
-    /// P2: one mc-150 CMAC run (run 0), exploration, 500 iterations and 51 evaluations of 1000
+    /// P2: one mc-150 CMAC run (run 0), exploration, 500 iterations and 50 evaluations of 1000
     /// test episodes included, on this thread.
     mc150_cmac_run_seconds: f64,
     /// The same run without its evaluations (`n_eval_episodes` = 0): exploration, target passes,
