@@ -14,7 +14,9 @@
 //! - `mc150_cmac_run_seconds` (P2): run 0 of the `mc-150` preset's CMAC, exploration (150 random
 //!   episodes), 500 iterations and its evaluations of 1000 test episodes (every 10 iterations:
 //!   50) included, on this thread, from scratch (no warm-up run);
-//!   `mc150_cmac_inference_seconds` is the same run without its evaluations.
+//!   `mc150_cmac_inference_seconds` is the same run without its evaluations,
+//!   `mc150_acmac_run_seconds` the A-CMAC's run, and `mc150_*_test_steps_at_most` the test steps
+//!   of each run's evaluations (failed episodes counted at the step limit).
 //! - Learners (P3): one fit pass of the LMS CMAC and of the A-CMAC (ns per pattern update:
 //!   transitions × 10 duplicates, sweeps in collection order, `Prefetch::Auto`) and the target
 //!   pass (ns per transition), on warm weights, with the plain loops of `fqi_cmac::reference`
@@ -92,6 +94,13 @@ struct Figures {
     /// The same run without its evaluations (`n_eval_episodes` = 0): exploration, target passes,
     /// fits and Bellman residuals, for comparison with SPEC §8's plain loop (1.1 s).
     mc150_cmac_inference_seconds: f64,
+    /// The same run of the A-CMAC, whose greedy policy keeps reaching the goal.
+    mc150_acmac_run_seconds: f64,
+    /// The test steps of the CMAC run's evaluations, at most: Σ `mean_steps_capped` × test
+    /// episodes, which counts an episode that fails (leaves the box) at the step limit.
+    mc150_cmac_test_steps_at_most: f64,
+    /// The same for the A-CMAC run.
+    mc150_acmac_test_steps_at_most: f64,
     lms_ns_per_pattern_acrobot: f64,
     acmac_ns_per_pattern_acrobot: f64,
     target_ns_per_transition_acrobot: f64,
@@ -225,10 +234,13 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         500,
     );
 
-    progress("mc-150 CMAC runs (P2)");
-    let (mc150_full, mc150_inference) = mc150_configs(quick);
-    let mc150 = mc150_seconds(&clock, plan.repetitions, &mc150_full);
-    let mc150_inference_s = mc150_seconds(&clock, plan.repetitions, &mc150_inference);
+    progress("mc-150 runs (P2)");
+    let mc150_full = mc150_config(LearnerKind::Cmac, quick, true);
+    let (mc150, cmac_steps) = mc150_seconds(&clock, plan.repetitions, &mc150_full);
+    let inference = mc150_config(LearnerKind::Cmac, quick, false);
+    let (mc150_inference, _) = mc150_seconds(&clock, plan.repetitions, &inference);
+    let acmac = mc150_config(LearnerKind::ACmac, quick, true);
+    let (mc150_acmac, acmac_steps) = mc150_seconds(&clock, plan.repetitions, &acmac);
 
     progress("learners at acrobot size (random episodes)");
     let ac_fig = learners(&clock, plan, &ac);
@@ -255,7 +267,10 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
 
     Figures {
         mc150_cmac_run_seconds: mc150,
-        mc150_cmac_inference_seconds: mc150_inference_s,
+        mc150_cmac_inference_seconds: mc150_inference,
+        mc150_acmac_run_seconds: mc150_acmac,
+        mc150_cmac_test_steps_at_most: cmac_steps,
+        mc150_acmac_test_steps_at_most: acmac_steps,
         lms_ns_per_pattern_acrobot: ac_fig.lms,
         acmac_ns_per_pattern_acrobot: ac_fig.acmac,
         target_ns_per_transition_acrobot: ac_fig.target,
@@ -293,39 +308,47 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     }
 }
 
-/// The mc-150 preset's first CMAC run, and the same without evaluations. `--quick` cuts it to 20
-/// iterations and 100 test episodes.
-fn mc150_configs(quick: bool) -> (ValidRunConfig, ValidRunConfig) {
-    let config = |evaluate: bool| {
-        let mut e = ExperimentConfig::mc_150();
-        e.learners
-            .retain(|l| l.kind == LearnerKind::Cmac && !l.weight_reset);
-        if quick {
-            e.fqi.iterations_per_round = 20;
-            e.fqi.n_eval_episodes = 100;
-        }
-        if !evaluate {
-            e.fqi.n_eval_episodes = 0;
-        }
-        e.check().expect("the mc-150 preset is valid").run_configs()[0].clone()
-    };
-    (config(true), config(false))
+/// Run 0 of the mc-150 preset's `kind` (warm start), with its evaluations or without them.
+/// `--quick` cuts it to 20 iterations and 100 test episodes.
+fn mc150_config(kind: LearnerKind, quick: bool, evaluate: bool) -> ValidRunConfig {
+    let mut e = ExperimentConfig::mc_150();
+    e.learners.retain(|l| l.kind == kind && !l.weight_reset);
+    if quick {
+        e.fqi.iterations_per_round = 20;
+        e.fqi.n_eval_episodes = 100;
+    }
+    if !evaluate {
+        e.fqi.n_eval_episodes = 0;
+    }
+    e.check().expect("the mc-150 preset is valid").run_configs()[0].clone()
 }
 
 /// The median seconds of `repetitions` runs of `config`, each from scratch (no warm-up: a run
-/// starts cold, and its first allocation and page faults are part of its cost).
-fn mc150_seconds(clock: &Clock, repetitions: usize, config: &ValidRunConfig) -> f64 {
+/// starts cold, and its first allocation and page faults are part of its cost), and the run's
+/// test steps at most (see [`Figures::mc150_cmac_test_steps_at_most`]).
+fn mc150_seconds(clock: &Clock, repetitions: usize, config: &ValidRunConfig) -> (f64, f64) {
+    let mut outcome = None;
     let runs = (0..repetitions.max(1))
         .map(|_| {
+            // The previous outcome is freed before the clock starts.
+            drop(outcome.take());
             clock.time(|| {
-                black_box(
+                outcome = Some(black_box(
                     fqi::fitted_q_iteration(black_box(config), 0, "mc-150")
                         .expect("the mc-150 preset runs on a built-in plant"),
-                );
+                ));
             }) / 1e9
         })
         .collect();
-    clock::median(runs)
+    let n_test = config.config().fqi.n_eval_episodes as f64;
+    let steps = outcome.map_or(0.0, |o| {
+        o.result
+            .evaluations
+            .iter()
+            .map(|e| e.mean_steps_capped * n_test)
+            .sum()
+    });
+    (clock::median(runs), steps)
 }
 
 /// Fit passes (LMS CMAC, A-CMAC, plain LMS) and target passes (fast, plain) on `p`, from weights
@@ -580,6 +603,27 @@ fn table(f: &Figures) -> String {
         "(no evaluation)",
     );
     row(
+        "mc150_acmac_run_seconds",
+        f.mc150_acmac_run_seconds,
+        "s",
+        Target::None,
+        "(A-CMAC)",
+    );
+    row(
+        "mc150_cmac_test_steps_at_most",
+        f.mc150_cmac_test_steps_at_most,
+        "steps",
+        Target::None,
+        "(SPEC: about 5 M)",
+    );
+    row(
+        "mc150_acmac_test_steps_at_most",
+        f.mc150_acmac_test_steps_at_most,
+        "steps",
+        Target::None,
+        "(SPEC: about 5 M)",
+    );
+    row(
         "lms_ns_per_pattern_acrobot",
         f.lms_ns_per_pattern_acrobot,
         "ns",
@@ -806,6 +850,7 @@ fn table(f: &Figures) -> String {
 fn format_value(v: f64, unit: &str) -> String {
     match unit {
         "/s" => format!("{:.2} M/s", v / 1e6),
+        "steps" => format!("{:.2} M", v / 1e6),
         "s" => format!("{v:.3} s"),
         _ => format!("{v:.2} ns"),
     }

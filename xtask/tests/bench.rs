@@ -18,6 +18,9 @@ fn bench(args: &[&str]) -> Output {
 const FIGURES: &[&str] = &[
     "mc150_cmac_run_seconds",
     "mc150_cmac_inference_seconds",
+    "mc150_acmac_run_seconds",
+    "mc150_cmac_test_steps_at_most",
+    "mc150_acmac_test_steps_at_most",
     "lms_ns_per_pattern_acrobot",
     "acmac_ns_per_pattern_acrobot",
     "target_ns_per_transition_acrobot",
