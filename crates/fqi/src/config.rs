@@ -16,8 +16,11 @@ use crate::error::FqiError;
 
 /// The plant and its parameters; `name` selects the plant, the other fields are the plant's
 /// parameter struct (`fqi_plants::MountainCarParams`, `fqi_plants::AcrobotParams`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
+///
+/// Serialized as an internally tagged enum; deserialized by hand (see the `Deserialize` impl) so
+/// that a parse error inside the plant's table names its field (`plant.n_substeps`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "name", rename_all = "kebab-case")]
 pub enum PlantConfig {
     /// The car on the hill (SPEC §1.3), state (x, ẋ).
     MountainCar(MountainCarParams),
@@ -35,6 +38,48 @@ impl PlantConfig {
             PlantConfig::MountainCar(_) => "mountain-car",
             PlantConfig::Acrobot(_) => "acrobot",
             PlantConfig::Custom(c) => &c.label,
+        }
+    }
+}
+
+const PLANT_NAMES: &[&str] = &["mountain-car", "acrobot", "custom"];
+
+// serde's derived internally tagged enums buffer the table before they pick the variant, and the
+// errors of that second pass lose the key: `n_substeps = -1` was reported as "invalid value:
+// integer `-1`, expected usize" at `[plant]`, naming no field. This reads the table, picks the
+// variant by `name`, and deserializes the rest through `toml::Value`, whose errors keep the key.
+impl<'de> Deserialize<'de> for PlantConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let mut table = toml::Table::deserialize(deserializer)?;
+        let name = match table.remove("name") {
+            Some(toml::Value::String(name)) => name,
+            Some(other) => {
+                return Err(D::Error::custom(format!(
+                    "plant.name should be one of `{}`, but is {other}",
+                    PLANT_NAMES.join("`, `")
+                )));
+            }
+            None => return Err(D::Error::missing_field("name")),
+        };
+        let rest = toml::Value::Table(table);
+        let named = |e: toml::de::Error| {
+            // A value error's display ends with "in `key`"; an unknown field's names the field.
+            let text = e.to_string();
+            match text.trim_end().rsplit_once("\nin `") {
+                Some((_, key)) => D::Error::custom(format!(
+                    "plant.{}: {}",
+                    key.trim_end_matches('`'),
+                    e.message()
+                )),
+                None => D::Error::custom(format!("plant: {}", e.message())),
+            }
+        };
+        match name.as_str() {
+            "mountain-car" => rest.try_into().map(PlantConfig::MountainCar).map_err(named),
+            "acrobot" => rest.try_into().map(PlantConfig::Acrobot).map_err(named),
+            "custom" => rest.try_into().map(PlantConfig::Custom).map_err(named),
+            other => Err(D::Error::unknown_variant(other, PLANT_NAMES)),
         }
     }
 }
@@ -127,7 +172,8 @@ impl LearnerConfig {
 pub struct SeedConfig {
     /// The master seed (2007 by default).
     pub master: u64,
-    /// The experiment's seed key: its id, or another experiment's id to share its runs.
+    /// The experiment's seed key (non-empty): its id, or another experiment's id to share its
+    /// runs.
     pub key: String,
 }
 
@@ -207,7 +253,8 @@ impl ValidRunConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExperimentConfig {
-    /// The experiment's id (`mc-50`, …), used in result paths.
+    /// The experiment's id (`mc-50`, …), used in result paths: ASCII letters, digits, `-`, `_`
+    /// and `.`, not starting with `.`.
     pub id: String,
     /// Runs per learner, at least 1.
     pub runs: i64,
@@ -365,6 +412,9 @@ impl RunConfig {
     /// # Errors
     /// [`FqiError::OutOfRange`] naming the first field out of range.
     pub fn check(self) -> Result<ValidRunConfig, FqiError> {
+        if self.seed.key.is_empty() {
+            return Err(FqiError::range("seed.key", "a non-empty name", "\"\""));
+        }
         self.fqi.check(self.transitions.is_some())?;
         self.plant.check()?;
         self.tiles.check()?;
@@ -412,8 +462,18 @@ impl ExperimentConfig {
     /// [`FqiError::OutOfRange`] naming the first field out of range.
     pub fn check(self) -> Result<Experiment, FqiError> {
         count("runs", self.runs, 1)?;
-        if self.id.is_empty() {
-            return Err(FqiError::range("id", "a non-empty name", "\"\""));
+        // The id names a directory of the results (`results/<id>/…`): a path separator or `..`
+        // would write outside the output directory.
+        let id_ok = self
+            .id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"-_.".contains(&b));
+        if self.id.is_empty() || !id_ok || self.id.starts_with('.') {
+            return Err(FqiError::range(
+                "id",
+                "a non-empty name of ASCII letters, digits, `-`, `_` and `.`, not starting with `.`",
+                format!("{:?}", self.id),
+            ));
         }
         if self.learners.is_empty() {
             return Err(FqiError::range(
