@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod reproduce;
 mod transitions;
 
 /// Project tasks for fqi-cmac.
@@ -22,6 +23,10 @@ struct Cli {
 enum Command {
     /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
     Transitions(transitions::TransitionsArgs),
+    /// Run the paper's experiments (default: all five, at paper scale) and write the report.
+    Reproduce(reproduce::ReproduceArgs),
+    /// Run your own experiment from a TOML file, through the same machinery as `reproduce`.
+    Run(reproduce::RunArgs),
 }
 
 /// An error that ends a task: its message goes to standard error, its code is the exit status.
@@ -58,6 +63,8 @@ fn main() -> ExitCode {
         }
         Some(command) => match command {
             Command::Transitions(args) => transitions::run(args),
+            Command::Reproduce(args) => reproduce::reproduce(&args),
+            Command::Run(args) => reproduce::run(&args),
         },
     };
     match result {

@@ -1,0 +1,260 @@
+//! `cargo xtask reproduce` and `cargo xtask run`: experiments → result files → report (SPEC §7).
+//!
+//! The pipeline, one module per step:
+//! 1. [`experiments`]: the experiments named on the command line (presets of SPEC §6, or a
+//!    user's TOML file for `run`), transformed by `--quick`, `--runs`, `--seed` and
+//!    `--learners`, checked by the `fqi` crate.
+//! 2. [`plan`]: experiments × learners × runs → jobs keyed by `config_hash`; a run shared by two
+//!    experiments is one job; `--shard K/N` keeps a deterministic part.
+//! 3. [`schedule`]: complete results are skipped, shared ones copied, the rest computed on a
+//!    rayon pool (`--jobs`) and written atomically ([`store`]) as each finishes, with
+//!    [`progress`] on standard error.
+//! 4. The report (`report::write_report`) over everything present in `OUT/results/`.
+//!
+//! Decisions where SPEC.md is silent:
+//! - The default output directory is `target/reproduce` (for `run`: `target/run`, so that a
+//!   user's experiment named like a preset never replaces the paper's results) under the
+//!   workspace root, found as the parent of xtask's manifest directory at build time; if that
+//!   directory no longer holds a `Cargo.toml` (a moved binary), under the current directory. So
+//!   `cargo xtask reproduce` writes to the same place from any subdirectory. A relative `--out`
+//!   is relative to the current directory, as usual for command-line paths.
+//! - `--shard K/N` splits the jobs (after shared runs are merged) sorted by `config_hash`: job i
+//!   of that order is in shard `i mod N + 1`. Shards of the same command line are disjoint and
+//!   together complete; the split does not depend on the order of the experiments named.
+//! - A result file is complete when it parses as a result and its `experiment`, `learner`, `run`
+//!   and `config_hash` are those of the job; anything else (missing, truncated, corrupt, another
+//!   configuration) is recomputed and replaced atomically. With `--save-transitions` a run is
+//!   complete only if its `run-<k>.fqt` exists too.
+//! - A shared run's result is written for each experiment with that experiment's id in its
+//!   `experiment` field; every other byte is the same.
+
+// FIXME: the scheduler is called once the fqi crate lands (see the integration points below).
+#![allow(dead_code)]
+
+mod plan;
+mod progress;
+mod schedule;
+mod store;
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+pub(crate) use plan::Shard;
+
+use crate::Failure;
+
+/// The learner names of SPEC §7.
+pub(crate) const LEARNERS: [&str; 5] = ["cmac", "acmac", "aecmac", "aecmac-exact", "cmac-reset"];
+
+/// Run the paper's experiments and write the report.
+#[derive(Debug, Args)]
+pub(crate) struct ReproduceArgs {
+    /// Experiments to run (default: all five): mc-50, mc-150, acrobot, acrobot-large,
+    /// acrobot-reset.
+    #[arg(value_name = "EXPERIMENT")]
+    pub(crate) experiments: Vec<String>,
+    /// A scaled-down smoke profile: few runs, episodes, iterations and test episodes (well under
+    /// a minute for all five experiments).
+    #[arg(long)]
+    pub(crate) quick: bool,
+    /// Runs per learner, instead of each experiment's own number (at least 1).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub(crate) runs: Option<u32>,
+    /// The master seed of every random stream (default: 2007, as in the presets).
+    #[arg(long, value_name = "S")]
+    pub(crate) seed: Option<u64>,
+    #[command(flatten)]
+    pub(crate) common: CommonArgs,
+}
+
+/// Run a user's own experiment (a TOML file in the format `cargo xtask preset` prints).
+#[derive(Debug, Args)]
+pub(crate) struct RunArgs {
+    /// The experiment's configuration (TOML; unknown fields and out-of-range values are errors).
+    #[arg(long, value_name = "FILE.toml")]
+    pub(crate) config: PathBuf,
+    #[command(flatten)]
+    pub(crate) common: CommonArgs,
+}
+
+/// The flags that `reproduce` and `run` share.
+#[derive(Debug, Args)]
+pub(crate) struct CommonArgs {
+    /// Output directory (default: target/reproduce, or target/run for `run`, in the workspace).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: Option<PathBuf>,
+    /// Runs computed at once: the thread pool's size (default: the available cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub(crate) jobs: Option<u32>,
+    /// Compute only part K of N of the runs (1 ≤ K ≤ N), for a batch scheduler; `report`
+    /// merges the parts.
+    #[arg(long, value_name = "K/N")]
+    pub(crate) shard: Option<Shard>,
+    /// Recompute every run, ignoring results already present.
+    #[arg(long)]
+    pub(crate) fresh: bool,
+    /// Only these learners, comma-separated: cmac, acmac, aecmac, aecmac-exact, cmac-reset.
+    #[arg(long, value_name = "A,B", value_delimiter = ',')]
+    pub(crate) learners: Vec<String>,
+    /// Store each run's final transition set beside its result (`run-<k>.fqt`).
+    #[arg(long)]
+    pub(crate) save_transitions: bool,
+}
+
+/// `OUT` by default: `target/<sub>` under the workspace root (see the module docs).
+pub(crate) fn default_out(sub: &str) -> PathBuf {
+    match Path::new(env!("CARGO_MANIFEST_DIR")).parent() {
+        Some(root) if root.join("Cargo.toml").is_file() => root.join("target").join(sub),
+        _ => PathBuf::from("target").join(sub),
+    }
+}
+
+/// The `--learners` filter, checked against the names of SPEC §7 (empty: every learner).
+fn learner_filter(names: &[String]) -> Result<Vec<String>, Failure> {
+    let mut out: Vec<String> = Vec::new();
+    for name in names {
+        let name = name.trim();
+        if !LEARNERS.contains(&name) {
+            return Err(Failure::input(format!(
+                "unknown learner `{name}` in --learners; expected one of: {}",
+                LEARNERS.join(", ")
+            )));
+        }
+        if !out.iter().any(|n| n == name) {
+            out.push(name.to_owned());
+        }
+    }
+    Ok(out)
+}
+
+/// The thread count: `--jobs`, or the available cores.
+fn threads(jobs: Option<u32>) -> usize {
+    jobs.map_or_else(
+        || std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
+        |n| n as usize,
+    )
+}
+
+/// The experiment ids of SPEC §6, in the paper's order.
+pub(crate) const EXPERIMENTS: [&str; 5] = [
+    "mc-50",
+    "mc-150",
+    "acrobot",
+    "acrobot-large",
+    "acrobot-reset",
+];
+
+/// The experiments named on the command line (all five when none is), checked, in the order
+/// given, without repetition.
+fn experiment_names(names: &[String]) -> Result<Vec<String>, Failure> {
+    if names.is_empty() {
+        return Ok(EXPERIMENTS.iter().map(|&s| s.to_owned()).collect());
+    }
+    let mut out: Vec<String> = Vec::new();
+    for name in names {
+        if !EXPERIMENTS.contains(&name.as_str()) {
+            return Err(Failure::input(format!(
+                "unknown experiment `{name}`; expected one of: {}",
+                EXPERIMENTS.join(", ")
+            )));
+        }
+        if !out.contains(name) {
+            out.push(name.clone());
+        }
+    }
+    Ok(out)
+}
+
+/// Runs `cargo xtask reproduce`.
+///
+/// # Errors
+/// Exit status 2 for bad flags; 1 for an output directory that cannot be written or a run that
+/// fails.
+pub(crate) fn reproduce(args: &ReproduceArgs) -> Result<(), Failure> {
+    let names = experiment_names(&args.experiments)?;
+    let learners = learner_filter(&args.common.learners)?;
+    let _ = (
+        names,
+        learners,
+        threads(args.common.jobs),
+        default_out("reproduce"),
+    );
+    // INTEGRATION POINT (fqi): the presets, the quick profile and the run function come from
+    // the `fqi` crate, which has not landed on main yet; see `experiments.rs` when it does.
+    Err(Failure {
+        code: 1,
+        message: "reproduce needs the fqi crate, which is not built yet".to_owned(),
+    })
+}
+
+/// Runs `cargo xtask run --config FILE.toml`.
+///
+/// # Errors
+/// Exit status 2 for a configuration that cannot be read, parsed or checked (the message names
+/// the field); otherwise as [`reproduce`].
+pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
+    let learners = learner_filter(&args.common.learners)?;
+    let text = std::fs::read_to_string(&args.config)
+        .map_err(|e| Failure::input(format!("cannot read {}: {e}", args.config.display())))?;
+    let _ = (text, learners, default_out("run"));
+    // INTEGRATION POINT (fqi): parse and check with `fqi::ExperimentConfig`.
+    Err(Failure {
+        code: 1,
+        message: "run needs the fqi crate, which is not built yet".to_owned(),
+    })
+}
+
+/// Plans, shards and executes `experiments`, then writes the report.
+///
+/// # Errors
+/// As [`schedule::execute`].
+fn execute_experiments<C, R, F>(
+    experiments: &[plan::PlannedExperiment<C>],
+    hash: impl Fn(&C, u32) -> String,
+    compute: F,
+    common: &CommonArgs,
+    out: &Path,
+) -> Result<(), Failure>
+where
+    C: Clone + Sync,
+    R: store::RunRecord,
+    F: Fn(&plan::Job<C>) -> Result<schedule::Computed<R>, String> + Sync,
+{
+    let all = plan::plan(experiments, hash);
+    let shared = all.iter().filter(|j| j.experiments.len() > 1).count();
+    let n_all = all.len();
+    let jobs = plan::select_shard(all, common.shard);
+    let threads = threads(common.jobs);
+    let ids: Vec<&str> = experiments.iter().map(|e| e.id.as_str()).collect();
+    let shard = common.shard.map_or_else(String::new, |s| {
+        format!(", shard {s}: {} of them", jobs.len())
+    });
+    note(&format!(
+        "{}: {n_all} runs ({shared} shared by two experiments){shard}; {threads} threads; output in {}",
+        ids.join(", "),
+        out.display()
+    ));
+    let layout = store::Layout::new(out);
+    let options = schedule::Options {
+        threads,
+        fresh: common.fresh,
+        save_transitions: common.save_transitions,
+    };
+    let outcome = schedule::execute(&jobs, &layout, &options, compute)?;
+    note(&format!(
+        "{} runs computed, {} already complete, {} copied from a shared run; results in {}",
+        outcome.computed,
+        outcome.reused,
+        outcome.copied,
+        layout.results().display()
+    ));
+    // INTEGRATION POINT (report): `crate::report::write_report(layout.out())` once the report
+    // module lands on main.
+    Ok(())
+}
+
+#[allow(clippy::print_stderr)]
+fn note(text: &str) {
+    eprintln!("{text}");
+}

@@ -1,0 +1,282 @@
+//! Job planning: experiments × learners × runs → jobs, shared runs merged, shards selected.
+//!
+//! A job's identity is the `config_hash` of its run (the hash of the whole run configuration and
+//! the run index). Two experiments that contain the same run (SPEC §6: `acrobot-reset`'s A-CMAC
+//! runs are `acrobot`'s) plan one job with two targets: it is computed once and its result is
+//! written under both experiments.
+
+use std::fmt;
+use std::str::FromStr;
+
+/// One experiment as the planner sees it: its id, its runs per learner, and the run
+/// configuration of each learner (by learner name, in the experiment's order).
+#[derive(Debug, Clone)]
+pub(crate) struct PlannedExperiment<C> {
+    /// The experiment's id (the directory under `results/`).
+    pub(crate) id: String,
+    /// Runs per learner, at least 1.
+    pub(crate) runs: u32,
+    /// `(learner name, run configuration)`, in the experiment's order.
+    pub(crate) learners: Vec<(String, C)>,
+}
+
+/// One run to compute: a run configuration, a run index and every experiment it belongs to.
+#[derive(Debug, Clone)]
+pub(crate) struct Job<C> {
+    /// Position in the plan (experiment order, then learner order, then run).
+    pub(crate) index: usize,
+    /// The learner's name (the directory under `results/<experiment>/`).
+    pub(crate) learner: String,
+    /// The run index k.
+    pub(crate) run: u32,
+    /// The hash of the run configuration and run index: the job's identity.
+    pub(crate) config_hash: String,
+    /// The run configuration.
+    pub(crate) config: C,
+    /// The experiments whose results hold this run, in plan order (at least one).
+    pub(crate) experiments: Vec<String>,
+}
+
+impl<C> Job<C> {
+    /// A short human name: `mc-50 cmac run 3`, with `(also acrobot-reset)` for shared runs.
+    pub(crate) fn name(&self) -> String {
+        let mut name = format!("{} {} run {}", self.experiments[0], self.learner, self.run);
+        if self.experiments.len() > 1 {
+            name.push_str(&format!(" (also {})", self.experiments[1..].join(", ")));
+        }
+        name
+    }
+}
+
+/// Expands experiments into jobs, in plan order; runs with the same `(config_hash, learner,
+/// run)` become one job with several experiments.
+pub(crate) fn plan<C: Clone>(
+    experiments: &[PlannedExperiment<C>],
+    hash: impl Fn(&C, u32) -> String,
+) -> Vec<Job<C>> {
+    let mut jobs: Vec<Job<C>> = Vec::new();
+    let mut by_key = std::collections::HashMap::<(String, String, u32), usize>::new();
+    for experiment in experiments {
+        for (learner, config) in &experiment.learners {
+            for run in 0..experiment.runs {
+                let config_hash = hash(config, run);
+                let key = (config_hash.clone(), learner.clone(), run);
+                if let Some(&at) = by_key.get(&key) {
+                    let job = &mut jobs[at];
+                    if !job.experiments.contains(&experiment.id) {
+                        job.experiments.push(experiment.id.clone());
+                    }
+                    continue;
+                }
+                by_key.insert(key, jobs.len());
+                jobs.push(Job {
+                    index: jobs.len(),
+                    learner: learner.clone(),
+                    run,
+                    config_hash,
+                    config: config.clone(),
+                    experiments: vec![experiment.id.clone()],
+                });
+            }
+        }
+    }
+    jobs
+}
+
+/// `--shard K/N`: the K-th of N parts of the jobs, 1 ≤ K ≤ N.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Shard {
+    /// Which part, 1-based.
+    pub(crate) k: u32,
+    /// How many parts.
+    pub(crate) n: u32,
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let shape = || format!("a shard should be K/N with 1 ≤ K ≤ N (such as 1/4), but is `{s}`");
+        let (k, n) = s.split_once('/').ok_or_else(shape)?;
+        let k: u32 = k.trim().parse().map_err(|_| shape())?;
+        let n: u32 = n.trim().parse().map_err(|_| shape())?;
+        if n == 0 {
+            return Err(format!(
+                "the shard count N should be at least 1, but is 0 (in `{s}`)"
+            ));
+        }
+        if k == 0 || k > n {
+            return Err(format!(
+                "the shard index K should be in [1, {n}], but is {k} (in `{s}`)"
+            ));
+        }
+        Ok(Shard { k, n })
+    }
+}
+
+/// The jobs of `shard`: with the jobs sorted by `config_hash` (then learner and run, which a
+/// hash already implies), job i of that order belongs to shard `i mod N + 1`. The result keeps
+/// plan order.
+///
+/// Sorting by hash makes the split independent of the order in which experiments were named and
+/// mixes cheap and expensive experiments in every shard. Shards of one job list are disjoint
+/// and together hold every job.
+pub(crate) fn select_shard<C>(jobs: Vec<Job<C>>, shard: Option<Shard>) -> Vec<Job<C>> {
+    let Some(shard) = shard else {
+        return jobs;
+    };
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (a, b) = (&jobs[a], &jobs[b]);
+        (&a.config_hash, &a.learner, a.run).cmp(&(&b.config_hash, &b.learner, b.run))
+    });
+    let mut keep = vec![false; jobs.len()];
+    for (i, &at) in order.iter().enumerate() {
+        keep[at] = i as u64 % u64::from(shard.n) == u64::from(shard.k - 1);
+    }
+    jobs.into_iter()
+        .zip(keep)
+        .filter_map(|(job, keep)| keep.then_some(job))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn experiment(id: &str, runs: u32, learners: &[(&str, &str)]) -> PlannedExperiment<String> {
+        PlannedExperiment {
+            id: id.to_owned(),
+            runs,
+            learners: learners
+                .iter()
+                .map(|&(l, c)| (l.to_owned(), c.to_owned()))
+                .collect(),
+        }
+    }
+
+    fn hash(config: &String, run: u32) -> String {
+        format!("{config}#{run}")
+    }
+
+    #[test]
+    fn expands_experiments_learners_runs_in_order() {
+        let jobs = plan(
+            &[experiment("a", 2, &[("cmac", "x"), ("acmac", "y")])],
+            hash,
+        );
+        let names: Vec<String> = jobs.iter().map(Job::name).collect();
+        assert_eq!(
+            names,
+            [
+                "a cmac run 0",
+                "a cmac run 1",
+                "a acmac run 0",
+                "a acmac run 1"
+            ]
+        );
+        assert_eq!(
+            jobs.iter().map(|j| j.index).collect::<Vec<_>>(),
+            [0, 1, 2, 3]
+        );
+        assert_eq!(jobs[3].config_hash, "y#1");
+    }
+
+    #[test]
+    fn shared_runs_are_one_job_with_two_experiments() {
+        let jobs = plan(
+            &[
+                experiment("acrobot", 2, &[("cmac", "c"), ("acmac", "a")]),
+                experiment("acrobot-reset", 2, &[("cmac-reset", "r"), ("acmac", "a")]),
+            ],
+            hash,
+        );
+        assert_eq!(jobs.len(), 6);
+        let shared: Vec<&Job<String>> = jobs.iter().filter(|j| j.experiments.len() > 1).collect();
+        assert_eq!(shared.len(), 2);
+        for job in shared {
+            assert_eq!(job.learner, "acmac");
+            assert_eq!(job.experiments, ["acrobot", "acrobot-reset"]);
+        }
+        assert_eq!(jobs[2].name(), "acrobot acmac run 0 (also acrobot-reset)");
+    }
+
+    #[test]
+    fn same_learner_with_another_config_is_not_shared() {
+        let jobs = plan(
+            &[
+                experiment("a", 1, &[("acmac", "p")]),
+                experiment("b", 1, &[("acmac", "q")]),
+            ],
+            hash,
+        );
+        assert_eq!(jobs.len(), 2);
+    }
+
+    #[track_caller]
+    fn check_shard(text: &str, expected: Result<(u32, u32), &str>) {
+        match (text.parse::<Shard>(), expected) {
+            (Ok(s), Ok((k, n))) => assert_eq!((s.k, s.n), (k, n)),
+            (Err(e), Err(part)) => assert!(e.contains(part), "{e}"),
+            (got, want) => panic!("{text}: got {got:?}, want {want:?}"),
+        }
+    }
+
+    #[test]
+    fn shard_parsing() {
+        check_shard("1/2", Ok((1, 2)));
+        check_shard("2/2", Ok((2, 2)));
+        check_shard("1/1", Ok((1, 1)));
+        check_shard("3/2", Err("should be in [1, 2], but is 3"));
+        check_shard("0/2", Err("should be in [1, 2], but is 0"));
+        check_shard("1/0", Err("at least 1, but is 0"));
+        check_shard("1", Err("K/N"));
+        check_shard("a/b", Err("K/N"));
+        check_shard("-1/2", Err("K/N"));
+    }
+
+    #[test]
+    fn shards_partition_the_jobs() {
+        let jobs = plan(
+            &[
+                experiment("a", 5, &[("cmac", "x"), ("acmac", "y")]),
+                experiment("b", 3, &[("cmac", "z")]),
+            ],
+            hash,
+        );
+        for n in 1..=4 {
+            let mut seen: Vec<usize> = Vec::new();
+            for k in 1..=n {
+                let part = select_shard(jobs.clone(), Some(Shard { k, n }));
+                // Each shard holds ⌊13/n⌋ or ⌈13/n⌉ jobs, in plan order.
+                assert!(part.len() == 13 / n as usize || part.len() == 13 / n as usize + 1);
+                assert!(part.windows(2).all(|w| w[0].index < w[1].index));
+                seen.extend(part.iter().map(|j| j.index));
+            }
+            seen.sort_unstable();
+            assert_eq!(seen, (0..13).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn shards_do_not_depend_on_experiment_order() {
+        let a = experiment("a", 3, &[("cmac", "x")]);
+        let b = experiment("b", 3, &[("cmac", "y")]);
+        let one = select_shard(
+            plan(&[a.clone(), b.clone()], hash),
+            Some(Shard { k: 1, n: 2 }),
+        );
+        let two = select_shard(plan(&[b, a], hash), Some(Shard { k: 1, n: 2 }));
+        let mut one: Vec<String> = one.into_iter().map(|j| j.config_hash).collect();
+        let mut two: Vec<String> = two.into_iter().map(|j| j.config_hash).collect();
+        one.sort();
+        two.sort();
+        assert_eq!(one, two);
+    }
+}

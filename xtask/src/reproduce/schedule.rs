@@ -1,0 +1,468 @@
+//! Running jobs: what is already complete is skipped, what is shared is copied, the rest is
+//! computed on a rayon pool of `--jobs` threads, each result written atomically as it finishes.
+//!
+//! Every job is independent and seeded from its own configuration, so the thread count and the
+//! order of completion change nothing in any result file (SPEC §9, R4). Jobs are taken from a
+//! queue in plan order; after the first error no new job starts, the jobs already running finish
+//! and write their results, and the error ends the task (exit status 1). Files already written
+//! are never removed: an interrupted or failed reproduction resumes from them.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use fqi_transitions::TransitionSet;
+
+use super::plan::Job;
+use super::progress::Progress;
+use super::store::{self, Layout, RunRecord};
+use crate::Failure;
+
+/// How to run the jobs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Options {
+    /// Threads in the pool (`--jobs`), at least 1.
+    pub(crate) threads: usize,
+    /// Ignore existing results (`--fresh`).
+    pub(crate) fresh: bool,
+    /// Store each run's final transition set beside its result (`--save-transitions`).
+    pub(crate) save_transitions: bool,
+}
+
+/// What a job computes: its result and, on request, its final transition set.
+#[derive(Debug)]
+pub(crate) struct Computed<R> {
+    /// The result (its experiment is rewritten for each experiment of the job).
+    pub(crate) record: R,
+    /// The final transition set, when `--save-transitions` asked for it.
+    pub(crate) transitions: Option<TransitionSet>,
+}
+
+/// What [`execute`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) struct Outcome {
+    /// Jobs computed.
+    pub(crate) computed: usize,
+    /// Jobs whose results were all present and complete.
+    pub(crate) reused: usize,
+    /// Jobs shared by several experiments whose result was present for one of them and copied
+    /// to the others without computing.
+    pub(crate) copied: usize,
+}
+
+/// The state of one job before running.
+enum Status<R> {
+    /// Complete for every experiment.
+    Complete,
+    /// Complete for the experiment `from` and missing for others.
+    Copy { from: usize, record: R },
+    /// To compute.
+    Compute,
+}
+
+fn status_of<C, R: RunRecord>(job: &Job<C>, layout: &Layout, options: &Options) -> Status<R> {
+    if options.fresh {
+        return Status::Compute;
+    }
+    let mut found: Option<(usize, R)> = None;
+    let mut all = true;
+    for (i, experiment) in job.experiments.iter().enumerate() {
+        let path = layout.result_path(experiment, &job.learner, job.run);
+        let record =
+            store::load_complete::<R>(&path, experiment, &job.learner, job.run, &job.config_hash);
+        let transitions_ok = !options.save_transitions
+            || layout
+                .transitions_path(experiment, &job.learner, job.run)
+                .is_file();
+        match record {
+            Some(record) if transitions_ok => {
+                if found.is_none() {
+                    found = Some((i, record));
+                }
+            }
+            _ => all = false,
+        }
+    }
+    match (all, found) {
+        (true, _) => Status::Complete,
+        (false, Some((from, record))) => Status::Copy { from, record },
+        (false, None) => Status::Compute,
+    }
+}
+
+/// Writes `record` (and its transitions) for every experiment of `job` except `skip`.
+fn write_all<C, R: RunRecord>(
+    job: &Job<C>,
+    layout: &Layout,
+    mut record: R,
+    transitions: Option<&[u8]>,
+    skip: Option<usize>,
+) -> Result<(), String> {
+    for (i, experiment) in job.experiments.iter().enumerate() {
+        if Some(i) == skip {
+            continue;
+        }
+        if let Some(bytes) = transitions {
+            store::write_atomic(
+                &layout.transitions_path(experiment, &job.learner, job.run),
+                bytes,
+            )?;
+        }
+        record.set_experiment(experiment);
+        let bytes = store::to_bytes(&record)
+            .map_err(|e| format!("cannot encode the result of {}: {e}", job.name()))?;
+        store::write_atomic(
+            &layout.result_path(experiment, &job.learner, job.run),
+            &bytes,
+        )?;
+    }
+    Ok(())
+}
+
+/// Runs `jobs`: skips complete ones, copies shared ones, computes the rest with `compute`.
+///
+/// # Errors
+/// Exit status 1 when the output directory cannot be written (before anything is computed), a
+/// result cannot be written, or `compute` fails or panics; the message names the path or run.
+pub(crate) fn execute<C, R, F>(
+    jobs: &[Job<C>],
+    layout: &Layout,
+    options: &Options,
+    compute: F,
+) -> Result<Outcome, Failure>
+where
+    C: Sync,
+    R: RunRecord,
+    F: Fn(&Job<C>) -> Result<Computed<R>, String> + Sync,
+{
+    let fail = |message: String| Failure { code: 1, message };
+    // An unwritable output directory is found before any run is computed.
+    store::ensure_writable(&layout.results()).map_err(fail)?;
+    for job in jobs {
+        for experiment in &job.experiments {
+            store::ensure_writable(&layout.learner_dir(experiment, &job.learner)).map_err(fail)?;
+        }
+    }
+
+    let mut outcome = Outcome::default();
+    let mut todo: Vec<&Job<C>> = Vec::new();
+    for job in jobs {
+        match status_of::<C, R>(job, layout, options) {
+            Status::Complete => outcome.reused += 1,
+            Status::Copy { from, record } => {
+                let transitions = if options.save_transitions {
+                    let path =
+                        layout.transitions_path(&job.experiments[from], &job.learner, job.run);
+                    Some(
+                        std::fs::read(&path)
+                            .map_err(|e| fail(format!("cannot read {}: {e}", path.display())))?,
+                    )
+                } else {
+                    None
+                };
+                write_all(job, layout, record, transitions.as_deref(), Some(from)).map_err(fail)?;
+                outcome.copied += 1;
+            }
+            Status::Compute => todo.push(job),
+        }
+    }
+
+    let progress = Progress::new(todo.len());
+    if outcome.reused + outcome.copied > 0 {
+        progress.note(&format!(
+            "{} of {} runs already complete ({} copied from an experiment that shares them); {} to compute",
+            outcome.reused + outcome.copied,
+            jobs.len(),
+            outcome.copied,
+            todo.len()
+        ));
+    }
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+        .map_err(|e| fail(format!("cannot start {} threads: {e}", options.threads)))?;
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let computed = AtomicUsize::new(0);
+    let first_error: Mutex<Option<String>> = Mutex::new(None);
+    let worker = || {
+        while !stop.load(Ordering::SeqCst) {
+            let i = next.fetch_add(1, Ordering::SeqCst);
+            let Some(&job) = todo.get(i) else { break };
+            let started = Instant::now();
+            let result = catch_unwind(AssertUnwindSafe(|| compute(job)))
+                .unwrap_or_else(|_| Err(format!("the run {} panicked", job.name())))
+                .and_then(|out| {
+                    let transitions = match (&out.transitions, options.save_transitions) {
+                        (Some(set), true) => Some(set.to_bytes().map_err(|e| {
+                            format!("cannot encode the transitions of {}: {e}", job.name())
+                        })?),
+                        _ => None,
+                    };
+                    write_all(job, layout, out.record, transitions.as_deref(), None)
+                });
+            match result {
+                Ok(()) => {
+                    computed.fetch_add(1, Ordering::SeqCst);
+                    progress.finished(&job.name(), started.elapsed().as_secs_f64());
+                }
+                Err(message) => {
+                    stop.store(true, Ordering::SeqCst);
+                    let mut first = first_error.lock().unwrap_or_else(|p| p.into_inner());
+                    first.get_or_insert(message);
+                }
+            }
+        }
+    };
+    pool.scope(|s| {
+        for _ in 0..options.threads.min(todo.len()) {
+            s.spawn(|_| worker());
+        }
+    });
+    progress.finish();
+    outcome.computed = computed.into_inner();
+    if let Some(message) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(fail(format!(
+            "{message} ({} runs finished and kept; run again to resume)",
+            outcome.computed
+        )));
+    }
+    Ok(outcome)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::fs;
+    use std::path::Path;
+
+    use super::super::plan::{PlannedExperiment, plan};
+    use super::super::store::tests::{Fake, scratch};
+    use super::*;
+
+    /// Two experiments that share the runs of `acmac`, 3 runs each.
+    fn jobs() -> Vec<Job<String>> {
+        plan(
+            &[
+                PlannedExperiment {
+                    id: "a".into(),
+                    runs: 3,
+                    learners: vec![("cmac".into(), "c".into()), ("acmac".into(), "s".into())],
+                },
+                PlannedExperiment {
+                    id: "b".into(),
+                    runs: 3,
+                    learners: vec![
+                        ("cmac-reset".into(), "r".into()),
+                        ("acmac".into(), "s".into()),
+                    ],
+                },
+            ],
+            |c, run| format!("{c}{run}"),
+        )
+    }
+
+    /// A deterministic result of the job's configuration alone, with a varying wall time.
+    fn fake(job: &Job<String>) -> Result<Computed<Fake>, String> {
+        let seed = job
+            .config
+            .bytes()
+            .fold(u64::from(job.run), |h, b| h * 31 + u64::from(b));
+        Ok(Computed {
+            record: Fake {
+                experiment: job.experiments[0].clone(),
+                learner: job.learner.clone(),
+                run: job.run,
+                config_hash: job.config_hash.clone(),
+                value: (seed as f64).sqrt(),
+                wall_seconds: Instant::now().elapsed().as_secs_f64(),
+            },
+            transitions: None,
+        })
+    }
+
+    fn options(threads: usize) -> Options {
+        Options {
+            threads,
+            fresh: false,
+            save_transitions: false,
+        }
+    }
+
+    fn files(dir: &Path) -> Vec<(String, Fake)> {
+        let mut out = Vec::new();
+        for e in ["a", "b"] {
+            for l in ["cmac", "acmac", "cmac-reset"] {
+                let Ok(entries) = fs::read_dir(dir.join("results").join(e).join(l)) else {
+                    continue;
+                };
+                for entry in entries {
+                    let path = entry.unwrap().path();
+                    let mut f: Fake = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
+                    f.wall_seconds = 0.0;
+                    out.push((
+                        format!("{e}/{l}/{}", path.file_name().unwrap().to_string_lossy()),
+                        f,
+                    ));
+                }
+            }
+        }
+        out.sort_by(|a, b| a.0.cmp(&b.0));
+        out
+    }
+
+    #[test]
+    fn shared_runs_are_computed_once_and_written_for_both() {
+        let dir = scratch("shared");
+        let count = AtomicUsize::new(0);
+        let outcome = execute(&jobs(), &Layout::new(&dir), &options(2), |job| {
+            count.fetch_add(1, Ordering::SeqCst);
+            fake(job)
+        })
+        .unwrap();
+        assert_eq!(count.into_inner(), 9);
+        assert_eq!(
+            outcome,
+            Outcome {
+                computed: 9,
+                reused: 0,
+                copied: 0
+            }
+        );
+        let files = files(&dir);
+        assert_eq!(files.len(), 12);
+        let a = &files
+            .iter()
+            .find(|f| f.0 == "a/acmac/run-1.json")
+            .unwrap()
+            .1;
+        let b = &files
+            .iter()
+            .find(|f| f.0 == "b/acmac/run-1.json")
+            .unwrap()
+            .1;
+        assert_eq!((a.experiment.as_str(), b.experiment.as_str()), ("a", "b"));
+        assert_eq!(a.value.to_bits(), b.value.to_bits());
+    }
+
+    #[test]
+    fn rerun_skips_complete_copies_shared_and_recomputes_damaged() {
+        let dir = scratch("resume");
+        let layout = Layout::new(&dir);
+        execute(&jobs(), &layout, &options(1), fake).unwrap();
+        let before = files(&dir);
+        // A damaged file, a missing file, a result of another configuration, and one missing
+        // and one damaged copy of a shared run (the other copy is intact).
+        let damaged = layout.result_path("a", "cmac", 0);
+        let bytes = fs::read(&damaged).unwrap();
+        fs::write(&damaged, &bytes[..bytes.len() / 2]).unwrap();
+        fs::remove_file(layout.result_path("b", "cmac-reset", 2)).unwrap();
+        let foreign = layout.result_path("a", "cmac", 1);
+        let text = fs::read_to_string(&foreign)
+            .unwrap()
+            .replace("\"c1\"", "\"zz\"");
+        fs::write(&foreign, text).unwrap();
+        fs::remove_file(layout.result_path("b", "acmac", 1)).unwrap();
+        fs::write(layout.result_path("a", "acmac", 2), b"{").unwrap();
+        let recomputed = Mutex::new(Vec::new());
+        let outcome = execute(&jobs(), &layout, &options(2), |job| {
+            recomputed.lock().unwrap().push(job.name());
+            fake(job)
+        })
+        .unwrap();
+        let mut recomputed = recomputed.into_inner().unwrap();
+        recomputed.sort();
+        assert_eq!(
+            recomputed,
+            ["a cmac run 0", "a cmac run 1", "b cmac-reset run 2"]
+        );
+        assert_eq!(
+            outcome,
+            Outcome {
+                computed: 3,
+                reused: 4,
+                copied: 2
+            }
+        );
+        assert_eq!(files(&dir), before);
+    }
+
+    #[test]
+    fn fresh_recomputes_everything() {
+        let dir = scratch("fresh");
+        let layout = Layout::new(&dir);
+        execute(&jobs(), &layout, &options(2), fake).unwrap();
+        let mut o = options(2);
+        o.fresh = true;
+        let outcome = execute(&jobs(), &layout, &o, fake).unwrap();
+        assert_eq!(outcome.computed, 9);
+    }
+
+    #[test]
+    fn thread_count_changes_no_result() {
+        let one = scratch("threads-1");
+        let three = scratch("threads-3");
+        execute(&jobs(), &Layout::new(&one), &options(1), fake).unwrap();
+        execute(&jobs(), &Layout::new(&three), &options(3), fake).unwrap();
+        assert_eq!(files(&one), files(&three));
+    }
+
+    #[test]
+    fn a_failing_run_stops_the_queue_and_keeps_finished_results() {
+        let dir = scratch("failing");
+        let layout = Layout::new(&dir);
+        let err = execute(&jobs(), &layout, &options(1), |job| {
+            if job.index == 2 {
+                Err("no convergence".to_owned())
+            } else {
+                fake(job)
+            }
+        })
+        .unwrap_err();
+        assert_eq!(err.code, 1);
+        assert!(err.message.contains("no convergence"), "{}", err.message);
+        assert!(err.message.contains("2 runs finished"), "{}", err.message);
+        assert_eq!(files(&dir).len(), 2);
+        let err = execute(
+            &jobs(),
+            &layout,
+            &options(1),
+            |job| -> Result<Computed<Fake>, String> {
+                if job.index == 4 {
+                    panic!("boom")
+                }
+                fake(job)
+            },
+        )
+        .unwrap_err();
+        assert!(
+            err.message.contains("a acmac run 1 (also b) panicked"),
+            "{}",
+            err.message
+        );
+    }
+
+    #[test]
+    fn an_unwritable_output_computes_nothing() {
+        let dir = scratch("unwritable");
+        fs::write(dir.join("file"), b"x").unwrap();
+        let count = AtomicUsize::new(0);
+        let err = execute(
+            &jobs(),
+            &Layout::new(dir.join("file")),
+            &options(2),
+            |job| {
+                count.fetch_add(1, Ordering::SeqCst);
+                fake(job)
+            },
+        )
+        .unwrap_err();
+        assert_eq!(count.into_inner(), 0);
+        assert!(
+            err.message.contains("cannot create the output directory"),
+            "{}",
+            err.message
+        );
+    }
+}
