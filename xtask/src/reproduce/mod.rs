@@ -1,7 +1,7 @@
 //! `cargo xtask reproduce` and `cargo xtask run`: experiments → result files → report (SPEC §7).
 //!
 //! The pipeline, one module per step:
-//! 1. [`experiments`]: the experiments named on the command line (presets of SPEC §6, or a
+//! 1. `experiments`: the experiments named on the command line (presets of SPEC §6, or a
 //!    user's TOML file for `run`), transformed by `--quick`, `--runs`, `--seed` and
 //!    `--learners`, checked by the `fqi` crate.
 //! 2. [`plan`]: experiments × learners × runs → jobs keyed by `config_hash`; a run shared by two
