@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{CommandFactory, Parser, Subcommand};
 
 mod reproduce;
+mod rollout;
 mod transitions;
 
 /// Project tasks for fqi-cmac.
@@ -21,6 +22,8 @@ struct Cli {
 /// The tasks.
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Steps a plant open-loop from a state and prints the trajectory as CSV.
+    Rollout(rollout::RolloutArgs),
     /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
     Transitions(transitions::TransitionsArgs),
     /// Run the paper's experiments (default: all five, at paper scale) and write the report.
@@ -62,6 +65,7 @@ fn main() -> ExitCode {
             Ok(())
         }
         Some(command) => match command {
+            Command::Rollout(args) => rollout::run(&args),
             Command::Transitions(args) => transitions::run(args),
             Command::Reproduce(args) => reproduce::reproduce(&args),
             Command::Run(args) => reproduce::run(&args),
