@@ -1,0 +1,157 @@
+//! The experiments to run, from the `fqi` crate's presets (SPEC §6) or a user's TOML file, and
+//! the bridge from the scheduler's jobs to `fqi`'s run function.
+//!
+//! `--quick` is [`quick`]: one transformation applied to every preset, so that runs which two
+//! presets share at paper scale (`acrobot-reset`'s A-CMAC runs are `acrobot`'s) are still shared.
+
+use std::path::Path;
+
+use fqi::{Experiment, ExperimentConfig, RunResult, ValidRunConfig};
+
+use super::plan::{Job, PlannedExperiment};
+use super::schedule::Computed;
+use super::store::RunRecord;
+use crate::Failure;
+
+/// The quick smoke profile of an experiment: at most 2 runs and 2 rounds, a tenth of the
+/// episodes per round (at least 2, at most 20), at most 20 iterations per round with an
+/// evaluation every 10, and 50 test episodes. Everything else (plant, layout, learners, step
+/// limits, seeds) stays as in the preset.
+pub(crate) fn quick(e: &mut ExperimentConfig) {
+    e.runs = e.runs.min(2);
+    e.fqi.rounds = e.fqi.rounds.min(2);
+    e.fqi.episodes_per_round = (e.fqi.episodes_per_round / 10).clamp(2, 20);
+    e.fqi.iterations_per_round = e.fqi.iterations_per_round.min(20);
+    e.fqi.eval_every = e.fqi.eval_every.min(10);
+    e.fqi.n_eval_episodes = e.fqi.n_eval_episodes.min(50);
+}
+
+/// Keeps the learners named in `learners` (all when it is empty). Returns whether any is left.
+fn keep_learners(e: &mut ExperimentConfig, learners: &[String]) -> bool {
+    if !learners.is_empty() {
+        e.learners.retain(|l| learners.contains(&l.name()));
+    }
+    !e.learners.is_empty()
+}
+
+fn checked(e: ExperimentConfig, origin: &str) -> Result<Experiment, Failure> {
+    e.check()
+        .map_err(|err| Failure::input(format!("{origin}: {err}")))
+}
+
+fn no_learner_left(ids: &[String], learners: &[String]) -> Failure {
+    Failure::input(format!(
+        "no experiment selected ({}) has a learner of --learners {}",
+        ids.join(", "),
+        learners.join(",")
+    ))
+}
+
+/// The presets `names`, transformed by `--quick`, `--runs`, `--seed` and `--learners`, checked.
+/// An experiment with none of the learners asked for is left out.
+///
+/// # Errors
+/// Exit status 2 if no experiment has a learner asked for, or a transformed preset fails its
+/// check.
+pub(crate) fn presets(
+    names: &[String],
+    quick_profile: bool,
+    runs: Option<u32>,
+    seed: Option<u64>,
+    learners: &[String],
+) -> Result<Vec<Experiment>, Failure> {
+    let mut out = Vec::new();
+    for name in names {
+        let mut e = ExperimentConfig::preset(name).map_err(Failure::input)?;
+        if quick_profile {
+            quick(&mut e);
+        }
+        if let Some(runs) = runs {
+            e.runs = i64::from(runs);
+        }
+        if let Some(seed) = seed {
+            e.seed.master = seed;
+        }
+        if keep_learners(&mut e, learners) {
+            out.push(checked(e, &format!("experiment {name}"))?);
+        }
+    }
+    if out.is_empty() {
+        return Err(no_learner_left(names, learners));
+    }
+    Ok(out)
+}
+
+/// The experiment of a TOML file (the format of `cargo xtask preset`), restricted to
+/// `learners`, checked.
+///
+/// # Errors
+/// Exit status 2 if the file cannot be read, does not parse (an unknown field is named), a field
+/// is out of range (named, with its range), or it has none of the learners asked for.
+pub(crate) fn from_file(path: &Path, learners: &[String]) -> Result<Experiment, Failure> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::input(format!("cannot read {origin}: {e}")))?;
+    let mut e = ExperimentConfig::from_toml(&text)
+        .map_err(|err| Failure::input(format!("{origin}: {err}")))?;
+    if !keep_learners(&mut e, learners) {
+        return Err(no_learner_left(std::slice::from_ref(&e.id), learners));
+    }
+    checked(e, &origin)
+}
+
+/// The planner's view of checked experiments.
+pub(crate) fn planned(experiments: &[Experiment]) -> Vec<PlannedExperiment<ValidRunConfig>> {
+    experiments
+        .iter()
+        .map(|e| PlannedExperiment {
+            id: e.id().to_owned(),
+            runs: e.runs(),
+            learners: e
+                .run_configs()
+                .iter()
+                .map(|c| (c.learner.name(), c.clone()))
+                .collect(),
+        })
+        .collect()
+}
+
+/// A job's identity: `fqi`'s hash of the run configuration and the run index.
+pub(crate) fn hash(config: &ValidRunConfig, run: u32) -> String {
+    fqi::config_hash(config.config(), run)
+}
+
+/// Computes one run with `fqi`.
+///
+/// # Errors
+/// `fqi`'s error, as text naming the run.
+pub(crate) fn compute(
+    job: &Job<ValidRunConfig>,
+    save_transitions: bool,
+) -> Result<Computed<RunResult>, String> {
+    let _ = save_transitions;
+    // INTEGRATION POINT (fqi): `fqi::fitted_q_iteration` is not yet public.
+    Err(format!("{}: the fqi run function is not built yet", job.name()))
+}
+
+impl RunRecord for RunResult {
+    fn experiment(&self) -> &str {
+        &self.experiment
+    }
+
+    fn set_experiment(&mut self, id: &str) {
+        id.clone_into(&mut self.experiment);
+    }
+
+    fn learner(&self) -> &str {
+        &self.learner
+    }
+
+    fn run(&self) -> u32 {
+        self.run
+    }
+
+    fn config_hash(&self) -> &str {
+        &self.config_hash
+    }
+}
