@@ -1,8 +1,13 @@
 //! `cargo xtask reproduce` and `cargo xtask run`, run as processes.
 
+use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -93,5 +98,485 @@ mod flags {
         let output = xtask(&["run", "--help"]);
         assert!(output.status.success());
         assert!(String::from_utf8_lossy(&output.stdout).contains("--config"));
+    }
+}
+
+/// The experiments of SPEC §6, their learners, and the quick profile's 2 runs.
+const EXPECTED: [(&str, &[&str]); 5] = [
+    ("mc-50", &["cmac", "acmac", "aecmac", "aecmac-exact"]),
+    ("mc-150", &["cmac", "acmac", "aecmac", "aecmac-exact"]),
+    ("acrobot", &["cmac", "acmac", "aecmac", "aecmac-exact"]),
+    ("acrobot-large", &["cmac", "acmac"]),
+    ("acrobot-reset", &["cmac-reset", "acmac"]),
+];
+const QUICK_RUNS: u32 = 2;
+
+/// `reproduce --quick --out OUT` plus `extra`; panics with its output if it fails.
+fn reproduce_quick(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["reproduce", "--quick", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let output = xtask(&args);
+    assert!(
+        output.status.success(),
+        "{args:?} failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
+/// The result of one uninterrupted `reproduce --quick --jobs 2`, computed once for all tests.
+fn baseline() -> &'static Path {
+    static BASELINE: OnceLock<PathBuf> = OnceLock::new();
+    BASELINE.get_or_init(|| {
+        let out = scratch("baseline");
+        reproduce_quick(&out, &["--jobs", "2"]);
+        out
+    })
+}
+
+/// Every `run-<k>.json` under `OUT/results`, by path relative to it, as bytes.
+fn result_files(out: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(dir: &Path, root: &Path, files: &mut BTreeMap<String, Vec<u8>>) {
+        let Ok(entries) = fs::read_dir(dir) else {
+            return;
+        };
+        for entry in entries {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(&path, root, files);
+            } else {
+                let name = path.file_name().unwrap().to_string_lossy();
+                if name.starts_with("run-") && name.ends_with(".json") {
+                    let key = path
+                        .strip_prefix(root)
+                        .unwrap()
+                        .to_string_lossy()
+                        .into_owned();
+                    files.insert(key, fs::read(&path).unwrap());
+                }
+            }
+        }
+    }
+    let mut files = BTreeMap::new();
+    let root = out.join("results");
+    walk(&root, &root, &mut files);
+    files
+}
+
+/// A result file's text with the value of `wall_seconds` blanked (SPEC §9 "identical").
+fn without_wall_seconds(bytes: &[u8]) -> String {
+    let text = std::str::from_utf8(bytes).unwrap();
+    let mut seen = 0;
+    let lines: Vec<&str> = text
+        .lines()
+        .map(|line| {
+            if line.trim_start().starts_with("\"wall_seconds\":") {
+                seen += 1;
+                "  \"wall_seconds\": _"
+            } else {
+                line
+            }
+        })
+        .collect();
+    assert_eq!(seen, 1, "one wall_seconds line expected in:\n{text}");
+    lines.join("\n")
+}
+
+/// The two output directories hold the same result files, identical but for `wall_seconds`.
+#[track_caller]
+fn assert_identical(a: &Path, b: &Path) {
+    let (fa, fb) = (result_files(a), result_files(b));
+    assert_eq!(
+        fa.keys().collect::<Vec<_>>(),
+        fb.keys().collect::<Vec<_>>(),
+        "{} and {} hold different files",
+        a.display(),
+        b.display()
+    );
+    for (name, bytes) in &fa {
+        assert_eq!(
+            without_wall_seconds(bytes),
+            without_wall_seconds(&fb[name]),
+            "{name} differs"
+        );
+    }
+}
+
+/// Copies a directory tree.
+fn copy_tree(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for entry in fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let target = to.join(entry.file_name());
+        if entry.path().is_dir() {
+            copy_tree(&entry.path(), &target);
+        } else {
+            fs::copy(entry.path(), target).unwrap();
+        }
+    }
+}
+
+/// The progress lines of finished runs (`[i/n] NAME done in S s`), as NAMEs.
+fn computed_runs(output: &Output) -> Vec<String> {
+    String::from_utf8_lossy(&output.stderr)
+        .lines()
+        .filter_map(|line| {
+            let rest = line.strip_prefix('[')?.split_once("] ")?.1;
+            Some(rest.split_once(" done in ")?.0.to_owned())
+        })
+        .collect()
+}
+
+mod end_to_end {
+    use super::*;
+
+    fn field<'a>(v: &'a Value, name: &str, path: &str) -> &'a Value {
+        v.get(name)
+            .unwrap_or_else(|| panic!("{path}: no field `{name}`"))
+    }
+
+    #[track_caller]
+    fn check_result(path: &str, v: &Value, experiment: &str, learner: &str, run: u32) {
+        assert_eq!(field(v, "experiment", path), experiment, "{path}");
+        assert_eq!(field(v, "learner", path), learner, "{path}");
+        assert_eq!(field(v, "run", path), run, "{path}");
+        assert!(field(v, "seed", path).is_u64(), "{path}");
+        let hash = field(v, "config_hash", path).as_str().unwrap();
+        assert!(
+            hash.len() == 16 && hash.bytes().all(|b| b.is_ascii_hexdigit()),
+            "{path}"
+        );
+        let config = field(v, "config", path);
+        let fqi = field(config, "fqi", path);
+        let rounds = fqi["rounds"].as_u64().unwrap();
+        let per_round = fqi["iterations_per_round"].as_u64().unwrap();
+        let episodes = fqi["episodes_per_round"].as_u64().unwrap();
+        let eval_every = fqi["eval_every"].as_u64().unwrap();
+        // Iterations 1..=N with N = rounds × iterations per round; a null residual is allowed
+        // (non-finite), anything else is a number.
+        let n_total = rounds * per_round;
+        let iterations = field(v, "iterations", path).as_array().unwrap();
+        let ns: Vec<u64> = iterations
+            .iter()
+            .map(|i| i["n"].as_u64().unwrap())
+            .collect();
+        assert_eq!(ns, (1..=n_total).collect::<Vec<_>>(), "{path}");
+        for i in iterations {
+            let r = &i["bellman_residual"];
+            assert!(r.is_null() || r.as_f64().unwrap() >= 0.0, "{path}: {r}");
+        }
+        // Evaluations every eval_every iterations and after the last.
+        let evaluations = field(v, "evaluations", path).as_array().unwrap();
+        let mut expected: Vec<u64> = (1..=n_total).filter(|n| n % eval_every == 0).collect();
+        if expected.last() != Some(&n_total) {
+            expected.push(n_total);
+        }
+        let ns: Vec<u64> = evaluations
+            .iter()
+            .map(|e| e["n"].as_u64().unwrap())
+            .collect();
+        assert_eq!(ns, expected, "{path}");
+        for e in evaluations {
+            let rate = e["success_rate"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&rate), "{path}: {e}");
+            assert!(e.get("mean_steps_success").is_some(), "{path}: {e}");
+            assert!(e.get("mean_steps_capped").is_some(), "{path}: {e}");
+        }
+        // Cumulative episodes per round.
+        let rs = field(v, "rounds", path).as_array().unwrap();
+        let eps: Vec<u64> = rs.iter().map(|r| r["episodes"].as_u64().unwrap()).collect();
+        assert_eq!(
+            eps,
+            (1..=rounds).map(|r| r * episodes).collect::<Vec<_>>(),
+            "{path}"
+        );
+        let ts: Vec<u64> = rs
+            .iter()
+            .map(|r| r["transitions"].as_u64().unwrap())
+            .collect();
+        assert!(ts.windows(2).all(|w| w[0] <= w[1]), "{path}: {ts:?}");
+        let diverged = field(v, "diverged_at", path);
+        assert!(diverged.is_null() || diverged.is_u64(), "{path}");
+        assert!(
+            field(v, "wall_seconds", path).as_f64().unwrap() >= 0.0,
+            "{path}"
+        );
+    }
+
+    #[test]
+    fn quick_reproduction_writes_every_result() {
+        let out = baseline();
+        let files = result_files(out);
+        let mut expected = Vec::new();
+        for (experiment, learners) in EXPECTED {
+            for learner in learners {
+                for run in 0..QUICK_RUNS {
+                    let name = format!("{experiment}/{learner}/run-{run}.json");
+                    let bytes = files.get(&name).unwrap_or_else(|| panic!("{name} missing"));
+                    let v: Value = serde_json::from_slice(bytes).unwrap();
+                    check_result(&name, &v, experiment, learner, run);
+                    expected.push(name);
+                }
+            }
+        }
+        expected.sort();
+        assert_eq!(files.keys().cloned().collect::<Vec<_>>(), expected);
+        // acrobot-reset's A-CMAC runs are acrobot's: one computation, written twice.
+        for run in 0..QUICK_RUNS {
+            let a = &files[&format!("acrobot/acmac/run-{run}.json")];
+            let b = &files[&format!("acrobot-reset/acmac/run-{run}.json")];
+            let a = String::from_utf8_lossy(a).replacen(
+                "\"experiment\": \"acrobot\",",
+                "\"experiment\": \"acrobot-reset\",",
+                1,
+            );
+            assert_eq!(a, String::from_utf8_lossy(b));
+        }
+    }
+
+    #[test]
+    fn a_rerun_recomputes_only_missing_or_damaged_runs() {
+        let out = scratch("resume");
+        copy_tree(&baseline().join("results"), &out.join("results"));
+        let before = result_files(&out);
+        fs::remove_file(out.join("results/mc-150/acmac/run-1.json")).unwrap();
+        let damaged = out.join("results/acrobot/cmac/run-0.json");
+        let bytes = fs::read(&damaged).unwrap();
+        fs::write(&damaged, &bytes[..bytes.len() / 2]).unwrap();
+        fs::remove_file(out.join("results/acrobot-reset/acmac/run-0.json")).unwrap();
+        let output = reproduce_quick(&out, &["--jobs", "2"]);
+        let mut computed = computed_runs(&output);
+        computed.sort();
+        assert_eq!(computed, ["acrobot cmac run 0", "mc-150 acmac run 1"]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            stderr.contains("(1 copied from an experiment that shares them)"),
+            "{stderr}"
+        );
+        let after = result_files(&out);
+        assert_identical(baseline(), &out);
+        // Runs not recomputed are untouched to the byte, wall_seconds included.
+        for (name, bytes) in &before {
+            if !name.starts_with("mc-150/acmac/run-1") && !name.starts_with("acrobot/cmac/run-0") {
+                assert_eq!(bytes, &after[name], "{name} was rewritten");
+            }
+        }
+        // Nothing to do the second time.
+        let output = reproduce_quick(&out, &[]);
+        assert!(computed_runs(&output).is_empty());
+        // --fresh recomputes everything.
+        let output = reproduce_quick(&out, &["--fresh", "mc-50", "--learners", "cmac"]);
+        assert_eq!(
+            computed_runs(&output),
+            ["mc-50 cmac run 0", "mc-50 cmac run 1"]
+        );
+        assert_identical(baseline(), &out);
+    }
+
+    #[test]
+    fn two_shards_together_are_the_unsharded_run() {
+        let out = scratch("shards");
+        let first = reproduce_quick(&out, &["--shard", "1/2"]);
+        let n_first = result_files(&out).len();
+        let second = reproduce_quick(&out, &["--shard", "2/2"]);
+        let (a, b) = (computed_runs(&first), computed_runs(&second));
+        // 30 distinct runs (2 shared by acrobot and acrobot-reset), split 15 + 15.
+        assert_eq!((a.len(), b.len()), (15, 15));
+        assert!(a.iter().all(|r| !b.contains(r)));
+        assert!(n_first < result_files(baseline()).len());
+        assert_identical(baseline(), &out);
+    }
+
+    #[test]
+    fn one_thread_and_two_threads_give_identical_results() {
+        let out = scratch("jobs-1");
+        reproduce_quick(&out, &["--jobs", "1"]);
+        assert_identical(baseline(), &out);
+    }
+
+    #[test]
+    fn killed_reproductions_resume_to_identical_results() {
+        let out = scratch("killed");
+        let args = [
+            "reproduce",
+            "--quick",
+            "--jobs",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        for kill_after in [1, 3, 10] {
+            let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
+                .args(args)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap();
+            let deadline = Instant::now() + Duration::from_secs(120);
+            loop {
+                if result_files(&out).len() >= kill_after {
+                    child.kill().unwrap();
+                    break;
+                }
+                if child.try_wait().unwrap().is_some() || Instant::now() > deadline {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            let _ = child.wait().unwrap();
+            // Every result file present is whole.
+            for (name, bytes) in result_files(&out) {
+                serde_json::from_slice::<Value>(&bytes)
+                    .unwrap_or_else(|e| panic!("{name} is not whole after a kill: {e}"));
+            }
+        }
+        let output = xtask(&args);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        assert_identical(baseline(), &out);
+    }
+}
+
+mod unwritable {
+    use super::*;
+
+    #[test]
+    fn an_output_path_through_a_regular_file_fails_cleanly() {
+        let dir = scratch("through-file");
+        let file = dir.join("plain-file");
+        fs::write(&file, b"untouched").unwrap();
+        let out = file.join("out");
+        let output = xtask(&["reproduce", "--quick", "--out", out.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains("cannot create the output directory"),
+            "{stderr}"
+        );
+        assert!(stderr.contains("plain-file"), "{stderr}");
+        assert_eq!(fs::read(&file).unwrap(), b"untouched");
+    }
+
+    #[test]
+    fn an_unwritable_experiment_directory_keeps_earlier_results() {
+        let out = scratch("blocked");
+        copy_tree(&baseline().join("results"), &out.join("results"));
+        // Work to do, and a directory that cannot be made: a regular file in its place.
+        fs::remove_file(out.join("results/mc-50/cmac/run-1.json")).unwrap();
+        fs::remove_dir_all(out.join("results/acrobot-large")).unwrap();
+        fs::write(out.join("results/acrobot-large"), b"in the way").unwrap();
+        let before = result_files(&out);
+        let output = xtask(&["reproduce", "--quick", "--out", out.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains("acrobot-large"), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert_eq!(result_files(&out), before);
+        assert_eq!(
+            fs::read(out.join("results/acrobot-large")).unwrap(),
+            b"in the way"
+        );
+    }
+}
+
+mod user_config {
+    use super::*;
+
+    /// The quick `mc-50` preset as TOML, with one CMAC run, under the id `mine`.
+    fn config_text() -> String {
+        let mut e = fqi::ExperimentConfig::mc_50();
+        e.id = "mine".to_owned();
+        e.runs = 1;
+        e.fqi.episodes_per_round = 5;
+        e.fqi.iterations_per_round = 20;
+        e.fqi.n_eval_episodes = 20;
+        e.learners.truncate(1);
+        e.to_toml().unwrap()
+    }
+
+    #[test]
+    fn run_computes_a_users_experiment() {
+        let dir = scratch("run-config");
+        let config = dir.join("mine.toml");
+        fs::write(&config, config_text()).unwrap();
+        let out = dir.join("out");
+        let output = xtask(&[
+            "run",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let files = result_files(&out);
+        assert_eq!(files.keys().collect::<Vec<_>>(), ["mine/cmac/run-0.json"]);
+        let v: Value = serde_json::from_slice(&files["mine/cmac/run-0.json"]).unwrap();
+        assert_eq!(v["experiment"], "mine");
+        assert_eq!(v["config"]["fqi"]["episodes_per_round"], 5);
+    }
+
+    #[test]
+    fn bad_configurations_name_the_field() {
+        let dir = scratch("bad-config");
+        let cases = [
+            ("colour = \"red\"\n", "unknown field `colour`"),
+            ("", "missing field"),
+        ];
+        let good = config_text();
+        let mut texts: Vec<(String, &str)> = cases
+            .iter()
+            .map(|(extra, expected)| {
+                if extra.is_empty() {
+                    (good.replace("runs = 1\n", ""), *expected)
+                } else {
+                    (format!("{extra}{good}"), *expected)
+                }
+            })
+            .collect();
+        texts.push((
+            good.replace("discount = 0.98", "discount = 1.5"),
+            "fqi.discount",
+        ));
+        texts.push((good.replace("n_grids = 10", "n_grids = 0"), "tiles.n_grids"));
+        texts.push((
+            good.replace("runs = 1", "runs = -2"),
+            "runs should be at least 1",
+        ));
+        for (i, (text, expected)) in texts.iter().enumerate() {
+            assert_ne!(text, &good, "case {i} did not change the configuration");
+            let path = dir.join(format!("case-{i}.toml"));
+            fs::write(&path, text).unwrap();
+            let out = dir.join(format!("out-{i}"));
+            check_rejected(
+                &[
+                    "run",
+                    "--config",
+                    path.to_str().unwrap(),
+                    "--out",
+                    out.to_str().unwrap(),
+                ],
+                expected,
+            );
+            let status = xtask(&["run", "--config", path.to_str().unwrap()]).status;
+            assert_eq!(status.code(), Some(2), "case {i}");
+            assert!(!out.exists(), "case {i} wrote {}", out.display());
+        }
+        check_rejected(
+            &[
+                "run",
+                "--config",
+                dir.join("case-0.toml").to_str().unwrap(),
+                "--learners",
+                "acmac",
+            ],
+            "unknown field `colour`",
+        );
     }
 }

@@ -28,9 +28,7 @@
 //! - A shared run's result is written for each experiment with that experiment's id in its
 //!   `experiment` field; every other byte is the same.
 
-// FIXME: the scheduler is called once the fqi crate lands (see the integration points below).
-#![allow(dead_code)]
-
+mod experiments;
 mod plan;
 mod progress;
 mod schedule;
@@ -174,18 +172,13 @@ fn experiment_names(names: &[String]) -> Result<Vec<String>, Failure> {
 pub(crate) fn reproduce(args: &ReproduceArgs) -> Result<(), Failure> {
     let names = experiment_names(&args.experiments)?;
     let learners = learner_filter(&args.common.learners)?;
-    let _ = (
-        names,
-        learners,
-        threads(args.common.jobs),
-        default_out("reproduce"),
-    );
-    // INTEGRATION POINT (fqi): the presets, the quick profile and the run function come from
-    // the `fqi` crate, which has not landed on main yet; see `experiments.rs` when it does.
-    Err(Failure {
-        code: 1,
-        message: "reproduce needs the fqi crate, which is not built yet".to_owned(),
-    })
+    let experiments = experiments::presets(&names, args.quick, args.runs, args.seed, &learners)?;
+    let out = args
+        .common
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out("reproduce"));
+    run_experiments(&experiments, &args.common, &out)
 }
 
 /// Runs `cargo xtask run --config FILE.toml`.
@@ -195,14 +188,28 @@ pub(crate) fn reproduce(args: &ReproduceArgs) -> Result<(), Failure> {
 /// the field); otherwise as [`reproduce`].
 pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     let learners = learner_filter(&args.common.learners)?;
-    let text = std::fs::read_to_string(&args.config)
-        .map_err(|e| Failure::input(format!("cannot read {}: {e}", args.config.display())))?;
-    let _ = (text, learners, default_out("run"));
-    // INTEGRATION POINT (fqi): parse and check with `fqi::ExperimentConfig`.
-    Err(Failure {
-        code: 1,
-        message: "run needs the fqi crate, which is not built yet".to_owned(),
-    })
+    let experiment = experiments::from_file(&args.config, &learners)?;
+    let out = args
+        .common
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out("run"));
+    run_experiments(std::slice::from_ref(&experiment), &args.common, &out)
+}
+
+fn run_experiments(
+    experiments: &[fqi::Experiment],
+    common: &CommonArgs,
+    out: &Path,
+) -> Result<(), Failure> {
+    let save = common.save_transitions;
+    execute_experiments(
+        &experiments::planned(experiments),
+        experiments::hash,
+        |job| experiments::compute(job, save),
+        common,
+        out,
+    )
 }
 
 /// Plans, shards and executes `experiments`, then writes the report.
