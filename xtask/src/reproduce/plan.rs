@@ -23,8 +23,6 @@ pub(crate) struct PlannedExperiment<C> {
 /// One run to compute: a run configuration, a run index and every experiment it belongs to.
 #[derive(Debug, Clone)]
 pub(crate) struct Job<C> {
-    /// Position in the plan (experiment order, then learner order, then run).
-    pub(crate) index: usize,
     /// The learner's name (the directory under `results/<experiment>/`).
     pub(crate) learner: String,
     /// The run index k.
@@ -70,7 +68,6 @@ pub(crate) fn plan<C: Clone>(
                 }
                 by_key.insert(key, jobs.len());
                 jobs.push(Job {
-                    index: jobs.len(),
                     learner: learner.clone(),
                     run,
                     config_hash,
@@ -181,10 +178,6 @@ mod tests {
                 "a acmac run 1"
             ]
         );
-        assert_eq!(
-            jobs.iter().map(|j| j.index).collect::<Vec<_>>(),
-            [0, 1, 2, 3]
-        );
         assert_eq!(jobs[3].config_hash, "y#1");
     }
 
@@ -251,13 +244,18 @@ mod tests {
             hash,
         );
         for n in 1..=4 {
+            let position = |job: &Job<String>| {
+                jobs.iter()
+                    .position(|j| j.config_hash == job.config_hash)
+                    .unwrap()
+            };
             let mut seen: Vec<usize> = Vec::new();
             for k in 1..=n {
                 let part = select_shard(jobs.clone(), Some(Shard { k, n }));
                 // Each shard holds ⌊13/n⌋ or ⌈13/n⌉ jobs, in plan order.
                 assert!(part.len() == 13 / n as usize || part.len() == 13 / n as usize + 1);
-                assert!(part.windows(2).all(|w| w[0].index < w[1].index));
-                seen.extend(part.iter().map(|j| j.index));
+                assert!(part.windows(2).all(|w| position(&w[0]) < position(&w[1])));
+                seen.extend(part.iter().map(position));
             }
             seen.sort_unstable();
             assert_eq!(seen, (0..13).collect::<Vec<_>>());

@@ -413,7 +413,7 @@ mod tests {
         let dir = scratch("failing");
         let layout = Layout::new(&dir);
         let err = execute(&jobs(), &layout, &options(1), |job| {
-            if job.index == 2 {
+            if job.learner == "acmac" && job.run == 0 {
                 Err("no convergence".to_owned())
             } else {
                 fake(job)
@@ -422,14 +422,14 @@ mod tests {
         .unwrap_err();
         assert_eq!(err.code, 1);
         assert!(err.message.contains("no convergence"), "{}", err.message);
-        assert!(err.message.contains("2 runs finished"), "{}", err.message);
-        assert_eq!(files(&dir).len(), 2);
+        assert!(err.message.contains("3 runs finished"), "{}", err.message);
+        assert_eq!(files(&dir).len(), 3);
         let err = execute(
             &jobs(),
             &layout,
             &options(1),
             |job| -> Result<Computed<Fake>, String> {
-                if job.index == 4 {
+                if job.learner == "acmac" && job.run == 1 {
                     panic!("boom")
                 }
                 fake(job)

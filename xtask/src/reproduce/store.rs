@@ -44,11 +44,6 @@ impl Layout {
         Layout { out: out.into() }
     }
 
-    /// The output directory.
-    pub(crate) fn out(&self) -> &Path {
-        &self.out
-    }
-
     /// `OUT/results`.
     pub(crate) fn results(&self) -> PathBuf {
         self.out.join("results")
