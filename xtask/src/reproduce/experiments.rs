@@ -129,9 +129,16 @@ pub(crate) fn compute(
     job: &Job<ValidRunConfig>,
     save_transitions: bool,
 ) -> Result<Computed<RunResult>, String> {
+    // INTEGRATION POINT (fqi): `fqi::fitted_q_iteration` is not public yet. Once it is:
+    // run it on `job.config` (a `ValidRunConfig`) with run index `job.run` and experiment id
+    // `job.experiments[0]`, map its error to text with `job.name()`, and return its final
+    // transition set when `save_transitions` is set.
     let _ = save_transitions;
-    // INTEGRATION POINT (fqi): `fqi::fitted_q_iteration` is not yet public.
-    Err(format!("{}: the fqi run function is not built yet", job.name()))
+    Err(format!(
+        "{} ({}): the fqi run function is not built yet",
+        job.name(),
+        job.config.plant.name()
+    ))
 }
 
 impl RunRecord for RunResult {
