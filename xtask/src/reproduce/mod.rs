@@ -249,9 +249,10 @@ where
         outcome.copied,
         layout.results().display()
     ));
-    // INTEGRATION POINT (report): `crate::report::write_report(layout.out())` once the report
-    // module lands on main.
-    Ok(())
+    // The report reads every result present, so after the last shard it covers them all.
+    crate::report::run(&crate::report::ReportArgs {
+        out: out.to_owned(),
+    })
 }
 
 #[allow(clippy::print_stderr)]
