@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod report;
 mod reproduce;
 mod rollout;
 mod transitions;
@@ -30,6 +31,8 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Run your own experiment from a TOML file, through the same machinery as `reproduce`.
     Run(reproduce::RunArgs),
+    /// Rebuild summaries, figures and REPORT.md from the results present (merging shards).
+    Report(report::ReportArgs),
 }
 
 /// An error that ends a task: its message goes to standard error, its code is the exit status.
@@ -69,6 +72,7 @@ fn main() -> ExitCode {
             Command::Transitions(args) => transitions::run(args),
             Command::Reproduce(args) => reproduce::reproduce(&args),
             Command::Run(args) => reproduce::run(&args),
+            Command::Report(args) => report::run(&args),
         },
     };
     match result {
