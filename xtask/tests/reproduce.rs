@@ -321,6 +321,17 @@ mod end_to_end {
         }
         expected.sort();
         assert_eq!(files.keys().cloned().collect::<Vec<_>>(), expected);
+        // The report was written at the end, over every experiment and claim.
+        let report = fs::read_to_string(out.join("REPORT.md")).unwrap();
+        for claim in ["C1", "C2", "C3", "C4", "C5", "C6", "X1", "T1"] {
+            assert!(report.contains(claim), "REPORT.md has no row for {claim}");
+        }
+        for (experiment, _) in EXPECTED {
+            assert!(
+                out.join(experiment).join("summary.csv").is_file(),
+                "{experiment}"
+            );
+        }
         // acrobot-reset's A-CMAC runs are acrobot's: one computation, written twice.
         for run in 0..QUICK_RUNS {
             let a = &files[&format!("acrobot/acmac/run-{run}.json")];
