@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod preset;
 mod report;
 mod reproduce;
 mod rollout;
@@ -23,6 +24,8 @@ struct Cli {
 /// The tasks.
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Prints an experiment of the paper (SPEC §6) as TOML, the format that `run` reads.
+    Preset(preset::PresetArgs),
     /// Steps a plant open-loop from a state and prints the trajectory as CSV.
     Rollout(rollout::RolloutArgs),
     /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
             Ok(())
         }
         Some(command) => match command {
+            Command::Preset(args) => preset::run(&args),
             Command::Rollout(args) => rollout::run(&args),
             Command::Transitions(args) => transitions::run(args),
             Command::Reproduce(args) => reproduce::reproduce(&args),
