@@ -49,7 +49,6 @@ pub(crate) struct Failure {
 
 impl Failure {
     /// A failure caused by the user's input or a file they named: exit status 2.
-    #[allow(dead_code)]
     pub(crate) fn input(message: impl std::fmt::Display) -> Self {
         Self {
             code: 2,

@@ -182,9 +182,21 @@ fn without_wall_seconds(bytes: &[u8]) -> String {
     lines.join("\n")
 }
 
-/// The two output directories hold the same result files, identical but for `wall_seconds`.
+/// `OUT/results/mc-50/theorem1.json`, if present.
+fn theorem1_file(out: &Path) -> Option<Vec<u8>> {
+    fs::read(out.join("results/mc-50/theorem1.json")).ok()
+}
+
+/// The two output directories hold the same result files, identical but for `wall_seconds`, and
+/// the same `theorem1.json` (which has no wall time), byte for byte.
 #[track_caller]
 fn assert_identical(a: &Path, b: &Path) {
+    assert!(
+        theorem1_file(a) == theorem1_file(b),
+        "the theorem1.json of {} and {} differ",
+        a.display(),
+        b.display()
+    );
     let (fa, fb) = (result_files(a), result_files(b));
     assert_eq!(
         fa.keys().collect::<Vec<_>>(),
@@ -332,6 +344,25 @@ mod end_to_end {
                 "{experiment}"
             );
         }
+        // T1 was measured on the transitions of mc-50's A-CMAC run 0, with fqi's test numbers.
+        let t1: Value = serde_json::from_slice(&theorem1_file(out).unwrap()).unwrap();
+        let run0: Value = serde_json::from_slice(&files["mc-50/acmac/run-0.json"]).unwrap();
+        assert_eq!(t1["experiment"], "mc-50");
+        assert_eq!(t1["run"], 0);
+        assert_eq!(t1["config_hash"], run0["config_hash"]);
+        assert_eq!(t1["seed"], run0["config"]["seed"]["master"]);
+        assert_eq!(
+            (t1["n_iterations"].as_u64(), t1["amplitude"].as_f64()),
+            (Some(2500), Some(1000.0))
+        );
+        for series in ["distance", "residuals_from_zero", "residuals_from_random"] {
+            assert_eq!(t1[series].as_array().unwrap().len(), 2500, "{series}");
+        }
+        let n = |k: &str| t1[k].as_u64().unwrap();
+        assert_eq!(n("n_touched") + n("n_untouched_features"), n("n_features"));
+        assert!(n("n_touched") > 0);
+        let t1_row = report.lines().find(|l| l.starts_with("| T1 ")).unwrap();
+        assert!(!t1_row.contains("not run"), "{t1_row}");
         // acrobot-reset's A-CMAC runs are acrobot's: one computation, written twice.
         for run in 0..QUICK_RUNS {
             let a = &files[&format!("acrobot/acmac/run-{run}.json")];
@@ -355,6 +386,7 @@ mod end_to_end {
         let bytes = fs::read(&damaged).unwrap();
         fs::write(&damaged, &bytes[..bytes.len() / 2]).unwrap();
         fs::remove_file(out.join("results/acrobot-reset/acmac/run-0.json")).unwrap();
+        fs::remove_file(out.join("results/mc-50/theorem1.json")).unwrap();
         let output = reproduce_quick(&out, &["--jobs", "2"]);
         let mut computed = computed_runs(&output);
         computed.sort();
@@ -362,6 +394,11 @@ mod end_to_end {
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(
             stderr.contains("(1 copied from an experiment that shares them)"),
+            "{stderr}"
+        );
+        // The missing T1 measurement is made again, from mc-50 acmac run 0 computed once more.
+        assert!(
+            stderr.contains("computing mc-50 acmac run 0 again for the Theorem 1 check"),
             "{stderr}"
         );
         let after = result_files(&out);
@@ -375,12 +412,12 @@ mod end_to_end {
         // Nothing to do the second time.
         let output = reproduce_quick(&out, &[]);
         assert!(computed_runs(&output).is_empty());
+        assert!(!String::from_utf8_lossy(&output.stderr).contains("Theorem 1"));
         // --fresh recomputes everything.
         let output = reproduce_quick(&out, &["--fresh", "mc-50", "--learners", "cmac"]);
-        assert_eq!(
-            computed_runs(&output),
-            ["mc-50 cmac run 0", "mc-50 cmac run 1"]
-        );
+        let mut computed = computed_runs(&output);
+        computed.sort();
+        assert_eq!(computed, ["mc-50 cmac run 0", "mc-50 cmac run 1"]);
         assert_identical(baseline(), &out);
     }
 
@@ -424,17 +461,25 @@ mod end_to_end {
                 .spawn()
                 .unwrap();
             let deadline = Instant::now() + Duration::from_secs(120);
-            loop {
-                if result_files(&out).len() >= kill_after {
-                    child.kill().unwrap();
-                    break;
-                }
-                if child.try_wait().unwrap().is_some() || Instant::now() > deadline {
-                    break;
-                }
+            while result_files(&out).len() < kill_after {
+                assert!(
+                    child.try_wait().unwrap().is_none(),
+                    "the reproduction ended before {kill_after} result files appeared"
+                );
+                assert!(
+                    Instant::now() < deadline,
+                    "no {kill_after} result files in 120 s"
+                );
                 std::thread::sleep(Duration::from_millis(2));
             }
-            let _ = child.wait().unwrap();
+            child.kill().unwrap();
+            // It was killed by SIGKILL, not ended on its own: the kill interrupted it.
+            let status = child.wait().unwrap();
+            assert_eq!(
+                std::os::unix::process::ExitStatusExt::signal(&status),
+                Some(9),
+                "{status}"
+            );
             // Every result file present is whole.
             for (name, bytes) in result_files(&out) {
                 serde_json::from_slice::<Value>(&bytes)
@@ -448,6 +493,44 @@ mod end_to_end {
             String::from_utf8_lossy(&output.stderr)
         );
         assert_identical(baseline(), &out);
+    }
+}
+
+mod transitions {
+    use super::*;
+
+    #[test]
+    fn saved_transitions_are_the_runs_and_complete_a_run() {
+        let out = scratch("save-transitions");
+        let args = ["mc-50", "--learners", "acmac", "--save-transitions"];
+        reproduce_quick(&out, &args);
+        let dir = out.join("results/mc-50/acmac");
+        for run in 0..QUICK_RUNS {
+            let result: Value =
+                serde_json::from_slice(&fs::read(dir.join(format!("run-{run}.json"))).unwrap())
+                    .unwrap();
+            let set =
+                fqi_transitions::TransitionSet::load(dir.join(format!("run-{run}.fqt"))).unwrap();
+            let rounds = result["rounds"].as_array().unwrap();
+            let last = rounds.last().unwrap();
+            assert_eq!(set.len() as u64, last["transitions"].as_u64().unwrap());
+            assert_eq!(set.plant(), "mountain-car");
+            let meta = set.metadata();
+            assert_eq!(meta["config_hash"], result["config_hash"].as_str().unwrap());
+            assert_eq!(meta["run"], run.to_string());
+        }
+        // Without its transition file a run is not complete: only that run is computed again,
+        // and it writes the same transitions.
+        let fqt = dir.join("run-1.fqt");
+        let bytes = fs::read(&fqt).unwrap();
+        fs::remove_file(&fqt).unwrap();
+        let output = reproduce_quick(&out, &args);
+        assert_eq!(computed_runs(&output), ["mc-50 acmac run 1"]);
+        assert_eq!(fs::read(&fqt).unwrap(), bytes);
+        // Without the flag the transition files are not needed.
+        fs::remove_file(&fqt).unwrap();
+        let output = reproduce_quick(&out, &args[..3]);
+        assert!(computed_runs(&output).is_empty());
     }
 }
 

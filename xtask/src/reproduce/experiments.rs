@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use fqi::{Experiment, ExperimentConfig, RunResult, ValidRunConfig};
+use fqi::{Experiment, ExperimentConfig, RunOutcome, RunResult, ValidRunConfig};
 
 use super::plan::{Job, PlannedExperiment};
 use super::schedule::Computed;
@@ -121,24 +121,23 @@ pub(crate) fn hash(config: &ValidRunConfig, run: u32) -> String {
     fqi::config_hash(config.config(), run)
 }
 
-/// Computes one run with `fqi`.
+/// Computes one run with `fqi::fitted_q_iteration` under the job's first experiment id (the
+/// scheduler rewrites it for the others).
 ///
 /// # Errors
 /// `fqi`'s error, as text naming the run.
-pub(crate) fn compute(
-    job: &Job<ValidRunConfig>,
-    save_transitions: bool,
-) -> Result<Computed<RunResult>, String> {
-    // INTEGRATION POINT (fqi): `fqi::fitted_q_iteration` is not public yet. Once it is:
-    // run it on `job.config` (a `ValidRunConfig`) with run index `job.run` and experiment id
-    // `job.experiments[0]`, map its error to text with `job.name()`, and return its final
-    // transition set when `save_transitions` is set.
-    let _ = save_transitions;
-    Err(format!(
-        "{} ({}): the fqi run function is not built yet",
-        job.name(),
-        job.config.plant.name()
-    ))
+pub(crate) fn compute(job: &Job<ValidRunConfig>) -> Result<RunOutcome, String> {
+    fqi::fitted_q_iteration(&job.config, job.run, &job.experiments[0])
+        .map_err(|e| format!("the run {} failed: {e}", job.name()))
+}
+
+/// What the scheduler keeps of a run: its result and, when `save_transitions` is set, its final
+/// transition set.
+pub(crate) fn computed(outcome: RunOutcome, save_transitions: bool) -> Computed<RunResult> {
+    Computed {
+        record: outcome.result,
+        transitions: save_transitions.then(|| outcome.transitions.into_transition_set()),
+    }
 }
 
 impl RunRecord for RunResult {

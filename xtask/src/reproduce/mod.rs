@@ -9,7 +9,10 @@
 //! 3. [`schedule`]: complete results are skipped, shared ones copied, the rest computed on a
 //!    rayon pool (`--jobs`) and written atomically ([`store`]) as each finishes, with
 //!    [`progress`] on standard error.
-//! 4. The report (`report::write_report`) over everything present in `OUT/results/`.
+//!    Each run is `fqi::fitted_q_iteration` on the job's configuration.
+//! 4. [`theorem1`]: when `mc-50` is reproduced, T1's measurement (`results/mc-50/theorem1.json`)
+//!    on the transition set of its A-CMAC's run 0.
+//! 5. The report (`cargo xtask report`) over everything present in `OUT/results/`.
 //!
 //! Decisions where SPEC.md is silent:
 //! - The default output directory is `target/reproduce` (for `run`: `target/run`, so that a
@@ -33,8 +36,10 @@ mod plan;
 mod progress;
 mod schedule;
 mod store;
+mod theorem1;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Args;
 
@@ -197,43 +202,22 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     run_experiments(std::slice::from_ref(&experiment), &args.common, &out)
 }
 
+/// Plans, shards and executes `experiments`, measures T1 when `mc-50` is among them, then
+/// writes the report.
+///
+/// # Errors
+/// As [`schedule::execute`]; a failed Theorem 1 check or report.
 fn run_experiments(
     experiments: &[fqi::Experiment],
     common: &CommonArgs,
     out: &Path,
 ) -> Result<(), Failure> {
-    let save = common.save_transitions;
-    execute_experiments(
-        &experiments::planned(experiments),
-        experiments::hash,
-        |job| experiments::compute(job, save),
-        common,
-        out,
-    )
-}
-
-/// Plans, shards and executes `experiments`, then writes the report.
-///
-/// # Errors
-/// As [`schedule::execute`].
-fn execute_experiments<C, R, F>(
-    experiments: &[plan::PlannedExperiment<C>],
-    hash: impl Fn(&C, u32) -> String,
-    compute: F,
-    common: &CommonArgs,
-    out: &Path,
-) -> Result<(), Failure>
-where
-    C: Clone + Sync,
-    R: store::RunRecord,
-    F: Fn(&plan::Job<C>) -> Result<schedule::Computed<R>, String> + Sync,
-{
-    let all = plan::plan(experiments, hash);
+    let all = plan::plan(&experiments::planned(experiments), experiments::hash);
     let shared = all.iter().filter(|j| j.experiments.len() > 1).count();
     let n_all = all.len();
     let jobs = plan::select_shard(all, common.shard);
     let threads = threads(common.jobs);
-    let ids: Vec<&str> = experiments.iter().map(|e| e.id.as_str()).collect();
+    let ids: Vec<&str> = experiments.iter().map(|e| e.id()).collect();
     let shard = common.shard.map_or_else(String::new, |s| {
         format!(", shard {s}: {} of them", jobs.len())
     });
@@ -248,7 +232,18 @@ where
         fresh: common.fresh,
         save_transitions: common.save_transitions,
     };
-    let outcome = schedule::execute(&jobs, &layout, &options, compute)?;
+    let t1 = theorem1::Target::find(experiments, &jobs, &layout);
+    let measured = AtomicBool::new(false);
+    let outcome = schedule::execute(&jobs, &layout, &options, |job| {
+        let outcome = experiments::compute(job)?;
+        if let Some(t1) = t1.as_ref().filter(|t| t.is_job(job)) {
+            if common.fresh || !t1.is_complete() {
+                t1.measure(&outcome)?;
+            }
+            measured.store(true, Ordering::SeqCst);
+        }
+        Ok(experiments::computed(outcome, common.save_transitions))
+    })?;
     note(&format!(
         "{} runs computed, {} already complete, {} copied from a shared run; results in {}",
         outcome.computed,
@@ -256,6 +251,16 @@ where
         outcome.copied,
         layout.results().display()
     ));
+    if let Some(t1) = t1.filter(|t| !measured.into_inner() && !t.is_complete()) {
+        note(&format!(
+            "computing {} {} run {} again for the Theorem 1 check (T1)",
+            theorem1::EXPERIMENT,
+            theorem1::LEARNER,
+            theorem1::RUN
+        ));
+        t1.compute_and_measure()
+            .map_err(|message| Failure { code: 1, message })?;
+    }
     // The report reads every result present, so after the last shard it covers them all.
     crate::report::run(&crate::report::ReportArgs {
         out: out.to_owned(),

@@ -1,0 +1,142 @@
+//! SPEC §6's T1 measurement: `OUT/results/mc-50/theorem1.json`, from `fqi::theorem1_check` on
+//! the final transition set of the `mc-50` A-CMAC's run 0.
+//!
+//! Decisions where SPEC.md is silent:
+//! - The check iterates [`ITERATIONS`] times from starts whose random weights are uniform in
+//!   [−[`AMPLITUDE`], 0): the numbers of `fqi`'s own Theorem 1 test (there the two starts meet
+//!   within 1e-12 on a 2,412-transition `mc-50` set). The random weights are drawn from the
+//!   experiment's master seed (`--seed`, 2007 by default). These are fixed: they are not tuned to
+//!   the outcome, and `--quick` uses the same ones.
+//! - The file holds `fqi::Theorem1Report`'s fields (what `cargo xtask report` reads) and the key
+//!   of the measurement: the `config_hash` of the run whose transitions it used and the check's
+//!   `n_iterations`, `amplitude` and `seed`. A file that parses and has that key is complete and
+//!   is not measured again (unless `--fresh`); anything else is replaced atomically.
+//! - It is measured by the shard that holds the run (with `--shard`, exactly one does), right
+//!   after the run is computed, on the run's own outcome; if the run was already complete, the
+//!   run is computed once more (deterministic: the same transitions) for the check.
+
+use std::path::PathBuf;
+
+use fqi::{Experiment, RunOutcome, ValidRunConfig};
+use serde_json::Value;
+
+use super::plan::Job;
+use super::store::{self, Layout};
+
+/// The experiment of T1.
+pub(crate) const EXPERIMENT: &str = "mc-50";
+/// The learner whose run's transition set is used.
+pub(crate) const LEARNER: &str = "acmac";
+/// The run whose transition set is used.
+pub(crate) const RUN: u32 = 0;
+/// Iterations of the check, as in `fqi`'s Theorem 1 test.
+pub(crate) const ITERATIONS: usize = 2500;
+/// The random starts' weights are uniform in [−AMPLITUDE, 0), as in `fqi`'s Theorem 1 test.
+pub(crate) const AMPLITUDE: f64 = 1000.0;
+
+/// What T1 is measured on, and where it is written.
+#[derive(Debug, Clone)]
+pub(crate) struct Target {
+    /// The run configuration of `mc-50`'s A-CMAC.
+    config: ValidRunConfig,
+    /// Its `config_hash` for run [`RUN`].
+    config_hash: String,
+    /// The seed of the random starts: the experiment's master seed.
+    seed: u64,
+    /// `OUT/results/mc-50/theorem1.json`.
+    path: PathBuf,
+}
+
+impl Target {
+    /// The T1 target of `experiments`, if `mc-50` with its A-CMAC is among them and its run 0 is
+    /// one of `jobs` (this shard's).
+    pub(crate) fn find(
+        experiments: &[Experiment],
+        jobs: &[Job<ValidRunConfig>],
+        layout: &Layout,
+    ) -> Option<Self> {
+        let experiment = experiments.iter().find(|e| e.id() == EXPERIMENT)?;
+        let job = jobs.iter().find(|j| {
+            j.learner == LEARNER && j.run == RUN && j.experiments.iter().any(|e| e == EXPERIMENT)
+        })?;
+        Some(Target {
+            config: job.config.clone(),
+            config_hash: job.config_hash.clone(),
+            seed: experiment.config().seed.master,
+            path: layout.results().join(EXPERIMENT).join("theorem1.json"),
+        })
+    }
+
+    /// Whether `job` is the run T1 is measured on.
+    pub(crate) fn is_job(&self, job: &Job<ValidRunConfig>) -> bool {
+        job.learner == LEARNER && job.run == RUN && job.config_hash == self.config_hash
+    }
+
+    /// Whether the file present is a complete measurement of this target.
+    pub(crate) fn is_complete(&self) -> bool {
+        let Ok(bytes) = std::fs::read(&self.path) else {
+            return false;
+        };
+        let Ok(v) = serde_json::from_slice::<Value>(&bytes) else {
+            return false;
+        };
+        // Every field of `fqi::Theorem1Report`, with one entry per iteration in the series.
+        let series = ["distance", "residuals_from_zero", "residuals_from_random"]
+            .iter()
+            .all(|k| v[k].as_array().is_some_and(|a| a.len() == ITERATIONS));
+        let counts = [
+            "n_features",
+            "n_touched",
+            "n_untouched_features",
+            "n_untouched_read",
+        ]
+        .iter()
+        .all(|k| v[k].is_u64());
+        let limits = [
+            "max_difference_same_untouched",
+            "max_difference_other_untouched",
+        ]
+        .iter()
+        .all(|k| v.get(k).is_some_and(|x| x.is_f64() || x.is_null()));
+        series
+            && counts
+            && limits
+            && v["experiment"] == EXPERIMENT
+            && v["run"] == RUN
+            && v["config_hash"] == self.config_hash.as_str()
+            && v["n_iterations"] == ITERATIONS
+            && v["amplitude"] == AMPLITUDE
+            && v["seed"] == self.seed
+    }
+
+    /// Runs the check on `outcome` (the target run's) and writes the file atomically.
+    ///
+    /// # Errors
+    /// `fqi`'s error or the write error, as text naming the file.
+    pub(crate) fn measure(&self, outcome: &RunOutcome) -> Result<(), String> {
+        let report = fqi::theorem1_check(outcome, ITERATIONS, AMPLITUDE, self.seed)
+            .map_err(|e| format!("the Theorem 1 check on {EXPERIMENT} failed: {e}"))?;
+        let mut v = serde_json::to_value(&report)
+            .map_err(|e| format!("cannot encode the Theorem 1 report: {e}"))?;
+        if let Value::Object(fields) = &mut v {
+            fields.insert("config_hash".into(), self.config_hash.clone().into());
+            fields.insert("n_iterations".into(), ITERATIONS.into());
+            fields.insert("amplitude".into(), AMPLITUDE.into());
+            fields.insert("seed".into(), self.seed.into());
+        }
+        let mut bytes = serde_json::to_vec_pretty(&v)
+            .map_err(|e| format!("cannot encode the Theorem 1 report: {e}"))?;
+        bytes.push(b'\n');
+        store::write_atomic(&self.path, &bytes)
+    }
+
+    /// Computes the target run again and measures it (when its result was already complete).
+    ///
+    /// # Errors
+    /// As [`Target::measure`], or the run's error.
+    pub(crate) fn compute_and_measure(&self) -> Result<(), String> {
+        let outcome = fqi::fitted_q_iteration(&self.config, RUN, EXPERIMENT)
+            .map_err(|e| format!("the run {EXPERIMENT} {LEARNER} run {RUN} failed: {e}"))?;
+        self.measure(&outcome)
+    }
+}
