@@ -237,49 +237,16 @@ mod tests {
     use std::fs;
     use std::path::Path;
 
-    use super::super::plan::{PlannedExperiment, plan};
-    use super::super::store::tests::{Fake, scratch};
+    use fqi::{RunResult, ValidRunConfig};
+    use serde_json::Value;
+
+    use super::super::experiments;
+    use super::super::store::tests::{scratch, shared_jobs};
     use super::*;
 
-    /// Two experiments that share the runs of `acmac`, 3 runs each.
-    fn jobs() -> Vec<Job<String>> {
-        plan(
-            &[
-                PlannedExperiment {
-                    id: "a".into(),
-                    runs: 3,
-                    learners: vec![("cmac".into(), "c".into()), ("acmac".into(), "s".into())],
-                },
-                PlannedExperiment {
-                    id: "b".into(),
-                    runs: 3,
-                    learners: vec![
-                        ("cmac-reset".into(), "r".into()),
-                        ("acmac".into(), "s".into()),
-                    ],
-                },
-            ],
-            |c, run| format!("{c}{run}"),
-        )
-    }
-
-    /// A deterministic result of the job's configuration alone, with a varying wall time.
-    fn fake(job: &Job<String>) -> Result<Computed<Fake>, String> {
-        let seed = job
-            .config
-            .bytes()
-            .fold(u64::from(job.run), |h, b| h * 31 + u64::from(b));
-        Ok(Computed {
-            record: Fake {
-                experiment: job.experiments[0].clone(),
-                learner: job.learner.clone(),
-                run: job.run,
-                config_hash: job.config_hash.clone(),
-                value: (seed as f64).sqrt(),
-                wall_seconds: Instant::now().elapsed().as_secs_f64(),
-            },
-            transitions: None,
-        })
+    /// A real run of the job, through `fqi`.
+    fn run(job: &Job<ValidRunConfig>) -> Result<Computed<RunResult>, String> {
+        experiments::compute(job).map(|o| experiments::computed(o, false))
     }
 
     fn options(threads: usize) -> Options {
@@ -290,7 +257,9 @@ mod tests {
         }
     }
 
-    fn files(dir: &Path) -> Vec<(String, Fake)> {
+    /// Every result file under `dir`, by path, parsed, with `wall_seconds` set to 0 (SPEC §9:
+    /// identical but for the wall time).
+    fn files(dir: &Path) -> Vec<(String, Value)> {
         let mut out = Vec::new();
         for e in ["a", "b"] {
             for l in ["cmac", "acmac", "cmac-reset"] {
@@ -299,11 +268,11 @@ mod tests {
                 };
                 for entry in entries {
                     let path = entry.unwrap().path();
-                    let mut f: Fake = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
-                    f.wall_seconds = 0.0;
+                    let mut v: Value = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
+                    v["wall_seconds"] = Value::from(0.0);
                     out.push((
                         format!("{e}/{l}/{}", path.file_name().unwrap().to_string_lossy()),
-                        f,
+                        v,
                     ));
                 }
             }
@@ -316,9 +285,9 @@ mod tests {
     fn shared_runs_are_computed_once_and_written_for_both() {
         let dir = scratch("shared");
         let count = AtomicUsize::new(0);
-        let outcome = execute(&jobs(), &Layout::new(&dir), &options(2), |job| {
+        let outcome = execute(&shared_jobs(), &Layout::new(&dir), &options(2), |job| {
             count.fetch_add(1, Ordering::SeqCst);
-            fake(job)
+            run(job)
         })
         .unwrap();
         assert_eq!(count.into_inner(), 9);
@@ -332,25 +301,23 @@ mod tests {
         );
         let files = files(&dir);
         assert_eq!(files.len(), 12);
-        let a = &files
-            .iter()
-            .find(|f| f.0 == "a/acmac/run-1.json")
-            .unwrap()
-            .1;
-        let b = &files
-            .iter()
-            .find(|f| f.0 == "b/acmac/run-1.json")
-            .unwrap()
-            .1;
-        assert_eq!((a.experiment.as_str(), b.experiment.as_str()), ("a", "b"));
-        assert_eq!(a.value.to_bits(), b.value.to_bits());
+        let get = |name: &str| files.iter().find(|f| f.0 == name).unwrap().1.clone();
+        let (mut a, mut b) = (get("a/acmac/run-1.json"), get("b/acmac/run-1.json"));
+        assert_eq!(
+            (&a["experiment"], &b["experiment"]),
+            (&"a".into(), &"b".into())
+        );
+        a["experiment"] = Value::Null;
+        b["experiment"] = Value::Null;
+        assert_eq!(a, b);
+        assert_ne!(get("a/cmac/run-1.json")["config_hash"], a["config_hash"]);
     }
 
     #[test]
     fn rerun_skips_complete_copies_shared_and_recomputes_damaged() {
         let dir = scratch("resume");
         let layout = Layout::new(&dir);
-        execute(&jobs(), &layout, &options(1), fake).unwrap();
+        execute(&shared_jobs(), &layout, &options(1), run).unwrap();
         let before = files(&dir);
         // A damaged file, a missing file, a result of another configuration, and one missing
         // and one damaged copy of a shared run (the other copy is intact).
@@ -359,16 +326,18 @@ mod tests {
         fs::write(&damaged, &bytes[..bytes.len() / 2]).unwrap();
         fs::remove_file(layout.result_path("b", "cmac-reset", 2)).unwrap();
         let foreign = layout.result_path("a", "cmac", 1);
-        let text = fs::read_to_string(&foreign)
+        let text = fs::read_to_string(&foreign).unwrap();
+        let hash = serde_json::from_str::<Value>(&text).unwrap()["config_hash"]
+            .as_str()
             .unwrap()
-            .replace("\"c1\"", "\"zz\"");
-        fs::write(&foreign, text).unwrap();
+            .to_owned();
+        fs::write(&foreign, text.replace(&hash, "0123456789abcdef")).unwrap();
         fs::remove_file(layout.result_path("b", "acmac", 1)).unwrap();
         fs::write(layout.result_path("a", "acmac", 2), b"{").unwrap();
         let recomputed = Mutex::new(Vec::new());
-        let outcome = execute(&jobs(), &layout, &options(2), |job| {
+        let outcome = execute(&shared_jobs(), &layout, &options(2), |job| {
             recomputed.lock().unwrap().push(job.name());
-            fake(job)
+            run(job)
         })
         .unwrap();
         let mut recomputed = recomputed.into_inner().unwrap();
@@ -392,10 +361,10 @@ mod tests {
     fn fresh_recomputes_everything() {
         let dir = scratch("fresh");
         let layout = Layout::new(&dir);
-        execute(&jobs(), &layout, &options(2), fake).unwrap();
+        execute(&shared_jobs(), &layout, &options(2), run).unwrap();
         let mut o = options(2);
         o.fresh = true;
-        let outcome = execute(&jobs(), &layout, &o, fake).unwrap();
+        let outcome = execute(&shared_jobs(), &layout, &o, run).unwrap();
         assert_eq!(outcome.computed, 9);
     }
 
@@ -403,38 +372,39 @@ mod tests {
     fn thread_count_changes_no_result() {
         let one = scratch("threads-1");
         let three = scratch("threads-3");
-        execute(&jobs(), &Layout::new(&one), &options(1), fake).unwrap();
-        execute(&jobs(), &Layout::new(&three), &options(3), fake).unwrap();
+        execute(&shared_jobs(), &Layout::new(&one), &options(1), run).unwrap();
+        execute(&shared_jobs(), &Layout::new(&three), &options(3), run).unwrap();
         assert_eq!(files(&one), files(&three));
     }
 
     #[test]
     fn a_failing_run_stops_the_queue_and_keeps_finished_results() {
+        // Real runs, with an error and then a panic injected into one run.
         let dir = scratch("failing");
         let layout = Layout::new(&dir);
-        let err = execute(&jobs(), &layout, &options(1), |job| {
+        let err = execute(&shared_jobs(), &layout, &options(1), |job| {
             if job.learner == "acmac" && job.run == 0 {
-                Err("no convergence".to_owned())
+                Err("an injected failure".to_owned())
             } else {
-                fake(job)
+                run(job)
             }
         })
         .unwrap_err();
         assert_eq!(err.code, 1);
-        assert!(err.message.contains("no convergence"), "{}", err.message);
+        assert!(
+            err.message.contains("an injected failure"),
+            "{}",
+            err.message
+        );
         assert!(err.message.contains("3 runs finished"), "{}", err.message);
         assert_eq!(files(&dir).len(), 3);
-        let err = execute(
-            &jobs(),
-            &layout,
-            &options(1),
-            |job| -> Result<Computed<Fake>, String> {
-                if job.learner == "acmac" && job.run == 1 {
-                    panic!("boom")
-                }
-                fake(job)
-            },
-        )
+        let err = execute(&shared_jobs(), &layout, &options(1), |job| {
+            assert!(
+                !(job.learner == "acmac" && job.run == 1),
+                "an injected panic"
+            );
+            run(job)
+        })
         .unwrap_err();
         assert!(
             err.message.contains("a acmac run 1 (also b) panicked"),
@@ -449,12 +419,12 @@ mod tests {
         fs::write(dir.join("file"), b"x").unwrap();
         let count = AtomicUsize::new(0);
         let err = execute(
-            &jobs(),
+            &shared_jobs(),
             &Layout::new(dir.join("file")),
             &options(2),
             |job| {
                 count.fetch_add(1, Ordering::SeqCst);
-                fake(job)
+                run(job)
             },
         )
         .unwrap_err();

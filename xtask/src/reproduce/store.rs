@@ -168,38 +168,11 @@ pub(crate) fn ensure_writable(dir: &Path) -> Result<(), String> {
 
 #[cfg(test)]
 pub(crate) mod tests {
+    use fqi::{Experiment, ExperimentConfig, LearnerConfig, LearnerKind, RunResult};
+
     use super::*;
-    use serde::Deserialize;
-
-    /// A stand-in result with the fields the scheduler reads.
-    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-    #[serde(deny_unknown_fields)]
-    pub(crate) struct Fake {
-        pub(crate) experiment: String,
-        pub(crate) learner: String,
-        pub(crate) run: u32,
-        pub(crate) config_hash: String,
-        pub(crate) value: f64,
-        pub(crate) wall_seconds: f64,
-    }
-
-    impl RunRecord for Fake {
-        fn experiment(&self) -> &str {
-            &self.experiment
-        }
-        fn set_experiment(&mut self, id: &str) {
-            id.clone_into(&mut self.experiment);
-        }
-        fn learner(&self) -> &str {
-            &self.learner
-        }
-        fn run(&self) -> u32 {
-            self.run
-        }
-        fn config_hash(&self) -> &str {
-            &self.config_hash
-        }
-    }
+    use crate::reproduce::experiments;
+    use crate::reproduce::plan::{Job, plan};
 
     pub(crate) fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir()
@@ -210,15 +183,50 @@ pub(crate) mod tests {
         dir
     }
 
-    fn fake() -> Fake {
-        Fake {
-            experiment: "mc-50".into(),
-            learner: "cmac".into(),
-            run: 3,
-            config_hash: "00ff".into(),
-            value: 0.1 + 0.2,
-            wall_seconds: 1.5,
-        }
+    /// A small `mc-50` experiment with id `id`, seed key `key` and `learners`: 3 runs of 3 random
+    /// episodes, 3 iterations, 5 test episodes (milliseconds per run).
+    pub(crate) fn small(id: &str, key: &str, learners: &[LearnerConfig]) -> Experiment {
+        let mut e = ExperimentConfig::mc_50();
+        id.clone_into(&mut e.id);
+        key.clone_into(&mut e.seed.key);
+        e.runs = 3;
+        e.fqi.episodes_per_round = 3;
+        e.fqi.iterations_per_round = 3;
+        e.fqi.eval_every = 2;
+        e.fqi.n_eval_episodes = 5;
+        e.learners = learners.to_vec();
+        e.check().unwrap()
+    }
+
+    /// The jobs of two small experiments `a` (CMAC, A-CMAC) and `b` (CMAC with weight reset,
+    /// A-CMAC) with the same seed key, so that they share the A-CMAC's 3 runs.
+    pub(crate) fn shared_jobs() -> Vec<Job<fqi::ValidRunConfig>> {
+        let mut reset = LearnerConfig::paper(LearnerKind::Cmac);
+        reset.weight_reset = true;
+        let acmac = LearnerConfig::paper(LearnerKind::ACmac);
+        let a = small(
+            "a",
+            "a",
+            &[LearnerConfig::paper(LearnerKind::Cmac), acmac.clone()],
+        );
+        let b = small("b", "a", &[reset, acmac]);
+        plan(&experiments::planned(&[a, b]), experiments::hash)
+    }
+
+    /// The result of a real run: `a`'s CMAC run 1.
+    fn result() -> RunResult {
+        let jobs = shared_jobs();
+        let job = jobs.iter().find(|j| j.name() == "a cmac run 1").unwrap();
+        experiments::compute(job).unwrap().result
+    }
+
+    fn key(r: &RunResult) -> (String, String, u32, String) {
+        (
+            r.experiment.clone(),
+            r.learner.clone(),
+            r.run,
+            r.config_hash.clone(),
+        )
     }
 
     #[test]
@@ -237,42 +245,69 @@ pub(crate) mod tests {
     #[test]
     fn atomic_write_then_load_round_trips_floats() {
         let dir = scratch("round-trip");
-        let path = dir.join("run-3.json");
-        write_atomic(&path, &to_bytes(&fake()).unwrap()).unwrap();
-        let back: Fake = load_complete(&path, "mc-50", "cmac", 3, "00ff").unwrap();
-        assert_eq!(back.value.to_bits(), (0.1f64 + 0.2).to_bits());
+        let path = dir.join("run-1.json");
+        let r = result();
+        write_atomic(&path, &to_bytes(&r).unwrap()).unwrap();
+        let (e, l, k, h) = key(&r);
+        let back: RunResult = load_complete(&path, &e, &l, k, &h).unwrap();
+        // Every float comes back bit for bit (non-finite ones as NaN, written null).
+        let bits = |r: &RunResult| -> Vec<u64> {
+            let mut v: Vec<u64> = r
+                .iterations
+                .iter()
+                .map(|i| i.bellman_residual.to_bits())
+                .collect();
+            for e in &r.evaluations {
+                v.extend(
+                    [e.success_rate, e.mean_steps_success, e.mean_steps_capped].map(|x| {
+                        if x.is_nan() {
+                            f64::NAN.to_bits()
+                        } else {
+                            x.to_bits()
+                        }
+                    }),
+                );
+            }
+            v.push(r.wall_seconds.to_bits());
+            v
+        };
+        assert_eq!(bits(&back), bits(&r));
+        assert_eq!(back.iterations.len(), 3);
+        assert_eq!(to_bytes(&back).unwrap(), to_bytes(&r).unwrap());
         // No temporary file is left behind.
         let names: Vec<_> = fs::read_dir(&dir)
             .unwrap()
             .map(|e| e.unwrap().file_name())
             .collect();
-        assert_eq!(names, ["run-3.json"]);
+        assert_eq!(names, ["run-1.json"]);
     }
 
     #[track_caller]
     fn check_rejected(bytes: &[u8], key: (&str, &str, u32, &str)) {
         let dir = scratch("rejected");
-        let path = dir.join("run-3.json");
+        let path = dir.join("run-1.json");
         fs::write(&path, bytes).unwrap();
-        assert!(load_complete::<Fake>(&path, key.0, key.1, key.2, key.3).is_none());
+        assert!(load_complete::<RunResult>(&path, key.0, key.1, key.2, key.3).is_none());
     }
 
     #[test]
     fn partial_corrupt_or_foreign_results_are_not_complete() {
-        let good = to_bytes(&fake()).unwrap();
-        let key = ("mc-50", "cmac", 3, "00ff");
+        let r = result();
+        let good = to_bytes(&r).unwrap();
+        let (e, l, k, h) = key(&r);
+        let key = (e.as_str(), l.as_str(), k, h.as_str());
         for cut in [0, 1, good.len() / 2, good.len() - 3] {
             check_rejected(&good[..cut], key);
         }
         let mut flipped = good.clone();
         flipped[good.len() / 3] ^= 0x5a;
         check_rejected(&flipped, key);
-        check_rejected(&good, ("mc-50", "cmac", 3, "00fe"));
-        check_rejected(&good, ("mc-150", "cmac", 3, "00ff"));
-        check_rejected(&good, ("mc-50", "acmac", 3, "00ff"));
-        check_rejected(&good, ("mc-50", "cmac", 4, "00ff"));
+        check_rejected(&good, (key.0, key.1, key.2, "0000000000000000"));
+        check_rejected(&good, ("mc-150", key.1, key.2, key.3));
+        check_rejected(&good, (key.0, "acmac", key.2, key.3));
+        check_rejected(&good, (key.0, key.1, 4, key.3));
         let missing = scratch("missing").join("run-0.json");
-        assert!(load_complete::<Fake>(&missing, "mc-50", "cmac", 3, "00ff").is_none());
+        assert!(load_complete::<RunResult>(&missing, key.0, key.1, key.2, key.3).is_none());
     }
 
     #[test]
