@@ -12,8 +12,9 @@
 //!   `n_iterations`, `amplitude` and `seed`. A file that parses and has that key is complete and
 //!   is not measured again (unless `--fresh`); anything else is replaced atomically.
 //! - It is measured by the shard that holds the run (with `--shard`, exactly one does), right
-//!   after the run is computed, on the run's own outcome; if the run was already complete, the
-//!   run is computed once more (deterministic: the same transitions) for the check.
+//!   after the run is computed, on the run's own outcome and on the same worker thread (so its
+//!   time counts in that run's progress line); if the run was already complete, the run is
+//!   computed once more (deterministic: the same transitions) for the check.
 
 use std::path::PathBuf;
 
