@@ -239,8 +239,120 @@ fn computed_runs(output: &Output) -> Vec<String> {
         .collect()
 }
 
+/// A start tag: its name and attributes.
+type StartTag = (String, Vec<(String, String)>);
+
+/// The tags of an XML document, checked for well-formedness: one root element, every tag closed
+/// in order, attribute values quoted, no `<` or stray `&` in text. Returns the start tags (name
+/// and attributes) in document order.
+fn xml_start_tags(text: &str) -> Result<Vec<StartTag>, String> {
+    let (mut stack, mut tags, mut roots) = (Vec::<String>::new(), Vec::new(), 0);
+    let mut rest = text.trim();
+    while !rest.is_empty() {
+        let Some(open) = rest.find('<') else {
+            return Err("text after the root element".into());
+        };
+        let between = &rest[..open];
+        if !between.trim().is_empty() && stack.is_empty() {
+            return Err(format!("text outside the root element: {between:?}"));
+        }
+        for (i, _) in between.match_indices('&') {
+            let entity = between[i..].split(';').next().unwrap_or("");
+            if !["&amp", "&lt", "&gt", "&quot", "&apos"].contains(&entity)
+                && !entity.starts_with("&#")
+            {
+                return Err(format!("unknown entity {entity:?}"));
+            }
+        }
+        let close = rest[open..].find('>').ok_or("unterminated tag")? + open;
+        let tag = &rest[open + 1..close];
+        rest = &rest[close + 1..];
+        if tag.starts_with('?') || tag.starts_with("!--") {
+            continue;
+        }
+        if let Some(name) = tag.strip_prefix('/') {
+            match stack.pop() {
+                Some(open) if open == name.trim() => continue,
+                other => return Err(format!("</{name}> closes {other:?}")),
+            }
+        }
+        let self_closing = tag.ends_with('/');
+        let tag = tag.trim_end_matches('/');
+        let (name, mut attrs_text) = tag.split_once(char::is_whitespace).unwrap_or((tag, ""));
+        let mut attrs = Vec::new();
+        while let Some(eq) = attrs_text.find('=') {
+            let key = attrs_text[..eq].trim().to_owned();
+            let value = attrs_text[eq + 1..].trim_start();
+            let value = value
+                .strip_prefix('"')
+                .ok_or(format!("unquoted attribute {key}"))?;
+            let end = value
+                .find('"')
+                .ok_or(format!("unterminated attribute {key}"))?;
+            attrs.push((key, value[..end].to_owned()));
+            attrs_text = &value[end + 1..];
+        }
+        if !attrs_text.trim().is_empty() {
+            return Err(format!("malformed attributes in <{tag}>"));
+        }
+        if stack.is_empty() {
+            roots += 1;
+        }
+        if !self_closing {
+            stack.push(name.to_owned());
+        }
+        tags.push((name.to_owned(), attrs));
+    }
+    match (roots, stack.is_empty()) {
+        (1, true) => Ok(tags),
+        (1, false) => Err(format!("unclosed {stack:?}")),
+        (n, _) => Err(format!("{n} root elements")),
+    }
+}
+
 mod end_to_end {
     use super::*;
+
+    /// Every figure of `experiment` is well-formed SVG with one series (one stroke colour of
+    /// lines, besides black axes) per learner.
+    #[track_caller]
+    fn check_figures(out: &Path, experiment: &str, n_learners: usize) {
+        let mut figures: Vec<PathBuf> = fs::read_dir(out.join(experiment))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+            .collect();
+        figures.sort();
+        assert_eq!(figures.len(), 5, "{experiment}: {figures:?}");
+        for path in figures {
+            let text = fs::read_to_string(&path).unwrap();
+            let tags = xml_start_tags(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert_eq!(tags[0].0, "svg", "{}", path.display());
+            let colours: std::collections::BTreeSet<&str> = tags
+                .iter()
+                .filter(|t| t.0 == "polyline")
+                .filter_map(|t| t.1.iter().find(|a| a.0 == "stroke").map(|a| a.1.as_str()))
+                .filter(|c| *c != "#000000")
+                .collect();
+            assert_eq!(colours.len(), n_learners, "{}: {colours:?}", path.display());
+        }
+    }
+
+    #[test]
+    fn the_xml_check_rejects_malformed_documents() {
+        assert!(xml_start_tags("<svg a=\"1\"><g><text>x &amp; y</text></g><p/></svg>").is_ok());
+        for bad in [
+            "<svg><g></svg>",
+            "<svg></svg><svg></svg>",
+            "<svg a=1></svg>",
+            "<svg>a &b; c</svg>",
+            "<svg><text>x</txt></svg>",
+            "<svg>",
+            "text<svg/>",
+        ] {
+            assert!(xml_start_tags(bad).is_err(), "{bad}");
+        }
+    }
 
     fn field<'a>(v: &'a Value, name: &str, path: &str) -> &'a Value {
         v.get(name)
@@ -338,11 +450,12 @@ mod end_to_end {
         for claim in ["C1", "C2", "C3", "C4", "C5", "C6", "X1", "T1"] {
             assert!(report.contains(claim), "REPORT.md has no row for {claim}");
         }
-        for (experiment, _) in EXPECTED {
+        for (experiment, learners) in EXPECTED {
             assert!(
                 out.join(experiment).join("summary.csv").is_file(),
                 "{experiment}"
             );
+            check_figures(out, experiment, learners.len());
         }
         // T1 was measured on the transitions of mc-50's A-CMAC run 0, with fqi's test numbers.
         let t1: Value = serde_json::from_slice(&theorem1_file(out).unwrap()).unwrap();
