@@ -3,8 +3,9 @@
 //!
 //! Decisions where SPEC.md is silent:
 //! - The check iterates [`ITERATIONS`] times from starts whose random weights are uniform in
-//!   [−[`AMPLITUDE`], 0): the numbers of `fqi`'s own Theorem 1 test (there the two starts meet
-//!   within 1e-12 on a 2,412-transition `mc-50` set). The random weights are drawn from the
+//!   [−[`AMPLITUDE`], 0): the numbers of `fqi`'s own Theorem 1 test (which asserts that the two
+//!   starts meet within 1e-6 on a 2,412-transition set of `mc-50`'s plant; on the paper-scale
+//!   run 0 they meet within 8e-13). The random weights are drawn from the
 //!   experiment's master seed (`--seed`, 2007 by default). These are fixed: they are not tuned to
 //!   the outcome, and `--quick` uses the same ones.
 //! - The file holds `fqi::Theorem1Report`'s fields (what `cargo xtask report` reads) and the key
