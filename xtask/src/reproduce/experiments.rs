@@ -19,10 +19,10 @@ use crate::Failure;
 /// limits, seeds) stays as in the preset, so every learner of every experiment runs, and T1 is
 /// measured as at paper scale (see [`super::theorem1`]).
 ///
-/// Measured on the 2-core reference machine under load: all five experiments (30 runs) in 1.4 s
+/// Measured on the 2-core reference machine under load: all five experiments (30 runs) in 1.1 s
 /// to 2.8 s of wall time with `cargo xtask reproduce --quick`, the Theorem 1 check included; and
 /// xtask's `tests/reproduce.rs`, which reproduces the quick profile about a dozen times, in
-/// 5–10 s.
+/// 5–16 s (the longer with a paper-scale reproduction running beside it).
 pub(crate) fn quick(e: &mut ExperimentConfig) {
     e.runs = e.runs.min(2);
     e.fqi.rounds = e.fqi.rounds.min(2);
