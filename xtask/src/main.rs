@@ -9,6 +9,7 @@ use clap::{CommandFactory, Parser, Subcommand};
 
 mod preset;
 mod report;
+mod reproduce;
 mod rollout;
 mod transitions;
 
@@ -29,6 +30,10 @@ enum Command {
     Rollout(rollout::RolloutArgs),
     /// Inspect and convert transition files (`.fqt` binary, `.csv` text).
     Transitions(transitions::TransitionsArgs),
+    /// Run the paper's experiments (default: all five, at paper scale) and write the report.
+    Reproduce(reproduce::ReproduceArgs),
+    /// Run your own experiment from a TOML file, through the same machinery as `reproduce`.
+    Run(reproduce::RunArgs),
     /// Rebuild summaries, figures and REPORT.md from the results present (merging shards).
     Report(report::ReportArgs),
 }
@@ -44,7 +49,6 @@ pub(crate) struct Failure {
 
 impl Failure {
     /// A failure caused by the user's input or a file they named: exit status 2.
-    #[allow(dead_code)]
     pub(crate) fn input(message: impl std::fmt::Display) -> Self {
         Self {
             code: 2,
@@ -69,6 +73,8 @@ fn main() -> ExitCode {
             Command::Preset(args) => preset::run(&args),
             Command::Rollout(args) => rollout::run(&args),
             Command::Transitions(args) => transitions::run(args),
+            Command::Reproduce(args) => reproduce::reproduce(&args),
+            Command::Run(args) => reproduce::run(&args),
             Command::Report(args) => report::run(&args),
         },
     };

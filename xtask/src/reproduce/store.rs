@@ -1,0 +1,326 @@
+//! The output layout of SPEC §7 and its files: atomic writes and the resume check.
+//!
+//! `OUT/results/<experiment>/<learner>/run-<k>.json` holds one run's result (pretty JSON, the
+//! fields in the result type's order), and with `--save-transitions` its final transition set is
+//! `run-<k>.fqt` beside it. Every file is written to a temporary file in the same directory
+//! (`.run-<k>.json.<pid>.<n>.tmp`), flushed to disk, renamed over its final name, and then the
+//! directory is flushed: a reader sees the old file or the whole new one, never part of one. A
+//! killed process may leave a temporary file behind; it is never read (its name is not
+//! `run-<k>.json`) and is not deleted either, since another shard writing to the same directory
+//! over a shared file system may own it.
+
+use std::fs;
+use std::io::{self, Write as _};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// What the scheduler needs to know about a result: the fields it checks on resume, and the one
+/// it rewrites for each experiment that shares a run.
+pub(crate) trait RunRecord: Serialize + DeserializeOwned + Send {
+    /// The experiment id recorded in the file.
+    fn experiment(&self) -> &str;
+    /// Records `id` as the experiment.
+    fn set_experiment(&mut self, id: &str);
+    /// The learner name recorded in the file.
+    fn learner(&self) -> &str;
+    /// The run index recorded in the file.
+    fn run(&self) -> u32;
+    /// The hash of the run configuration recorded in the file.
+    fn config_hash(&self) -> &str;
+}
+
+/// The paths under an output directory.
+#[derive(Debug, Clone)]
+pub(crate) struct Layout {
+    out: PathBuf,
+}
+
+impl Layout {
+    /// The layout under `out`.
+    pub(crate) fn new(out: impl Into<PathBuf>) -> Self {
+        Layout { out: out.into() }
+    }
+
+    /// `OUT/results`.
+    pub(crate) fn results(&self) -> PathBuf {
+        self.out.join("results")
+    }
+
+    /// `OUT/results/<experiment>/<learner>`.
+    pub(crate) fn learner_dir(&self, experiment: &str, learner: &str) -> PathBuf {
+        self.results().join(experiment).join(learner)
+    }
+
+    /// `OUT/results/<experiment>/<learner>/run-<k>.json`.
+    pub(crate) fn result_path(&self, experiment: &str, learner: &str, run: u32) -> PathBuf {
+        self.learner_dir(experiment, learner)
+            .join(format!("run-{run}.json"))
+    }
+
+    /// `OUT/results/<experiment>/<learner>/run-<k>.fqt`.
+    pub(crate) fn transitions_path(&self, experiment: &str, learner: &str, run: u32) -> PathBuf {
+        self.learner_dir(experiment, learner)
+            .join(format!("run-{run}.fqt"))
+    }
+}
+
+/// The bytes of a result file: pretty JSON and a final newline.
+pub(crate) fn to_bytes<R: RunRecord>(record: &R) -> Result<Vec<u8>, String> {
+    let mut bytes = serde_json::to_vec_pretty(record).map_err(|e| e.to_string())?;
+    bytes.push(b'\n');
+    Ok(bytes)
+}
+
+/// Reads the result at `path` if it is a complete result of this run: it parses, and its
+/// experiment, learner, run and `config_hash` are the expected ones. A missing, partial or
+/// corrupt file, or a result of another configuration, gives `None` (and is recomputed).
+pub(crate) fn load_complete<R: RunRecord>(
+    path: &Path,
+    experiment: &str,
+    learner: &str,
+    run: u32,
+    config_hash: &str,
+) -> Option<R> {
+    let bytes = fs::read(path).ok()?;
+    let record: R = serde_json::from_slice(&bytes).ok()?;
+    (record.experiment() == experiment
+        && record.learner() == learner
+        && record.run() == run
+        && record.config_hash() == config_hash)
+        .then_some(record)
+}
+
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A fresh temporary path beside `path`, unique within this process and across processes.
+pub(crate) fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map_or_else(|| "file".into(), |n| n.to_string_lossy().into_owned());
+    let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".{name}.{}.{n}.tmp", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically: temporary file in the same directory, `fsync`, rename,
+/// `fsync` of the directory. On failure the temporary file is removed and `path` is untouched.
+///
+/// # Errors
+/// The I/O error of the step that failed, with the path in the message.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let temp = temp_path(path);
+    let result = write_then_rename(&temp, path, bytes);
+    if result.is_err() {
+        let _ = fs::remove_file(&temp);
+    }
+    result.map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+fn write_then_rename(temp: &Path, path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let mut file = fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(temp)?;
+    file.write_all(bytes)?;
+    file.sync_all()?;
+    drop(file);
+    fs::rename(temp, path)?;
+    sync_dir(path.parent().unwrap_or(Path::new(".")))
+}
+
+/// Flushes a directory's entries (the rename) to disk.
+fn sync_dir(dir: &Path) -> io::Result<()> {
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    fs::File::open(dir)?.sync_all()
+}
+
+/// Creates `dir` (and its parents) and proves that a file can be written in it, so that an
+/// unwritable output directory is reported before any computation.
+///
+/// # Errors
+/// A message naming the directory and the I/O error.
+pub(crate) fn ensure_writable(dir: &Path) -> Result<(), String> {
+    fs::create_dir_all(dir)
+        .map_err(|e| format!("cannot create the output directory {}: {e}", dir.display()))?;
+    let probe = temp_path(&dir.join("write-probe"));
+    let written = fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+        .and_then(|mut f| {
+            f.write_all(b"probe")?;
+            f.sync_all()
+        });
+    let _ = fs::remove_file(&probe);
+    written.map_err(|e| {
+        format!(
+            "cannot write in the output directory {}: {e}",
+            dir.display()
+        )
+    })
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use fqi::{Experiment, ExperimentConfig, LearnerConfig, LearnerKind, RunResult};
+
+    use super::*;
+    use crate::reproduce::experiments;
+    use crate::reproduce::plan::{Job, plan};
+
+    pub(crate) fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir()
+            .join(format!("xtask-store-{}", std::process::id()))
+            .join(name);
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// A small `mc-50` experiment with id `id`, seed key `key` and `learners`: 3 runs of 3 random
+    /// episodes, 3 iterations, 5 test episodes (milliseconds per run).
+    pub(crate) fn small(id: &str, key: &str, learners: &[LearnerConfig]) -> Experiment {
+        let mut e = ExperimentConfig::mc_50();
+        id.clone_into(&mut e.id);
+        key.clone_into(&mut e.seed.key);
+        e.runs = 3;
+        e.fqi.episodes_per_round = 3;
+        e.fqi.iterations_per_round = 3;
+        e.fqi.eval_every = 2;
+        e.fqi.n_eval_episodes = 5;
+        e.learners = learners.to_vec();
+        e.check().unwrap()
+    }
+
+    /// The jobs of two small experiments `a` (CMAC, A-CMAC) and `b` (CMAC with weight reset,
+    /// A-CMAC) with the same seed key, so that they share the A-CMAC's 3 runs.
+    pub(crate) fn shared_jobs() -> Vec<Job<fqi::ValidRunConfig>> {
+        let mut reset = LearnerConfig::paper(LearnerKind::Cmac);
+        reset.weight_reset = true;
+        let acmac = LearnerConfig::paper(LearnerKind::ACmac);
+        let a = small(
+            "a",
+            "a",
+            &[LearnerConfig::paper(LearnerKind::Cmac), acmac.clone()],
+        );
+        let b = small("b", "a", &[reset, acmac]);
+        plan(&experiments::planned(&[a, b]), experiments::hash)
+    }
+
+    /// The result of a real run: `a`'s CMAC run 1.
+    fn result() -> RunResult {
+        let jobs = shared_jobs();
+        let job = jobs.iter().find(|j| j.name() == "a cmac run 1").unwrap();
+        experiments::compute(job).unwrap().result
+    }
+
+    fn key(r: &RunResult) -> (String, String, u32, String) {
+        (
+            r.experiment.clone(),
+            r.learner.clone(),
+            r.run,
+            r.config_hash.clone(),
+        )
+    }
+
+    #[test]
+    fn layout_is_spec_7() {
+        let layout = Layout::new("/o");
+        assert_eq!(
+            layout.result_path("mc-50", "aecmac-exact", 12),
+            Path::new("/o/results/mc-50/aecmac-exact/run-12.json")
+        );
+        assert_eq!(
+            layout.transitions_path("acrobot", "cmac", 0),
+            Path::new("/o/results/acrobot/cmac/run-0.fqt")
+        );
+    }
+
+    #[test]
+    fn atomic_write_then_load_round_trips_floats() {
+        let dir = scratch("round-trip");
+        let path = dir.join("run-1.json");
+        let r = result();
+        write_atomic(&path, &to_bytes(&r).unwrap()).unwrap();
+        let (e, l, k, h) = key(&r);
+        let back: RunResult = load_complete(&path, &e, &l, k, &h).unwrap();
+        // Every float comes back bit for bit (non-finite ones as NaN, written null).
+        let bits = |r: &RunResult| -> Vec<u64> {
+            let mut v: Vec<u64> = r
+                .iterations
+                .iter()
+                .map(|i| i.bellman_residual.to_bits())
+                .collect();
+            for e in &r.evaluations {
+                v.extend(
+                    [e.success_rate, e.mean_steps_success, e.mean_steps_capped].map(|x| {
+                        if x.is_nan() {
+                            f64::NAN.to_bits()
+                        } else {
+                            x.to_bits()
+                        }
+                    }),
+                );
+            }
+            v.push(r.wall_seconds.to_bits());
+            v
+        };
+        assert_eq!(bits(&back), bits(&r));
+        assert_eq!(back.iterations.len(), 3);
+        assert_eq!(to_bytes(&back).unwrap(), to_bytes(&r).unwrap());
+        // No temporary file is left behind.
+        let names: Vec<_> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["run-1.json"]);
+    }
+
+    #[track_caller]
+    fn check_rejected(bytes: &[u8], key: (&str, &str, u32, &str)) {
+        let dir = scratch("rejected");
+        let path = dir.join("run-1.json");
+        fs::write(&path, bytes).unwrap();
+        assert!(load_complete::<RunResult>(&path, key.0, key.1, key.2, key.3).is_none());
+    }
+
+    #[test]
+    fn partial_corrupt_or_foreign_results_are_not_complete() {
+        let r = result();
+        let good = to_bytes(&r).unwrap();
+        let (e, l, k, h) = key(&r);
+        let key = (e.as_str(), l.as_str(), k, h.as_str());
+        for cut in [0, 1, good.len() / 2, good.len() - 3] {
+            check_rejected(&good[..cut], key);
+        }
+        let mut flipped = good.clone();
+        flipped[good.len() / 3] ^= 0x5a;
+        check_rejected(&flipped, key);
+        check_rejected(&good, (key.0, key.1, key.2, "0000000000000000"));
+        check_rejected(&good, ("mc-150", key.1, key.2, key.3));
+        check_rejected(&good, (key.0, "acmac", key.2, key.3));
+        check_rejected(&good, (key.0, key.1, 4, key.3));
+        let missing = scratch("missing").join("run-0.json");
+        assert!(load_complete::<RunResult>(&missing, key.0, key.1, key.2, key.3).is_none());
+    }
+
+    #[test]
+    fn unwritable_directories_are_reported_and_leave_files_intact() {
+        let dir = scratch("unwritable");
+        let file = dir.join("regular");
+        fs::write(&file, b"keep").unwrap();
+        let err = ensure_writable(&file.join("out")).unwrap_err();
+        assert!(err.contains("cannot create the output directory"), "{err}");
+        let err = write_atomic(&file.join("run-0.json"), b"x").unwrap_err();
+        assert!(err.contains("cannot write"), "{err}");
+        assert_eq!(fs::read(&file).unwrap(), b"keep");
+        ensure_writable(&dir.join("fresh/deep")).unwrap();
+        assert_eq!(fs::read_dir(dir.join("fresh/deep")).unwrap().count(), 0);
+    }
+}
