@@ -750,3 +750,40 @@ fn other_files_are_ignored() {
     );
     assert!(rows.iter().all(|r| r["runs"] != "4"));
 }
+
+#[test]
+fn publish_copies_the_report_and_every_figure() {
+    let out = out_dir("publish");
+    write_mc50(&out);
+    let docs = out.join("docs");
+    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["report", "--out"])
+        .arg(&out)
+        .arg("--publish")
+        .arg(&docs)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let figures = docs.join("figures");
+    assert_eq!(
+        fs::read(figures.join("REPORT.md")).unwrap(),
+        fs::read(out.join("REPORT.md")).unwrap()
+    );
+    let mut svgs: Vec<String> = fs::read_dir(out.join("mc-50"))
+        .unwrap()
+        .map(|entry| entry.unwrap().file_name().into_string().unwrap())
+        .filter(|name| name.ends_with(".svg"))
+        .collect();
+    svgs.sort();
+    assert_eq!(svgs.len(), 5, "{svgs:?}");
+    for svg in &svgs {
+        assert_eq!(
+            fs::read(figures.join("mc-50").join(svg)).unwrap(),
+            fs::read(out.join("mc-50").join(svg)).unwrap(),
+            "{svg}"
+        );
+    }
+    // The report links its figures relatively, so the links hold in the copy.
+    let report = fs::read_to_string(figures.join("REPORT.md")).unwrap();
+    assert!(report.contains("](mc-50/steps.svg)"));
+}

@@ -47,6 +47,10 @@ pub(crate) struct ReportArgs {
     /// DIR/EXPERIMENT/summary.csv and the figures.
     #[arg(long, value_name = "DIR", default_value = "target/reproduce")]
     pub(crate) out: PathBuf,
+    /// Also copy REPORT.md and every figure into DIR/figures/ (for `docs/`: `--publish docs`),
+    /// so that a recorded reproduction in the documentation is the report's own output.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) publish: Option<PathBuf>,
 }
 
 /// What [`write_report`] read and concluded.
@@ -68,6 +72,9 @@ pub(crate) struct ReportSummary {
 /// As [`write_report`].
 pub(crate) fn run(args: &ReportArgs) -> Result<(), Failure> {
     let summary = write_report(&args.out)?;
+    if let Some(docs) = &args.publish {
+        publish(&args.out, &summary, &docs.join("figures"))?;
+    }
     let verdicts: Vec<String> = summary
         .claims
         .iter()
@@ -133,6 +140,40 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
     })
 }
 
+/// Copies `out/REPORT.md` and `out/<experiment>/*.svg` into `dest` (`dest/REPORT.md`,
+/// `dest/<experiment>/*.svg`). The report's links to the figures are relative, so they hold in
+/// the copy too.
+fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), Failure> {
+    let copy = |from: &Path, to: &Path| -> Result<(), Failure> {
+        let bytes = fs::read(from).map_err(|e| Failure {
+            code: 1,
+            message: format!("cannot read {}: {e}", from.display()),
+        })?;
+        if let Some(dir) = to.parent() {
+            fs::create_dir_all(dir).map_err(|e| write_failure(dir, &e))?;
+        }
+        crate::reproduce::write_atomic(to, &bytes).map_err(|message| Failure { code: 1, message })
+    };
+    copy(&summary.report, &dest.join("REPORT.md"))?;
+    for experiment in &summary.experiments {
+        let dir = out.join(experiment);
+        let Ok(entries) = fs::read_dir(&dir) else {
+            continue;
+        };
+        let mut svgs: Vec<PathBuf> = entries
+            .filter_map(|entry| entry.ok().map(|entry| entry.path()))
+            .filter(|path| path.extension().is_some_and(|ext| ext == "svg"))
+            .collect();
+        svgs.sort();
+        for svg in svgs {
+            if let Some(name) = svg.file_name() {
+                copy(&svg, &dest.join(experiment).join(name))?;
+            }
+        }
+    }
+    Ok(())
+}
+
 fn write_failure(path: &Path, e: &std::io::Error) -> Failure {
     Failure {
         code: 1,
@@ -140,14 +181,8 @@ fn write_failure(path: &Path, e: &std::io::Error) -> Failure {
     }
 }
 
-/// Writes `text` to a temporary file beside `path`, then renames it over `path`.
+/// Writes `text` atomically (the reproduction's own writer: temporary file, fsync, rename).
 fn write_atomic(path: &Path, text: &str) -> Result<(), Failure> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    fs::write(&tmp, text).map_err(|e| write_failure(&tmp, &e))?;
-    fs::rename(&tmp, path).map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        write_failure(path, &e)
-    })
+    crate::reproduce::write_atomic(path, text.as_bytes())
+        .map_err(|message| Failure { code: 1, message })
 }

@@ -44,6 +44,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::Args;
 
 pub(crate) use plan::Shard;
+pub(crate) use store::write_atomic;
 
 use crate::Failure;
 
@@ -264,6 +265,7 @@ fn run_experiments(
     // The report reads every result present, so after the last shard it covers them all.
     crate::report::run(&crate::report::ReportArgs {
         out: out.to_owned(),
+        publish: None,
     })
 }
 
