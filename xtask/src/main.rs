@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+mod bench;
 mod preset;
 mod report;
 mod reproduce;
@@ -36,6 +37,8 @@ enum Command {
     Run(reproduce::RunArgs),
     /// Rebuild summaries, figures and REPORT.md from the results present (merging shards).
     Report(report::ReportArgs),
+    /// Measures the performance figures of SPEC §8 (a table, or one JSON object with --json).
+    Bench(bench::BenchArgs),
 }
 
 /// An error that ends a task: its message goes to standard error, its code is the exit status.
@@ -76,6 +79,7 @@ fn main() -> ExitCode {
             Command::Reproduce(args) => reproduce::reproduce(&args),
             Command::Run(args) => reproduce::run(&args),
             Command::Report(args) => report::run(&args),
+            Command::Bench(args) => bench::run(&args),
         },
     };
     match result {

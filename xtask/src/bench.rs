@@ -1,0 +1,857 @@
+//! `cargo xtask bench [--json] [--quick]`: the performance figures of SPEC §8, measured in one
+//! process.
+//!
+//! Every figure is the **median** over `--repetitions` repetitions (default 5) of the thread's
+//! CPU time ([`clock`]), each repetition at least 0.3 s long (the operation is repeated to fill
+//! it). The median, not the minimum: on the shared machine the slowdowns that thread CPU time
+//! still sees (a sibling hyper-thread or another process thrashing the shared cache) are not
+//! rare outliers but the normal state, and the median describes what a run meets, while a
+//! minimum would report the one quiet moment. Figures that are compared (a pass and its plain
+//! reference loop, batched and one-at-a-time stepping) are measured round-robin in the same
+//! repetitions, so that a change of load falls on both and their ratio holds.
+//!
+//! What is measured:
+//! - `mc150_cmac_run_seconds` (P2): run 0 of the `mc-150` preset's CMAC, exploration (150 random
+//!   episodes), 500 iterations and its evaluations of 1000 test episodes (every 10 iterations:
+//!   50) included, on this thread, from scratch (no warm-up run);
+//!   `mc150_cmac_inference_seconds` is the same run without its evaluations,
+//!   `mc150_acmac_run_seconds` the A-CMAC's run, and `mc150_*_test_steps_at_most` the test steps
+//!   of each run's evaluations (failed episodes counted at the step limit).
+//! - Learners (P3): one fit pass of the LMS CMAC and of the A-CMAC (ns per pattern update:
+//!   transitions × 10 duplicates, sweeps in collection order, `Prefetch::Auto`) and the target
+//!   pass (ns per transition), on warm weights, with the plain loops of `fqi_cmac::reference`
+//!   over the same precomputed indices beside them. Acrobot size: 240,000 transitions of random
+//!   acrobot episodes (the paper's first round), 20 grids (726,000 features); also on ε-greedy
+//!   swinging episodes (`_acrobot_swing`, the wider state coverage of later rounds). Mountain car
+//!   size: 18,600 transitions of random episodes, 10 grids (2,420 features).
+//! - `tile_encode_ns_*`: `Layout::encode_base` of 4096 consecutive states of those transition
+//!   sets, per state. They stay in cache, as a state just stepped to is when fitted Q iteration
+//!   encodes it; streaming all 240,000 acrobot states from memory instead measured 57 ns against
+//!   48 ns per state in one run (and 47 ns on uniform random states of the box).
+//! - Plant steps (P5): the acrobot under random actions, one episode after another (each step
+//!   needs the previous state; test limit 1000 steps); the mountain car one episode after another
+//!   and 1000 episodes at a time through `MountainCar::step_batch` (the evaluation path), under
+//!   an energy-pumping policy (push along the velocity) that, like a learned greedy policy,
+//!   crosses the hill's kink at x = 0 and reaches the goal; test limit 300 steps.
+//!
+//! `--quick` shrinks the acrobot problems to 24,000 transitions, the mc-150 runs to 20 iterations
+//! with 100 test episodes, and the repetitions to 2 of 5 ms: a smoke test of the figures'
+//! plumbing, not a measurement of the targets.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use clap::Args;
+use fqi::{ExperimentConfig, LearnerKind, ValidRunConfig};
+use fqi_cmac::{Learner, LearnerParams, reference};
+use fqi_plants::{Acrobot, MountainCar, Plant, Status, Step};
+use fqi_tiles::LayoutParams;
+use nalgebra::{SVector, Vector2};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::Failure;
+
+mod clock;
+mod data;
+
+use clock::{Clock, Job, Plan, measure};
+use data::Problem;
+
+/// Arguments of `cargo xtask bench`.
+#[derive(Debug, Args)]
+pub(crate) struct BenchArgs {
+    /// Print one JSON object (the figures, the machine and the method) instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// A few seconds: smaller acrobot problems and short repetitions (a smoke test of the
+    /// figures, not a measurement against the targets).
+    #[arg(long)]
+    quick: bool,
+    /// Repetitions per figure; each figure is their median (default 5, 2 with --quick).
+    #[arg(long)]
+    repetitions: Option<usize>,
+}
+
+/// Transitions of the acrobot problems (SPEC §8 P3's acrobot size).
+const ACROBOT_TRANSITIONS: usize = 240_000;
+/// Transitions of the acrobot problems with `--quick`.
+const ACROBOT_TRANSITIONS_QUICK: usize = 24_000;
+/// Transitions of the mountain-car problem (the paper's mc-150 scale).
+const MOUNTAIN_CAR_TRANSITIONS: usize = 18_600;
+/// Episodes stepped together by the batched mountain car (the evaluation's test episodes).
+const LANES: usize = 1000;
+/// The discount of the target passes (any value in (0, 1) costs the same).
+const DISCOUNT: f64 = 0.98;
+
+/// The figures, in the order of SPEC §8, and how they were taken.
+#[derive(Debug, Serialize)]
+struct Figures {
+    /// P2: one mc-150 CMAC run (run 0), exploration, 500 iterations and 50 evaluations of 1000
+    /// test episodes included, on this thread.
+    mc150_cmac_run_seconds: f64,
+    /// The same run without its evaluations (`n_eval_episodes` = 0): exploration, target passes,
+    /// fits and Bellman residuals, for comparison with SPEC §8's plain loop (1.1 s).
+    mc150_cmac_inference_seconds: f64,
+    /// The same run of the A-CMAC, whose greedy policy keeps reaching the goal.
+    mc150_acmac_run_seconds: f64,
+    /// The test steps of the CMAC run's evaluations, at most: Σ `mean_steps_capped` × test
+    /// episodes, which counts an episode that fails (leaves the box) at the step limit.
+    mc150_cmac_test_steps_at_most: f64,
+    /// The same for the A-CMAC run.
+    mc150_acmac_test_steps_at_most: f64,
+    lms_ns_per_pattern_acrobot: f64,
+    acmac_ns_per_pattern_acrobot: f64,
+    target_ns_per_transition_acrobot: f64,
+    reference_lms_ns_per_pattern_acrobot: f64,
+    reference_target_ns_per_transition_acrobot: f64,
+    lms_ns_per_pattern_acrobot_swing: f64,
+    acmac_ns_per_pattern_acrobot_swing: f64,
+    target_ns_per_transition_acrobot_swing: f64,
+    reference_lms_ns_per_pattern_acrobot_swing: f64,
+    reference_target_ns_per_transition_acrobot_swing: f64,
+    lms_ns_per_pattern_mountain_car: f64,
+    acmac_ns_per_pattern_mountain_car: f64,
+    target_ns_per_transition_mountain_car: f64,
+    reference_lms_ns_per_pattern_mountain_car: f64,
+    reference_target_ns_per_transition_mountain_car: f64,
+    tile_encode_ns_acrobot: f64,
+    tile_encode_ns_mountain_car: f64,
+    acrobot_steps_per_second: f64,
+    mountain_car_steps_per_second: f64,
+    mountain_car_batched_steps_per_second: f64,
+    /// The batched mountain car on the baseline instruction set (no AVX2), for the ratio.
+    mountain_car_batched_portable_steps_per_second: f64,
+    machine: Machine,
+    method: Method,
+}
+
+/// The machine the figures were taken on.
+#[derive(Debug, Serialize)]
+struct Machine {
+    /// Logical cores the process may use.
+    cores: usize,
+    /// `model name` of /proc/cpuinfo ("unknown" where it is missing).
+    cpu_model: String,
+    /// Whether the CPU has AVX2 (the batched mountain car's fast path).
+    avx2: bool,
+}
+
+/// How the figures were taken.
+#[derive(Debug, Serialize)]
+struct Method {
+    clock: &'static str,
+    statistic: &'static str,
+    repetitions: usize,
+    min_repetition_seconds: f64,
+    quick: bool,
+    acrobot_transitions: usize,
+    mountain_car_transitions: usize,
+    n_duplicates: u32,
+    /// The mc-150 runs' iterations and test episodes (500 and 1000; fewer with `--quick`).
+    mc150_iterations: i64,
+    mc150_test_episodes: i64,
+}
+
+/// Runs the task: measures, then prints the table or the JSON object to standard output.
+pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
+    let repetitions = args.repetitions.unwrap_or(if args.quick { 2 } else { 5 });
+    if repetitions == 0 {
+        return Err(Failure::input(
+            "--repetitions should be at least 1, but is 0",
+        ));
+    }
+    let plan = Plan {
+        repetitions,
+        min_repetition: if args.quick {
+            Duration::from_millis(5)
+        } else {
+            Duration::from_millis(300)
+        },
+    };
+    let acrobot_n = if args.quick {
+        ACROBOT_TRANSITIONS_QUICK
+    } else {
+        ACROBOT_TRANSITIONS
+    };
+    let figures = measure_all(plan, acrobot_n, args.quick);
+    let text = if args.json {
+        serde_json::to_string_pretty(&figures)
+            .map_err(|e| Failure::input(format!("cannot write the figures as json: {e}")))?
+    } else {
+        table(&figures)
+    };
+    #[allow(clippy::print_stdout)]
+    {
+        println!("{text}");
+    }
+    Ok(())
+}
+
+/// A progress line on standard error (the figures go to standard output).
+fn progress(what: &str) {
+    #[allow(clippy::print_stderr)]
+    {
+        eprintln!("bench: {what}");
+    }
+}
+
+/// The learner figures of one problem, in ns per pattern update or per transition.
+struct LearnerFigures {
+    lms: f64,
+    acmac: f64,
+    target: f64,
+    reference_lms: f64,
+    reference_target: f64,
+}
+
+fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
+    let clock = Clock::new();
+    let acrobot = Acrobot::paper();
+    let n_duplicates = LearnerParams::cmac().n_duplicates;
+
+    progress("building the problems from real episodes");
+    let mc = data::problem(
+        &MountainCar::paper(),
+        &LayoutParams::mountain_car(),
+        data::random_policy(2),
+        MOUNTAIN_CAR_TRANSITIONS,
+        300,
+    );
+    let ac = data::problem(
+        &acrobot,
+        &LayoutParams::acrobot(),
+        data::random_policy(3),
+        acrobot_n,
+        500,
+    );
+    let swing = data::problem(
+        &acrobot,
+        &LayoutParams::acrobot(),
+        data::swing_policy,
+        acrobot_n,
+        500,
+    );
+
+    progress("mc-150 runs (P2)");
+    let mc150_full = mc150_config(LearnerKind::Cmac, quick, true);
+    let (mc150, cmac_steps) = mc150_seconds(&clock, plan.repetitions, &mc150_full);
+    let inference = mc150_config(LearnerKind::Cmac, quick, false);
+    let (mc150_inference, _) = mc150_seconds(&clock, plan.repetitions, &inference);
+    let acmac = mc150_config(LearnerKind::ACmac, quick, true);
+    let (mc150_acmac, acmac_steps) = mc150_seconds(&clock, plan.repetitions, &acmac);
+
+    progress("learners at acrobot size (random episodes)");
+    let ac_fig = learners(&clock, plan, &ac);
+    progress("learners at acrobot size (swinging episodes)");
+    let swing_fig = learners(&clock, plan, &swing);
+    progress("learners at mountain-car size");
+    let mc_fig = learners(&clock, plan, &mc);
+
+    progress("tile encoding");
+    let encode = measure(&clock, plan, &mut [encode_job(&ac), encode_job(&mc)]);
+
+    progress("plant steps");
+    let steps = measure(
+        &clock,
+        plan,
+        &mut [
+            acrobot_job(),
+            mountain_car_job(),
+            mountain_car_batched_job(false),
+            mountain_car_batched_job(true),
+        ],
+    );
+    let per_second = |ns: f64| 1e9 / ns;
+
+    Figures {
+        mc150_cmac_run_seconds: mc150,
+        mc150_cmac_inference_seconds: mc150_inference,
+        mc150_acmac_run_seconds: mc150_acmac,
+        mc150_cmac_test_steps_at_most: cmac_steps,
+        mc150_acmac_test_steps_at_most: acmac_steps,
+        lms_ns_per_pattern_acrobot: ac_fig.lms,
+        acmac_ns_per_pattern_acrobot: ac_fig.acmac,
+        target_ns_per_transition_acrobot: ac_fig.target,
+        reference_lms_ns_per_pattern_acrobot: ac_fig.reference_lms,
+        reference_target_ns_per_transition_acrobot: ac_fig.reference_target,
+        lms_ns_per_pattern_acrobot_swing: swing_fig.lms,
+        acmac_ns_per_pattern_acrobot_swing: swing_fig.acmac,
+        target_ns_per_transition_acrobot_swing: swing_fig.target,
+        reference_lms_ns_per_pattern_acrobot_swing: swing_fig.reference_lms,
+        reference_target_ns_per_transition_acrobot_swing: swing_fig.reference_target,
+        lms_ns_per_pattern_mountain_car: mc_fig.lms,
+        acmac_ns_per_pattern_mountain_car: mc_fig.acmac,
+        target_ns_per_transition_mountain_car: mc_fig.target,
+        reference_lms_ns_per_pattern_mountain_car: mc_fig.reference_lms,
+        reference_target_ns_per_transition_mountain_car: mc_fig.reference_target,
+        tile_encode_ns_acrobot: encode[0],
+        tile_encode_ns_mountain_car: encode[1],
+        acrobot_steps_per_second: per_second(steps[0]),
+        mountain_car_steps_per_second: per_second(steps[1]),
+        mountain_car_batched_steps_per_second: per_second(steps[2]),
+        mountain_car_batched_portable_steps_per_second: per_second(steps[3]),
+        machine: machine(),
+        method: Method {
+            clock: clock.source().name(),
+            statistic: "median",
+            repetitions: plan.repetitions,
+            min_repetition_seconds: plan.min_repetition.as_secs_f64(),
+            quick,
+            acrobot_transitions: acrobot_n,
+            mountain_car_transitions: MOUNTAIN_CAR_TRANSITIONS,
+            n_duplicates,
+            mc150_iterations: mc150_full.config().fqi.iterations_per_round,
+            mc150_test_episodes: mc150_full.config().fqi.n_eval_episodes,
+        },
+    }
+}
+
+/// Run 0 of the mc-150 preset's `kind` (warm start), with its evaluations or without them.
+/// `--quick` cuts it to 20 iterations and 100 test episodes.
+fn mc150_config(kind: LearnerKind, quick: bool, evaluate: bool) -> ValidRunConfig {
+    let mut e = ExperimentConfig::mc_150();
+    e.learners.retain(|l| l.kind == kind && !l.weight_reset);
+    if quick {
+        e.fqi.iterations_per_round = 20;
+        e.fqi.n_eval_episodes = 100;
+    }
+    if !evaluate {
+        e.fqi.n_eval_episodes = 0;
+    }
+    e.check().expect("the mc-150 preset is valid").run_configs()[0].clone()
+}
+
+/// The median seconds of `repetitions` runs of `config`, each from scratch (no warm-up: a run
+/// starts cold, and its first allocation and page faults are part of its cost), and the run's
+/// test steps at most (see [`Figures::mc150_cmac_test_steps_at_most`]).
+fn mc150_seconds(clock: &Clock, repetitions: usize, config: &ValidRunConfig) -> (f64, f64) {
+    let mut outcome = None;
+    let runs = (0..repetitions.max(1))
+        .map(|_| {
+            // The previous outcome is freed before the clock starts.
+            drop(outcome.take());
+            clock.time(|| {
+                outcome = Some(black_box(
+                    fqi::fitted_q_iteration(black_box(config), 0, "mc-150")
+                        .expect("the mc-150 preset runs on a built-in plant"),
+                ));
+            }) / 1e9
+        })
+        .collect();
+    let n_test = config.config().fqi.n_eval_episodes as f64;
+    let steps = outcome.map_or(0.0, |o| {
+        o.result
+            .evaluations
+            .iter()
+            .map(|e| e.mean_steps_capped * n_test)
+            .sum()
+    });
+    (clock::median(runs), steps)
+}
+
+/// Fit passes (LMS CMAC, A-CMAC, plain LMS) and target passes (fast, plain) on `p`, from weights
+/// warmed by one fit to −1 targets and with the targets that those weights give.
+fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
+    let warm = |params: LearnerParams| {
+        let params = params
+            .check()
+            .expect("the paper's learner parameters are valid");
+        let mut l = Learner::for_layout(&params, &p.layout).expect("a layout's sizes are valid");
+        l.fit(&p.inputs, &vec![-1.0; p.len()])
+            .expect("inputs of the layout and one target per row");
+        l
+    };
+    let mut lms = warm(LearnerParams::cmac());
+    let mut acmac = warm(LearnerParams::acmac());
+    let mut plain_lms = lms.clone();
+    let q = lms.q_function().clone();
+    let mut y = vec![0.0; p.len()];
+    q.targets(&p.next_bases, &p.rewards, &p.terminal, DISCOUNT, &mut y)
+        .expect("next bases of the layout, one reward and flag per row");
+    let patterns = p.len() * LearnerParams::cmac().n_duplicates as usize;
+    let (mut out_fast, mut out_plain) = (vec![0.0; p.len()], vec![0.0; p.len()]);
+    let (y, q) = (&y, &q);
+    let fit_error = "inputs of the layout and one target per row";
+    let target_error = "next bases of the layout, one reward and flag per row";
+    let ns = measure(
+        clock,
+        plan,
+        &mut [
+            Job::new(patterns, || {
+                black_box(lms.fit(&p.inputs, y).expect(fit_error));
+            }),
+            Job::new(patterns, || {
+                black_box(reference::fit(&mut plain_lms, &p.inputs, y).expect(fit_error));
+            }),
+            Job::new(patterns, || {
+                black_box(acmac.fit(&p.inputs, y).expect(fit_error));
+            }),
+            Job::new(p.len(), || {
+                q.targets(
+                    &p.next_bases,
+                    &p.rewards,
+                    &p.terminal,
+                    DISCOUNT,
+                    &mut out_fast,
+                )
+                .expect(target_error);
+                black_box(&out_fast);
+            }),
+            Job::new(p.len(), || {
+                reference::targets(
+                    q,
+                    &p.next_bases,
+                    &p.rewards,
+                    &p.terminal,
+                    DISCOUNT,
+                    &mut out_plain,
+                )
+                .expect(target_error);
+                black_box(&out_plain);
+            }),
+        ],
+    );
+    LearnerFigures {
+        lms: ns[0],
+        reference_lms: ns[1],
+        acmac: ns[2],
+        target: ns[3],
+        reference_target: ns[4],
+    }
+}
+
+/// States per call of the encoding jobs.
+const ENCODED_STATES: usize = 4096;
+
+/// `encode_base` of the first [`ENCODED_STATES`] states of `p` (consecutive episode states,
+/// cache-resident like a state just stepped to), per state.
+fn encode_job(p: &Problem) -> Job<'_> {
+    let mut out = vec![0u32; p.layout.n_grids()];
+    let d = p.layout.dim();
+    let states = &p.states[..ENCODED_STATES.min(p.len()) * d];
+    Job::new(states.len() / d, move || {
+        let mut sum = 0u32;
+        for state in states.chunks_exact(d) {
+            p.layout.encode_base(black_box(state), &mut out);
+            sum = sum.wrapping_add(out[0]);
+        }
+        black_box(sum);
+    })
+}
+
+/// Steps per call of the one-at-a-time plant jobs.
+const CHAINED_STEPS: usize = 100_000;
+
+/// Non-goal start states of `plant`, drawn from a ChaCha8 stream: the restarts of the chained
+/// and batched episodes (a power of two of them, cycled).
+fn starts<P: Plant<D>, const D: usize>(plant: &P) -> Vec<SVector<f64, D>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    std::iter::repeat_with(|| plant.sample_start(&mut rng))
+        .filter(|s| !plant.is_goal(s))
+        .take(1024)
+        .collect()
+}
+
+/// One episode after another: each step starts from the previous step's state; a terminal step
+/// or the step limit restarts from the next start state.
+fn chained_job<'a, P: Plant<D> + 'a, const D: usize>(
+    plant: P,
+    max_steps: usize,
+    policy: impl Fn(&SVector<f64, D>, usize) -> usize + 'a,
+) -> Job<'a> {
+    let starts = starts(&plant);
+    let (mut state, mut k, mut t, mut restart) = (starts[0], 0usize, 0usize, 1usize);
+    Job::new(CHAINED_STEPS, move || {
+        for _ in 0..CHAINED_STEPS {
+            let step = plant.step(black_box(&state), policy(&state, k));
+            k = k.wrapping_add(1);
+            t += 1;
+            if step.status.is_terminal() || t == max_steps {
+                state = starts[restart % starts.len()];
+                restart += 1;
+                t = 0;
+            } else {
+                state = step.next_state;
+            }
+        }
+        black_box(&state);
+    })
+}
+
+/// 4096 uniformly random actions below `n`, cycled by the acrobot's policy.
+fn random_actions(n: usize) -> Vec<usize> {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    (0..4096).map(|_| rng.random_range(0..n)).collect()
+}
+
+fn acrobot_job() -> Job<'static> {
+    let actions = random_actions(3);
+    chained_job(Acrobot::paper(), 1000, move |_, k| {
+        actions[k % actions.len()]
+    })
+}
+
+/// The mountain car's energy-pumping policy: push along the velocity.
+fn pump(s: &Vector2<f64>) -> usize {
+    usize::from(s[1] >= 0.0)
+}
+
+fn mountain_car_job() -> Job<'static> {
+    chained_job(MountainCar::paper(), 300, |s, _| pump(s))
+}
+
+/// [`LANES`] episodes at once through `step_batch` (or its baseline-instruction-set twin): after
+/// each batch, every lane takes its next state, or restarts when its episode is over.
+fn mountain_car_batched_job(portable: bool) -> Job<'static> {
+    const BATCHES: usize = 100;
+    let plant = MountainCar::paper();
+    let starts = starts(&plant);
+    let mut states: Vec<Vector2<f64>> = starts.iter().cycle().take(LANES).copied().collect();
+    let mut actions: Vec<usize> = states.iter().map(pump).collect();
+    let mut t = vec![0usize; LANES];
+    let mut restart = LANES;
+    let mut next = vec![
+        Step {
+            next_state: Vector2::zeros(),
+            reward: 0.0,
+            status: Status::Continuing,
+        };
+        LANES
+    ];
+    Job::new(LANES * BATCHES, move || {
+        for _ in 0..BATCHES {
+            if portable {
+                plant.step_batch_portable(black_box(&states), &actions, &mut next);
+            } else {
+                plant.step_batch(black_box(&states), &actions, &mut next);
+            }
+            for i in 0..LANES {
+                t[i] += 1;
+                if next[i].status.is_terminal() || t[i] == 300 {
+                    states[i] = starts[restart % starts.len()];
+                    restart += 1;
+                    t[i] = 0;
+                } else {
+                    states[i] = next[i].next_state;
+                }
+                actions[i] = pump(&states[i]);
+            }
+        }
+        black_box(&states);
+    })
+}
+
+fn machine() -> Machine {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let cpu_model = cpuinfo
+        .lines()
+        .find_map(|l| {
+            let (key, value) = l.split_once(':')?;
+            (key.trim() == "model name").then(|| value.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".to_string());
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = false;
+    Machine {
+        cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        cpu_model,
+        avx2,
+    }
+}
+
+/// How a figure compares with its target.
+#[derive(Clone, Copy)]
+enum Target {
+    /// At most this much.
+    AtMost(f64),
+    /// At least this much.
+    AtLeast(f64),
+    /// No target (a figure for a ratio or for information).
+    None,
+}
+
+/// The table of the figures, each with its SPEC §8 target and verdict.
+fn table(f: &Figures) -> String {
+    use std::fmt::Write as _;
+    let p3 = Target::AtMost(30.0);
+    let mut rows: Vec<(&str, String, &str, &str)> = Vec::new();
+    let mut row = |name, value: f64, unit, target, label| {
+        let verdict = match target {
+            Target::AtMost(t) if value <= t => "pass",
+            Target::AtLeast(t) if value >= t => "pass",
+            Target::None => "",
+            _ => "FAIL",
+        };
+        rows.push((name, format_value(value, unit), label, verdict));
+    };
+    row(
+        "mc150_cmac_run_seconds",
+        f.mc150_cmac_run_seconds,
+        "s",
+        Target::AtMost(2.0),
+        "P2 <= 2 s",
+    );
+    row(
+        "mc150_cmac_inference_seconds",
+        f.mc150_cmac_inference_seconds,
+        "s",
+        Target::None,
+        "(no evaluation)",
+    );
+    row(
+        "mc150_acmac_run_seconds",
+        f.mc150_acmac_run_seconds,
+        "s",
+        Target::None,
+        "(A-CMAC)",
+    );
+    row(
+        "mc150_cmac_test_steps_at_most",
+        f.mc150_cmac_test_steps_at_most,
+        "steps",
+        Target::None,
+        "(SPEC: about 5 M)",
+    );
+    row(
+        "mc150_acmac_test_steps_at_most",
+        f.mc150_acmac_test_steps_at_most,
+        "steps",
+        Target::None,
+        "(SPEC: about 5 M)",
+    );
+    row(
+        "lms_ns_per_pattern_acrobot",
+        f.lms_ns_per_pattern_acrobot,
+        "ns",
+        p3,
+        "P3 <= 30 ns",
+    );
+    row(
+        "acmac_ns_per_pattern_acrobot",
+        f.acmac_ns_per_pattern_acrobot,
+        "ns",
+        Target::None,
+        "-",
+    );
+    row(
+        "target_ns_per_transition_acrobot",
+        f.target_ns_per_transition_acrobot,
+        "ns",
+        p3,
+        "P3 <= 30 ns",
+    );
+    row(
+        "reference_lms_ns_per_pattern_acrobot",
+        f.reference_lms_ns_per_pattern_acrobot,
+        "ns",
+        Target::None,
+        "(plain loop)",
+    );
+    row(
+        "reference_target_ns_per_transition_acrobot",
+        f.reference_target_ns_per_transition_acrobot,
+        "ns",
+        Target::None,
+        "(plain loop)",
+    );
+    row(
+        "lms_ns_per_pattern_acrobot_swing",
+        f.lms_ns_per_pattern_acrobot_swing,
+        "ns",
+        p3,
+        "P3 <= 30 ns",
+    );
+    row(
+        "acmac_ns_per_pattern_acrobot_swing",
+        f.acmac_ns_per_pattern_acrobot_swing,
+        "ns",
+        Target::None,
+        "-",
+    );
+    row(
+        "target_ns_per_transition_acrobot_swing",
+        f.target_ns_per_transition_acrobot_swing,
+        "ns",
+        p3,
+        "P3 <= 30 ns",
+    );
+    row(
+        "reference_lms_ns_per_pattern_acrobot_swing",
+        f.reference_lms_ns_per_pattern_acrobot_swing,
+        "ns",
+        Target::None,
+        "(plain loop)",
+    );
+    row(
+        "reference_target_ns_per_transition_acrobot_swing",
+        f.reference_target_ns_per_transition_acrobot_swing,
+        "ns",
+        Target::None,
+        "(plain loop)",
+    );
+    for (name, v, label) in [
+        (
+            "lms_ns_per_pattern_mountain_car",
+            f.lms_ns_per_pattern_mountain_car,
+            "-",
+        ),
+        (
+            "acmac_ns_per_pattern_mountain_car",
+            f.acmac_ns_per_pattern_mountain_car,
+            "-",
+        ),
+        (
+            "target_ns_per_transition_mountain_car",
+            f.target_ns_per_transition_mountain_car,
+            "-",
+        ),
+        (
+            "reference_lms_ns_per_pattern_mountain_car",
+            f.reference_lms_ns_per_pattern_mountain_car,
+            "(plain loop)",
+        ),
+        (
+            "reference_target_ns_per_transition_mountain_car",
+            f.reference_target_ns_per_transition_mountain_car,
+            "(plain loop)",
+        ),
+    ] {
+        row(name, v, "ns", Target::None, label);
+    }
+    row(
+        "tile_encode_ns_acrobot",
+        f.tile_encode_ns_acrobot,
+        "ns",
+        Target::AtMost(40.0),
+        "<= 40 ns (issue 3)",
+    );
+    row(
+        "tile_encode_ns_mountain_car",
+        f.tile_encode_ns_mountain_car,
+        "ns",
+        Target::None,
+        "-",
+    );
+    row(
+        "acrobot_steps_per_second",
+        f.acrobot_steps_per_second,
+        "/s",
+        Target::AtLeast(3e6),
+        "P5 >= 3 M/s",
+    );
+    row(
+        "mountain_car_steps_per_second",
+        f.mountain_car_steps_per_second,
+        "/s",
+        Target::AtLeast(1e6),
+        "P5 >= 1 M/s",
+    );
+    row(
+        "mountain_car_batched_steps_per_second",
+        f.mountain_car_batched_steps_per_second,
+        "/s",
+        Target::AtLeast(4e6),
+        "P5 >= 4 M/s",
+    );
+    row(
+        "mountain_car_batched_portable_steps_per_second",
+        f.mountain_car_batched_portable_steps_per_second,
+        "/s",
+        Target::None,
+        "(no AVX2)",
+    );
+
+    let mut s = String::new();
+    let m = &f.method;
+    let _ = writeln!(
+        s,
+        "machine: {} cores, {}{}",
+        f.machine.cores,
+        f.machine.cpu_model,
+        if f.machine.avx2 { " (avx2)" } else { "" }
+    );
+    let _ = writeln!(
+        s,
+        "method: {}, median of {} repetitions of at least {} s{}",
+        m.clock,
+        m.repetitions,
+        m.min_repetition_seconds,
+        if m.quick {
+            " (--quick: a smoke test, not a measurement)"
+        } else {
+            ""
+        }
+    );
+    let _ = writeln!(
+        s,
+        "sizes: acrobot {} transitions x 20 grids, mountain car {} x 10 grids, {} duplicates; \
+         mc-150 runs of {} iterations, {} test episodes per evaluation\n",
+        m.acrobot_transitions,
+        m.mountain_car_transitions,
+        m.n_duplicates,
+        m.mc150_iterations,
+        m.mc150_test_episodes
+    );
+    let _ = writeln!(
+        s,
+        "{:<50} {:>14}  {:<20} verdict",
+        "figure", "measured", "target (SPEC §8)"
+    );
+    for (name, value, label, verdict) in &rows {
+        let _ = writeln!(s, "{name:<50} {value:>14}  {label:<20} {verdict}");
+    }
+    let ratio = |a: f64, b: f64| a / b;
+    let _ = writeln!(
+        s,
+        "\nratios in this run: plain/fast LMS {:.2}x (acrobot), {:.2}x (swing), {:.2}x (mountain car); \
+         plain/fast targets {:.2}x, {:.2}x, {:.2}x; mountain car batched/one-at-a-time {:.2}x, \
+         batched AVX2/portable {:.2}x",
+        ratio(
+            f.reference_lms_ns_per_pattern_acrobot,
+            f.lms_ns_per_pattern_acrobot
+        ),
+        ratio(
+            f.reference_lms_ns_per_pattern_acrobot_swing,
+            f.lms_ns_per_pattern_acrobot_swing
+        ),
+        ratio(
+            f.reference_lms_ns_per_pattern_mountain_car,
+            f.lms_ns_per_pattern_mountain_car
+        ),
+        ratio(
+            f.reference_target_ns_per_transition_acrobot,
+            f.target_ns_per_transition_acrobot
+        ),
+        ratio(
+            f.reference_target_ns_per_transition_acrobot_swing,
+            f.target_ns_per_transition_acrobot_swing
+        ),
+        ratio(
+            f.reference_target_ns_per_transition_mountain_car,
+            f.target_ns_per_transition_mountain_car
+        ),
+        ratio(
+            f.mountain_car_batched_steps_per_second,
+            f.mountain_car_steps_per_second
+        ),
+        ratio(
+            f.mountain_car_batched_steps_per_second,
+            f.mountain_car_batched_portable_steps_per_second
+        ),
+    );
+    s
+}
+
+/// A value with its unit: ns with two decimals, seconds with three, rates in millions.
+fn format_value(v: f64, unit: &str) -> String {
+    match unit {
+        "/s" => format!("{:.2} M/s", v / 1e6),
+        "steps" => format!("{:.2} M", v / 1e6),
+        "s" => format!("{v:.3} s"),
+        _ => format!("{v:.2} ns"),
+    }
+}
