@@ -729,6 +729,53 @@ mod user_config {
         assert_eq!(v["config"]["fqi"]["episodes_per_round"], 5);
     }
 
+    /// R5: a configuration that makes the LMS CMAC overflow (α = 1, per-weight steps) runs to
+    /// the end, records the divergence in its result and in the report, and exits 0.
+    #[test]
+    fn a_diverging_run_is_recorded_and_exits_zero() {
+        let dir = scratch("run-diverging");
+        let config = dir.join("diverging.toml");
+        let text = config_text().replacen("alpha = 0.01", "alpha = 1.0", 1);
+        assert_ne!(
+            text,
+            config_text(),
+            "the edit must change the learner's alpha"
+        );
+        fs::write(&config, text).unwrap();
+        let out = dir.join("out");
+        let output = xtask(&[
+            "run",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let files = result_files(&out);
+        let v: Value = serde_json::from_slice(&files["mine/cmac/run-0.json"]).unwrap();
+        let diverged_at = v["diverged_at"].as_u64().expect("diverged_at is set");
+        // Fitting stops at the divergence: the iterations end there, with a null residual.
+        let iterations = v["iterations"].as_array().unwrap();
+        let last_iteration = iterations.last().unwrap();
+        assert_eq!(last_iteration["n"].as_u64(), Some(diverged_at));
+        assert!(last_iteration["bellman_residual"].is_null());
+        assert!(diverged_at < 20, "the CMAC must diverge within the run");
+        // The evaluation points after it are all reported, as diverged.
+        let last = v["evaluations"].as_array().unwrap().last().unwrap().clone();
+        assert_eq!(last["n"], 20);
+        assert_eq!(last["success_rate"], 0.0);
+        let report = fs::read_to_string(out.join("REPORT.md")).unwrap();
+        let row = report
+            .lines()
+            .find(|line| line.starts_with("| `mine` | CMAC |"))
+            .unwrap_or_else(|| panic!("no row for the run in\n{report}"));
+        assert!(row.trim_end().ends_with("| 1 |"), "{row}");
+    }
+
     #[test]
     fn bad_configurations_name_the_field() {
         let dir = scratch("bad-config");
