@@ -197,7 +197,7 @@ pub struct FqiSettings {
     pub order: Order,
     /// Evaluate the greedy policy every this many iterations (and after the last), at least 1.
     pub eval_every: i64,
-    /// Test episodes per evaluation (1000 in the paper), at least 0 (0: no evaluation).
+    /// Test episodes per evaluation (1000 in the paper), in [0, 1000000] (0: no evaluation).
     pub n_eval_episodes: i64,
     /// Step limit of an exploration episode, at least 1.
     pub max_steps_learn: i64,
@@ -319,6 +319,9 @@ fn in_range(field: &str, value: f64, ok: bool, expected: &str) -> Result<(), Fqi
 // The largest count a field may take: u32, so that counts fit every index type used below.
 const MAX_COUNT: i64 = u32::MAX as i64;
 
+/// The most test episodes of one evaluation: 1000 times the paper's 1000.
+const MAX_EVAL_EPISODES: i64 = 1_000_000;
+
 fn count(field: &str, value: i64, min: i64) -> Result<(), FqiError> {
     at_least(field, value, min)?;
     if value > MAX_COUNT {
@@ -366,6 +369,15 @@ impl FqiSettings {
         count("fqi.n_duplicates", self.n_duplicates, 1)?;
         count("fqi.eval_every", self.eval_every, 1)?;
         count("fqi.n_eval_episodes", self.n_eval_episodes, 0)?;
+        // The test start states are drawn and held at once: bound them, so that a typo cannot
+        // ask for an allocation of many gigabytes before the first step.
+        if self.n_eval_episodes > MAX_EVAL_EPISODES {
+            return Err(FqiError::range(
+                "fqi.n_eval_episodes",
+                format!("at most {MAX_EVAL_EPISODES} (the test start states are held in memory)"),
+                self.n_eval_episodes,
+            ));
+        }
         count("fqi.max_steps_learn", self.max_steps_learn, 1)?;
         count("fqi.max_steps_test", self.max_steps_test, 1)?;
         Ok(())

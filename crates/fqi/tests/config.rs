@@ -326,6 +326,11 @@ const ROWS: &[(&str, Edit, &[&str])] = &[
     ),
     (
         MC,
+        Set("fqi.n_eval_episodes", "4294967295"),
+        &["fqi.n_eval_episodes", "at most 1000000", "4294967295"],
+    ),
+    (
+        MC,
         Set("fqi.max_steps_learn", "0"),
         &["fqi.max_steps_learn", "at least 1"],
     ),
