@@ -704,43 +704,12 @@ mod user_config {
         e.to_toml().unwrap()
     }
 
-    #[test]
-    fn run_computes_a_users_experiment() {
-        let dir = scratch("run-config");
-        let config = dir.join("mine.toml");
-        fs::write(&config, config_text()).unwrap();
-        let out = dir.join("out");
-        let output = xtask(&[
-            "run",
-            "--config",
-            config.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
-        let files = result_files(&out);
-        assert_eq!(files.keys().collect::<Vec<_>>(), ["mine/cmac/run-0.json"]);
-        let v: Value = serde_json::from_slice(&files["mine/cmac/run-0.json"]).unwrap();
-        assert_eq!(v["experiment"], "mine");
-        assert_eq!(v["config"]["fqi"]["episodes_per_round"], 5);
-    }
-
-    /// R5: a configuration that makes the LMS CMAC overflow (α = 1, per-weight steps) runs to
-    /// the end, records the divergence in its result and in the report, and exits 0.
-    #[test]
-    fn a_diverging_run_is_recorded_and_exits_zero() {
-        let dir = scratch("run-diverging");
-        let config = dir.join("diverging.toml");
-        let text = config_text().replacen("alpha = 0.01", "alpha = 1.0", 1);
-        assert_ne!(
-            text,
-            config_text(),
-            "the edit must change the learner's alpha"
-        );
+    /// Writes `text` as a configuration in a fresh scratch directory named `name`, runs `xtask
+    /// run --config` on it, asserts success, and returns the output directory.
+    #[track_caller]
+    fn run_config(name: &str, text: &str) -> PathBuf {
+        let dir = scratch(name);
+        let config = dir.join("config.toml");
         fs::write(&config, text).unwrap();
         let out = dir.join("out");
         let output = xtask(&[
@@ -755,6 +724,30 @@ mod user_config {
             "{}",
             String::from_utf8_lossy(&output.stderr)
         );
+        out
+    }
+
+    #[test]
+    fn run_computes_a_users_experiment() {
+        let out = run_config("run-config", &config_text());
+        let files = result_files(&out);
+        assert_eq!(files.keys().collect::<Vec<_>>(), ["mine/cmac/run-0.json"]);
+        let v: Value = serde_json::from_slice(&files["mine/cmac/run-0.json"]).unwrap();
+        assert_eq!(v["experiment"], "mine");
+        assert_eq!(v["config"]["fqi"]["episodes_per_round"], 5);
+    }
+
+    /// R5: a configuration that makes the LMS CMAC overflow (α = 1, per-weight steps) runs to
+    /// the end, records the divergence in its result and in the report, and exits 0.
+    #[test]
+    fn a_diverging_run_is_recorded_and_exits_zero() {
+        let text = config_text().replacen("alpha = 0.01", "alpha = 1.0", 1);
+        assert_ne!(
+            text,
+            config_text(),
+            "the edit must change the learner's alpha"
+        );
+        let out = run_config("run-diverging", &text);
         let files = result_files(&out);
         let v: Value = serde_json::from_slice(&files["mine/cmac/run-0.json"]).unwrap();
         let diverged_at = v["diverged_at"].as_u64().expect("diverged_at is set");
