@@ -1,5 +1,6 @@
 //! `cargo xtask reproduce` and `cargo xtask run`, run as processes.
 
+use crate::xtask;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -16,13 +17,6 @@ fn scratch(name: &str) -> PathBuf {
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 /// A bad command line fails with a message that contains `expected`, and without a panic.

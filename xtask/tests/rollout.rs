@@ -1,13 +1,6 @@
 //! `cargo xtask rollout`: good runs checked against the reference vectors, and bad input.
 
-use std::process::{Command, Output};
-
-fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .output()
-        .expect("xtask runs")
-}
+use crate::xtask;
 
 /// Bad input: exit status 2 (not a panic's 101), nothing on stdout, and a message naming the
 /// problem.

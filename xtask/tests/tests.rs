@@ -5,3 +5,13 @@ mod report;
 mod reproduce;
 mod rollout;
 mod transitions;
+
+use std::process::{Command, Output};
+
+/// Runs the built `xtask` binary with `args` and collects its output.
+fn xtask(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        .output()
+        .expect("xtask runs")
+}
