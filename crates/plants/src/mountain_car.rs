@@ -33,6 +33,34 @@ pub struct MountainCarParams {
     pub goal_x: f64,
     /// The interval that start positions are drawn from uniformly, with ẋ = 0 (paper: [−0.5, 0.5]).
     pub start_x: [f64; 2],
+    /// How each RK4 sub-step treats the jump of the dynamics at x = 0 (default
+    /// [`Integrator::SplitAtZero`], SPEC §1.3). Left out of serialized parameters when it has its
+    /// default, so configurations written before the field existed keep their bytes (and their
+    /// configuration hashes).
+    #[serde(default, skip_serializing_if = "Integrator::is_split_at_zero")]
+    pub integrator: Integrator,
+}
+
+/// How the mountain car's RK4 sub-steps treat the jump of ẍ at x = 0 (H″ is 2 on the left
+/// branch, 0 on the right).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Each sub-step is integrated on one branch's field and split where it crosses x = 0
+    /// (SPEC §1.3: within 1e-6 of a tight-tolerance ODE solver with 20 sub-steps).
+    #[default]
+    SplitAtZero,
+    /// Plain RK4 on the field with the jump: every stage evaluates the branch its own x lies
+    /// on. Errs by up to 1e-2 per control step near x = 0 (20 sub-steps); kept for the
+    /// ablation of the paper's unstated integrator, and for comparison.
+    PlainRk4,
+}
+
+impl Integrator {
+    /// Whether this is the default, [`Integrator::SplitAtZero`].
+    pub fn is_split_at_zero(&self) -> bool {
+        *self == Integrator::SplitAtZero
+    }
 }
 
 impl MountainCarParams {
@@ -48,6 +76,7 @@ impl MountainCarParams {
             velocity_limit: 5.0,
             goal_x: 1.0,
             start_x: [-0.5, 0.5],
+            integrator: Integrator::SplitAtZero,
         }
     }
 
@@ -318,6 +347,10 @@ impl MountainCar {
             actions.iter().all(|&a| a < self.params.forces.len()),
             "an action index is out of range"
         );
+        if self.params.integrator == Integrator::PlainRk4 {
+            self.step_each(states, actions, next);
+            return;
+        }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, as checked just above.
@@ -345,7 +378,19 @@ impl MountainCar {
             "states and actions differ in length"
         );
         assert_eq!(states.len(), next.len(), "states and next differ in length");
+        if self.params.integrator == Integrator::PlainRk4 {
+            self.step_each(states, actions, next);
+            return;
+        }
         self.step_batch_lanes(states, actions, next);
+    }
+
+    /// One-at-a-time stepping of a batch: the path of [`Integrator::PlainRk4`], whose stages
+    /// may each lie on a different branch, which the lanes do not model.
+    fn step_each(&self, states: &[Vector2<f64>], actions: &[usize], next: &mut [Step<2>]) {
+        for ((s, &a), out) in states.iter().zip(actions).zip(next.iter_mut()) {
+            *out = self.step(s, a);
+        }
     }
 
     /// [`MountainCar::step_batch`] compiled for AVX2 (four lanes per instruction instead of two).
@@ -559,8 +604,21 @@ impl Plant<2> for MountainCar {
         let force_per_mass = self.params.forces[action] / self.params.mass;
         let h = self.params.dt / self.params.n_substeps as f64;
         let mut s = *state;
-        for _ in 0..self.params.n_substeps {
-            s = self.substep(&s, h, force_per_mass);
+        match self.params.integrator {
+            Integrator::SplitAtZero => {
+                for _ in 0..self.params.n_substeps {
+                    s = self.substep(&s, h, force_per_mass);
+                }
+            }
+            Integrator::PlainRk4 => {
+                let f = |y: &Vector2<f64>| {
+                    let side = if y[0] < 0.0 { Side::Left } else { Side::Right };
+                    self.field(side, force_per_mass)(y)
+                };
+                for _ in 0..self.params.n_substeps {
+                    s = rk4_step(f, &s, h);
+                }
+            }
         }
         let status = self.status_of(s[0], s[1]);
         Step {

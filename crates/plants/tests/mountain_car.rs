@@ -1,7 +1,7 @@
 //! Mountain car: the check values of SPEC §1.3, the need for the split at x = 0, and the batched
 //! step.
 
-use fqi_plants::{MountainCar, MountainCarParams, Plant, Status, Step, rk4, rollout};
+use fqi_plants::{Integrator, MountainCar, MountainCarParams, Plant, Status, Step, rk4, rollout};
 use nalgebra::Vector2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -67,28 +67,48 @@ fn no_sequence_reaches_the_goal_from_minus_0_3_in_16_steps() {
     assert!(goal_sequences(&car, Vector2::new(-0.3, 0.0), 17, &mut visited) >= 1);
 }
 
-/// Plain RK4 on the field with the jump (no split), as a worst error over the vector rows.
+/// The worst error over the vector rows of the car with `n_substeps` and the split at x = 0, or
+/// plain RK4 on the field with the jump (`split` false). Plain RK4 is checked, step for step, to
+/// be the textbook scheme on `derivative` (the tests' own `rk4`), bit for bit.
 fn worst_error(n_substeps: usize, split: bool) -> f64 {
     let params = MountainCarParams {
         n_substeps,
+        integrator: if split {
+            Integrator::SplitAtZero
+        } else {
+            Integrator::PlainRk4
+        },
         ..MountainCarParams::paper()
     };
     let car = MountainCar::new(params).unwrap();
     let rows = read_vectors("mountain_car.csv", 2);
     let mut worst = 0.0f64;
     for traj in trajectories(&rows) {
+        let mut states = Vec::new();
+        let mut actions = Vec::new();
+        let mut reached = Vec::new();
         for pair in traj.windows(2) {
             let s = Vector2::new(pair[0].state[0], pair[0].state[1]);
-            let force = params.forces[pair[1].action.unwrap()];
-            let end = if split {
-                car.step(&s, pair[1].action.unwrap()).next_state
-            } else {
-                rk4(|y| car.derivative(y, force), &s, params.dt, n_substeps)
-            };
+            let action = pair[1].action.unwrap();
+            let end = car.step(&s, action).next_state;
+            if !split {
+                let force = params.forces[action];
+                let textbook = rk4(|y| car.derivative(y, force), &s, params.dt, n_substeps);
+                assert_eq!(end, textbook, "plain RK4 from {s:?}");
+            }
+            states.push(s);
+            actions.push(action);
+            reached.push(end);
             let d = (end[0] - pair[1].state[0])
                 .abs()
                 .max((end[1] - pair[1].state[1]).abs());
             worst = worst.max(d);
+        }
+        // The batched step takes the same path, whichever integrator.
+        let mut next = vec![car.step(&states[0], actions[0]); states.len()];
+        car.step_batch(&states, &actions, &mut next);
+        for (n, r) in next.iter().zip(&reached) {
+            assert_eq!(n.next_state, *r);
         }
     }
     worst
