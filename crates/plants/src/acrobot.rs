@@ -6,7 +6,7 @@ use nalgebra::{SVector, Vector4};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{PlantsError, finite, nonzero, positive};
+use crate::error::{PlantsError, finite, non_negative, positive, substeps};
 use crate::plant::{BoxDimension, Plant, Status, Step};
 use crate::rk4::rk4;
 
@@ -41,13 +41,13 @@ pub struct AcrobotParams {
     pub i1: f64,
     /// The moment of inertia of link 2, I₂ (paper: 1).
     pub i2: f64,
-    /// The gravitational acceleration g (paper: 9.8).
+    /// The gravitational acceleration g (paper: 9.8), at least 0.
     pub gravity: f64,
     /// The torques of the actions at the second joint, indexed by action (paper: −1, 0, +1).
     pub torques: [f64; 3],
     /// The control step in seconds (paper: 0.2).
     pub dt: f64,
-    /// The number of equal RK4 sub-steps per control step (default 1, as Gymnasium integrates).
+    /// The number of equal RK4 sub-steps per control step, in 1..=[`MAX_SUBSTEPS`](crate::MAX_SUBSTEPS) (default 1, as Gymnasium integrates).
     pub n_substeps: usize,
     /// The bound on |θ̇₁| (paper: 4π).
     pub max_theta1dot: f64,
@@ -97,7 +97,8 @@ impl AcrobotParams {
     /// # Errors
     /// [`PlantsError::NonFinite`] for a NaN or infinite value, [`PlantsError::NonPositive`] for a
     /// mass, length, moment of inertia, control step or velocity bound that is not positive,
-    /// [`PlantsError::Zero`] for zero sub-steps. Every error names the field.
+    /// [`PlantsError::Zero`] for zero sub-steps, [`PlantsError::OutOfRange`] for more than
+    /// [`MAX_SUBSTEPS`](crate::MAX_SUBSTEPS) sub-steps or a negative gravity. Every error names the field.
     pub fn check(&self) -> Result<(), PlantsError> {
         positive("m1", self.m1)?;
         positive("m2", self.m2)?;
@@ -107,12 +108,12 @@ impl AcrobotParams {
         positive("lc2", self.lc2)?;
         positive("i1", self.i1)?;
         positive("i2", self.i2)?;
-        finite("gravity", self.gravity)?;
+        non_negative("gravity", self.gravity)?;
         finite("torques[0]", self.torques[0])?;
         finite("torques[1]", self.torques[1])?;
         finite("torques[2]", self.torques[2])?;
         positive("dt", self.dt)?;
-        nonzero("n_substeps", self.n_substeps)?;
+        substeps("n_substeps", self.n_substeps)?;
         positive("max_theta1dot", self.max_theta1dot)?;
         positive("max_theta2dot", self.max_theta2dot)?;
         Ok(())

@@ -88,6 +88,38 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), PlantsErro
     }
 }
 
+/// The most RK4 sub-steps per control step a plant accepts: far beyond any accuracy need (the
+/// mountain car's error is at rounding level from about 100), and small enough that a typo such
+/// as an extra zero or three cannot turn one step into minutes of work.
+pub const MAX_SUBSTEPS: usize = 10_000;
+
+/// Checks a sub-step count: in 1..=[`MAX_SUBSTEPS`].
+pub(crate) fn substeps(field: &'static str, value: usize) -> Result<(), PlantsError> {
+    nonzero(field, value)?;
+    if value > MAX_SUBSTEPS {
+        return Err(PlantsError::OutOfRange {
+            field,
+            range: format!("[1, {MAX_SUBSTEPS}]"),
+            value: value as f64,
+        });
+    }
+    Ok(())
+}
+
+/// Checks that `value` is finite and not negative.
+pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), PlantsError> {
+    finite(field, value)?;
+    if value >= 0.0 {
+        Ok(())
+    } else {
+        Err(PlantsError::OutOfRange {
+            field,
+            range: "[0, inf)".to_owned(),
+            value,
+        })
+    }
+}
+
 /// Checks that a count is at least one.
 pub(crate) fn nonzero(field: &'static str, value: usize) -> Result<(), PlantsError> {
     if value == 0 {

@@ -4,7 +4,7 @@ use nalgebra::{SVector, Vector2};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{PlantsError, finite, nonzero, positive};
+use crate::error::{PlantsError, finite, non_negative, positive, substeps};
 use crate::plant::{BoxDimension, Plant, Status, Step};
 use crate::rk4::rk4_step;
 
@@ -17,13 +17,13 @@ use crate::rk4::rk4_step;
 pub struct MountainCarParams {
     /// The car's mass m (paper: 1).
     pub mass: f64,
-    /// The gravitational acceleration g (paper: 9.81).
+    /// The gravitational acceleration g (paper: 9.81), at least 0.
     pub gravity: f64,
     /// The forces of the actions, indexed by action (paper: −4 and +4).
     pub forces: [f64; 2],
     /// The control step in seconds (paper: 0.1).
     pub dt: f64,
-    /// The number of equal RK4 sub-steps per control step (default 20, SPEC §1.3).
+    /// The number of equal RK4 sub-steps per control step, in 1..=[`MAX_SUBSTEPS`](crate::MAX_SUBSTEPS) (default 20, SPEC §1.3).
     pub n_substeps: usize,
     /// The position bound: |x| above it is a failure (paper: 2).
     pub x_limit: f64,
@@ -85,15 +85,16 @@ impl MountainCarParams {
     /// # Errors
     /// [`PlantsError::NonFinite`] for a NaN or infinite value, [`PlantsError::NonPositive`] for a
     /// mass, control step or bound that is not positive, [`PlantsError::Zero`] for zero
-    /// sub-steps, [`PlantsError::OutOfRange`] for a goal or a start interval outside the position
+    /// sub-steps, [`PlantsError::OutOfRange`] for more than [`MAX_SUBSTEPS`](crate::MAX_SUBSTEPS)
+    /// sub-steps, a negative gravity, a goal or a start interval outside the position
     /// bounds (or a start interval whose ends are swapped). Every error names the field.
     pub fn check(&self) -> Result<(), PlantsError> {
         positive("mass", self.mass)?;
-        finite("gravity", self.gravity)?;
+        non_negative("gravity", self.gravity)?;
         finite("forces[0]", self.forces[0])?;
         finite("forces[1]", self.forces[1])?;
         positive("dt", self.dt)?;
-        nonzero("n_substeps", self.n_substeps)?;
+        substeps("n_substeps", self.n_substeps)?;
         positive("x_limit", self.x_limit)?;
         positive("velocity_limit", self.velocity_limit)?;
         finite("goal_x", self.goal_x)?;

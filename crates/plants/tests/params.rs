@@ -1,6 +1,8 @@
 //! Parameter validation: one case per kind of error, each naming its field.
 
-use fqi_plants::{Acrobot, AcrobotParams, MountainCar, MountainCarParams, PlantsError};
+use fqi_plants::{
+    Acrobot, AcrobotParams, MAX_SUBSTEPS, MountainCar, MountainCarParams, PlantsError,
+};
 
 #[track_caller]
 fn check_car(edit: impl FnOnce(&mut MountainCarParams), expected: PlantsError, message: &str) {
@@ -19,6 +21,22 @@ fn check_acrobot(edit: impl FnOnce(&mut AcrobotParams), expected: PlantsError, m
     let error = Acrobot::new(params).unwrap_err();
     assert_eq!(error, expected);
     assert_eq!(error.to_string(), message);
+}
+
+#[test]
+fn the_largest_substep_count_is_accepted() {
+    let car = MountainCarParams {
+        n_substeps: MAX_SUBSTEPS,
+        gravity: 0.0,
+        ..MountainCarParams::paper()
+    };
+    car.check().unwrap();
+    let acrobot = AcrobotParams {
+        n_substeps: MAX_SUBSTEPS,
+        gravity: 0.0,
+        ..AcrobotParams::paper()
+    };
+    acrobot.check().unwrap();
 }
 
 #[test]
@@ -61,6 +79,24 @@ fn mountain_car_errors_name_the_field() {
             field: "n_substeps",
         },
         "n_substeps should be at least 1, but is 0",
+    );
+    check_car(
+        |p| p.n_substeps = 10_001,
+        OutOfRange {
+            field: "n_substeps",
+            range: "[1, 10000]".to_owned(),
+            value: 10_001.0,
+        },
+        "n_substeps should be in [1, 10000], but is 10001",
+    );
+    check_car(
+        |p| p.gravity = -9.81,
+        OutOfRange {
+            field: "gravity",
+            range: "[0, inf)".to_owned(),
+            value: -9.81,
+        },
+        "gravity should be in [0, inf), but is -9.81",
     );
     check_car(
         |p| p.mass = -1.0,
@@ -129,6 +165,24 @@ fn nan_is_rejected_and_named() {
 #[test]
 fn acrobot_errors_name_the_field() {
     use PlantsError::*;
+    check_acrobot(
+        |p| p.n_substeps = 10_001,
+        OutOfRange {
+            field: "n_substeps",
+            range: "[1, 10000]".to_owned(),
+            value: 10_001.0,
+        },
+        "n_substeps should be in [1, 10000], but is 10001",
+    );
+    check_acrobot(
+        |p| p.gravity = -9.8,
+        OutOfRange {
+            field: "gravity",
+            range: "[0, inf)".to_owned(),
+            value: -9.8,
+        },
+        "gravity should be in [0, inf), but is -9.8",
+    );
     check_acrobot(
         |p| p.m2 = 0.0,
         NonPositive {
