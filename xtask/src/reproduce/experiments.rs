@@ -111,6 +111,7 @@ pub(crate) fn planned(experiments: &[Experiment]) -> Vec<PlannedExperiment<Valid
     experiments
         .iter()
         .map(|e| PlannedExperiment {
+            tree: String::new(),
             id: e.id().to_owned(),
             runs: e.runs(),
             learners: e
@@ -133,7 +134,7 @@ pub(crate) fn hash(config: &ValidRunConfig, run: u32) -> String {
 /// # Errors
 /// `fqi`'s error, as text naming the run.
 pub(crate) fn compute(job: &Job<ValidRunConfig>) -> Result<RunOutcome, String> {
-    fqi::fitted_q_iteration(&job.config, job.run, &job.experiments[0])
+    fqi::fitted_q_iteration(&job.config, job.run, &job.experiments[0].experiment)
         .map_err(|e| format!("the run {} failed: {e}", job.name()))
 }
 

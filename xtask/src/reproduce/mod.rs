@@ -12,7 +12,14 @@
 //!    Each run is `fqi::fitted_q_iteration` on the job's configuration.
 //! 4. [`theorem1`]: when `mc-50` is reproduced, T1's measurement (`results/mc-50/theorem1.json`)
 //!    on the transition set of its A-CMAC's run 0.
-//! 5. The report (`cargo xtask report`) over everything present in `OUT/results/`.
+//! 5. The report (`cargo xtask report`) over everything present in `OUT/results/` (and, after
+//!    `--ablations`, in each reading's tree).
+//!
+//! `reproduce --ablations` ([`ablations`]) plans the default tree and one tree per reading of
+//! the paper's open choices (`OUT/ablations/<reading>/`, the default layout inside) as one job
+//! list: a run that a reading leaves unchanged is one job with a target in each tree, computed
+//! at most once and copied to the others; `--shard`, `--jobs`, `--fresh` and resuming work over
+//! the whole list as they do over one tree.
 //!
 //! Decisions where SPEC.md is silent:
 //! - The default output directory is `target/reproduce` (for `run`: `target/run`, so that a
@@ -31,6 +38,7 @@
 //! - A shared run's result is written for each experiment with that experiment's id in its
 //!   `experiment` field; every other byte is the same.
 
+pub(crate) mod ablations;
 mod experiments;
 mod plan;
 mod progress;
@@ -68,6 +76,11 @@ pub(crate) struct ReproduceArgs {
     /// The master seed of every random stream (default: 2007, as in the presets).
     #[arg(long, value_name = "S")]
     pub(crate) seed: Option<u64>,
+    /// Also every reading of the paper's open choices (order, offsets, AE-CMAC, goal starts,
+    /// integrator, LMS step), each in OUT/ablations/READING/, reusing every run a reading leaves
+    /// unchanged; the report gains a section "Ablations".
+    #[arg(long)]
+    pub(crate) ablations: bool,
     #[command(flatten)]
     pub(crate) common: CommonArgs,
 }
@@ -179,12 +192,17 @@ pub(crate) fn reproduce(args: &ReproduceArgs) -> Result<(), Failure> {
     let names = experiment_names(&args.experiments)?;
     let learners = learner_filter(&args.common.learners)?;
     let experiments = experiments::presets(&names, args.quick, args.runs, args.seed, &learners)?;
+    let planned = if args.ablations {
+        ablations::planned(&experiments)?
+    } else {
+        experiments::planned(&experiments)
+    };
     let out = args
         .common
         .out
         .clone()
         .unwrap_or_else(|| default_out("reproduce"));
-    run_experiments(&experiments, &args.common, &out)
+    run_experiments(&experiments, &planned, &args.common, &out)
 }
 
 /// Runs `cargo xtask run --config FILE.toml`.
@@ -200,20 +218,27 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
         .out
         .clone()
         .unwrap_or_else(|| default_out("run"));
-    run_experiments(std::slice::from_ref(&experiment), &args.common, &out)
+    let experiments = std::slice::from_ref(&experiment);
+    run_experiments(
+        experiments,
+        &experiments::planned(experiments),
+        &args.common,
+        &out,
+    )
 }
 
-/// Plans, shards and executes `experiments`, measures T1 when `mc-50` is among them, then
-/// writes the report.
+/// Plans, shards and executes `planned` (the trees of `experiments`), measures T1 in each tree
+/// that holds `mc-50`, then writes the report.
 ///
 /// # Errors
 /// As [`schedule::execute`]; a failed Theorem 1 check or report.
 fn run_experiments(
     experiments: &[fqi::Experiment],
+    planned: &[plan::PlannedExperiment<fqi::ValidRunConfig>],
     common: &CommonArgs,
     out: &Path,
 ) -> Result<(), Failure> {
-    let all = plan::plan(&experiments::planned(experiments), experiments::hash);
+    let all = plan::plan(planned, experiments::hash);
     let shared = all.iter().filter(|j| j.experiments.len() > 1).count();
     let n_all = all.len();
     let jobs = plan::select_shard(all, common.shard);
@@ -222,8 +247,18 @@ fn run_experiments(
     let shard = common.shard.map_or_else(String::new, |s| {
         format!(", shard {s}: {} of them", jobs.len())
     });
+    let mut trees: Vec<&str> = planned.iter().map(|p| p.tree.as_str()).collect();
+    trees.dedup();
+    let (sharers, trees) = if trees.len() > 1 {
+        (
+            "experiments or trees",
+            format!(" in {} trees (default and readings)", trees.len()),
+        )
+    } else {
+        ("experiments", String::new())
+    };
     note(&format!(
-        "{}: {n_all} runs ({shared} shared by two experiments){shard}; {threads} threads; output in {}",
+        "{}{trees}: {n_all} runs ({shared} shared by two {sharers}){shard}; {threads} threads; output in {}",
         ids.join(", "),
         out.display()
     ));
@@ -234,11 +269,11 @@ fn run_experiments(
         save_transitions: common.save_transitions,
     };
     let t1 = theorem1::Target::find(experiments, &jobs, &layout);
-    let measured = AtomicBool::new(false);
+    let measured: Vec<AtomicBool> = t1.iter().map(|_| AtomicBool::new(false)).collect();
     let outcome = schedule::execute(&jobs, &layout, &options, |job| {
         let outcome = experiments::compute(job)?;
-        if let Some(t1) = t1.as_ref().filter(|t| t.is_job(job)) {
-            if common.fresh || !t1.is_complete() {
+        for (t1, measured) in t1.iter().zip(&measured).filter(|(t, _)| t.is_job(job)) {
+            if common.fresh || !t1.copy_complete()? {
                 t1.measure(&outcome)?;
             }
             measured.store(true, Ordering::SeqCst);
@@ -252,15 +287,18 @@ fn run_experiments(
         outcome.copied,
         layout.results().display()
     ));
-    if let Some(t1) = t1.filter(|t| !measured.into_inner() && !t.is_complete()) {
+    let fail = |message: String| Failure { code: 1, message };
+    for (t1, measured) in t1.iter().zip(measured) {
+        if measured.into_inner() || t1.copy_complete().map_err(fail)? {
+            continue;
+        }
         note(&format!(
             "computing {} {} run {} again for the Theorem 1 check (T1)",
-            theorem1::EXPERIMENT,
+            t1.label(),
             theorem1::LEARNER,
             theorem1::RUN
         ));
-        t1.compute_and_measure()
-            .map_err(|message| Failure { code: 1, message })?;
+        t1.compute_and_measure().map_err(fail)?;
     }
     // The report reads every result present, so after the last shard it covers them all.
     crate::report::run(&crate::report::ReportArgs {

@@ -3,15 +3,52 @@
 //! A job's identity is the `config_hash` of its run (the hash of the whole run configuration and
 //! the run index). Two experiments that contain the same run (SPEC §6: `acrobot-reset`'s A-CMAC
 //! runs are `acrobot`'s) plan one job with two targets: it is computed once and its result is
-//! written under both experiments.
+//! written under both experiments. The same holds across reproduction trees (`--ablations`,
+//! see [`super::ablations`]): a run that a reading leaves unchanged is one job with a target in
+//! the default tree and one in each reading's tree.
 
 use std::fmt;
 use std::str::FromStr;
 
-/// One experiment as the planner sees it: its id, its runs per learner, and the run
+/// Where a run's result is written: a reproduction tree (`""` for `OUT/` itself, else a path
+/// relative to it such as `ablations/order-shuffled`) and an experiment id in it.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub(crate) struct Target {
+    /// The tree, relative to `OUT/` (empty: the default tree, `OUT/` itself).
+    pub(crate) tree: String,
+    /// The experiment id (the directory under the tree's `results/`).
+    pub(crate) experiment: String,
+}
+
+impl Target {
+    /// A target in the default tree.
+    #[cfg(test)]
+    pub(crate) fn default_tree(experiment: &str) -> Self {
+        Target {
+            tree: String::new(),
+            experiment: experiment.to_owned(),
+        }
+    }
+}
+
+impl fmt::Display for Target {
+    /// `mc-50` in the default tree; `order-shuffled/mc-50` in `ablations/order-shuffled`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let reading = self.tree.rsplit('/').next().unwrap_or_default();
+        if reading.is_empty() {
+            write!(f, "{}", self.experiment)
+        } else {
+            write!(f, "{reading}/{}", self.experiment)
+        }
+    }
+}
+
+/// One experiment as the planner sees it: its tree, its id, its runs per learner, and the run
 /// configuration of each learner (by learner name, in the experiment's order).
 #[derive(Debug, Clone)]
 pub(crate) struct PlannedExperiment<C> {
+    /// The reproduction tree it is written to (see [`Target::tree`]; empty: `OUT/`).
+    pub(crate) tree: String,
     /// The experiment's id (the directory under `results/`).
     pub(crate) id: String,
     /// Runs per learner, at least 1.
@@ -31,8 +68,9 @@ pub(crate) struct Job<C> {
     pub(crate) config_hash: String,
     /// The run configuration.
     pub(crate) config: C,
-    /// The experiments whose results hold this run, in plan order (at least one).
-    pub(crate) experiments: Vec<String>,
+    /// The experiments (in their trees) whose results hold this run, in plan order (at least
+    /// one).
+    pub(crate) experiments: Vec<Target>,
 }
 
 impl<C> Job<C> {
@@ -40,14 +78,18 @@ impl<C> Job<C> {
     pub(crate) fn name(&self) -> String {
         let mut name = format!("{} {} run {}", self.experiments[0], self.learner, self.run);
         if self.experiments.len() > 1 {
-            name.push_str(&format!(" (also {})", self.experiments[1..].join(", ")));
+            let others: Vec<String> = self.experiments[1..]
+                .iter()
+                .map(|t| t.to_string())
+                .collect();
+            name.push_str(&format!(" (also {})", others.join(", ")));
         }
         name
     }
 }
 
 /// Expands experiments into jobs, in plan order; runs with the same `(config_hash, learner,
-/// run)` become one job with several experiments.
+/// run)` become one job with several targets (experiments, in one tree or several).
 pub(crate) fn plan<C: Clone>(
     experiments: &[PlannedExperiment<C>],
     hash: impl Fn(&C, u32) -> String,
@@ -56,13 +98,17 @@ pub(crate) fn plan<C: Clone>(
     let mut by_key = std::collections::HashMap::<(String, String, u32), usize>::new();
     for experiment in experiments {
         for (learner, config) in &experiment.learners {
+            let target = Target {
+                tree: experiment.tree.clone(),
+                experiment: experiment.id.clone(),
+            };
             for run in 0..experiment.runs {
                 let config_hash = hash(config, run);
                 let key = (config_hash.clone(), learner.clone(), run);
                 if let Some(&at) = by_key.get(&key) {
                     let job = &mut jobs[at];
-                    if !job.experiments.contains(&experiment.id) {
-                        job.experiments.push(experiment.id.clone());
+                    if !job.experiments.contains(&target) {
+                        job.experiments.push(target.clone());
                     }
                     continue;
                 }
@@ -72,7 +118,7 @@ pub(crate) fn plan<C: Clone>(
                     run,
                     config_hash,
                     config: config.clone(),
-                    experiments: vec![experiment.id.clone()],
+                    experiments: vec![target.clone()],
                 });
             }
         }
@@ -149,6 +195,7 @@ mod tests {
 
     fn experiment(id: &str, runs: u32, learners: &[(&str, &str)]) -> PlannedExperiment<String> {
         PlannedExperiment {
+            tree: String::new(),
             id: id.to_owned(),
             runs,
             learners: learners
@@ -195,9 +242,29 @@ mod tests {
         assert_eq!(shared.len(), 2);
         for job in shared {
             assert_eq!(job.learner, "acmac");
-            assert_eq!(job.experiments, ["acrobot", "acrobot-reset"]);
+            assert_eq!(
+                job.experiments,
+                [
+                    Target::default_tree("acrobot"),
+                    Target::default_tree("acrobot-reset")
+                ]
+            );
         }
         assert_eq!(jobs[2].name(), "acrobot acmac run 0 (also acrobot-reset)");
+    }
+
+    #[test]
+    fn runs_equal_in_two_trees_are_one_job() {
+        let default = experiment("a", 1, &[("cmac", "x"), ("acmac", "y")]);
+        let mut reading = experiment("a", 1, &[("cmac", "x2"), ("acmac", "y")]);
+        reading.tree = "ablations/r".to_owned();
+        let jobs = plan(&[default, reading], hash);
+        let names: Vec<String> = jobs.iter().map(Job::name).collect();
+        assert_eq!(
+            names,
+            ["a cmac run 0", "a acmac run 0 (also r/a)", "r/a cmac run 0"]
+        );
+        assert_eq!(jobs[1].experiments[1].tree, "ablations/r");
     }
 
     #[test]

@@ -67,12 +67,13 @@ fn status_of<C, R: RunRecord>(job: &Job<C>, layout: &Layout, options: &Options) 
     }
     let mut found: Option<(usize, R)> = None;
     let mut all = true;
-    for (i, experiment) in job.experiments.iter().enumerate() {
-        let path = layout.result_path(experiment, &job.learner, job.run);
+    for (i, target) in job.experiments.iter().enumerate() {
+        let (tree, experiment) = (layout.tree(&target.tree), &target.experiment);
+        let path = tree.result_path(experiment, &job.learner, job.run);
         let record =
             store::load_complete::<R>(&path, experiment, &job.learner, job.run, &job.config_hash);
         let transitions_ok = !options.save_transitions
-            || layout
+            || tree
                 .transitions_path(experiment, &job.learner, job.run)
                 .is_file();
         match record {
@@ -99,23 +100,21 @@ fn write_all<C, R: RunRecord>(
     transitions: Option<&[u8]>,
     skip: Option<usize>,
 ) -> Result<(), String> {
-    for (i, experiment) in job.experiments.iter().enumerate() {
+    for (i, target) in job.experiments.iter().enumerate() {
         if Some(i) == skip {
             continue;
         }
+        let (tree, experiment) = (layout.tree(&target.tree), &target.experiment);
         if let Some(bytes) = transitions {
             store::write_atomic(
-                &layout.transitions_path(experiment, &job.learner, job.run),
+                &tree.transitions_path(experiment, &job.learner, job.run),
                 bytes,
             )?;
         }
         record.set_experiment(experiment);
         let bytes = store::to_bytes(&record)
             .map_err(|e| format!("cannot encode the result of {}: {e}", job.name()))?;
-        store::write_atomic(
-            &layout.result_path(experiment, &job.learner, job.run),
-            &bytes,
-        )?;
+        store::write_atomic(&tree.result_path(experiment, &job.learner, job.run), &bytes)?;
     }
     Ok(())
 }
@@ -140,8 +139,13 @@ where
     // An unwritable output directory is found before any run is computed.
     store::ensure_writable(&layout.results()).map_err(fail)?;
     for job in jobs {
-        for experiment in &job.experiments {
-            store::ensure_writable(&layout.learner_dir(experiment, &job.learner)).map_err(fail)?;
+        for target in &job.experiments {
+            store::ensure_writable(
+                &layout
+                    .tree(&target.tree)
+                    .learner_dir(&target.experiment, &job.learner),
+            )
+            .map_err(fail)?;
         }
     }
 
@@ -152,8 +156,12 @@ where
             Status::Complete => outcome.reused += 1,
             Status::Copy { from, record } => {
                 let transitions = if options.save_transitions {
-                    let path =
-                        layout.transitions_path(&job.experiments[from], &job.learner, job.run);
+                    let target = &job.experiments[from];
+                    let path = layout.tree(&target.tree).transitions_path(
+                        &target.experiment,
+                        &job.learner,
+                        job.run,
+                    );
                     Some(
                         std::fs::read(&path)
                             .map_err(|e| fail(format!("cannot read {}: {e}", path.display())))?,

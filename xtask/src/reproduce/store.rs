@@ -44,6 +44,16 @@ impl Layout {
         Layout { out: out.into() }
     }
 
+    /// The layout of the reproduction tree `tree` (a path relative to `OUT/`; empty: `OUT/`
+    /// itself), such as `OUT/ablations/order-shuffled`.
+    pub(crate) fn tree(&self, tree: &str) -> Layout {
+        if tree.is_empty() {
+            self.clone()
+        } else {
+            Layout::new(self.out.join(tree))
+        }
+    }
+
     /// `OUT/results`.
     pub(crate) fn results(&self) -> PathBuf {
         self.out.join("results")

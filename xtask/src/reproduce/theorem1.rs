@@ -16,6 +16,11 @@
 //!   after the run is computed, on the run's own outcome and on the same worker thread (so its
 //!   time counts in that run's progress line); if the run was already complete, the run is
 //!   computed once more (deterministic: the same transitions) for the check.
+//! - With `--ablations`, each reproduction tree that holds `mc-50` has its own
+//!   `TREE/results/mc-50/theorem1.json`. Trees whose A-CMAC run 0 is the same run (same
+//!   `config_hash`: the readings that leave the A-CMAC's configuration unchanged) share one
+//!   measurement, written to each or copied from the tree that has it; readings that change it
+//!   (order, offsets, integrator) are measured on their own run.
 
 use std::path::PathBuf;
 
@@ -45,28 +50,59 @@ pub(crate) struct Target {
     config_hash: String,
     /// The seed of the random starts: the experiment's master seed.
     seed: u64,
-    /// `OUT/results/mc-50/theorem1.json`.
-    path: PathBuf,
+    /// `TREE/results/mc-50/theorem1.json` of every reproduction tree whose `mc-50` A-CMAC
+    /// run 0 is this run (the default tree's and those of the readings that leave it unchanged
+    /// share one measurement: the same bytes in each).
+    paths: Vec<PathBuf>,
+    /// The first tree's experiment, for messages: `mc-50` or `order-shuffled/mc-50`.
+    label: String,
 }
 
 impl Target {
-    /// The T1 target of `experiments`, if `mc-50` with its A-CMAC is among them and its run 0 is
-    /// one of `jobs` (this shard's).
+    /// The T1 targets of `experiments`: one per distinct run configuration of `mc-50`'s A-CMAC
+    /// run 0 among `jobs` (this shard's), over every tree that holds it.
     pub(crate) fn find(
         experiments: &[Experiment],
         jobs: &[Job<ValidRunConfig>],
         layout: &Layout,
-    ) -> Option<Self> {
-        let experiment = experiments.iter().find(|e| e.id() == EXPERIMENT)?;
-        let job = jobs.iter().find(|j| {
-            j.learner == LEARNER && j.run == RUN && j.experiments.iter().any(|e| e == EXPERIMENT)
-        })?;
-        Some(Target {
-            config: job.config.clone(),
-            config_hash: job.config_hash.clone(),
-            seed: experiment.config().seed.master,
-            path: layout.results().join(EXPERIMENT).join("theorem1.json"),
-        })
+    ) -> Vec<Self> {
+        let Some(experiment) = experiments.iter().find(|e| e.id() == EXPERIMENT) else {
+            return Vec::new();
+        };
+        jobs.iter()
+            .filter(|j| j.learner == LEARNER && j.run == RUN)
+            .filter_map(|job| {
+                let paths: Vec<PathBuf> = job
+                    .experiments
+                    .iter()
+                    .filter(|t| t.experiment == EXPERIMENT)
+                    .map(|t| {
+                        layout
+                            .tree(&t.tree)
+                            .results()
+                            .join(EXPERIMENT)
+                            .join("theorem1.json")
+                    })
+                    .collect();
+                let label = job
+                    .experiments
+                    .iter()
+                    .find(|t| t.experiment == EXPERIMENT)?
+                    .to_string();
+                (!paths.is_empty()).then(|| Target {
+                    label,
+                    config: job.config.clone(),
+                    config_hash: job.config_hash.clone(),
+                    seed: experiment.config().seed.master,
+                    paths,
+                })
+            })
+            .collect()
+    }
+
+    /// The first tree's experiment: `mc-50`, or `order-shuffled/mc-50` for a reading's tree.
+    pub(crate) fn label(&self) -> &str {
+        &self.label
     }
 
     /// Whether `job` is the run T1 is measured on.
@@ -74,9 +110,26 @@ impl Target {
         job.learner == LEARNER && job.run == RUN && job.config_hash == self.config_hash
     }
 
-    /// Whether the file present is a complete measurement of this target.
-    pub(crate) fn is_complete(&self) -> bool {
-        let Ok(bytes) = std::fs::read(&self.path) else {
+    /// Copies a complete measurement present in one tree to the trees that lack it (the same
+    /// run, so the same bytes). Returns whether every tree is complete afterwards.
+    ///
+    /// # Errors
+    /// The read or write error, naming the file.
+    pub(crate) fn copy_complete(&self) -> Result<bool, String> {
+        let Some(from) = self.paths.iter().find(|p| self.is_complete_at(p)) else {
+            return Ok(false);
+        };
+        let bytes =
+            std::fs::read(from).map_err(|e| format!("cannot read {}: {e}", from.display()))?;
+        for path in self.paths.iter().filter(|p| !self.is_complete_at(p)) {
+            store::write_atomic(path, &bytes)?;
+        }
+        Ok(true)
+    }
+
+    /// Whether the file at `path` is a complete measurement of this target.
+    fn is_complete_at(&self, path: &std::path::Path) -> bool {
+        let Ok(bytes) = std::fs::read(path) else {
             return false;
         };
         let Ok(v) = serde_json::from_slice::<Value>(&bytes) else {
@@ -129,7 +182,10 @@ impl Target {
         let mut bytes = serde_json::to_vec_pretty(&v)
             .map_err(|e| format!("cannot encode the Theorem 1 report: {e}"))?;
         bytes.push(b'\n');
-        store::write_atomic(&self.path, &bytes)
+        for path in &self.paths {
+            store::write_atomic(path, &bytes)?;
+        }
+        Ok(())
     }
 
     /// Computes the target run again and measures it (when its result was already complete).

@@ -1,0 +1,515 @@
+//! `reproduce --ablations`: the readings of the paper's open choices, each a reproduction tree.
+//!
+//! A *reading* sets one choice that the paper leaves open (and SPEC.md fixes) to its
+//! alternative, everything else at SPEC's default. Its names are a contract: the report, the
+//! docs and the tests use them.
+//!
+//! | reading | what changes | learners affected | experiments |
+//! |---|---|---|---|
+//! | `default` | nothing (SPEC's readings) | – | all five |
+//! | `order-consecutive` | `fqi.order = "consecutive"` | all but `aecmac-exact` (order-free) | all |
+//! | `order-shuffled` | `fqi.order = "shuffled"` | all but `aecmac-exact` | all |
+//! | `offsets-uniform` | `tiles.offsets = "uniform"` | all | all |
+//! | `offsets-random` | `tiles.offsets = "random"` | all | all |
+//! | `aecmac-exact-means` | the AE-CMAC read as exact means: the `aecmac-exact` runs play the `aecmac` role; no runs of its own | – | mc-50, mc-150, acrobot |
+//! | `redraw-goal-starts` | acrobot `plant.redraw_goal_starts = true` | all | acrobot, acrobot-large, acrobot-reset |
+//! | `mc-plain-rk4` | mountain car `plant.integrator = "plain-rk4"` | all | mc-50, mc-150 |
+//! | `lms-normalized` | `learner.lms_step = "normalized"` | `cmac`, `cmac-reset` | all |
+//!
+//! Layout: the default reading is `OUT/` itself; reading `r` is `OUT/ablations/<r>/`, with the
+//! default layout inside (`results/<experiment>/<learner>/run-<k>.json`,
+//! `results/mc-50/theorem1.json`) and the base experiment ids, so that the report's loader and
+//! claims judge each tree unchanged. A tree holds every learner of each experiment its reading
+//! applies to; `aecmac-exact-means` has no tree.
+//!
+//! Decisions where SPEC.md is silent:
+//! - A reading is applied per learner, to the learner's run configuration
+//!   (`Experiment::run_configs()`), not to the experiment: a learner that the reading does not
+//!   affect keeps its default run configuration byte for byte, so its `config_hash` is the
+//!   default's and the planner makes its run one job with a target in each tree. Such a run is
+//!   computed at most once and copied (the same bytes, `wall_seconds` included) into every
+//!   other tree. The order readings so leave `aecmac-exact` (which solves the exact means and
+//!   reads no order) untouched although `fqi.order` is an experiment-wide field.
+//! - The seed key stays the base experiment's: exploration, learner and evaluation streams come
+//!   from (master seed, key, run), so the readings share their random numbers and differ by the
+//!   reading only (common random numbers). `offsets-random` draws its offsets from the same key.
+//! - A transformed run configuration is checked again (`RunConfig::check`); the presets pass.
+//! - `lms-normalized` changes the `lms_step` of the LMS learners only (`cmac`, `cmac-reset`): the
+//!   averagers ignore it, so changing theirs would only duplicate their runs.
+
+use fqi::{Experiment, Offsets, Order, PlantConfig, RunConfig, ValidRunConfig};
+use fqi_cmac::{LearnerKind, LmsStep};
+use fqi_plants::Integrator;
+
+use super::plan::PlannedExperiment;
+use crate::Failure;
+
+/// One reading of the open choices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Reading {
+    /// SPEC's readings: `OUT/` itself.
+    Default,
+    /// Each pattern `n_duplicates` times in a row.
+    OrderConsecutive,
+    /// One seeded shuffle of TF per iteration.
+    OrderShuffled,
+    /// Every grid shifted along the diagonal.
+    OffsetsUniform,
+    /// Seeded random grid offsets.
+    OffsetsRandom,
+    /// The AE-CMAC read as exact means: judged on the `aecmac-exact` runs, no runs of its own.
+    AecmacExactMeans,
+    /// Acrobot start states that are goal states are drawn again.
+    RedrawGoalStarts,
+    /// The mountain car integrated with plain RK4 across x = 0.
+    McPlainRk4,
+    /// The LMS step α/m instead of α per active weight.
+    LmsNormalized,
+}
+
+/// Every reading, `default` first: the rows of the report's tables.
+pub(crate) const READINGS: [Reading; 9] = [
+    Reading::Default,
+    Reading::OrderConsecutive,
+    Reading::OrderShuffled,
+    Reading::OffsetsUniform,
+    Reading::OffsetsRandom,
+    Reading::AecmacExactMeans,
+    Reading::RedrawGoalStarts,
+    Reading::McPlainRk4,
+    Reading::LmsNormalized,
+];
+
+/// The directory under `OUT/` that holds the readings' trees.
+pub(crate) const ABLATIONS_DIR: &str = "ablations";
+
+const ALL: &[&str] = &super::EXPERIMENTS;
+const MOUNTAIN_CAR: &[&str] = &["mc-50", "mc-150"];
+const ACROBOT: &[&str] = &["acrobot", "acrobot-large", "acrobot-reset"];
+const WITH_AECMAC: &[&str] = &["mc-50", "mc-150", "acrobot"];
+
+impl Reading {
+    /// The reading's name (the directory `OUT/ablations/<name>`).
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Reading::Default => "default",
+            Reading::OrderConsecutive => "order-consecutive",
+            Reading::OrderShuffled => "order-shuffled",
+            Reading::OffsetsUniform => "offsets-uniform",
+            Reading::OffsetsRandom => "offsets-random",
+            Reading::AecmacExactMeans => "aecmac-exact-means",
+            Reading::RedrawGoalStarts => "redraw-goal-starts",
+            Reading::McPlainRk4 => "mc-plain-rk4",
+            Reading::LmsNormalized => "lms-normalized",
+        }
+    }
+
+    /// What the reading changes, in a few words, for the report.
+    pub(crate) fn what(self) -> &'static str {
+        match self {
+            Reading::Default => "SPEC's readings",
+            Reading::OrderConsecutive => "`fqi.order = \"consecutive\"` (all but aecmac-exact)",
+            Reading::OrderShuffled => "`fqi.order = \"shuffled\"` (all but aecmac-exact)",
+            Reading::OffsetsUniform => "`tiles.offsets = \"uniform\"`",
+            Reading::OffsetsRandom => "`tiles.offsets = \"random\"`",
+            Reading::AecmacExactMeans => {
+                "the AE-CMAC as exact means: the aecmac-exact runs play the AE-CMAC (no new runs)"
+            }
+            Reading::RedrawGoalStarts => "acrobot `plant.redraw_goal_starts = true`",
+            Reading::McPlainRk4 => "mountain car `plant.integrator = \"plain-rk4\"`",
+            Reading::LmsNormalized => "`learner.lms_step = \"normalized\"` (cmac, cmac-reset)",
+        }
+    }
+
+    /// The experiments the reading applies to.
+    pub(crate) fn experiments(self) -> &'static [&'static str] {
+        match self {
+            Reading::AecmacExactMeans => WITH_AECMAC,
+            Reading::RedrawGoalStarts => ACROBOT,
+            Reading::McPlainRk4 => MOUNTAIN_CAR,
+            _ => ALL,
+        }
+    }
+
+    /// Whether the reading applies to `experiment`.
+    pub(crate) fn applies_to(self, experiment: &str) -> bool {
+        self.experiments().contains(&experiment)
+    }
+
+    /// The reading's tree relative to `OUT/` (`ablations/<name>`); `None` for the default
+    /// (`OUT/` itself) and for `aecmac-exact-means` (no runs of its own).
+    pub(crate) fn tree(self) -> Option<String> {
+        match self {
+            Reading::Default | Reading::AecmacExactMeans => None,
+            r => Some(format!("{ABLATIONS_DIR}/{}", r.name())),
+        }
+    }
+
+    /// The reading's run configuration of `config`, or `None` if the reading does not affect
+    /// this learner on this plant (its run configuration stays the default's).
+    pub(crate) fn apply(self, config: &RunConfig) -> Option<RunConfig> {
+        let mut c = config.clone();
+        let kind = c.learner.kind;
+        match self {
+            Reading::Default | Reading::AecmacExactMeans => return None,
+            Reading::OrderConsecutive | Reading::OrderShuffled => {
+                if kind == LearnerKind::AeCmacExact {
+                    return None;
+                }
+                c.fqi.order = if self == Reading::OrderConsecutive {
+                    Order::Consecutive
+                } else {
+                    Order::Shuffled
+                };
+            }
+            Reading::OffsetsUniform => c.tiles.offsets = Offsets::Uniform,
+            Reading::OffsetsRandom => c.tiles.offsets = Offsets::Random,
+            Reading::RedrawGoalStarts => match &mut c.plant {
+                PlantConfig::Acrobot(p) => p.redraw_goal_starts = true,
+                _ => return None,
+            },
+            Reading::McPlainRk4 => match &mut c.plant {
+                PlantConfig::MountainCar(p) => p.integrator = Integrator::PlainRk4,
+                _ => return None,
+            },
+            Reading::LmsNormalized => {
+                if kind != LearnerKind::Cmac {
+                    return None;
+                }
+                c.learner.lms_step = LmsStep::Normalized;
+            }
+        }
+        (c != *config).then_some(c)
+    }
+
+    /// The reading's run configuration of each learner of `experiment`, by learner name: the
+    /// transformed and checked one where the reading affects the learner, else the default's.
+    ///
+    /// # Errors
+    /// Exit status 2 if a transformed configuration fails its check (it names the field).
+    pub(crate) fn run_configs(
+        self,
+        experiment: &Experiment,
+    ) -> Result<Vec<(String, ValidRunConfig)>, Failure> {
+        experiment
+            .run_configs()
+            .iter()
+            .map(|config| {
+                let name = config.learner.name();
+                match self.apply(config.config()) {
+                    None => Ok((name, config.clone())),
+                    Some(changed) => changed.check().map(|c| (name, c)).map_err(|e| {
+                        Failure::input(format!(
+                            "reading {} of {} {}: {e}",
+                            self.name(),
+                            experiment.id(),
+                            config.learner.name()
+                        ))
+                    }),
+                }
+            })
+            .collect()
+    }
+}
+
+/// The planner's view of the default tree and every reading's tree, for `experiments` (the base
+/// experiments, already transformed by `--quick`, `--runs`, `--seed` and `--learners`).
+///
+/// # Errors
+/// As [`Reading::run_configs`].
+pub(crate) fn planned(
+    experiments: &[Experiment],
+) -> Result<Vec<PlannedExperiment<ValidRunConfig>>, Failure> {
+    let mut out = super::experiments::planned(experiments);
+    for reading in READINGS {
+        let Some(tree) = reading.tree() else { continue };
+        for experiment in experiments.iter().filter(|e| reading.applies_to(e.id())) {
+            out.push(PlannedExperiment {
+                tree: tree.clone(),
+                id: experiment.id().to_owned(),
+                runs: experiment.runs(),
+                learners: reading.run_configs(experiment)?,
+            });
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use fqi::{ExperimentConfig, config_hash};
+
+    use super::*;
+
+    fn preset(name: &str) -> Experiment {
+        ExperimentConfig::preset(name).unwrap().check().unwrap()
+    }
+
+    /// Every field path whose value differs between two run configurations, as JSON.
+    fn changed_fields(a: &RunConfig, b: &RunConfig) -> Vec<String> {
+        fn walk(a: &serde_json::Value, b: &serde_json::Value, at: &str, out: &mut Vec<String>) {
+            match (a, b) {
+                (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
+                    let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                    keys.sort();
+                    keys.dedup();
+                    for k in keys {
+                        let null = serde_json::Value::Null;
+                        let path = if at.is_empty() {
+                            k.clone()
+                        } else {
+                            format!("{at}.{k}")
+                        };
+                        walk(
+                            x.get(k).unwrap_or(&null),
+                            y.get(k).unwrap_or(&null),
+                            &path,
+                            out,
+                        );
+                    }
+                }
+                _ if a != b => out.push(at.to_owned()),
+                _ => {}
+            }
+        }
+        let mut out = Vec::new();
+        walk(
+            &serde_json::to_value(a).unwrap(),
+            &serde_json::to_value(b).unwrap(),
+            "",
+            &mut out,
+        );
+        out
+    }
+
+    /// The reading's effect on each learner of `experiment`: the changed fields (empty: the
+    /// default's configuration, with the default's hash).
+    #[track_caller]
+    fn check(reading: Reading, experiment: &str, expected: &[(&str, &[&str])]) {
+        let e = preset(experiment);
+        let configs = reading.run_configs(&e).unwrap();
+        assert_eq!(configs.len(), expected.len(), "{experiment}");
+        for ((name, config), (base, (want_name, want_fields))) in
+            configs.iter().zip(e.run_configs().iter().zip(expected))
+        {
+            assert_eq!(name, want_name);
+            let fields = changed_fields(base.config(), config.config());
+            assert_eq!(
+                &fields,
+                want_fields,
+                "{} {experiment} {name}",
+                reading.name()
+            );
+            // The hash changes exactly when the configuration does; the seed key never changes.
+            let same_hash = config_hash(base.config(), 0) == config_hash(config.config(), 0);
+            assert_eq!(same_hash, want_fields.is_empty(), "{name}");
+            assert_eq!(config.seed, base.seed);
+        }
+    }
+
+    const ORDER: &[&str] = &["fqi.order"];
+    const OFFSETS: &[&str] = &["tiles.offsets"];
+    const NONE: &[&str] = &[];
+
+    #[test]
+    fn order_readings_leave_the_exact_mean_cmac_alone() {
+        for reading in [Reading::OrderConsecutive, Reading::OrderShuffled] {
+            let four = [
+                ("cmac", ORDER),
+                ("acmac", ORDER),
+                ("aecmac", ORDER),
+                ("aecmac-exact", NONE),
+            ];
+            check(reading, "mc-50", &four);
+            check(reading, "acrobot", &four);
+            check(
+                reading,
+                "acrobot-reset",
+                &[("cmac-reset", ORDER), ("acmac", ORDER)],
+            );
+        }
+        let e = preset("mc-50");
+        let shuffled = Reading::OrderShuffled.run_configs(&e).unwrap();
+        assert_eq!(shuffled[0].1.fqi.order, Order::Shuffled);
+        let consecutive = Reading::OrderConsecutive.run_configs(&e).unwrap();
+        assert_eq!(consecutive[1].1.fqi.order, Order::Consecutive);
+    }
+
+    #[test]
+    fn offsets_readings_change_every_learner() {
+        for reading in [Reading::OffsetsUniform, Reading::OffsetsRandom] {
+            check(
+                reading,
+                "acrobot-large",
+                &[("cmac", OFFSETS), ("acmac", OFFSETS)],
+            );
+            check(
+                reading,
+                "mc-150",
+                &[
+                    ("cmac", OFFSETS),
+                    ("acmac", OFFSETS),
+                    ("aecmac", OFFSETS),
+                    ("aecmac-exact", OFFSETS),
+                ],
+            );
+        }
+        let e = preset("mc-50");
+        let random = Reading::OffsetsRandom.run_configs(&e).unwrap();
+        assert_eq!(random[3].1.tiles.offsets, Offsets::Random);
+    }
+
+    #[test]
+    fn plant_readings_change_their_plant_only() {
+        let redraw: &[&str] = &["plant.redraw_goal_starts"];
+        check(
+            Reading::RedrawGoalStarts,
+            "acrobot-reset",
+            &[("cmac-reset", redraw), ("acmac", redraw)],
+        );
+        // The mountain car has no goal starts to redraw; the acrobot has no integrator field.
+        check(
+            Reading::RedrawGoalStarts,
+            "mc-50",
+            &[
+                ("cmac", NONE),
+                ("acmac", NONE),
+                ("aecmac", NONE),
+                ("aecmac-exact", NONE),
+            ],
+        );
+        check(
+            Reading::McPlainRk4,
+            "acrobot-large",
+            &[("cmac", NONE), ("acmac", NONE)],
+        );
+        // `integrator` is omitted from the default's JSON, so it appears only in the reading's.
+        let rk4: &[&str] = &["plant.integrator"];
+        check(
+            Reading::McPlainRk4,
+            "mc-50",
+            &[
+                ("cmac", rk4),
+                ("acmac", rk4),
+                ("aecmac", rk4),
+                ("aecmac-exact", rk4),
+            ],
+        );
+        let json = serde_json::to_value(preset("mc-50").run_configs()[0].config()).unwrap();
+        assert!(json["plant"].get("integrator").is_none(), "{json}");
+        let changed = Reading::McPlainRk4
+            .apply(preset("mc-50").run_configs()[0].config())
+            .unwrap();
+        let json = serde_json::to_value(&changed).unwrap();
+        assert_eq!(json["plant"]["integrator"], "plain-rk4");
+    }
+
+    #[test]
+    fn lms_normalized_changes_the_lms_learners_only() {
+        let lms: &[&str] = &["learner.lms_step"];
+        check(
+            Reading::LmsNormalized,
+            "acrobot",
+            &[
+                ("cmac", lms),
+                ("acmac", NONE),
+                ("aecmac", NONE),
+                ("aecmac-exact", NONE),
+            ],
+        );
+        check(
+            Reading::LmsNormalized,
+            "acrobot-reset",
+            &[("cmac-reset", lms), ("acmac", NONE)],
+        );
+    }
+
+    #[test]
+    fn default_and_exact_means_change_nothing() {
+        for reading in [Reading::Default, Reading::AecmacExactMeans] {
+            check(reading, "acrobot-large", &[("cmac", NONE), ("acmac", NONE)]);
+            assert_eq!(reading.tree(), None);
+        }
+    }
+
+    #[test]
+    fn names_trees_and_experiments() {
+        let names: Vec<&str> = READINGS.iter().map(|r| r.name()).collect();
+        assert_eq!(
+            names,
+            [
+                "default",
+                "order-consecutive",
+                "order-shuffled",
+                "offsets-uniform",
+                "offsets-random",
+                "aecmac-exact-means",
+                "redraw-goal-starts",
+                "mc-plain-rk4",
+                "lms-normalized"
+            ]
+        );
+        assert_eq!(
+            Reading::OrderShuffled.tree().as_deref(),
+            Some("ablations/order-shuffled")
+        );
+        assert!(Reading::McPlainRk4.applies_to("mc-150"));
+        assert!(!Reading::McPlainRk4.applies_to("acrobot"));
+        assert!(!Reading::RedrawGoalStarts.applies_to("mc-50"));
+        assert!(Reading::LmsNormalized.applies_to("acrobot-reset"));
+        assert!(!Reading::AecmacExactMeans.applies_to("acrobot-large"));
+    }
+
+    #[test]
+    fn the_plan_shares_unaffected_runs_across_trees() {
+        let experiments = [preset("mc-50"), preset("acrobot-reset")];
+        let planned = planned(&experiments).unwrap();
+        // The default tree, then 6 reading trees of mc-50 (all but redraw-goal-starts) and 6 of
+        // acrobot-reset (all but mc-plain-rk4).
+        assert_eq!(planned.len(), 2 + 6 + 6);
+        let jobs = super::super::plan::plan(&planned, super::super::experiments::hash);
+        let job = |tree: &str, experiment: &str, learner: &str| {
+            jobs.iter()
+                .find(|j| {
+                    j.learner == learner
+                        && j.run == 0
+                        && j.experiments
+                            .iter()
+                            .any(|t| t.tree == tree && t.experiment == experiment)
+                })
+                .unwrap()
+        };
+        let trees = |tree: &str, experiment: &str, learner: &str| -> Vec<String> {
+            job(tree, experiment, learner)
+                .experiments
+                .iter()
+                .map(|t| t.to_string())
+                .collect()
+        };
+        assert_eq!(
+            trees("", "mc-50", "aecmac-exact"),
+            [
+                "mc-50",
+                "order-consecutive/mc-50",
+                "order-shuffled/mc-50",
+                "lms-normalized/mc-50"
+            ]
+        );
+        assert_eq!(
+            trees("", "mc-50", "acmac"),
+            ["mc-50", "lms-normalized/mc-50"]
+        );
+        assert_eq!(
+            trees("ablations/mc-plain-rk4", "mc-50", "acmac"),
+            ["mc-plain-rk4/mc-50"]
+        );
+        assert_eq!(
+            trees("", "acrobot-reset", "acmac"),
+            ["acrobot-reset", "lms-normalized/acrobot-reset"]
+        );
+        // Per experiment, runs: mc-50 4 learners × 20; acrobot-reset 2 × 10. Distinct jobs:
+        // default 100; order ×2: 3×20 + 2×10 each; offsets ×2: 80 + 20 each; rk4: 80;
+        // redraw: 20; lms: 20 + 10.
+        assert_eq!(jobs.len(), 100 + 2 * 80 + 2 * 100 + 80 + 20 + 30);
+    }
+}
