@@ -55,6 +55,9 @@ pub(crate) struct Claim {
     pub(crate) criterion: &'static str,
     /// The deciding numbers (or why it was not run).
     pub(crate) numbers: String,
+    /// The few numbers that decide it, for a table cell (the ablations' tables; empty when
+    /// not run).
+    pub(crate) short: String,
     /// The outcome.
     pub(crate) verdict: Verdict,
 }
@@ -73,7 +76,8 @@ pub(crate) fn judge_all(results: &Results) -> Vec<Claim> {
     ]
 }
 
-type Judgement = Result<(bool, String), String>;
+/// `Ok((pass, deciding numbers, the few that decide it))`, or `Err(what is missing)`.
+type Judgement = Result<(bool, String, String), String>;
 
 fn claim(
     id: &'static str,
@@ -82,10 +86,10 @@ fn claim(
     criterion: &'static str,
     judgement: Judgement,
 ) -> Claim {
-    let (numbers, verdict) = match judgement {
-        Ok((true, numbers)) => (numbers, Verdict::Pass),
-        Ok((false, numbers)) => (numbers, Verdict::Fail),
-        Err(missing) => (missing.clone(), Verdict::NotRun(missing)),
+    let (numbers, short, verdict) = match judgement {
+        Ok((true, numbers, short)) => (numbers, short, Verdict::Pass),
+        Ok((false, numbers, short)) => (numbers, short, Verdict::Fail),
+        Err(missing) => (missing.clone(), String::new(), Verdict::NotRun(missing)),
     };
     Claim {
         id,
@@ -93,8 +97,29 @@ fn claim(
         statement,
         criterion,
         numbers,
+        short,
         verdict,
     }
+}
+
+/// The final residual averaged over runs, short: "CMAC BR ∞".
+fn residual_short(c: &LearnerCurves) -> String {
+    let mean = mean_residuals(c);
+    format!(
+        "{} BR {}",
+        display_name(&c.learner),
+        num(mean.last().copied().unwrap_or(f64::NAN))
+    )
+}
+
+/// Final mean success rate and capped steps, short: "A-CMAC 0.9500/80.10".
+fn policy_short(c: &LearnerCurves) -> String {
+    format!(
+        "{} {}/{}",
+        display_name(&c.learner),
+        num(c.last(Metric::SuccessRate).mean),
+        num(c.last(Metric::StepsCapped).mean)
+    )
 }
 
 fn need<'a>(
@@ -221,6 +246,7 @@ pub(crate) fn c1(results: &Results) -> Claim {
             Ok((
                 pass,
                 [residual(&cmac), residual(&acmac), residual(&aecmac)].join("; "),
+                [&cmac, &acmac, &aecmac].map(residual_short).join(", "),
             ))
         })(),
     )
@@ -242,6 +268,11 @@ pub(crate) fn c2(results: &Results) -> Claim {
             Ok((
                 good && better(&acmac, &aecmac),
                 [policy(&acmac), policy(&aecmac)].join("; "),
+                format!(
+                    "A-CMAC steps {}; {}",
+                    num(acmac.last(Metric::StepsSuccess).mean),
+                    [&acmac, &aecmac].map(policy_short).join(", ")
+                ),
             ))
         })(),
     )
@@ -298,7 +329,11 @@ pub(crate) fn c3(results: &Results) -> Claim {
                 policy(&aecmac),
                 residual(&cmac)
             );
-            Ok((more_often && beats, numbers))
+            let short = format!(
+                "stable {s150}/{n150} vs {s50}/{n50}; {}",
+                [&cmac, &acmac, &aecmac].map(policy_short).join(", ")
+            );
+            Ok((more_often && beats, numbers, short))
         })(),
     )
 }
@@ -354,7 +389,15 @@ pub(crate) fn c4(results: &Results) -> Claim {
                 count(ta),
                 count(te)
             );
-            Ok((residuals && early && fewest, numbers))
+            let short = format!(
+                "{}; A-CMAC min success {}; transitions {}/{}/{}",
+                [&cmac, &acmac, &aecmac].map(residual_short).join(", "),
+                num(lowest),
+                count(tc),
+                count(ta),
+                count(te)
+            );
+            Ok((residuals && early && fewest, numbers, short))
         })(),
     )
 }
@@ -387,7 +430,13 @@ pub(crate) fn c5(results: &Results) -> Claim {
                 policy(&small_cmac),
                 num(steps)
             );
-            Ok((pass, numbers))
+            let short = format!(
+                "CMAC capped {} vs {}; A-CMAC steps {}",
+                num(large),
+                num(small),
+                num(steps)
+            );
+            Ok((pass, numbers, short))
         })(),
     )
 }
@@ -416,7 +465,14 @@ pub(crate) fn c6(results: &Results) -> Claim {
                 num(a.ci_low),
                 num(a.ci_high)
             );
-            Ok((pass, numbers))
+            let short = format!(
+                "capped [{}, {}] vs [{}, {}]",
+                num(r.ci_low),
+                num(r.ci_high),
+                num(a.ci_low),
+                num(a.ci_high)
+            );
+            Ok((pass, numbers, short))
         })(),
     )
 }
@@ -433,9 +489,14 @@ pub(crate) fn x1(results: &Results) -> Claim {
         (|| {
             let mut pass = true;
             let mut parts = Vec::new();
+            let mut shorts = Vec::new();
             for experiment in ["mc-50", "acrobot"] {
                 let [exact, acmac] = learners(results, experiment, ["aecmac-exact", "acmac"])?;
                 pass &= as_well(&exact, &acmac);
+                shorts.push(format!(
+                    "{experiment}: {}",
+                    [&exact, &acmac].map(policy_short).join(", ")
+                ));
                 let mut part = format!("{experiment}: {}; {}", policy(&exact), policy(&acmac));
                 // The AE-CMAC is context only: shown when present, not needed for the verdict.
                 if let Ok(aecmac) = curves(results, experiment, "aecmac") {
@@ -443,7 +504,7 @@ pub(crate) fn x1(results: &Results) -> Claim {
                 }
                 parts.push(part);
             }
-            Ok((pass, parts.join(" — ")))
+            Ok((pass, parts.join(" — "), shorts.join("; ")))
         })(),
     )
 }
@@ -521,7 +582,14 @@ pub(crate) fn t1(results: &Results) -> Claim {
                 num(t.max_difference_other_untouched.unwrap_or(f64::NAN)),
                 t.n_untouched_features
             );
-            Ok((theorem1_holds(t), numbers))
+            let short = format!(
+                "final residuals {}/{}; differences {}/{}",
+                num(last(&t.residuals_from_zero)),
+                num(last(&t.residuals_from_random)),
+                num(t.max_difference_same_untouched.unwrap_or(f64::NAN)),
+                num(t.max_difference_other_untouched.unwrap_or(f64::NAN))
+            );
+            Ok((theorem1_holds(t), numbers, short))
         })(),
     )
 }

@@ -39,8 +39,12 @@ const PAPER_RUNS: [(&str, usize); 5] = [
     ("acrobot-reset", 10),
 ];
 
-/// The whole `REPORT.md`.
-pub(crate) fn report_markdown(results: &Results, claims: &[Claim]) -> String {
+/// The whole `REPORT.md`; `ablations` is the section "Ablations" when readings were run.
+pub(crate) fn report_markdown(
+    results: &Results,
+    claims: &[Claim],
+    ablations: Option<&str>,
+) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Reproduction report: Fitted Q Iteration with CMACs\n");
     let _ = writeln!(
@@ -55,6 +59,9 @@ pub(crate) fn report_markdown(results: &Results, claims: &[Claim]) -> String {
     write_transitions(&mut md, results);
     write_settings(&mut md, results);
     write_figures(&mut md, results);
+    if let Some(section) = ablations {
+        md.push_str(section);
+    }
     write_method(&mut md);
     md
 }

@@ -23,10 +23,14 @@
 //! `n_untouched_features` how many such features there are.
 //!
 //! Outputs: `OUT/<experiment>/summary.csv` (see [`summary`]), `OUT/<experiment>/*.svg` (see
-//! [`figures`]) and `OUT/REPORT.md` (see [`markdown`] and, for the claims, [`claims`]). Every file
+//! [`figures`]) and `OUT/REPORT.md` (see [`markdown`] and, for the claims, [`claims`]). When
+//! `OUT/ablations/` exists (`reproduce --ablations`), every reading's tree is judged too:
+//! `REPORT.md` gains a section "Ablations" and each experiment an `ablations.svg` (see
+//! [`ablations`]). Every file
 //! is written to a temporary name and renamed, so a reader never sees half a file. The outputs
 //! hold no time stamp and no `wall_seconds`: the same result files give the same bytes.
 
+mod ablations;
 mod claims;
 mod curves;
 mod figures;
@@ -130,8 +134,40 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
         }
     }
     let claims = claims::judge_all(&results);
+    let section = if out
+        .join(crate::reproduce::ablations::ABLATIONS_DIR)
+        .is_dir()
+    {
+        let judged = ablations::judge_readings(out, &results)?;
+        let mut drawn = Vec::new();
+        for id in crate::reproduce::EXPERIMENTS {
+            let run = judged.iter().any(|j| {
+                j.reading.applies_to(id)
+                    && j.results
+                        .experiment(id)
+                        .is_some_and(|e| !e.learners.is_empty())
+            });
+            if !run {
+                continue;
+            }
+            let svg = ablations::render(&judged, id).map_err(|e| Failure {
+                code: 1,
+                message: format!("cannot draw {id}/{}: {e}", ablations::FIGURE),
+            })?;
+            let dir = out.join(id);
+            fs::create_dir_all(&dir).map_err(|e| write_failure(&dir, &e))?;
+            write_atomic(&dir.join(ablations::FIGURE), &svg)?;
+            drawn.push(id.to_owned());
+        }
+        ablations::any_reading_run(&judged).then(|| ablations::section(&judged, &drawn))
+    } else {
+        None
+    };
     let report = out.join("REPORT.md");
-    write_atomic(&report, &markdown::report_markdown(&results, &claims))?;
+    write_atomic(
+        &report,
+        &markdown::report_markdown(&results, &claims, section.as_deref()),
+    )?;
     Ok(ReportSummary {
         runs: results.n_runs(),
         experiments: results.experiments.iter().map(|e| e.id.clone()).collect(),

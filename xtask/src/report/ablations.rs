@@ -1,0 +1,601 @@
+//! The section "Ablations" of `REPORT.md` and one figure per experiment,
+//! `OUT/<experiment>/ablations.svg`, from the readings' trees (`OUT/ablations/<reading>/`, see
+//! `reproduce --ablations`).
+//!
+//! Each reading's tree is loaded and judged by the same loader and claims as the default tree.
+//! Decisions where SPEC.md is silent:
+//! - An experiment that a reading does not apply to is, for that reading, the default's (the
+//!   reading changes nothing there): so X1 under `mc-plain-rk4` reads `mc-50` from the reading
+//!   and `acrobot` from the default, and C5 under any acrobot reading reads both experiments
+//!   from the reading (it is judged within one reading).
+//! - `aecmac-exact-means` has no tree: it is the default tree with the AE-CMAC's runs replaced
+//!   by the exact-mean CMAC's (`aecmac-exact`). It applies to the claims that read the AE-CMAC
+//!   (C1–C4); X1, which would then compare the exact-mean CMAC with itself, is "n/a".
+//! - A table cell is "—" when the claim is not about the table's experiment or the reading
+//!   applies to none of the claim's experiments; "not run" when a result it needs is missing.
+//! - *Robust*: passes under every reading it was judged under (at least two). *Hinges on a
+//!   reading*: passes under some readings and fails under others.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::claims::{self, Claim, Verdict, display_name};
+use super::curves::{LearnerCurves, Metric};
+use super::figures::colour;
+use super::load::{self, LearnerRuns, Results, learner_rank};
+use super::stats::Stat;
+use crate::Failure;
+use crate::reproduce::ablations::{ABLATIONS_DIR, READINGS, Reading};
+
+/// The file name of an experiment's ablation figure, inside `OUT/<experiment>/`.
+pub(crate) const FIGURE: &str = "ablations.svg";
+
+/// The claims in table order, with the experiments each reads.
+const CLAIMS: [(&str, &[&str]); 8] = [
+    ("C1", &["mc-50"]),
+    ("C2", &["mc-50"]),
+    ("C3", &["mc-150", "mc-50"]),
+    ("C4", &["acrobot"]),
+    ("C5", &["acrobot-large", "acrobot"]),
+    ("C6", &["acrobot-reset"]),
+    ("X1", &["mc-50", "acrobot"]),
+    ("T1", &["mc-50"]),
+];
+
+/// One reading's results and judged claims.
+#[derive(Debug, Clone)]
+pub(crate) struct Judged {
+    /// The reading.
+    pub(crate) reading: Reading,
+    /// Its results (the default's for the experiments it does not apply to).
+    pub(crate) results: Results,
+    /// Its claims, in SPEC §6's order.
+    pub(crate) claims: Vec<Claim>,
+}
+
+/// What a claim's cell says for a reading.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Cell {
+    /// The reading does not apply to the claim (or the claim is not about the experiment).
+    Dash,
+    /// The claim cannot be judged under the reading (X1 under `aecmac-exact-means`).
+    NotApplicable,
+    /// The judged claim.
+    Judged(Verdict, String),
+}
+
+impl Cell {
+    fn markdown(&self) -> String {
+        match self {
+            Cell::Dash => "—".to_owned(),
+            Cell::NotApplicable => "n/a".to_owned(),
+            Cell::Judged(Verdict::NotRun(_), _) => "not run".to_owned(),
+            Cell::Judged(v, short) => format!("**{}** {}", v.label(), short.replace('|', "\\|")),
+        }
+    }
+}
+
+/// Whether `reading` applies to claim `id` (reads an experiment the reading changes).
+fn claim_applies(reading: Reading, id: &str) -> bool {
+    if reading == Reading::AecmacExactMeans {
+        return ["C1", "C2", "C3", "C4", "X1"].contains(&id);
+    }
+    CLAIMS
+        .iter()
+        .find(|(c, _)| *c == id)
+        .is_some_and(|(_, experiments)| experiments.iter().any(|e| reading.applies_to(e)))
+}
+
+/// The cell of claim `id` in experiment `experiment`'s table for `judged`.
+pub(crate) fn cell(judged: &Judged, id: &str, experiment: &str) -> Cell {
+    let about = CLAIMS
+        .iter()
+        .any(|(c, experiments)| *c == id && experiments.contains(&experiment));
+    if !about || !claim_applies(judged.reading, id) {
+        return Cell::Dash;
+    }
+    if judged.reading == Reading::AecmacExactMeans && id == "X1" {
+        return Cell::NotApplicable;
+    }
+    match judged.claims.iter().find(|c| c.id == id) {
+        Some(c) => Cell::Judged(c.verdict.clone(), c.short.clone()),
+        None => Cell::Dash,
+    }
+}
+
+/// The default results with the AE-CMAC's runs replaced by the exact-mean CMAC's.
+fn exact_means(default: &Results) -> Results {
+    let mut out = default.clone();
+    for e in &mut out.experiments {
+        let exact: Option<LearnerRuns> = e.learner("aecmac-exact").cloned();
+        e.learners.retain(|l| l.learner != "aecmac");
+        if let Some(mut exact) = exact {
+            "aecmac".clone_into(&mut exact.learner);
+            e.learners.push(exact);
+        }
+        e.learners.sort_by_key(|l| learner_rank(&l.learner));
+    }
+    out
+}
+
+/// Loads and judges every reading: the default tree is `default`; reading r's is
+/// `out/ablations/<r>/results` (empty when absent: every claim "not run").
+///
+/// # Errors
+/// As `load::load_results`, for a malformed file in a reading's tree.
+pub(crate) fn judge_readings(out: &Path, default: &Results) -> Result<Vec<Judged>, Failure> {
+    let mut judged = Vec::new();
+    for reading in READINGS {
+        let results = match reading {
+            Reading::Default => default.clone(),
+            Reading::AecmacExactMeans => exact_means(default),
+            r => {
+                let dir = out.join(ABLATIONS_DIR).join(r.name()).join("results");
+                let mut results = if dir.is_dir() {
+                    load::load_results(&dir)?
+                } else {
+                    Results::default()
+                };
+                results.experiments.retain(|e| r.applies_to(&e.id));
+                results.experiments.extend(
+                    default
+                        .experiments
+                        .iter()
+                        .filter(|e| !r.applies_to(&e.id))
+                        .cloned(),
+                );
+                results
+                    .experiments
+                    .sort_by_key(|e| load::experiment_rank(&e.id));
+                results
+            }
+        };
+        let claims = claims::judge_all(&results);
+        judged.push(Judged {
+            reading,
+            results,
+            claims,
+        });
+    }
+    Ok(judged)
+}
+
+/// Whether any reading other than the default has results.
+pub(crate) fn any_reading_run(judged: &[Judged]) -> bool {
+    judged.iter().any(|j| {
+        j.reading.tree().is_some()
+            && j.results
+                .experiments
+                .iter()
+                .any(|e| j.reading.applies_to(&e.id) && !e.learners.is_empty())
+    })
+}
+
+/// The section "Ablations" of `REPORT.md`.
+pub(crate) fn section(judged: &[Judged], experiments: &[String]) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "## Ablations\n");
+    let _ = writeln!(
+        md,
+        "Each reading sets one choice that the paper leaves open to its alternative, everything \
+         else at SPEC's default (`cargo xtask reproduce --ablations`). `default` is this report's \
+         own tree; reading r's runs are under `ablations/<r>/results/`, and a run that a reading \
+         does not change is the default's, copied and not recomputed. An experiment a reading does \
+         not apply to is the default's for that reading. A cell is the claim's verdict for the \
+         reading with its deciding numbers (BR: final residual averaged over runs; a/b: final \
+         mean success rate / mean capped steps); \"—\" when the claim is not about the experiment \
+         or the reading does not apply to it, \"not run\" when a result is missing, \"n/a\" for X1 \
+         under `aecmac-exact-means` (it would compare the exact-mean CMAC with itself). The \
+         figure beside each table compares the readings' final success rate and capped steps per \
+         learner, with 95% intervals over runs.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| reading | what changes | experiments |\n|---|---|---|"
+    );
+    for r in READINGS {
+        let _ = writeln!(
+            md,
+            "| `{}` | {} | {} |",
+            r.name(),
+            r.what(),
+            r.experiments().join(", ")
+        );
+    }
+    md.push('\n');
+    let ids: Vec<&str> = CLAIMS.iter().map(|(c, _)| *c).collect();
+    for experiment in crate::reproduce::EXPERIMENTS {
+        let _ = writeln!(md, "### {experiment}\n");
+        let _ = writeln!(
+            md,
+            "| reading | {} |\n|---|{}",
+            ids.join(" | "),
+            "---|".repeat(ids.len())
+        );
+        for j in judged {
+            let cells: Vec<String> = ids
+                .iter()
+                .map(|id| {
+                    if j.reading.applies_to(experiment) {
+                        cell(j, id, experiment).markdown()
+                    } else {
+                        "—".to_owned()
+                    }
+                })
+                .collect();
+            let _ = writeln!(md, "| `{}` | {} |", j.reading.name(), cells.join(" | "));
+        }
+        if experiments.iter().any(|e| e == experiment) {
+            let _ = writeln!(
+                md,
+                "\n![{experiment}: final success rate and capped steps per reading]({experiment}/{FIGURE})"
+            );
+        }
+        md.push('\n');
+    }
+    write_robustness(&mut md, judged);
+    md
+}
+
+fn write_robustness(md: &mut String, judged: &[Judged]) {
+    let _ = writeln!(md, "### Robust claims and claims that hinge on a reading\n");
+    for (id, _) in CLAIMS {
+        let (mut pass, mut fail, mut not_run) = (Vec::new(), Vec::new(), Vec::new());
+        for j in judged {
+            if !claim_applies(j.reading, id)
+                || (j.reading == Reading::AecmacExactMeans && id == "X1")
+            {
+                continue;
+            }
+            let Some(c) = j.claims.iter().find(|c| c.id == id) else {
+                continue;
+            };
+            let name = format!("`{}`", j.reading.name());
+            match c.verdict {
+                Verdict::Pass => pass.push(name),
+                Verdict::Fail => fail.push(name),
+                Verdict::NotRun(_) => not_run.push(name),
+            }
+        }
+        let judged_under = pass.len() + fail.len();
+        let line = if judged_under == 0 {
+            "not judged under any reading (no results)".to_owned()
+        } else if fail.is_empty() && judged_under >= 2 {
+            format!(
+                "**robust**: passes under every reading run ({})",
+                pass.join(", ")
+            )
+        } else if pass.is_empty() {
+            format!("fails under every reading run ({})", fail.join(", "))
+        } else if fail.is_empty() {
+            format!("passes under the only reading run ({})", pass.join(", "))
+        } else {
+            format!(
+                "**hinges on a reading**: passes under {}; fails under {}",
+                pass.join(", "),
+                fail.join(", ")
+            )
+        };
+        let missing = if not_run.is_empty() || judged_under == 0 {
+            String::new()
+        } else {
+            format!(" (not run under {})", not_run.join(", "))
+        };
+        let _ = writeln!(md, "- **{id}**: {line}{missing}");
+    }
+    md.push('\n');
+}
+
+/// One reading's row of the figure: per learner, its final success rate and capped steps.
+struct Row {
+    reading: &'static str,
+    learners: Vec<(String, Stat, Stat)>,
+}
+
+fn rows(judged: &[Judged], experiment: &str) -> Vec<Row> {
+    judged
+        .iter()
+        .filter(|j| j.reading.applies_to(experiment))
+        .map(|j| Row {
+            reading: j.reading.name(),
+            learners: j
+                .results
+                .experiment(experiment)
+                .map(|e| {
+                    e.learners
+                        .iter()
+                        .filter(|l| !l.runs.is_empty())
+                        .map(|l| {
+                            let c = LearnerCurves::of(l);
+                            (
+                                l.learner.clone(),
+                                c.last(Metric::SuccessRate),
+                                c.last(Metric::StepsCapped),
+                            )
+                        })
+                        .collect()
+                })
+                .unwrap_or_default(),
+        })
+        .collect()
+}
+
+/// The largest test step limit (`fqi.max_steps_test`) among `experiment`'s runs (∞ if none).
+fn step_limit(judged: &[Judged], experiment: &str) -> f64 {
+    judged
+        .iter()
+        .filter_map(|j| j.results.experiment(experiment))
+        .flat_map(|e| &e.learners)
+        .flat_map(|l| &l.runs)
+        .filter_map(|r| r.config.get("fqi")?.get("max_steps_test")?.as_f64())
+        .reduce(f64::max)
+        .unwrap_or(f64::INFINITY)
+}
+
+/// Draws `OUT/<experiment>/ablations.svg`: one row per reading that applies to `experiment`,
+/// two panels (final mean success rate; final mean capped steps), one dot per learner with its
+/// 95% interval over runs as a whisker, the learners' colours as in the other figures.
+///
+/// # Errors
+/// A plotters drawing error, as text (not expected with the in-memory SVG backend).
+pub(crate) fn render(judged: &[Judged], experiment: &str) -> Result<String, String> {
+    let rows = rows(judged, experiment);
+    let mut learners: Vec<String> = rows
+        .iter()
+        .flat_map(|r| r.learners.iter().map(|l| l.0.clone()))
+        .collect();
+    learners.sort_by_key(|l| learner_rank(l));
+    learners.dedup();
+    let n = rows.len().max(1);
+    // Capped steps never exceed the test step limit: a wider interval (few runs) is cut there.
+    let limit = step_limit(judged, experiment);
+    let capped_max = rows
+        .iter()
+        .flat_map(|r| r.learners.iter().flat_map(|l| [l.2.mean, l.2.ci_high]))
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max)
+        .min(limit)
+        * 1.05;
+    let (width, height) = (1100u32, 110 + 44 * n as u32);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let titled = root
+            .titled(
+                &format!(
+                    "{experiment}: the readings at the last evaluation, mean and 95% interval"
+                ),
+                ("sans-serif", 18),
+            )
+            .map_err(err)?;
+        let (plots, legend) = titled.split_horizontally(width - 190);
+        let (left, right) = plots.split_horizontally((width - 190) / 2 + 80);
+        panel(
+            &left,
+            "final success rate",
+            (0.0, 1.0),
+            &rows,
+            &learners,
+            true,
+            |l| l.1,
+        )?;
+        panel(
+            &right,
+            "final mean steps, failures at the limit",
+            (0.0, capped_max),
+            &rows,
+            &learners,
+            false,
+            |l| l.2,
+        )?;
+        for (i, learner) in learners.iter().enumerate() {
+            let y = 60 + 24 * i as i32;
+            let c = colour(learner, i);
+            legend
+                .draw(&PathElement::new(vec![(8, y), (36, y)], c.stroke_width(3)))
+                .map_err(err)?;
+            legend
+                .draw(&Text::new(
+                    display_name(learner).to_owned(),
+                    (44, y),
+                    ("sans-serif", 13)
+                        .into_text_style(&legend)
+                        .pos(Pos::new(HPos::Left, VPos::Center)),
+                ))
+                .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
+fn err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// One panel: readings top to bottom, the value of `stat` on the horizontal axis.
+fn panel(
+    area: &Area<'_>,
+    x_desc: &str,
+    (lo, hi): (f64, f64),
+    rows: &[Row],
+    learners: &[String],
+    names: bool,
+    stat: impl Fn(&(String, Stat, Stat)) -> Stat,
+) -> Result<(), String> {
+    let n = rows.len().max(1);
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(if names { 160 } else { 10 })
+        .build_cartesian_2d(lo..hi, -0.5..(n as f64 - 0.5))
+        .map_err(err)?;
+    let decimals = if hi <= 1.0 { 1 } else { 0 };
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .light_line_style(TRANSPARENT)
+        .y_labels(0)
+        .x_labels(6)
+        .x_desc(x_desc)
+        .x_label_formatter(&|x| format!("{x:.decimals$}"))
+        .draw()
+        .map_err(err)?;
+    // The chart's coordinates are the backend's pixels; the area draws relative to its corner.
+    let base = area.get_base_pixel();
+    let k = learners.len().max(1) as f64;
+    for (i, row) in rows.iter().enumerate() {
+        let y0 = (n - 1 - i) as f64;
+        if names {
+            let (px, py) = chart.backend_coord(&(lo, y0));
+            let (px, py) = (px - base.0, py - base.1);
+            let label = if row.learners.is_empty() {
+                format!("{} (not run)", row.reading)
+            } else {
+                row.reading.to_owned()
+            };
+            area.draw(&Text::new(
+                label,
+                (px - 8, py),
+                ("sans-serif", 13)
+                    .into_text_style(area)
+                    .pos(Pos::new(HPos::Right, VPos::Center)),
+            ))
+            .map_err(err)?;
+        }
+        for l in &row.learners {
+            let j = learners.iter().position(|x| *x == l.0).unwrap_or(0);
+            let y = y0 + (j as f64 - (k - 1.0) / 2.0) * 0.7 / k;
+            let c = colour(&l.0, j);
+            let s = stat(l);
+            if s.ci_low.is_finite() && s.ci_high.is_finite() {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(s.ci_low.clamp(lo, hi), y), (s.ci_high.clamp(lo, hi), y)],
+                        c.stroke_width(2),
+                    )))
+                    .map_err(err)?;
+            }
+            if s.mean.is_finite() {
+                chart
+                    .draw_series(std::iter::once(Circle::new(
+                        (s.mean.clamp(lo, hi), y),
+                        4,
+                        c.filled(),
+                    )))
+                    .map_err(err)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::load::{Evaluation, Experiment, Run};
+
+    fn runs(learner: &str, success: f64, capped: f64) -> LearnerRuns {
+        LearnerRuns {
+            learner: learner.to_owned(),
+            runs: (0..2)
+                .map(|k| Run {
+                    run: k,
+                    config: serde_json::Map::new(),
+                    residuals: vec![(1, 1.0), (2, 0.5)],
+                    evaluations: vec![Evaluation {
+                        n: 2,
+                        success_rate: Some(success),
+                        mean_steps_success: Some(capped),
+                        mean_steps_capped: Some(capped + k as f64),
+                    }],
+                    rounds: vec![(10, 100)],
+                    diverged_at: None,
+                })
+                .collect(),
+        }
+    }
+
+    fn results(learners: Vec<LearnerRuns>) -> Results {
+        Results {
+            experiments: vec![Experiment {
+                id: "mc-50".to_owned(),
+                learners,
+                theorem1: None,
+            }],
+        }
+    }
+
+    #[test]
+    fn exact_means_puts_the_exact_runs_in_the_aecmac_role() {
+        let default = results(vec![
+            runs("acmac", 0.9, 80.0),
+            runs("aecmac", 0.2, 250.0),
+            runs("aecmac-exact", 0.8, 90.0),
+        ]);
+        let exact = exact_means(&default);
+        let e = exact.experiment("mc-50").unwrap();
+        assert_eq!(
+            e.learner("aecmac").unwrap().runs,
+            default.runs("mc-50", "aecmac-exact").unwrap().runs
+        );
+        let names: Vec<&str> = e.learners.iter().map(|l| l.learner.as_str()).collect();
+        assert_eq!(names, ["acmac", "aecmac", "aecmac-exact"]);
+        // Without exact-mean runs the AE-CMAC's role is empty: its claims are not run.
+        let exact = exact_means(&results(vec![runs("aecmac", 0.2, 250.0)]));
+        assert!(exact.runs("mc-50", "aecmac").is_none());
+    }
+
+    #[test]
+    fn cells_follow_the_readings_and_claims() {
+        let judged = |reading| Judged {
+            reading,
+            results: Results::default(),
+            claims: claims::judge_all(&Results::default()),
+        };
+        let not_run = |c: Cell| matches!(c, Cell::Judged(Verdict::NotRun(_), _));
+        // Not about the experiment.
+        assert_eq!(cell(&judged(Reading::Default), "C4", "mc-50"), Cell::Dash);
+        // The reading applies to none of the claim's experiments.
+        assert_eq!(
+            cell(&judged(Reading::McPlainRk4), "C5", "acrobot"),
+            Cell::Dash
+        );
+        assert_eq!(
+            cell(&judged(Reading::RedrawGoalStarts), "T1", "mc-50"),
+            Cell::Dash
+        );
+        // X1 reads mc-50 and acrobot: each plant's reading applies to it.
+        assert!(not_run(cell(&judged(Reading::McPlainRk4), "X1", "acrobot")));
+        assert!(not_run(cell(
+            &judged(Reading::RedrawGoalStarts),
+            "X1",
+            "mc-50"
+        )));
+        // The exact-means reading: the AE-CMAC's claims, and X1 is n/a.
+        assert_eq!(
+            cell(&judged(Reading::AecmacExactMeans), "X1", "mc-50"),
+            Cell::NotApplicable
+        );
+        assert_eq!(
+            cell(&judged(Reading::AecmacExactMeans), "T1", "mc-50"),
+            Cell::Dash
+        );
+        assert!(not_run(cell(
+            &judged(Reading::AecmacExactMeans),
+            "C4",
+            "acrobot"
+        )));
+        assert!(not_run(cell(
+            &judged(Reading::OrderShuffled),
+            "C3",
+            "mc-150"
+        )));
+    }
+}
