@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-fn scratch(name: &str) -> PathBuf {
+pub(crate) fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("xtask-reproduce")
         .join(name);
@@ -106,7 +106,7 @@ const EXPECTED: [(&str, &[&str]); 5] = [
 const QUICK_RUNS: u32 = 2;
 
 /// `reproduce --quick --out OUT` plus `extra`; panics with its output if it fails.
-fn reproduce_quick(out: &Path, extra: &[&str]) -> Output {
+pub(crate) fn reproduce_quick(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["reproduce", "--quick", "--out", out.to_str().unwrap()];
     args.extend_from_slice(extra);
     let output = xtask(&args);
@@ -119,7 +119,7 @@ fn reproduce_quick(out: &Path, extra: &[&str]) -> Output {
 }
 
 /// The result of one uninterrupted `reproduce --quick --jobs 2`, computed once for all tests.
-fn baseline() -> &'static Path {
+pub(crate) fn baseline() -> &'static Path {
     static BASELINE: OnceLock<PathBuf> = OnceLock::new();
     BASELINE.get_or_init(|| {
         let out = scratch("baseline");
@@ -158,7 +158,7 @@ fn result_files(out: &Path) -> BTreeMap<String, Vec<u8>> {
 }
 
 /// A result file's text with the value of `wall_seconds` blanked (SPEC §9 "identical").
-fn without_wall_seconds(bytes: &[u8]) -> String {
+pub(crate) fn without_wall_seconds(bytes: &[u8]) -> String {
     let text = std::str::from_utf8(bytes).unwrap();
     let mut seen = 0;
     let lines: Vec<&str> = text
@@ -209,7 +209,7 @@ fn assert_identical(a: &Path, b: &Path) {
 }
 
 /// Copies a directory tree.
-fn copy_tree(from: &Path, to: &Path) {
+pub(crate) fn copy_tree(from: &Path, to: &Path) {
     fs::create_dir_all(to).unwrap();
     for entry in fs::read_dir(from).unwrap() {
         let entry = entry.unwrap();
@@ -223,7 +223,7 @@ fn copy_tree(from: &Path, to: &Path) {
 }
 
 /// The progress lines of finished runs (`[i/n] NAME done in S s`), as NAMEs.
-fn computed_runs(output: &Output) -> Vec<String> {
+pub(crate) fn computed_runs(output: &Output) -> Vec<String> {
     String::from_utf8_lossy(&output.stderr)
         .lines()
         .filter_map(|line| {
@@ -234,12 +234,12 @@ fn computed_runs(output: &Output) -> Vec<String> {
 }
 
 /// A start tag: its name and attributes.
-type StartTag = (String, Vec<(String, String)>);
+pub(crate) type StartTag = (String, Vec<(String, String)>);
 
 /// The tags of an XML document, checked for well-formedness: one root element, every tag closed
 /// in order, attribute values quoted, no `<` or stray `&` in text. Returns the start tags (name
 /// and attributes) in document order.
-fn xml_start_tags(text: &str) -> Result<Vec<StartTag>, String> {
+pub(crate) fn xml_start_tags(text: &str) -> Result<Vec<StartTag>, String> {
     let (mut stack, mut tags, mut roots) = (Vec::<String>::new(), Vec::new(), 0);
     let mut rest = text.trim();
     while !rest.is_empty() {

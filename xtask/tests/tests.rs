@@ -1,5 +1,6 @@
 //! The command-line tests of `cargo xtask`, one module per task; each runs the built binary.
 
+mod ablations;
 mod bench;
 mod report;
 mod reproduce;
