@@ -395,6 +395,31 @@ fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
     for claim in CLAIMS {
         assert!(section.contains(&format!("- **{claim}**: ")), "{claim}");
     }
+    // report --publish copies the readings' figures with the others (from a copy of the
+    // output, which the other tests read).
+    let copy = scratch("ablations-publish");
+    copy_tree(out, &copy.join("out"));
+    let published = copy.join("docs");
+    let output = crate::xtask(&[
+        "report",
+        "--out",
+        copy.join("out").to_str().unwrap(),
+        "--publish",
+        published.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{output:?}");
+    assert_eq!(
+        fs::read_to_string(published.join("figures/REPORT.md")).unwrap(),
+        report
+    );
+    for (experiment, _) in EXPERIMENTS {
+        let name = format!("{experiment}/ablations.svg");
+        assert_eq!(
+            fs::read(published.join("figures").join(&name)).unwrap(),
+            fs::read(out.join(&name)).unwrap(),
+            "{name}"
+        );
+    }
     // The default reproduction's report has no such section.
     let plain = fs::read_to_string(baseline().join("REPORT.md")).unwrap();
     assert!(!plain.contains("## Ablations"));

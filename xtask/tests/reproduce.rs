@@ -86,6 +86,7 @@ mod flags {
             "--fresh",
             "--learners",
             "--save-transitions",
+            "--ablations",
         ] {
             assert!(help.contains(flag), "{flag} missing from:\n{help}");
         }

@@ -598,4 +598,89 @@ mod tests {
             "mc-150"
         )));
     }
+
+    /// Readings whose claims have the verdicts `verdicts` (C1, C2, ..., T1 in order).
+    fn with_verdicts(reading: Reading, verdicts: [&str; 8]) -> Judged {
+        let mut claims = claims::judge_all(&Results::default());
+        for (c, v) in claims.iter_mut().zip(verdicts) {
+            c.verdict = match v {
+                "pass" => Verdict::Pass,
+                "fail" => Verdict::Fail,
+                _ => Verdict::NotRun("missing".to_owned()),
+            };
+            format!("{} numbers", c.id).clone_into(&mut c.short);
+        }
+        Judged {
+            reading,
+            results: Results::default(),
+            claims,
+        }
+    }
+
+    #[test]
+    fn robust_and_hinging_claims() {
+        let (p, f, n) = ("pass", "fail", "not run");
+        let judged = vec![
+            with_verdicts(Reading::Default, [p, p, f, p, p, n, p, p]),
+            with_verdicts(Reading::OrderShuffled, [p, f, f, p, n, n, p, p]),
+            with_verdicts(Reading::AecmacExactMeans, [p, p, f, f, p, p, f, f]),
+            with_verdicts(Reading::RedrawGoalStarts, [f, f, f, p, p, n, p, f]),
+        ];
+        let md = section(&judged, &["mc-50".to_owned()]);
+        let line = |id: &str| {
+            md.lines()
+                .find(|l| l.starts_with(&format!("- **{id}**: ")))
+                .unwrap()
+                .to_owned()
+        };
+        // C1: redraw-goal-starts does not apply to mc-50, so its fail does not count.
+        assert_eq!(
+            line("C1"),
+            "- **C1**: **robust**: passes under every reading run (`default`, `order-shuffled`, \
+             `aecmac-exact-means`)"
+        );
+        assert!(line("C2").contains(
+            "**hinges on a reading**: passes under `default`, `aecmac-exact-means`; fails under \
+             `order-shuffled`"
+        ));
+        assert!(line("C3").contains("fails under every reading run"));
+        // C4: the exact-means reading's fail counts (it reads the AE-CMAC).
+        assert!(
+            line("C4").contains("fails under `aecmac-exact-means`"),
+            "{}",
+            line("C4")
+        );
+        // C5: the exact-means reading does not apply; order-shuffled was not run.
+        assert_eq!(
+            line("C5"),
+            "- **C5**: **robust**: passes under every reading run (`default`, \
+             `redraw-goal-starts`) (not run under `order-shuffled`)"
+        );
+        assert!(line("C6").contains("not judged under any reading"));
+        // X1 is n/a under the exact-means reading: its fail does not count.
+        assert!(line("X1").contains("**robust**"), "{}", line("X1"));
+        assert!(!line("X1").contains("aecmac-exact-means"));
+        // T1 reads mc-50 only: neither aecmac-exact-means nor redraw-goal-starts applies.
+        assert!(line("T1").contains("**robust**"), "{}", line("T1"));
+        // The cells: verdict and numbers, dashes where the reading does not apply.
+        let mc50 = &md[md.find("### mc-50").unwrap()..];
+        let row = |name: &str| {
+            mc50.lines()
+                .find(|l| l.starts_with(&format!("| `{name}`")))
+                .unwrap()
+                .to_owned()
+        };
+        assert_eq!(
+            row("order-shuffled"),
+            "| `order-shuffled` | **pass** C1 numbers | **fail** C2 numbers | **fail** C3 numbers \
+             | — | — | — | **pass** X1 numbers | **pass** T1 numbers |"
+        );
+        assert_eq!(
+            row("redraw-goal-starts"),
+            "| `redraw-goal-starts` | — | — | — | — | — | — | — | — |"
+        );
+        // Readings absent from `judged` have no row; the figure is linked for mc-50 only.
+        assert!(mc50.contains("](mc-50/ablations.svg)"));
+        assert!(!md.contains("](acrobot/ablations.svg)"));
+    }
 }
