@@ -408,6 +408,32 @@ fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
         published.to_str().unwrap(),
     ]);
     assert!(output.status.success(), "{output:?}");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let kinds = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("over the readings (ablations): "))
+        .unwrap_or_else(|| panic!("no ablations line in {stdout}"));
+    let kinds: Vec<&str> = kinds.split(", ").collect();
+    assert_eq!(kinds.len(), CLAIMS.len(), "{stdout}");
+    for (kind, claim) in kinds.iter().zip(CLAIMS) {
+        let (id, kind) = kind.split_once(' ').unwrap();
+        assert_eq!(id, claim);
+        assert!(
+            ["robust", "hinges", "fails", "passes", "not run"].contains(&kind),
+            "{kind}"
+        );
+        // The kind agrees with the section's list.
+        let item = section
+            .lines()
+            .find(|l| l.starts_with(&format!("- **{claim}**: ")))
+            .unwrap();
+        assert_eq!(item.contains("**robust**"), kind == "robust", "{item}");
+        assert_eq!(
+            item.contains("**hinges on a reading**"),
+            kind == "hinges",
+            "{item}"
+        );
+    }
     assert_eq!(
         fs::read_to_string(published.join("figures/REPORT.md")).unwrap(),
         report

@@ -240,49 +240,74 @@ pub(crate) fn section(judged: &[Judged], experiments: &[String]) -> String {
     md
 }
 
+/// The readings under which claim `id` passed, failed and was not run (the readings that apply
+/// to it; X1 not under `aecmac-exact-means`), as names.
+fn tally(judged: &[Judged], id: &str) -> [Vec<&'static str>; 3] {
+    let mut out: [Vec<&'static str>; 3] = Default::default();
+    for j in judged {
+        if !claim_applies(j.reading, id) || (j.reading == Reading::AecmacExactMeans && id == "X1") {
+            continue;
+        }
+        if let Some(c) = j.claims.iter().find(|c| c.id == id) {
+            let at = match c.verdict {
+                Verdict::Pass => 0,
+                Verdict::Fail => 1,
+                Verdict::NotRun(_) => 2,
+            };
+            out[at].push(j.reading.name());
+        }
+    }
+    out
+}
+
+/// The kind of each claim over the readings: `robust` (passes under every reading run, at
+/// least two), `hinges` (passes under some, fails under others), `fails` (under every one),
+/// `passes` (under the only one run) or `not run`.
+pub(crate) fn kinds(judged: &[Judged]) -> Vec<(&'static str, &'static str)> {
+    CLAIMS
+        .iter()
+        .map(|(id, _)| {
+            let [pass, fail, _] = tally(judged, id);
+            let kind = match (pass.len(), fail.len()) {
+                (0, 0) => "not run",
+                (p, 0) if p >= 2 => "robust",
+                (_, 0) => "passes",
+                (0, _) => "fails",
+                _ => "hinges",
+            };
+            (*id, kind)
+        })
+        .collect()
+}
+
 fn write_robustness(md: &mut String, judged: &[Judged]) {
     let _ = writeln!(md, "### Robust claims and claims that hinge on a reading\n");
-    for (id, _) in CLAIMS {
-        let (mut pass, mut fail, mut not_run) = (Vec::new(), Vec::new(), Vec::new());
-        for j in judged {
-            if !claim_applies(j.reading, id)
-                || (j.reading == Reading::AecmacExactMeans && id == "X1")
-            {
-                continue;
-            }
-            let Some(c) = j.claims.iter().find(|c| c.id == id) else {
-                continue;
-            };
-            let name = format!("`{}`", j.reading.name());
-            match c.verdict {
-                Verdict::Pass => pass.push(name),
-                Verdict::Fail => fail.push(name),
-                Verdict::NotRun(_) => not_run.push(name),
-            }
-        }
-        let judged_under = pass.len() + fail.len();
-        let line = if judged_under == 0 {
-            "not judged under any reading (no results)".to_owned()
-        } else if fail.is_empty() && judged_under >= 2 {
-            format!(
+    let names = |v: &[&str]| -> String {
+        v.iter()
+            .map(|r| format!("`{r}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for (id, kind) in kinds(judged) {
+        let [pass, fail, not_run] = tally(judged, id);
+        let line = match kind {
+            "not run" => "not judged under any reading (no results)".to_owned(),
+            "robust" => format!(
                 "**robust**: passes under every reading run ({})",
-                pass.join(", ")
-            )
-        } else if pass.is_empty() {
-            format!("fails under every reading run ({})", fail.join(", "))
-        } else if fail.is_empty() {
-            format!("passes under the only reading run ({})", pass.join(", "))
-        } else {
-            format!(
+                names(&pass)
+            ),
+            "passes" => format!("passes under the only reading run ({})", names(&pass)),
+            "fails" => format!("fails under every reading run ({})", names(&fail)),
+            _ => format!(
                 "**hinges on a reading**: passes under {}; fails under {}",
-                pass.join(", "),
-                fail.join(", ")
-            )
+                names(&pass),
+                names(&fail)
+            ),
         };
-        let missing = if not_run.is_empty() || judged_under == 0 {
+        let missing = if not_run.is_empty() || kind == "not run" {
             String::new()
         } else {
-            format!(" (not run under {})", not_run.join(", "))
+            format!(" (not run under {})", names(&not_run))
         };
         let _ = writeln!(md, "- **{id}**: {line}{missing}");
     }

@@ -68,6 +68,9 @@ pub(crate) struct ReportSummary {
     pub(crate) claims: Vec<(&'static str, &'static str)>,
     /// The report written.
     pub(crate) report: PathBuf,
+    /// With readings present (`OUT/ablations/`): each claim's kind over them (`robust`,
+    /// `hinges`, `fails`, `passes`, `not run`).
+    pub(crate) ablations: Option<Vec<(&'static str, &'static str)>>,
 }
 
 /// Runs `cargo xtask report`: writes the report and prints one line per claim.
@@ -97,6 +100,10 @@ pub(crate) fn run(args: &ReportArgs) -> Result<(), Failure> {
             summary.report.display(),
             verdicts.join(", ")
         );
+        if let Some(kinds) = &summary.ablations {
+            let kinds: Vec<String> = kinds.iter().map(|(id, k)| format!("{id} {k}")).collect();
+            println!("over the readings (ablations): {}", kinds.join(", "));
+        }
     }
     Ok(())
 }
@@ -159,10 +166,16 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
             write_atomic(&dir.join(ablations::FIGURE), &svg)?;
             drawn.push(id.to_owned());
         }
-        ablations::any_reading_run(&judged).then(|| ablations::section(&judged, &drawn))
+        ablations::any_reading_run(&judged).then(|| {
+            (
+                ablations::section(&judged, &drawn),
+                ablations::kinds(&judged),
+            )
+        })
     } else {
         None
     };
+    let (section, kinds) = section.unzip();
     let report = out.join("REPORT.md");
     write_atomic(
         &report,
@@ -173,6 +186,7 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
         experiments: results.experiments.iter().map(|e| e.id.clone()).collect(),
         claims: claims.iter().map(|c| (c.id, c.verdict.label())).collect(),
         report,
+        ablations: kinds,
     })
 }
 

@@ -19,7 +19,20 @@
 //! the paper's open choices (`OUT/ablations/<reading>/`, the default layout inside) as one job
 //! list: a run that a reading leaves unchanged is one job with a target in each tree, computed
 //! at most once and copied to the others; `--shard`, `--jobs`, `--fresh` and resuming work over
-//! the whole list as they do over one tree.
+//! the whole list as they do over one tree. The layout:
+//!
+//! ```text
+//! OUT/results/<experiment>/<learner>/run-<k>.json        the default reading (SPEC's)
+//! OUT/results/mc-50/theorem1.json
+//! OUT/<experiment>/{summary.csv,*.svg,ablations.svg}     figures (ablations.svg: all readings)
+//! OUT/REPORT.md                                          with a section "Ablations"
+//! OUT/ablations/<reading>/results/<experiment>/<learner>/run-<k>.json
+//! OUT/ablations/<reading>/results/mc-50/theorem1.json    when the reading applies to mc-50
+//! ```
+//!
+//! A reading's tree holds only the experiments it applies to, with the base experiment ids;
+//! `aecmac-exact-means` has none (the report reads the default tree for it). Ablations are not
+//! part of the default `reproduce`.
 //!
 //! Decisions where SPEC.md is silent:
 //! - The default output directory is `target/reproduce` (for `run`: `target/run`, so that a
