@@ -327,26 +327,25 @@ impl MountainCar {
 
     /// Steps many episodes at once: `next[i]` is `self.step(&states[i], actions[i])`, bit for bit.
     ///
-    /// The states are processed in lanes of [`MountainCar::LANES`]: every lane takes each RK4
-    /// sub-step on its branch's field without branching (so the compiler can vectorise the
-    /// lanes), and the rare lane whose sub-step crosses x = 0 (or starts on it) is redone by the
-    /// scalar split. Both paths do the same floating-point operations in the same order, which
-    /// is why the results are identical to one-at-a-time stepping.
+    /// The states are integrated in blocks of [`MountainCar::LANES`] lanes that
+    /// stay in vector registers. Within each run of [`MountainCar::CHUNK`] states, those that
+    /// start on the left branch (x ≤ 0, or NaN) are grouped before those on the right, so
+    /// that most blocks lie on one branch: a sub-step whose lanes all start on one branch
+    /// evaluates that branch's field alone (no square root on the left), a mixed one
+    /// evaluates both and selects per lane without branching. The rare lane whose sub-step
+    /// crosses x = 0 (or starts on it) is redone by the scalar split. Every path does the same
+    /// floating-point operations in the same order for each lane, which is why the results
+    /// are identical to one-at-a-time stepping. With [`Integrator::PlainRk4`] the states are
+    /// stepped one at a time.
+    ///
+    /// On x86-64 the blocks run on AVX2 when the CPU has it (detected at run time), else on
+    /// the baseline instruction set.
     ///
     /// # Panics
     /// If the three slices differ in length or an action index is out of range: callers size
     /// and validate them.
     pub fn step_batch(&self, states: &[Vector2<f64>], actions: &[usize], next: &mut [Step<2>]) {
-        assert_eq!(
-            states.len(),
-            actions.len(),
-            "states and actions differ in length"
-        );
-        assert_eq!(states.len(), next.len(), "states and next differ in length");
-        assert!(
-            actions.iter().all(|&a| a < self.params.forces.len()),
-            "an action index is out of range"
-        );
+        self.check_batch(states, actions, next);
         if self.params.integrator == Integrator::PlainRk4 {
             self.step_each(states, actions, next);
             return;
@@ -357,11 +356,52 @@ impl MountainCar {
             unsafe { self.step_batch_avx2(states, actions, next) };
             return;
         }
-        self.step_batch_lanes(states, actions, next);
+        self.step_batch_blocks::<Arrays, { Self::LANES }, true>(states, actions, next);
     }
 
-    /// [`MountainCar::step_batch`] on the baseline instruction set whatever the CPU, so that
-    /// tests check the path that machines without AVX2 take.
+    /// [`MountainCar::step_batch`] on one instruction set whatever the CPU's best, so that
+    /// tests check every path and benchmarks compare them: [`LanePath::Portable`] is the path
+    /// of machines without AVX2. A path the CPU lacks falls back to the portable one.
+    ///
+    /// # Panics
+    /// As [`MountainCar::step_batch`].
+    #[doc(hidden)]
+    pub fn step_batch_on(
+        &self,
+        path: LanePath,
+        states: &[Vector2<f64>],
+        actions: &[usize],
+        next: &mut [Step<2>],
+    ) {
+        self.check_batch(states, actions, next);
+        if self.params.integrator == Integrator::PlainRk4 {
+            self.step_each(states, actions, next);
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        match path {
+            LanePath::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
+                // SAFETY: the CPU supports AVX2, as checked just above.
+                unsafe { self.step_batch_avx2(states, actions, next) };
+                return;
+            }
+            LanePath::Wide32Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
+                // SAFETY: the CPU supports AVX2, as checked just above.
+                unsafe { self.step_batch_wide32_avx2(states, actions, next) };
+                return;
+            }
+            _ => {}
+        }
+        match path {
+            LanePath::Wide32Avx2 => {
+                self.step_batch_blocks::<Arrays, 32, false>(states, actions, next)
+            }
+            _ => self.step_batch_blocks::<Arrays, { Self::LANES }, true>(states, actions, next),
+        }
+    }
+
+    /// [`MountainCar::step_batch`] on the baseline instruction set whatever the CPU
+    /// ([`MountainCar::step_batch_on`] with [`LanePath::Portable`]).
     ///
     /// # Panics
     /// As [`MountainCar::step_batch`].
@@ -372,17 +412,20 @@ impl MountainCar {
         actions: &[usize],
         next: &mut [Step<2>],
     ) {
+        self.step_batch_on(LanePath::Portable, states, actions, next);
+    }
+
+    fn check_batch(&self, states: &[Vector2<f64>], actions: &[usize], next: &[Step<2>]) {
         assert_eq!(
             states.len(),
             actions.len(),
             "states and actions differ in length"
         );
         assert_eq!(states.len(), next.len(), "states and next differ in length");
-        if self.params.integrator == Integrator::PlainRk4 {
-            self.step_each(states, actions, next);
-            return;
-        }
-        self.step_batch_lanes(states, actions, next);
+        assert!(
+            actions.iter().all(|&a| a < self.params.forces.len()),
+            "an action index is out of range"
+        );
     }
 
     /// One-at-a-time stepping of a batch: the path of [`Integrator::PlainRk4`], whose stages
@@ -409,88 +452,131 @@ impl MountainCar {
         actions: &[usize],
         next: &mut [Step<2>],
     ) {
-        self.step_batch_lanes(states, actions, next);
+        self.step_batch_blocks::<simd::Avx2, { Self::LANES }, true>(states, actions, next);
     }
 
+    /// The batched step as it was before the blocks: 32 lanes, unsorted, both branches
+    /// evaluated in every sub-step, on AVX2 (kept for the benchmark that compares the paths).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_batch_wide32_avx2(
+        &self,
+        states: &[Vector2<f64>],
+        actions: &[usize],
+        next: &mut [Step<2>],
+    ) {
+        self.step_batch_blocks::<Arrays, 32, false>(states, actions, next);
+    }
+
+    /// The blocks of `B` lanes; with `SORT`, each chunk's states are grouped by branch first
+    /// and a block whose lanes all start a sub-step on one branch evaluates that branch alone.
     #[inline(always)]
-    fn step_batch_lanes(&self, states: &[Vector2<f64>], actions: &[usize], next: &mut [Step<2>]) {
+    fn step_batch_blocks<Kr: Kernel<B>, const B: usize, const SORT: bool>(
+        &self,
+        states: &[Vector2<f64>],
+        actions: &[usize],
+        next: &mut [Step<2>],
+    ) {
         let chunks = states
-            .chunks(Self::LANES)
-            .zip(actions.chunks(Self::LANES))
-            .zip(next.chunks_mut(Self::LANES));
+            .chunks(Self::CHUNK)
+            .zip(actions.chunks(Self::CHUNK))
+            .zip(next.chunks_mut(Self::CHUNK));
         for ((s, a), out) in chunks {
-            // A short last chunk is padded with copies of its first lane, whose results are
-            // dropped: lanes are independent.
-            let mut x = [s[0][0]; Self::LANES];
-            let mut v = [s[0][1]; Self::LANES];
-            let mut fm = [self.params.forces[a[0]] / self.params.mass; Self::LANES];
-            for i in 0..s.len() {
-                x[i] = s[i][0];
-                v[i] = s[i][1];
-                fm[i] = self.params.forces[a[i]] / self.params.mass;
+            let n = s.len();
+            // The order in which the lanes are filled: left-branch starts from the front,
+            // right-branch ones from the back (CHUNK ≤ 2^16).
+            let mut order = [0u16; Self::CHUNK];
+            if SORT {
+                let (mut lo, mut hi) = (0, n);
+                for (i, st) in s.iter().enumerate() {
+                    if st[0] > 0.0 {
+                        hi -= 1;
+                        order[hi] = i as u16;
+                    } else {
+                        order[lo] = i as u16;
+                        lo += 1;
+                    }
+                }
+            } else {
+                for (i, o) in order[..n].iter_mut().enumerate() {
+                    *o = i as u16;
+                }
             }
-            self.lanes(&mut x, &mut v, &fm);
-            for (i, out) in out.iter_mut().enumerate() {
-                let status = self.status_of(x[i], v[i]);
-                *out = Step {
-                    next_state: Vector2::new(x[i], v[i]),
-                    reward: status.reward(),
-                    status,
-                };
+            for block in order[..n].chunks(B) {
+                // A short block is padded with copies of its first lane, whose results are
+                // dropped: lanes are independent.
+                let first = block[0] as usize;
+                let mut x = [s[first][0]; B];
+                let mut v = [s[first][1]; B];
+                let mut fm = [self.params.forces[a[first]] / self.params.mass; B];
+                for (j, &i) in block.iter().enumerate() {
+                    let i = i as usize;
+                    x[j] = s[i][0];
+                    v[j] = s[i][1];
+                    fm[j] = self.params.forces[a[i]] / self.params.mass;
+                }
+                // SAFETY: the callers run on the kernel's instruction set.
+                unsafe { self.lanes::<Kr, B, SORT>(&mut x, &mut v, &fm) };
+                for (j, &i) in block.iter().enumerate() {
+                    let status = self.status_of(x[j], v[j]);
+                    out[i as usize] = Step {
+                        next_state: Vector2::new(x[j], v[j]),
+                        reward: status.reward(),
+                        status,
+                    };
+                }
             }
         }
     }
 
-    /// The number of episodes [`MountainCar::step_batch`] integrates together.
+    /// The number of episodes a block of [`MountainCar::step_batch`] integrates together (on
+    /// AVX2, eight vectors of four lanes: the fastest of 8 to 64 lanes measured, as more
+    /// independent lanes hide more of the latency of each RK4 stage's chain of operations).
     pub const LANES: usize = 32;
 
-    /// All sub-steps of one control step for a full set of lanes.
+    /// The number of states that [`MountainCar::step_batch`] groups by branch at a time.
+    pub const CHUNK: usize = 512;
+
+    /// All sub-steps of one control step for a block of lanes.
+    ///
+    /// # Safety
+    /// The CPU must support the instruction set of the kernel `Kr`.
     #[inline(always)]
-    fn lanes(
+    unsafe fn lanes<Kr: Kernel<B>, const B: usize, const UNIFORM: bool>(
         &self,
-        x: &mut [f64; Self::LANES],
-        v: &mut [f64; Self::LANES],
-        fm: &[f64; Self::LANES],
+        x: &mut [f64; B],
+        v: &mut [f64; B],
+        fm: &[f64; B],
     ) {
-        const L: usize = MountainCar::LANES;
         let g = self.params.gravity;
         let h = self.params.dt / self.params.n_substeps as f64;
-        let h2 = h / 2.0;
-        let h6 = h / 6.0;
         for _ in 0..self.params.n_substeps {
-            // The stages of `rk4_step`, term for term: the state's derivative is (v, a).
-            let k1a = field_lanes(x, v, x, fm, g);
-            let k1v = *v;
-            let mut sx = [0.0; L];
-            let mut sv = [0.0; L];
-            for i in 0..L {
-                sx[i] = x[i] + k1v[i] * h2;
-                sv[i] = v[i] + k1a[i] * h2;
-            }
-            let k2a = field_lanes(&sx, &sv, x, fm, g);
-            let k2v = sv;
-            for i in 0..L {
-                sx[i] = x[i] + k2v[i] * h2;
-                sv[i] = v[i] + k2a[i] * h2;
-            }
-            let k3a = field_lanes(&sx, &sv, x, fm, g);
-            let k3v = sv;
-            for i in 0..L {
-                sx[i] = x[i] + k3v[i] * h;
-                sv[i] = v[i] + k3a[i] * h;
-            }
-            let k4a = field_lanes(&sx, &sv, x, fm, g);
-            let k4v = sv;
-            let mut nx = [0.0; L];
-            let mut nv = [0.0; L];
+            let n_right = if UNIFORM {
+                x.iter().filter(|&&x0| x0 > 0.0).count()
+            } else {
+                1
+            };
+            // The branch of a lane is that of its sub-step's start (the right one for x > 0):
+            // with every lane on one branch, the other branch's field is not computed.
+            // SAFETY: as this function's.
+            let (mut nx, mut nv) = unsafe {
+                if UNIFORM && n_right == 0 {
+                    Kr::rk4::<LEFT>(x, v, x, fm, g, h)
+                } else if UNIFORM && n_right == B {
+                    Kr::rk4::<RIGHT>(x, v, x, fm, g, h)
+                } else {
+                    Kr::rk4::<MIXED>(x, v, x, fm, g, h)
+                }
+            };
             let mut redo = false;
-            for i in 0..L {
-                nx[i] = x[i] + (k1v[i] + k2v[i] * 2.0 + k3v[i] * 2.0 + k4v[i]) * h6;
-                nv[i] = v[i] + (k1a[i] + k2a[i] * 2.0 + k3a[i] * 2.0 + k4a[i]) * h6;
+            for i in 0..B {
                 redo |= crosses(x[i], nx[i]);
             }
             if redo {
-                for i in 0..L {
+                for i in 0..B {
                     if crosses(x[i], nx[i]) {
                         let s = self.substep(&Vector2::new(x[i], v[i]), h, fm[i]);
                         nx[i] = s[0];
@@ -504,24 +590,397 @@ impl MountainCar {
     }
 }
 
-/// ẍ for a set of lanes at (x, v), each on the branch of its sub-step's start `x0` (the right
-/// one for x0 > 0), computed on both branches and selected per lane without branching.
+/// The instruction set of a batched mountain car step ([`MountainCar::step_batch_on`]), for
+/// tests and benchmarks; every path gives the same bits.
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LanePath {
+    /// The baseline instruction set (SSE2 on x86-64).
+    Portable,
+    /// AVX2, blocks of [`MountainCar::LANES`] lanes grouped by branch.
+    Avx2,
+    /// AVX2, the former path: 32 unsorted lanes, both branches in every sub-step.
+    Wide32Avx2,
+}
+
+/// One RK4 sub-step for a block of `B` lanes on one instruction set (see [`rk4_lanes`] for the
+/// arguments).
+trait Kernel<const B: usize> {
+    /// # Safety
+    /// The CPU must support the kernel's instruction set.
+    unsafe fn rk4<const MODE: u8>(
+        x: &[f64; B],
+        v: &[f64; B],
+        x0: &[f64; B],
+        fm: &[f64; B],
+        g: f64,
+        h: f64,
+    ) -> ([f64; B], [f64; B]);
+}
+
+/// The kernel of plain arrays, which the compiler vectorises for the instruction set of its
+/// caller (the baseline one, or AVX2 for the former 32-lane path).
+struct Arrays;
+
+impl<const B: usize> Kernel<B> for Arrays {
+    #[inline(always)]
+    unsafe fn rk4<const MODE: u8>(
+        x: &[f64; B],
+        v: &[f64; B],
+        x0: &[f64; B],
+        fm: &[f64; B],
+        g: f64,
+        h: f64,
+    ) -> ([f64; B], [f64; B]) {
+        rk4_lanes::<B, MODE>(x, v, x0, fm, g, h)
+    }
+}
+
+/// The kernel written with `core::arch` vectors (AVX2's four lanes): the operations of
+/// [`rk4_lanes`] and [`field`] in the same order, vector by vector. The compiler does not
+/// vectorise the fully unrolled loops of a short block by itself (it emits scalar code), and
+/// the 32-lane arrays whose loops it does vectorise go through the stack between the stages.
+/// The vector types also keep the trait generic for a wider instruction set: an AVX-512 kernel
+/// of this shape (8 lanes per vector, blocks of 16 to 32 lanes) measured no faster than AVX2
+/// on Zen 4, which runs 512-bit operations in two halves, so it is not kept.
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use std::arch::x86_64::{
+        __m256d, _CMP_GT_OQ, _mm256_add_pd, _mm256_blendv_pd, _mm256_cmp_pd, _mm256_div_pd,
+        _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sqrt_pd,
+        _mm256_storeu_pd, _mm256_sub_pd,
+    };
+
+    use super::{Kernel, LEFT, MIXED, RIGHT};
+
+    /// AVX2 vectors per block.
+    pub(super) const AVX2_VECTORS: usize = super::MountainCar::LANES / 4;
+    /// A vector of f64 lanes. Every operation is the correctly rounded IEEE one, lane by lane
+    /// (no fused multiply-add).
+    ///
+    /// # Safety
+    /// Every method executes instructions of the vector's instruction set, which the CPU must
+    /// support; `load` and `store` touch `N` values from the pointer.
+    trait F64s: Copy {
+        const N: usize;
+        unsafe fn splat(x: f64) -> Self;
+        unsafe fn load(p: *const f64) -> Self;
+        unsafe fn store(self, p: *mut f64);
+        unsafe fn add(self, o: Self) -> Self;
+        unsafe fn sub(self, o: Self) -> Self;
+        unsafe fn mul(self, o: Self) -> Self;
+        unsafe fn div(self, o: Self) -> Self;
+        unsafe fn sqrt(self) -> Self;
+        /// `right` in the lanes where `x0 > 0` (ordered: NaN is not), else `left`.
+        unsafe fn select_right(x0: Self, right: Self, left: Self) -> Self;
+    }
+
+    impl F64s for __m256d {
+        const N: usize = 4;
+        #[inline(always)]
+        unsafe fn splat(x: f64) -> Self {
+            unsafe { _mm256_set1_pd(x) }
+        }
+        #[inline(always)]
+        unsafe fn load(p: *const f64) -> Self {
+            unsafe { _mm256_loadu_pd(p) }
+        }
+        #[inline(always)]
+        unsafe fn store(self, p: *mut f64) {
+            unsafe { _mm256_storeu_pd(p, self) }
+        }
+        #[inline(always)]
+        unsafe fn add(self, o: Self) -> Self {
+            unsafe { _mm256_add_pd(self, o) }
+        }
+        #[inline(always)]
+        unsafe fn sub(self, o: Self) -> Self {
+            unsafe { _mm256_sub_pd(self, o) }
+        }
+        #[inline(always)]
+        unsafe fn mul(self, o: Self) -> Self {
+            unsafe { _mm256_mul_pd(self, o) }
+        }
+        #[inline(always)]
+        unsafe fn div(self, o: Self) -> Self {
+            unsafe { _mm256_div_pd(self, o) }
+        }
+        #[inline(always)]
+        unsafe fn sqrt(self) -> Self {
+            unsafe { _mm256_sqrt_pd(self) }
+        }
+        #[inline(always)]
+        unsafe fn select_right(x0: Self, right: Self, left: Self) -> Self {
+            unsafe {
+                let m = _mm256_cmp_pd::<_CMP_GT_OQ>(x0, _mm256_setzero_pd());
+                _mm256_blendv_pd(left, right, m)
+            }
+        }
+    }
+
+    /// The AVX2 kernel: blocks of [`AVX2_VECTORS`] vectors of four lanes.
+    pub(super) struct Avx2;
+
+    impl Kernel<{ AVX2_VECTORS * 4 }> for Avx2 {
+        #[inline(always)]
+        unsafe fn rk4<const MODE: u8>(
+            x: &[f64; AVX2_VECTORS * 4],
+            v: &[f64; AVX2_VECTORS * 4],
+            x0: &[f64; AVX2_VECTORS * 4],
+            fm: &[f64; AVX2_VECTORS * 4],
+            g: f64,
+            h: f64,
+        ) -> ([f64; AVX2_VECTORS * 4], [f64; AVX2_VECTORS * 4]) {
+            // SAFETY: as this function's.
+            unsafe { rk4::<__m256d, AVX2_VECTORS, { AVX2_VECTORS * 4 }, MODE>(x, v, x0, fm, g, h) }
+        }
+    }
+
+    /// `K` vectors from `B = K · N` values.
+    #[inline(always)]
+    unsafe fn load<V: F64s, const K: usize, const B: usize>(a: &[f64; B]) -> [V; K] {
+        assert!(B == K * V::N);
+        // SAFETY: vector k reads a[k N .. (k + 1) N], inside the array.
+        unsafe {
+            let mut out = [V::splat(0.0); K];
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = V::load(a.as_ptr().add(k * V::N));
+            }
+            out
+        }
+    }
+
+    /// `B = K · N` values from `K` vectors.
+    #[inline(always)]
+    unsafe fn store<V: F64s, const K: usize, const B: usize>(vs: &[V; K]) -> [f64; B] {
+        assert!(B == K * V::N);
+        let mut out = [0.0; B];
+        // SAFETY: vector k writes out[k N .. (k + 1) N], inside the array.
+        unsafe {
+            for (k, vk) in vs.iter().enumerate() {
+                vk.store(out.as_mut_ptr().add(k * V::N));
+            }
+        }
+        out
+    }
+
+    /// The constants of the field and of the stages, splatted once per sub-step.
+    #[derive(Clone, Copy)]
+    struct Consts<V> {
+        one: V,
+        two: V,
+        five: V,
+        fifteen: V,
+        g: V,
+    }
+
+    /// [`super::accel_left`] vector by vector: hp = 2x + 1; (F/m − g hp − ẋ² hp 2, 1 + hp²).
+    #[inline(always)]
+    unsafe fn left<V: F64s>(x: V, v: V, fm: V, c: Consts<V>) -> (V, V) {
+        // SAFETY: as the caller's.
+        unsafe {
+            let hp = c.two.mul(x).add(c.one);
+            (
+                fm.sub(c.g.mul(hp)).sub(v.mul(v).mul(hp).mul(c.two)),
+                c.one.add(hp.mul(hp)),
+            )
+        }
+    }
+
+    /// [`super::accel_right`] vector by vector: s = 1 + 5x²;
+    /// ((F/m s⁴ + 15 x ẋ²) − g s² √s, s⁴ + s).
+    #[inline(always)]
+    unsafe fn right<V: F64s>(x: V, v: V, fm: V, c: Consts<V>) -> (V, V) {
+        // SAFETY: as the caller's.
+        unsafe {
+            let s = c.one.add(c.five.mul(x).mul(x));
+            let s2 = s.mul(s);
+            let s4 = s2.mul(s2);
+            (
+                fm.mul(s4)
+                    .add(c.fifteen.mul(x).mul(v).mul(v))
+                    .sub(c.g.mul(s2).mul(s.sqrt())),
+                s4.add(s),
+            )
+        }
+    }
+
+    /// [`super::field`] vector by vector.
+    #[inline(always)]
+    unsafe fn field<V: F64s, const K: usize, const MODE: u8>(
+        x: &[V; K],
+        v: &[V; K],
+        x0: &[V; K],
+        fm: &[V; K],
+        c: Consts<V>,
+    ) -> [V; K] {
+        // SAFETY: as the caller's.
+        unsafe {
+            let mut a = [V::splat(0.0); K];
+            for k in 0..K {
+                let (x, v, fm) = (x[k], v[k], fm[k]);
+                let (num, den) = match MODE {
+                    LEFT => left(x, v, fm, c),
+                    RIGHT => right(x, v, fm, c),
+                    _ => {
+                        debug_assert_eq!(MODE, MIXED);
+                        let (nl, dl) = left(x, v, fm, c);
+                        let (nr, dr) = right(x, v, fm, c);
+                        (
+                            V::select_right(x0[k], nr, nl),
+                            V::select_right(x0[k], dr, dl),
+                        )
+                    }
+                };
+                // accel: num · (1/den).
+                a[k] = num.mul(c.one.div(den));
+            }
+            a
+        }
+    }
+
+    /// [`super::rk4_lanes`] vector by vector.
+    #[inline(always)]
+    unsafe fn rk4<V: F64s, const K: usize, const B: usize, const MODE: u8>(
+        x: &[f64; B],
+        v: &[f64; B],
+        x0: &[f64; B],
+        fm: &[f64; B],
+        g: f64,
+        h: f64,
+    ) -> ([f64; B], [f64; B]) {
+        // SAFETY: as the caller's.
+        unsafe {
+            let c = Consts {
+                one: V::splat(1.0),
+                two: V::splat(2.0),
+                five: V::splat(5.0),
+                fifteen: V::splat(15.0),
+                g: V::splat(g),
+            };
+            let (hv, h2, h6) = (V::splat(h), V::splat(h / 2.0), V::splat(h / 6.0));
+            let x: [V; K] = load(x);
+            let v: [V; K] = load(v);
+            let x0: [V; K] = load(x0);
+            let fm: [V; K] = load(fm);
+            let k1a = field::<V, K, MODE>(&x, &v, &x0, &fm, c);
+            let mut ax = v;
+            let mut av = k1a;
+            let mut sx = x;
+            let mut sv = v;
+            for k in 0..K {
+                sx[k] = x[k].add(v[k].mul(h2));
+                sv[k] = v[k].add(k1a[k].mul(h2));
+            }
+            let k2a = field::<V, K, MODE>(&sx, &sv, &x0, &fm, c);
+            for k in 0..K {
+                ax[k] = ax[k].add(sv[k].mul(c.two));
+                av[k] = av[k].add(k2a[k].mul(c.two));
+                sx[k] = x[k].add(sv[k].mul(h2));
+                sv[k] = v[k].add(k2a[k].mul(h2));
+            }
+            let k3a = field::<V, K, MODE>(&sx, &sv, &x0, &fm, c);
+            for k in 0..K {
+                ax[k] = ax[k].add(sv[k].mul(c.two));
+                av[k] = av[k].add(k3a[k].mul(c.two));
+                sx[k] = x[k].add(sv[k].mul(hv));
+                sv[k] = v[k].add(k3a[k].mul(hv));
+            }
+            let k4a = field::<V, K, MODE>(&sx, &sv, &x0, &fm, c);
+            let mut nx = x;
+            let mut nv = v;
+            for k in 0..K {
+                nx[k] = x[k].add(ax[k].add(sv[k]).mul(h6));
+                nv[k] = v[k].add(av[k].add(k4a[k]).mul(h6));
+            }
+            (store(&nx), store(&nv))
+        }
+    }
+}
+
+/// Which field a block of lanes evaluates: every lane on the left branch, every lane on the
+/// right one, or each on its own (both computed, selected per lane).
+const LEFT: u8 = 0;
+/// See [`LEFT`].
+const RIGHT: u8 = 1;
+/// See [`LEFT`].
+const MIXED: u8 = 2;
+
+/// One RK4 sub-step of length `h` for a block of lanes from (x, v), each lane on the branch of
+/// `x0` (the right one for x0 > 0) as `MODE` says: the stages of `rk4_step` term for term, the
+/// weighted sum of the stages accumulated as they come, in its order ((k1 + 2k2) + 2k3) + k4.
 #[inline(always)]
-fn field_lanes(
-    x: &[f64; MountainCar::LANES],
-    v: &[f64; MountainCar::LANES],
-    x0: &[f64; MountainCar::LANES],
-    fm: &[f64; MountainCar::LANES],
+fn rk4_lanes<const B: usize, const MODE: u8>(
+    x: &[f64; B],
+    v: &[f64; B],
+    x0: &[f64; B],
+    fm: &[f64; B],
     g: f64,
-) -> [f64; MountainCar::LANES] {
-    let mut a = [0.0; MountainCar::LANES];
-    for i in 0..MountainCar::LANES {
-        let (nl, dl) = accel_left(x[i], v[i], fm[i], g);
-        let (nr, dr) = accel_right(x[i], v[i], fm[i], g);
-        // A bitwise select (all ones on the right branch): exact, and vectorisable.
-        let mask = 0u64.wrapping_sub(u64::from(x0[i] > 0.0));
-        let num = f64::from_bits((nr.to_bits() & mask) | (nl.to_bits() & !mask));
-        let den = f64::from_bits((dr.to_bits() & mask) | (dl.to_bits() & !mask));
+    h: f64,
+) -> ([f64; B], [f64; B]) {
+    let h2 = h / 2.0;
+    let h6 = h / 6.0;
+    // The state's derivative is (v, a): k1 = (v, k1a), k2 = (sv after stage 1, k2a), ...
+    let k1a = field::<B, MODE>(x, v, x0, fm, g);
+    let mut ax = *v;
+    let mut av = k1a;
+    let mut sx = [0.0; B];
+    let mut sv = [0.0; B];
+    for i in 0..B {
+        sx[i] = x[i] + v[i] * h2;
+        sv[i] = v[i] + k1a[i] * h2;
+    }
+    let k2a = field::<B, MODE>(&sx, &sv, x0, fm, g);
+    for i in 0..B {
+        ax[i] += sv[i] * 2.0;
+        av[i] += k2a[i] * 2.0;
+        sx[i] = x[i] + sv[i] * h2;
+        sv[i] = v[i] + k2a[i] * h2;
+    }
+    let k3a = field::<B, MODE>(&sx, &sv, x0, fm, g);
+    for i in 0..B {
+        ax[i] += sv[i] * 2.0;
+        av[i] += k3a[i] * 2.0;
+        sx[i] = x[i] + sv[i] * h;
+        sv[i] = v[i] + k3a[i] * h;
+    }
+    let k4a = field::<B, MODE>(&sx, &sv, x0, fm, g);
+    let mut nx = [0.0; B];
+    let mut nv = [0.0; B];
+    for i in 0..B {
+        nx[i] = x[i] + (ax[i] + sv[i]) * h6;
+        nv[i] = v[i] + (av[i] + k4a[i]) * h6;
+    }
+    (nx, nv)
+}
+
+/// ẍ for a block of lanes at (x, v), each on the branch of its sub-step's start `x0` (the right
+/// one for x0 > 0): with `MODE` [`MIXED`] computed on both branches and selected per lane
+/// without branching, else on the one branch that every lane lies on.
+#[inline(always)]
+fn field<const B: usize, const MODE: u8>(
+    x: &[f64; B],
+    v: &[f64; B],
+    x0: &[f64; B],
+    fm: &[f64; B],
+    g: f64,
+) -> [f64; B] {
+    let mut a = [0.0; B];
+    for i in 0..B {
+        let (num, den) = match MODE {
+            LEFT => accel_left(x[i], v[i], fm[i], g),
+            RIGHT => accel_right(x[i], v[i], fm[i], g),
+            _ => {
+                let (nl, dl) = accel_left(x[i], v[i], fm[i], g);
+                let (nr, dr) = accel_right(x[i], v[i], fm[i], g);
+                // A bitwise select (all ones on the right branch): exact, and vectorisable.
+                let mask = 0u64.wrapping_sub(u64::from(x0[i] > 0.0));
+                (
+                    f64::from_bits((nr.to_bits() & mask) | (nl.to_bits() & !mask)),
+                    f64::from_bits((dr.to_bits() & mask) | (dl.to_bits() & !mask)),
+                )
+            }
+        };
         a[i] = accel(num, den);
     }
     a

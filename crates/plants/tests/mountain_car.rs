@@ -1,7 +1,9 @@
 //! Mountain car: the check values of SPEC §1.3, the need for the split at x = 0, and the batched
 //! step.
 
-use fqi_plants::{Integrator, MountainCar, MountainCarParams, Plant, Status, Step, rk4, rollout};
+use fqi_plants::{
+    Integrator, LanePath, MountainCar, MountainCarParams, Plant, Status, Step, rk4, rollout,
+};
 use nalgebra::Vector2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -174,12 +176,32 @@ fn batched_step_is_bit_identical_to_one_at_a_time() {
             };
             states.len()
         ];
-        let mut portable = batched.clone();
         car.step_batch(&states, &actions, &mut batched);
-        car.step_batch_portable(&states, &actions, &mut portable);
-        for (((s, &a), b), p) in states.iter().zip(&actions).zip(&batched).zip(&portable) {
-            assert_eq!(b.next_state[0].to_bits(), p.next_state[0].to_bits());
-            assert_eq!(b.next_state[1].to_bits(), p.next_state[1].to_bits());
+        // Every instruction set's path (those the CPU lacks fall back to the portable one).
+        let paths = [LanePath::Portable, LanePath::Avx2, LanePath::Wide32Avx2];
+        let others: Vec<Vec<Step<2>>> = paths
+            .iter()
+            .map(|&path| {
+                let mut out = batched.clone();
+                car.step_batch_on(path, &states, &actions, &mut out);
+                out
+            })
+            .collect();
+        for (k, ((s, &a), b)) in states.iter().zip(&actions).zip(&batched).enumerate() {
+            for (path, other) in paths.iter().zip(&others) {
+                let p = &other[k];
+                assert_eq!(
+                    b.next_state[0].to_bits(),
+                    p.next_state[0].to_bits(),
+                    "{path:?}"
+                );
+                assert_eq!(
+                    b.next_state[1].to_bits(),
+                    p.next_state[1].to_bits(),
+                    "{path:?}"
+                );
+                assert_eq!(b.status, p.status, "{path:?}");
+            }
             let one = car.step(s, a);
             assert_eq!(
                 one.next_state[0].to_bits(),
