@@ -32,7 +32,10 @@
 //!   needs the previous state; test limit 1000 steps); the mountain car one episode after another
 //!   and 1000 episodes at a time through `MountainCar::step_batch` (the evaluation path), under
 //!   an energy-pumping policy (push along the velocity) that, like a learned greedy policy,
-//!   crosses the hill's kink at x = 0 and reaches the goal; test limit 300 steps.
+//!   crosses the hill's kink at x = 0 and reaches the goal; test limit 300 steps. Beside the
+//!   dispatched path (AVX2 blocks on this machine), the same batches on the baseline instruction
+//!   set (`_portable`) and on the former 32-lane AVX2 path (`_wide32`: unsorted lanes, both
+//!   branches of the hill in every sub-step), round-robin, for the ratios.
 //!
 //! `--quick` shrinks the acrobot problems to 24,000 transitions, the mc-150 runs to 20 iterations
 //! with 100 test episodes, and the repetitions to 2 of 5 ms: a smoke test of the figures'
@@ -44,7 +47,7 @@ use std::time::Duration;
 use clap::Args;
 use fqi::{ExperimentConfig, LearnerKind, ValidRunConfig};
 use fqi_cmac::{Learner, LearnerParams, reference};
-use fqi_plants::{Acrobot, MountainCar, Plant, Status, Step};
+use fqi_plants::{Acrobot, LanePath, MountainCar, Plant, Status, Step};
 use fqi_tiles::LayoutParams;
 use nalgebra::{SVector, Vector2};
 use rand::{Rng, SeedableRng};
@@ -123,6 +126,9 @@ struct Figures {
     mountain_car_batched_steps_per_second: f64,
     /// The batched mountain car on the baseline instruction set (no AVX2), for the ratio.
     mountain_car_batched_portable_steps_per_second: f64,
+    /// The batched mountain car on the former AVX2 path (32 unsorted lanes, both branches of the
+    /// hill evaluated in every sub-step), for the ratio.
+    mountain_car_batched_wide32_steps_per_second: f64,
     machine: Machine,
     method: Method,
 }
@@ -259,8 +265,9 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         &mut [
             acrobot_job(),
             mountain_car_job(),
-            mountain_car_batched_job(false),
-            mountain_car_batched_job(true),
+            mountain_car_batched_job(None),
+            mountain_car_batched_job(Some(LanePath::Portable)),
+            mountain_car_batched_job(Some(LanePath::Wide32Avx2)),
         ],
     );
     let per_second = |ns: f64| 1e9 / ns;
@@ -292,6 +299,7 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         mountain_car_steps_per_second: per_second(steps[1]),
         mountain_car_batched_steps_per_second: per_second(steps[2]),
         mountain_car_batched_portable_steps_per_second: per_second(steps[3]),
+        mountain_car_batched_wide32_steps_per_second: per_second(steps[4]),
         machine: machine(),
         method: Method {
             clock: clock.source().name(),
@@ -502,9 +510,10 @@ fn mountain_car_job() -> Job<'static> {
     chained_job(MountainCar::paper(), 300, |s, _| pump(s))
 }
 
-/// [`LANES`] episodes at once through `step_batch` (or its baseline-instruction-set twin): after
-/// each batch, every lane takes its next state, or restarts when its episode is over.
-fn mountain_car_batched_job(portable: bool) -> Job<'static> {
+/// [`LANES`] episodes at once through `step_batch` (or, given a path, `step_batch_on` that
+/// path): after each batch, every lane takes its next state, or restarts when its episode is
+/// over.
+fn mountain_car_batched_job(path: Option<LanePath>) -> Job<'static> {
     const BATCHES: usize = 100;
     let plant = MountainCar::paper();
     let starts = starts(&plant);
@@ -522,10 +531,9 @@ fn mountain_car_batched_job(portable: bool) -> Job<'static> {
     ];
     Job::new(LANES * BATCHES, move || {
         for _ in 0..BATCHES {
-            if portable {
-                plant.step_batch_portable(black_box(&states), &actions, &mut next);
-            } else {
-                plant.step_batch(black_box(&states), &actions, &mut next);
+            match path {
+                Some(path) => plant.step_batch_on(path, black_box(&states), &actions, &mut next),
+                None => plant.step_batch(black_box(&states), &actions, &mut next),
             }
             for i in 0..LANES {
                 t[i] += 1;
@@ -764,6 +772,13 @@ fn table(f: &Figures) -> String {
         Target::None,
         "(no AVX2)",
     );
+    row(
+        "mountain_car_batched_wide32_steps_per_second",
+        f.mountain_car_batched_wide32_steps_per_second,
+        "/s",
+        Target::None,
+        "(former AVX2 path)",
+    );
 
     let mut s = String::new();
     let m = &f.method;
@@ -809,7 +824,7 @@ fn table(f: &Figures) -> String {
         s,
         "\nratios in this run: plain/fast LMS {:.2}x (acrobot), {:.2}x (swing), {:.2}x (mountain car); \
          plain/fast targets {:.2}x, {:.2}x, {:.2}x; mountain car batched/one-at-a-time {:.2}x, \
-         batched AVX2/portable {:.2}x",
+         batched AVX2/portable {:.2}x, batched AVX2 blocks/former 32 lanes {:.2}x",
         ratio(
             f.reference_lms_ns_per_pattern_acrobot,
             f.lms_ns_per_pattern_acrobot
@@ -841,6 +856,10 @@ fn table(f: &Figures) -> String {
         ratio(
             f.mountain_car_batched_steps_per_second,
             f.mountain_car_batched_portable_steps_per_second
+        ),
+        ratio(
+            f.mountain_car_batched_steps_per_second,
+            f.mountain_car_batched_wide32_steps_per_second
         ),
     );
     s

@@ -42,6 +42,7 @@ const FIGURES: &[&str] = &[
     "mountain_car_steps_per_second",
     "mountain_car_batched_steps_per_second",
     "mountain_car_batched_portable_steps_per_second",
+    "mountain_car_batched_wide32_steps_per_second",
 ];
 
 #[track_caller]
