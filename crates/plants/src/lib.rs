@@ -60,9 +60,15 @@
 //!   at most three times (four pieces); the root finder is the Illinois variant of regula falsi.
 //! - Mountain car on the right branch: ẍ is computed as (F/m s⁴ − g s² √s + 15 x ẋ²) / (s⁴ + s)
 //!   with s = 1 + 5x² (SPEC §1.3's formula times s⁴/s⁴): one square root, one division.
-//! - [`MountainCar::step_batch`] runs on AVX2 when the CPU has it (detected at run time; the
-//!   crate's only `unsafe` is that call) and on the baseline instruction set otherwise. No
-//!   operation is fused, so both give the same bits as [`Plant::step`].
+//! - [`MountainCar::step_batch`] runs on AVX2 when the CPU has it (detected at run time) and on
+//!   the baseline instruction set otherwise. On AVX2 it integrates blocks of 32 lanes as eight
+//!   `core::arch` vectors of four (the crate's only `unsafe`: those intrinsics and the call
+//!   behind the detection); each batch is first grouped by the branch of the hill the states
+//!   start on, so that most sub-steps of a block evaluate one branch's field only. No operation
+//!   is fused and every lane does the operations of [`Plant::step`] in its order, so every path
+//!   gives the same bits as [`Plant::step`]. An AVX-512 kernel of the same shape measured slower
+//!   than AVX2 on Zen 4 (11 against 14 M steps/s with every state left of the kink) and is not
+//!   kept.
 //!
 //! # References
 //! - S. Timmer and M. Riedmiller, "Fitted Q iteration with CMACs", ADPRL 2007.

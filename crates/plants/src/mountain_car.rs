@@ -356,7 +356,8 @@ impl MountainCar {
             unsafe { self.step_batch_avx2(states, actions, next) };
             return;
         }
-        self.step_batch_blocks::<Arrays, { Self::LANES }, true>(states, actions, next);
+        // SAFETY: the array kernel runs on any CPU.
+        unsafe { self.step_batch_blocks::<Arrays, { Self::LANES }, true>(states, actions, next) };
     }
 
     /// [`MountainCar::step_batch`] on one instruction set whatever the CPU's best, so that
@@ -392,11 +393,14 @@ impl MountainCar {
             }
             _ => {}
         }
-        match path {
-            LanePath::Wide32Avx2 => {
-                self.step_batch_blocks::<Arrays, 32, false>(states, actions, next)
+        // SAFETY: the array kernel runs on any CPU.
+        unsafe {
+            match path {
+                LanePath::Wide32Avx2 => {
+                    self.step_batch_blocks::<Arrays, 32, false>(states, actions, next)
+                }
+                _ => self.step_batch_blocks::<Arrays, { Self::LANES }, true>(states, actions, next),
             }
-            _ => self.step_batch_blocks::<Arrays, { Self::LANES }, true>(states, actions, next),
         }
     }
 
@@ -452,7 +456,10 @@ impl MountainCar {
         actions: &[usize],
         next: &mut [Step<2>],
     ) {
-        self.step_batch_blocks::<simd::Avx2, { Self::LANES }, true>(states, actions, next);
+        // SAFETY: as this function's.
+        unsafe {
+            self.step_batch_blocks::<simd::Avx2, { Self::LANES }, true>(states, actions, next)
+        };
     }
 
     /// The batched step as it was before the blocks: 32 lanes, unsorted, both branches
@@ -468,13 +475,17 @@ impl MountainCar {
         actions: &[usize],
         next: &mut [Step<2>],
     ) {
-        self.step_batch_blocks::<Arrays, 32, false>(states, actions, next);
+        // SAFETY: the array kernel runs on any CPU.
+        unsafe { self.step_batch_blocks::<Arrays, 32, false>(states, actions, next) };
     }
 
     /// The blocks of `B` lanes; with `SORT`, each chunk's states are grouped by branch first
     /// and a block whose lanes all start a sub-step on one branch evaluates that branch alone.
+    ///
+    /// # Safety
+    /// The CPU must support the instruction set of the kernel `Kr` ([`Arrays`] runs anywhere).
     #[inline(always)]
-    fn step_batch_blocks<Kr: Kernel<B>, const B: usize, const SORT: bool>(
+    unsafe fn step_batch_blocks<Kr: Kernel<B>, const B: usize, const SORT: bool>(
         &self,
         states: &[Vector2<f64>],
         actions: &[usize],
@@ -518,7 +529,7 @@ impl MountainCar {
                     v[j] = s[i][1];
                     fm[j] = self.params.forces[a[i]] / self.params.mass;
                 }
-                // SAFETY: the callers run on the kernel's instruction set.
+                // SAFETY: as this function's.
                 unsafe { self.lanes::<Kr, B, SORT>(&mut x, &mut v, &fm) };
                 for (j, &i) in block.iter().enumerate() {
                     let status = self.status_of(x[j], v[j]);

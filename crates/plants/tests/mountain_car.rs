@@ -231,3 +231,55 @@ fn batched_step_is_bit_identical_to_one_at_a_time() {
     }
     assert!(crossings > 100, "only {crossings} steps crossed x = 0");
 }
+
+/// Every lane path on a batch of `n` states drawn from x ∈ `xs` (ẋ ∈ [−2, 2]) against
+/// one-at-a-time stepping, bit for bit.
+#[track_caller]
+fn check_lanes(n: usize, xs: std::ops::Range<f64>) {
+    let car = MountainCar::paper();
+    let mut rng = ChaCha8Rng::seed_from_u64(n as u64);
+    let states: Vec<Vector2<f64>> = (0..n)
+        .map(|_| Vector2::new(rng.random_range(xs.clone()), rng.random_range(-2.0..2.0)))
+        .collect();
+    let actions: Vec<usize> = (0..n).map(|_| rng.random_range(0..2)).collect();
+    let expected: Vec<Step<2>> = states
+        .iter()
+        .zip(&actions)
+        .map(|(s, &a)| car.step(s, a))
+        .collect();
+    for path in [LanePath::Portable, LanePath::Avx2, LanePath::Wide32Avx2] {
+        let mut next = expected
+            .iter()
+            .map(|_| car.step(&Vector2::zeros(), 0))
+            .collect::<Vec<_>>();
+        car.step_batch_on(path, &states, &actions, &mut next);
+        for (k, (e, b)) in expected.iter().zip(&next).enumerate() {
+            assert_eq!(
+                (
+                    e.next_state[0].to_bits(),
+                    e.next_state[1].to_bits(),
+                    e.status
+                ),
+                (
+                    b.next_state[0].to_bits(),
+                    b.next_state[1].to_bits(),
+                    b.status
+                ),
+                "{path:?}, {n} states in {xs:?}, lane {k} from {:?}",
+                states[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn every_lane_path_on_every_batch_shape_is_bit_identical() {
+    // Batches that are empty, shorter than a block, a block and one more, a chunk (512) and
+    // one more; states all left of the kink (blocks of one branch, the left's field alone),
+    // all right of it (the right's), and on both sides (blocks of both, and crossings).
+    for n in [0, 1, 5, 31, 32, 33, 100, 512, 513, 1100] {
+        check_lanes(n, -1.2..-0.3);
+        check_lanes(n, 0.3..0.9);
+        check_lanes(n, -1.2..0.9);
+    }
+}
