@@ -225,10 +225,15 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
         let mut group = c.benchmark_group(format!("fit/{}", p.name));
         group.sample_size(10);
         group.throughput(Throughput::Elements(p.inputs.n_rows() as u64 * 10));
+        let consecutive = LearnerParams {
+            order: Order::Consecutive,
+            ..LearnerParams::acmac()
+        };
         let learners = [
             ("cmac", LearnerParams::cmac()),
             ("acmac", LearnerParams::acmac()),
             ("aecmac", LearnerParams::aecmac()),
+            ("acmac-consecutive", consecutive),
             ("aecmac-exact", LearnerParams::aecmac_exact()),
             ("cmac-shuffled", shuffled),
         ];
@@ -241,6 +246,24 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
                     BatchSize::LargeInput,
                 )
             });
+            if matches!(params.kind, LearnerKind::ACmac | LearnerKind::AeCmac) {
+                // The row-by-row pass the weight-by-weight pass replaced, and the fast pass
+                // including the transposition of the inputs (the first fit of a round).
+                group.bench_function(BenchmarkId::new(name, "rows"), |b| {
+                    b.iter_batched_ref(
+                        || start.clone(),
+                        |l| l.fit_by_rows(&p.inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+                group.bench_function(BenchmarkId::new(name, "fast-first-of-round"), |b| {
+                    b.iter_batched_ref(
+                        || (start.clone(), p.inputs.clone()),
+                        |(l, inputs)| l.fit(inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+            }
             if params.kind != LearnerKind::AeCmacExact {
                 // The other prefetch choice than the default's for this order.
                 let mut other = start.clone();

@@ -1,6 +1,9 @@
 //! Row-major matrices of feature indices, validated once.
 
+use std::sync::OnceLock;
+
 use crate::CmacError;
+use crate::transposed::Transposed;
 
 /// A row-major `n_rows × n_grids` matrix of `u32` feature indices: one row per transition, holding
 /// either the m = `n_grids` active features of an input (s, u) or the `n_grids` base indices of a
@@ -10,11 +13,48 @@ use crate::CmacError;
 /// checks its bounds against a Q-function in O(1) and then runs without per-access bounds checks.
 /// The fitted Q iteration loop builds its matrices once per transition set and reuses them in
 /// every iteration.
-#[derive(Debug, Clone, PartialEq, Eq)]
+///
+/// An A-CMAC or AE-CMAC fit in [`Order::Sweeps`](crate::Order::Sweeps) or
+/// [`Order::Consecutive`](crate::Order::Consecutive) order also needs the transposed index (for
+/// each feature, the rows that activate it): the matrix builds it on that fit's first use and keeps
+/// it, so the later fits of the same rows reuse it. It takes 4 bytes per entry plus 12 per
+/// distinct feature (about 20 MB for 240,000 rows of 20 grids);
+/// [`extend_from_slice`](Self::extend_from_slice) drops it, a clone starts without it, and it
+/// takes no part in equality.
 pub struct FeatureMatrix {
     indices: Vec<u32>,
     n_grids: usize,
     max_index: Option<u32>,
+    transposed: OnceLock<Transposed>,
+}
+
+impl Clone for FeatureMatrix {
+    fn clone(&self) -> Self {
+        Self {
+            indices: self.indices.clone(),
+            n_grids: self.n_grids,
+            max_index: self.max_index,
+            transposed: OnceLock::new(),
+        }
+    }
+}
+
+impl PartialEq for FeatureMatrix {
+    fn eq(&self, other: &Self) -> bool {
+        self.n_grids == other.n_grids && self.indices == other.indices
+    }
+}
+
+impl Eq for FeatureMatrix {}
+
+impl std::fmt::Debug for FeatureMatrix {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FeatureMatrix")
+            .field("indices", &self.indices)
+            .field("n_grids", &self.n_grids)
+            .field("max_index", &self.max_index)
+            .finish_non_exhaustive()
+    }
 }
 
 impl FeatureMatrix {
@@ -45,6 +85,7 @@ impl FeatureMatrix {
             indices,
             n_grids,
             max_index,
+            transposed: OnceLock::new(),
         })
     }
 
@@ -60,6 +101,9 @@ impl FeatureMatrix {
             self.max_index = Some(self.max_index.map_or(m, |old| old.max(m)));
         }
         self.indices.extend_from_slice(rows);
+        if !rows.is_empty() {
+            self.transposed.take();
+        }
         Ok(())
     }
 
@@ -99,6 +143,14 @@ impl FeatureMatrix {
     /// The rows, in order.
     pub fn rows(&self) -> std::slice::ChunksExact<'_, u32> {
         self.indices.chunks_exact(self.n_grids)
+    }
+
+    /// The transposed index, built on first use.
+    ///
+    /// The caller guarantees fewer than 2³² rows.
+    pub(crate) fn transposed(&self) -> &Transposed {
+        self.transposed
+            .get_or_init(|| Transposed::build(&self.indices, self.n_grids, self.max_index))
     }
 
     /// Unwraps the index vector.

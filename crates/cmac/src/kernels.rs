@@ -17,6 +17,8 @@
 //! - a mean of active weights is the sum divided by m; the max over actions of means is the max of
 //!   the sums divided by m (division by m > 0 is monotone, so this equals the max of the means).
 
+use crate::transposed::Transposed;
+
 /// How many patterns ahead the fast loops prefetch the weights. At acrobot size a pattern takes
 /// 10–30 ns and a miss to L3 or memory 15–100 ns, so four patterns cover the latency without
 /// evicting what is still needed.
@@ -550,5 +552,248 @@ unsafe fn targets_fast_n<const A: usize>(
                 }
             };
         }
+    }
+}
+
+/// How an averager pass over the transposed index repeats TF.
+#[derive(Clone, Copy)]
+pub(crate) enum Repeat {
+    /// `d` passes over rows 0..n ([`Sequence::Sweeps`]).
+    Sweeps(usize),
+    /// Each row `d` times in a row ([`Sequence::Consecutive`]).
+    Consecutive(usize),
+}
+
+/// Features updated side by side by [`average_transposed`]: 16 independent chains of dependent
+/// multiply-adds, four AVX registers (eight SSE2 registers), enough to hide the latency of each
+/// chain.
+const BLOCK: usize = 16;
+
+/// At most this many steps of a block are gathered at once (two buffers of at most 2 MiB: α·y
+/// and the factors). A block whose lists are longer gathers each sweep again, chunk by chunk.
+const CHUNK: usize = 16_384;
+
+/// How many row ids ahead the gather of [`average_transposed`] prefetches the targets.
+const GATHER_PREFETCH: usize = 16;
+
+/// The averager rule (4) over TF, weight by weight: the same updates as [`present`] with
+/// [`Averager`] in `Sweeps` or `Consecutive` order, hence the same bits.
+///
+/// Why it is the same: an averager update of weight i reads only w_i, the pattern's target and
+/// the "updated" flag of i, so the final weights depend, weight by weight, only on the sequence of
+/// targets of the patterns that activate that weight, in presentation order. For
+/// `Sweeps(d)` that sequence is the weight's row list (ascending, as the transposed index holds
+/// it) d times; for `Consecutive(d)` each entry of the list d times in a row. Running the
+/// sequences of [`BLOCK`] weights side by side performs, per weight, the same operations
+/// (`w = y` on a first update, else `keep · w + α·y` with `keep = 1 − α` and `α·y` rounded
+/// as in [`Averager`]; never fused) in the same order.
+///
+/// A block's weights have lists of about the same length (the index orders features by length);
+/// a weight whose list has ended steps with `1 · w + (−0)`, which returns every w exactly
+/// (−0.0, infinities and NaN payloads included).
+///
+/// `simd`: use AVX where the CPU has it (the same bits: multiplication and addition are
+/// correctly rounded whatever the instruction set, and nothing is fused).
+///
+/// # Panics
+/// If a feature of `t` is not below `w.len()` and below 64 · `updated.len()`, or a row not below
+/// `targets.len()` (the callers establish both from the matrix's recorded maximum).
+pub(crate) fn average_transposed(
+    t: &Transposed,
+    w: &mut [f64],
+    updated: &mut [u64],
+    targets: &[f64],
+    alpha: f64,
+    repeat: Repeat,
+    simd: bool,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if simd && std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU supports AVX, as checked just above.
+        unsafe { average_transposed_avx(t, w, updated, targets, alpha, repeat) };
+        return;
+    }
+    let _ = simd;
+    average_transposed_lanes(t, w, updated, targets, alpha, repeat);
+}
+
+/// [`average_transposed_lanes`] compiled for AVX.
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn average_transposed_avx(
+    t: &Transposed,
+    w: &mut [f64],
+    updated: &mut [u64],
+    targets: &[f64],
+    alpha: f64,
+    repeat: Repeat,
+) {
+    average_transposed_lanes(t, w, updated, targets, alpha, repeat);
+}
+
+/// One step of every lane with the common factor `keep`.
+#[inline(always)]
+fn step_keep(wl: &mut [f64; BLOCK], keep: f64, a: &[f64]) {
+    let a: &[f64; BLOCK] = a.try_into().expect("a block of steps");
+    for j in 0..BLOCK {
+        wl[j] = keep * wl[j] + a[j];
+    }
+}
+
+/// One step of every lane with per-lane factors (`1` for a lane whose list has ended).
+#[inline(always)]
+fn step_lanes(wl: &mut [f64; BLOCK], k: &[f64], a: &[f64]) {
+    let a: &[f64; BLOCK] = a.try_into().expect("a block of steps");
+    let k: &[f64; BLOCK] = k.try_into().expect("a block of factors");
+    for j in 0..BLOCK {
+        wl[j] = k[j] * wl[j] + a[j];
+    }
+}
+
+#[inline(always)]
+fn average_transposed_lanes(
+    t: &Transposed,
+    w: &mut [f64],
+    updated: &mut [u64],
+    targets: &[f64],
+    alpha: f64,
+    repeat: Repeat,
+) {
+    let d = match repeat {
+        Repeat::Sweeps(d) | Repeat::Consecutive(d) => d,
+    };
+    if d == 0 {
+        return;
+    }
+    // The factors of `Averager::factors`, computed the same way.
+    let keep = 1.0 - alpha;
+    // Sized for the longest list (up to CHUNK steps); the blocks come by ascending length.
+    let longest = t.starts.windows(2).map(|s| s[1] - s[0]).max().unwrap_or(0);
+    let mut abuf = vec![0.0f64; BLOCK * longest.min(CHUNK)];
+    let mut kbuf = vec![0.0f64; BLOCK * longest.min(CHUNK)];
+    let n_blocked = t.features.len();
+    let mut b = 0;
+    while b < n_blocked {
+        let lanes = BLOCK.min(n_blocked - b);
+        let mut start = [0usize; BLOCK];
+        let mut len = [0usize; BLOCK];
+        let mut wl = [0.0f64; BLOCK];
+        let mut fresh = [false; BLOCK];
+        let mut y0 = [0.0f64; BLOCK];
+        for j in 0..lanes {
+            let f = t.features[b + j] as usize;
+            start[j] = t.starts[b + j];
+            len[j] = t.starts[b + j + 1] - start[j];
+            wl[j] = w[f];
+            fresh[j] = updated[f >> 6] & (1u64 << (f & 63)) == 0;
+            y0[j] = targets[t.rows[start[j]] as usize];
+        }
+        // Lanes past `lanes` have empty lists: they step as the identity and are not written.
+        let lmin = len.iter().copied().min().unwrap_or(0);
+        let lmax = len.iter().copied().max().unwrap_or(0);
+        // Fills the buffers with the steps t0..t1 of every lane, lane by lane: the lanes' lists
+        // are adjacent in `t.rows`, so the row ids stream in order, and the target reads are
+        // independent of each other (prefetched a few ahead: the hardware cannot see
+        // through the row ids).
+        let gather = |abuf: &mut [f64], kbuf: &mut [f64], t0: usize, t1: usize| {
+            let tp = targets.as_ptr();
+            for j in 0..BLOCK {
+                let real = t0.max(len[j].min(t1));
+                let list = &t.rows[start[j] + t0..start[j] + real];
+                for (s, &row) in list.iter().enumerate() {
+                    if let Some(&ahead) = list.get(s + GATHER_PREFETCH) {
+                        prefetch(tp.wrapping_add(ahead as usize));
+                    }
+                    abuf[s * BLOCK + j] = alpha * targets[row as usize];
+                    kbuf[s * BLOCK + j] = keep;
+                }
+                for s in real - t0..t1 - t0 {
+                    abuf[s * BLOCK + j] = -0.0;
+                    kbuf[s * BLOCK + j] = 1.0;
+                }
+            }
+        };
+        // The first update of every lane (step 0 of the first pass): w = y for a weight never
+        // updated since initialisation, else the rule.
+        let first = |wl: &mut [f64; BLOCK], abuf: &[f64]| {
+            for j in 0..lanes {
+                wl[j] = if fresh[j] {
+                    y0[j]
+                } else {
+                    keep * wl[j] + abuf[j]
+                };
+            }
+        };
+        match repeat {
+            Repeat::Sweeps(d) => {
+                let single = lmax <= CHUNK;
+                for pass in 0..d {
+                    let mut t0 = 0;
+                    while t0 < lmax {
+                        let t1 = (t0 + CHUNK).min(lmax);
+                        if pass == 0 || !single {
+                            gather(&mut abuf, &mut kbuf, t0, t1);
+                        }
+                        let mut s = t0;
+                        if pass == 0 && t0 == 0 {
+                            first(&mut wl, &abuf);
+                            s = 1;
+                        }
+                        let hot = lmin.clamp(s, t1);
+                        for a in abuf[(s - t0) * BLOCK..(hot - t0) * BLOCK].chunks_exact(BLOCK) {
+                            step_keep(&mut wl, keep, a);
+                        }
+                        let (k, a) = (
+                            &kbuf[(hot - t0) * BLOCK..(t1 - t0) * BLOCK],
+                            &abuf[(hot - t0) * BLOCK..(t1 - t0) * BLOCK],
+                        );
+                        for (k, a) in k.chunks_exact(BLOCK).zip(a.chunks_exact(BLOCK)) {
+                            step_lanes(&mut wl, k, a);
+                        }
+                        t0 = t1;
+                    }
+                }
+            }
+            Repeat::Consecutive(d) => {
+                let mut t0 = 0;
+                while t0 < lmax {
+                    let t1 = (t0 + CHUNK).min(lmax);
+                    gather(&mut abuf, &mut kbuf, t0, t1);
+                    let mut s = t0;
+                    if t0 == 0 {
+                        first(&mut wl, &abuf);
+                        for _ in 1..d {
+                            step_lanes(&mut wl, &kbuf[..BLOCK], &abuf[..BLOCK]);
+                        }
+                        s = 1;
+                    }
+                    let hot = lmin.clamp(s, t1);
+                    for a in abuf[(s - t0) * BLOCK..(hot - t0) * BLOCK].chunks_exact(BLOCK) {
+                        for _ in 0..d {
+                            step_keep(&mut wl, keep, a);
+                        }
+                    }
+                    let (k, a) = (
+                        &kbuf[(hot - t0) * BLOCK..(t1 - t0) * BLOCK],
+                        &abuf[(hot - t0) * BLOCK..(t1 - t0) * BLOCK],
+                    );
+                    for (k, a) in k.chunks_exact(BLOCK).zip(a.chunks_exact(BLOCK)) {
+                        for _ in 0..d {
+                            step_lanes(&mut wl, k, a);
+                        }
+                    }
+                    t0 = t1;
+                }
+            }
+        }
+        for (&f, &v) in t.features[b..b + lanes].iter().zip(&wl) {
+            let f = f as usize;
+            w[f] = v;
+            updated[f >> 6] |= 1u64 << (f & 63);
+        }
+        b += lanes;
     }
 }

@@ -3,7 +3,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::kernels::{self, Averager, Lms, Sequence};
+use crate::kernels::{self, Averager, Lms, Repeat, Sequence};
 use crate::qfunction::check_len;
 use crate::{
     CmacError, FeatureMatrix, LearnerKind, LmsStep, Order, QFunction, Readout, ValidLearnerParams,
@@ -65,9 +65,17 @@ pub struct Learner {
     prefetch: Prefetch,
 }
 
+/// Which loops a fit runs.
 #[derive(Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Kernel {
+    /// The crate's fastest: the averagers in `Sweeps` and `Consecutive` order weight by weight
+    /// over the transposed index (AVX where the CPU has it), everything else row by row.
     Fast,
+    /// [`Kernel::Fast`] on the baseline instruction set.
+    Portable,
+    /// Row by row, unchecked and optionally prefetching, for every learner and order.
+    Rows,
+    /// The plain loops of [`crate::reference`].
     Plain,
 }
 
@@ -204,6 +212,34 @@ impl Learner {
         self.fit_with(inputs, targets, Kernel::Fast)
     }
 
+    /// [`fit`](Self::fit) on the baseline instruction set whatever the CPU, so that tests check
+    /// the path that machines without AVX take.
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit).
+    #[doc(hidden)]
+    pub fn fit_portable(
+        &mut self,
+        inputs: &FeatureMatrix,
+        targets: &[f64],
+    ) -> Result<FitReport, CmacError> {
+        self.fit_with(inputs, targets, Kernel::Portable)
+    }
+
+    /// [`fit`](Self::fit) row by row for every learner and order (the averagers' fit before the
+    /// weight-by-weight pass), so that benchmarks report the ratio in one run.
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit).
+    #[doc(hidden)]
+    pub fn fit_by_rows(
+        &mut self,
+        inputs: &FeatureMatrix,
+        targets: &[f64],
+    ) -> Result<FitReport, CmacError> {
+        self.fit_with(inputs, targets, Kernel::Rows)
+    }
+
     pub(crate) fn fit_with(
         &mut self,
         inputs: &FeatureMatrix,
@@ -241,7 +277,7 @@ impl Learner {
                         LearnerKind::AeCmac => 1.0 / n_patterns as f64,
                         _ => self.params.alpha(),
                     };
-                    self.present(kind, alpha, idx, m, targets, kernel);
+                    self.present(kind, alpha, inputs, targets, kernel);
                     Some(alpha)
                 }
             }
@@ -257,12 +293,33 @@ impl Learner {
         &mut self,
         kind: LearnerKind,
         alpha: f64,
-        idx: &[u32],
-        m: usize,
+        inputs: &FeatureMatrix,
         targets: &[f64],
         kernel: Kernel,
     ) {
+        let (idx, m) = (inputs.as_slice(), inputs.n_grids());
         let d = self.params.n_duplicates() as usize;
+        if kind != LearnerKind::Cmac && matches!(kernel, Kernel::Fast | Kernel::Portable) {
+            let repeat = match self.params.order() {
+                Order::Sweeps => Some(Repeat::Sweeps(d)),
+                Order::Consecutive => Some(Repeat::Consecutive(d)),
+                Order::Shuffled { .. } => None,
+            };
+            if let Some(repeat) = repeat {
+                // `fit_with` checked that every index is below n_features = w.len() (the bit set
+                // covers n_features bits) and that there are fewer than 2^32 rows.
+                kernels::average_transposed(
+                    inputs.transposed(),
+                    self.q.weights_vec_mut().as_mut_slice(),
+                    &mut self.updated,
+                    targets,
+                    alpha,
+                    repeat,
+                    kernel == Kernel::Fast,
+                );
+                return;
+            }
+        }
         if let Some(rng) = self.rng.as_mut() {
             shuffle_patterns(&mut self.order, targets.len(), d, rng);
         }
@@ -339,10 +396,11 @@ fn run<R: kernels::Rule>(
 ) {
     match kernel {
         Kernel::Plain => kernels::present(rule, w, idx, m, targets, seq),
+        Kernel::Fast | Kernel::Portable | Kernel::Rows =>
         // SAFETY: `fit_with` checked that every index is below n_features = w.len() (the bit set
         // of an averager covers n_features bits), that idx holds m indices per target, and the
         // shuffled order holds row ids below targets.len().
-        Kernel::Fast => unsafe { kernels::present_fast(rule, w, idx, m, targets, seq, prefetch) },
+        unsafe { kernels::present_fast(rule, w, idx, m, targets, seq, prefetch) },
     }
 }
 

@@ -103,6 +103,7 @@ mod learner;
 mod params;
 mod qfunction;
 pub mod reference;
+mod transposed;
 
 pub use error::CmacError;
 pub use features::FeatureMatrix;

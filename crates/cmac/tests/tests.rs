@@ -693,6 +693,281 @@ mod fast {
     }
 }
 
+/// The averagers' weight-by-weight pass over the transposed index (Sweeps and Consecutive order)
+/// against the plain row-by-row loops of `reference`, bit for bit.
+mod transposed {
+    use super::*;
+    use fqi_cmac::reference;
+    use fqi_tiles::LayoutParams;
+    use proptest::prelude::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Fits `iterations` times with the fast pass, the portable pass, the row-by-row pass and
+    /// the plain loops, from the same start (initial weights `init`, flags fresh), each iteration's
+    /// targets drawn from `targets` (which sees the iteration number); asserts the same bits
+    /// after every fit. `grow` rows are appended to the matrix before the last fit (a new round).
+    #[allow(clippy::too_many_arguments)]
+    #[track_caller]
+    fn check(
+        kind: LearnerKind,
+        order: Order,
+        d: u32,
+        alpha: f64,
+        weight_reset: bool,
+        n_features: usize,
+        rows: Vec<u32>,
+        m: usize,
+        grow: &[u32],
+        init: &[f64],
+        iterations: usize,
+        mut targets: impl FnMut(usize, usize) -> Vec<f64>,
+    ) {
+        let params = LearnerParams {
+            alpha,
+            n_duplicates: d,
+            order,
+            weight_reset,
+            ..LearnerParams::paper(kind)
+        }
+        .check()
+        .expect("valid parameters");
+        let mut plain = Learner::new(&params, n_features, m, 1).expect("valid sizes");
+        plain.q_function_mut().weights_mut().copy_from_slice(init);
+        let mut fast = plain.clone();
+        let mut portable = plain.clone();
+        let mut rows_pass = plain.clone();
+        let mut inputs = FeatureMatrix::from_vec(rows, m).expect("rectangular");
+        let mut updated_somewhere = false;
+        for it in 0..iterations {
+            if it + 1 == iterations && !grow.is_empty() {
+                inputs.extend_from_slice(grow).expect("whole rows");
+            }
+            let y = targets(it, inputs.n_rows());
+            let rp = reference::fit(&mut plain, &inputs, &y).expect("valid fit");
+            let rf = fast.fit(&inputs, &y).expect("valid fit");
+            let rq = portable.fit_portable(&inputs, &y).expect("valid fit");
+            let rr = rows_pass.fit_by_rows(&inputs, &y).expect("valid fit");
+            let expected = bits(plain.q_function().weights());
+            for (name, l, r) in [
+                ("fast", &fast, rf),
+                ("portable", &portable, rq),
+                ("rows", &rows_pass, rr),
+            ] {
+                assert_eq!(r, rp, "{name}: report of fit {it}");
+                assert_eq!(
+                    bits(l.q_function().weights()),
+                    expected,
+                    "{name}: weights after fit {it}"
+                );
+                for i in 0..n_features {
+                    assert_eq!(l.is_updated(i), plain.is_updated(i), "{name}: flag {i}");
+                }
+            }
+            updated_somewhere |= (0..n_features).any(|i| plain.is_updated(i));
+        }
+        assert!(
+            inputs.is_empty() || updated_somewhere,
+            "the case updates no weight"
+        );
+    }
+
+    /// Rows of a mountain-car-like trajectory (a slowly drifting state, episodes restarting at
+    /// random) encoded by the paper's mountain-car layout, optionally hashed.
+    fn episodes(n: usize, seed: u64, hash: Option<usize>) -> (Vec<u32>, usize, usize) {
+        let mut params = LayoutParams::mountain_car();
+        if let Some(h) = hash {
+            params = params.with_hash_table_size(h);
+        }
+        let layout = params.check().expect("valid layout");
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (m, mut out) = (layout.n_grids(), vec![0u32; layout.n_grids()]);
+        let mut rows = Vec::with_capacity(n * m);
+        let mut s = [0.0f64; 2];
+        for l in 0..n {
+            if l % 97 == 0 {
+                s = [rng.random_range(-2.0..2.0), rng.random_range(-5.0..5.0)];
+            }
+            s[0] = (s[0] + rng.random_range(-0.03..0.03)).clamp(-2.0, 2.0);
+            s[1] = (s[1] + rng.random_range(-0.1..0.1)).clamp(-5.0, 5.0);
+            layout.encode(&s, rng.random_range(0..2), &mut out);
+            rows.extend_from_slice(&out);
+        }
+        (rows, m, layout.n_features())
+    }
+
+    fn random_targets(seed: u64) -> impl FnMut(usize, usize) -> Vec<f64> {
+        move |it, n| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ it as u64);
+            (0..n)
+                .map(|_| match rng.random_range(0..16) {
+                    0 => -0.0,
+                    1 => 0.0,
+                    2 => 1e300,
+                    3 => 5e-324,
+                    _ => rng.random_range(-100.0..1.0),
+                })
+                .collect()
+        }
+    }
+
+    const KINDS: [LearnerKind; 2] = [LearnerKind::ACmac, LearnerKind::AeCmac];
+    const ORDERS: [Order; 2] = [Order::Sweeps, Order::Consecutive];
+
+    #[test]
+    fn episode_data_paper_sizes() {
+        // 1,003 rows: not a multiple of any lane width; the layout's 2,420 features are far more
+        // than the rows reach, so many are activated by no row.
+        let (rows, m, n_features) = episodes(1003, 1, None);
+        let init: Vec<f64> = (0..n_features).map(|i| (i % 7) as f64 - 3.0).collect();
+        for kind in KINDS {
+            for order in ORDERS {
+                for d in [1, 10] {
+                    for reset in [false, true] {
+                        check(
+                            kind,
+                            order,
+                            d,
+                            0.3,
+                            reset,
+                            n_features,
+                            rows.clone(),
+                            m,
+                            &rows[..37 * m],
+                            &init,
+                            3,
+                            random_targets(d as u64),
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn hashed_layouts() {
+        // Small tables fold many cells of a grid into one slot (the layout gives each grid its
+        // own block of slots): the features' row lists are long and unrelated rows share them.
+        for h in [20, 61, 500] {
+            let (rows, m, n_features) = episodes(411, h as u64, Some(h));
+            assert!(
+                n_features <= h && n_features >= 20,
+                "table {h}: {n_features} features"
+            );
+            for kind in KINDS {
+                for order in ORDERS {
+                    for d in [1, 10] {
+                        check(
+                            kind,
+                            order,
+                            d,
+                            0.1,
+                            false,
+                            n_features,
+                            rows.clone(),
+                            m,
+                            &[],
+                            &vec![0.0; n_features],
+                            2,
+                            random_targets(h as u64),
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn long_row_lists() {
+        // One grid and 5 features: lists of ~1,000 rows, longer than a gathered chunk, and of
+        // different lengths within the block.
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let rows: Vec<u32> = (0..5003)
+            .map(|_| (rng.random_range(0..15u32) % 5).min(rng.random_range(0..5)))
+            .collect();
+        for kind in KINDS {
+            for order in ORDERS {
+                for d in [1, 3, 10] {
+                    check(
+                        kind,
+                        order,
+                        d,
+                        0.05,
+                        false,
+                        7,
+                        rows.clone(),
+                        1,
+                        &[4, 4, 6],
+                        &[0.0, -0.0, 1.0, f64::INFINITY, 2.0, 3.0, f64::NAN],
+                        3,
+                        random_targets(d as u64 + 100),
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn empty_training_set() {
+        for order in ORDERS {
+            check(
+                LearnerKind::ACmac,
+                order,
+                10,
+                0.5,
+                false,
+                4,
+                Vec::new(),
+                2,
+                &[],
+                &[1.0, 2.0, 3.0, 4.0],
+                2,
+                random_targets(0),
+            );
+        }
+    }
+
+    #[test]
+    fn hand_computed_sweeps_and_consecutive() {
+        // Feature 0 in rows 0 and 1 (targets 4 and 8), α = 0.5, d = 2. Sweeps: 4 (first), then
+        // 0.5·4 + 4 = 6, 0.5·6 + 2 = 5, 0.5·5 + 4 = 6.5. Consecutive: 4, 0.5·4 + 2 = 4,
+        // 0.5·4 + 4 = 6, 0.5·6 + 4 = 7.
+        let inputs = matrix(&[&[0], &[0]]);
+        for (order, expected) in [(Order::Sweeps, 6.5), (Order::Consecutive, 7.0)] {
+            let mut l = learner(LearnerKind::ACmac, 0.5, 2, order, 2, 1);
+            l.fit(&inputs, &[4.0, 8.0]).expect("valid fit");
+            assert_eq!(l.q_function().weights(), &[expected, 0.0]);
+            assert!(l.is_updated(0) && !l.is_updated(1));
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        #[test]
+        fn random_data_is_bit_identical(
+            kind in prop_oneof![Just(LearnerKind::ACmac), Just(LearnerKind::AeCmac)],
+            sweeps in any::<bool>(), d in prop_oneof![Just(1u32), Just(10u32), 2u32..5],
+            alpha in 0.001f64..=1.0, reset in any::<bool>(),
+            n_features in 1usize..90, m in 1usize..6, n in 0usize..120, grow in 0usize..20,
+            seed in any::<u64>(),
+        ) {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut draw = |k: usize| -> Vec<u32> {
+                (0..k * m).map(|_| rng.random_range(0..n_features as u32)).collect()
+            };
+            let rows = draw(n);
+            let extra = draw(grow);
+            let init: Vec<f64> = (0..n_features).map(|i| i as f64 * 0.25 - 1.0).collect();
+            let order = if sweeps { Order::Sweeps } else { Order::Consecutive };
+            check(
+                kind, order, d, alpha, reset, n_features, rows, m, &extra, &init, 3,
+                random_targets(seed),
+            );
+        }
+    }
+}
+
 mod validation {
     use super::*;
 
