@@ -1,6 +1,8 @@
 //! The inner loops, in two versions with the same arithmetic in the same order: the plain loops
 //! (checked indexing, no prefetch; used by [`crate::reference`]) and the fast loops (no bounds
-//! checks, optional software prefetch of the weights a few patterns ahead).
+//! checks, optional software prefetch of the weights a few patterns ahead). The averagers in
+//! `Sweeps` and `Consecutive` order have a third, weight by weight over the transposed index
+//! ([`average_transposed`]), whose updates are per weight the same as the row loops'.
 //!
 //! Every fast loop is `unsafe` with one precondition, established once per pass by its caller from
 //! a [`FeatureMatrix`](crate::FeatureMatrix)'s recorded maximum: every weight index it touches is
@@ -569,12 +571,16 @@ pub(crate) enum Repeat {
 /// chain.
 const BLOCK: usize = 16;
 
-/// At most this many steps of a block are gathered at once (two buffers of at most 2 MiB: α·y
-/// and the factors). A block whose lists are longer gathers each sweep again, chunk by chunk.
-const CHUNK: usize = 16_384;
+/// At most this many steps of a block are gathered at once (a buffer of α·y of at most 1 MiB,
+/// which stays in L2 while the sweeps run over it). A block whose lists are longer gathers each
+/// sweep again, chunk by chunk.
+const CHUNK: usize = 8_192;
 
 /// How many row ids ahead the gather of [`average_transposed`] prefetches the targets.
 const GATHER_PREFETCH: usize = 16;
+
+/// Steps per tile of the gather: a tile of α·y (4 KiB) stays in L1 while its lanes fill it.
+const GATHER_TILE: usize = 128;
 
 /// The averager rule (4) over TF, weight by weight: the same updates as [`present`] with
 /// [`Averager`] in `Sweeps` or `Consecutive` order, hence the same bits.
@@ -643,13 +649,106 @@ fn step_keep(wl: &mut [f64; BLOCK], keep: f64, a: &[f64]) {
     }
 }
 
-/// One step of every lane with per-lane factors (`1` for a lane whose list has ended).
+/// One step of every lane, where the lanes from `ended` on have reached the end of their
+/// lists: they step with the factor 1 (and their α·y entries are −0).
 #[inline(always)]
-fn step_lanes(wl: &mut [f64; BLOCK], k: &[f64], a: &[f64]) {
+fn step_tail(wl: &mut [f64; BLOCK], keep: f64, step: usize, len: &[usize; BLOCK], a: &[f64]) {
     let a: &[f64; BLOCK] = a.try_into().expect("a block of steps");
-    let k: &[f64; BLOCK] = k.try_into().expect("a block of factors");
     for j in 0..BLOCK {
-        wl[j] = k[j] * wl[j] + a[j];
+        let k = if step < len[j] { keep } else { 1.0 };
+        wl[j] = k * wl[j] + a[j];
+    }
+}
+
+/// One block of [`average_transposed`]: up to [`BLOCK`] features and their row lists.
+struct Block {
+    /// The lanes in use; lanes past them have empty lists (they step as the identity and are not
+    /// written back).
+    lanes: usize,
+    /// Where each lane's list starts in `Transposed::rows`, and its length.
+    start: [usize; BLOCK],
+    len: [usize; BLOCK],
+    /// The shortest and the longest list.
+    lmin: usize,
+    lmax: usize,
+    /// Whether the lane's weight has not been updated since initialisation, and the target of
+    /// its first row.
+    fresh: [bool; BLOCK],
+    y0: [f64; BLOCK],
+}
+
+/// Fills `abuf` with α·y of the steps t0..t1 of every lane (−0 past a lane's end). Tile by tile
+/// and lane by lane within a tile: each lane's row ids stream in order, the target reads are
+/// independent of each other (and prefetched a few ahead: the hardware cannot see through the
+/// row ids), and the tile being written stays in L1.
+#[inline(always)]
+fn gather(
+    blk: &Block,
+    rows: &[u32],
+    targets: &[f64],
+    alpha: f64,
+    abuf: &mut [f64],
+    t0: usize,
+    t1: usize,
+) {
+    let tp = targets.as_ptr();
+    let mut s0 = t0;
+    while s0 < t1 {
+        let s1 = (s0 + GATHER_TILE).min(t1);
+        for j in 0..BLOCK {
+            let list = &rows[blk.start[j]..blk.start[j] + blk.len[j]];
+            let real = blk.len[j].clamp(s0, s1);
+            for step in s0..real {
+                if let Some(&ahead) = list.get(step + GATHER_PREFETCH) {
+                    prefetch(tp.wrapping_add(ahead as usize));
+                }
+                abuf[(step - t0) * BLOCK + j] = alpha * targets[list[step] as usize];
+            }
+            for step in real..s1 {
+                abuf[(step - t0) * BLOCK + j] = -0.0;
+            }
+        }
+        s0 = s1;
+    }
+}
+
+/// The first update of every lane (step 0 of the first pass): w = y for a weight never updated
+/// since initialisation, else the rule.
+#[inline(always)]
+fn first(blk: &Block, wl: &mut [f64; BLOCK], keep: f64, abuf: &[f64]) {
+    for j in 0..blk.lanes {
+        wl[j] = if blk.fresh[j] {
+            blk.y0[j]
+        } else {
+            keep * wl[j] + abuf[j]
+        };
+    }
+}
+
+/// Steps s..t1 of the chunk gathered from step t0 on, each `reps` times.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn run(
+    blk: &Block,
+    wl: &mut [f64; BLOCK],
+    keep: f64,
+    abuf: &[f64],
+    t0: usize,
+    s: usize,
+    t1: usize,
+    reps: usize,
+) {
+    let hot = blk.lmin.clamp(s, t1);
+    for a in abuf[(s - t0) * BLOCK..(hot - t0) * BLOCK].chunks_exact(BLOCK) {
+        for _ in 0..reps {
+            step_keep(wl, keep, a);
+        }
+    }
+    let tail = abuf[(hot - t0) * BLOCK..(t1 - t0) * BLOCK].chunks_exact(BLOCK);
+    for (step, a) in (hot..t1).zip(tail) {
+        for _ in 0..reps {
+            step_tail(wl, keep, step, &blk.len, a);
+        }
     }
 }
 
@@ -670,63 +769,33 @@ fn average_transposed_lanes(
     }
     // The factors of `Averager::factors`, computed the same way.
     let keep = 1.0 - alpha;
-    // Sized for the longest list (up to CHUNK steps); the blocks come by ascending length.
+    // Sized for the longest list (up to CHUNK steps).
     let longest = t.starts.windows(2).map(|s| s[1] - s[0]).max().unwrap_or(0);
     let mut abuf = vec![0.0f64; BLOCK * longest.min(CHUNK)];
-    let mut kbuf = vec![0.0f64; BLOCK * longest.min(CHUNK)];
     let n_blocked = t.features.len();
     let mut b = 0;
     while b < n_blocked {
-        let lanes = BLOCK.min(n_blocked - b);
-        let mut start = [0usize; BLOCK];
-        let mut len = [0usize; BLOCK];
+        let mut blk = Block {
+            lanes: BLOCK.min(n_blocked - b),
+            start: [0; BLOCK],
+            len: [0; BLOCK],
+            lmin: 0,
+            lmax: 0,
+            fresh: [false; BLOCK],
+            y0: [0.0; BLOCK],
+        };
         let mut wl = [0.0f64; BLOCK];
-        let mut fresh = [false; BLOCK];
-        let mut y0 = [0.0f64; BLOCK];
-        for j in 0..lanes {
+        for j in 0..blk.lanes {
             let f = t.features[b + j] as usize;
-            start[j] = t.starts[b + j];
-            len[j] = t.starts[b + j + 1] - start[j];
+            blk.start[j] = t.starts[b + j];
+            blk.len[j] = t.starts[b + j + 1] - blk.start[j];
             wl[j] = w[f];
-            fresh[j] = updated[f >> 6] & (1u64 << (f & 63)) == 0;
-            y0[j] = targets[t.rows[start[j]] as usize];
+            blk.fresh[j] = updated[f >> 6] & (1u64 << (f & 63)) == 0;
+            blk.y0[j] = targets[t.rows[blk.start[j]] as usize];
         }
-        // Lanes past `lanes` have empty lists: they step as the identity and are not written.
-        let lmin = len.iter().copied().min().unwrap_or(0);
-        let lmax = len.iter().copied().max().unwrap_or(0);
-        // Fills the buffers with the steps t0..t1 of every lane, lane by lane: the lanes' lists
-        // are adjacent in `t.rows`, so the row ids stream in order, and the target reads are
-        // independent of each other (prefetched a few ahead: the hardware cannot see
-        // through the row ids).
-        let gather = |abuf: &mut [f64], kbuf: &mut [f64], t0: usize, t1: usize| {
-            let tp = targets.as_ptr();
-            for j in 0..BLOCK {
-                let real = t0.max(len[j].min(t1));
-                let list = &t.rows[start[j] + t0..start[j] + real];
-                for (s, &row) in list.iter().enumerate() {
-                    if let Some(&ahead) = list.get(s + GATHER_PREFETCH) {
-                        prefetch(tp.wrapping_add(ahead as usize));
-                    }
-                    abuf[s * BLOCK + j] = alpha * targets[row as usize];
-                    kbuf[s * BLOCK + j] = keep;
-                }
-                for s in real - t0..t1 - t0 {
-                    abuf[s * BLOCK + j] = -0.0;
-                    kbuf[s * BLOCK + j] = 1.0;
-                }
-            }
-        };
-        // The first update of every lane (step 0 of the first pass): w = y for a weight never
-        // updated since initialisation, else the rule.
-        let first = |wl: &mut [f64; BLOCK], abuf: &[f64]| {
-            for j in 0..lanes {
-                wl[j] = if fresh[j] {
-                    y0[j]
-                } else {
-                    keep * wl[j] + abuf[j]
-                };
-            }
-        };
+        blk.lmin = blk.len.iter().copied().min().unwrap_or(0);
+        blk.lmax = blk.len.iter().copied().max().unwrap_or(0);
+        let (lmax, rows) = (blk.lmax, t.rows.as_slice());
         match repeat {
             Repeat::Sweeps(d) => {
                 let single = lmax <= CHUNK;
@@ -735,24 +804,14 @@ fn average_transposed_lanes(
                     while t0 < lmax {
                         let t1 = (t0 + CHUNK).min(lmax);
                         if pass == 0 || !single {
-                            gather(&mut abuf, &mut kbuf, t0, t1);
+                            gather(&blk, rows, targets, alpha, &mut abuf, t0, t1);
                         }
                         let mut s = t0;
                         if pass == 0 && t0 == 0 {
-                            first(&mut wl, &abuf);
+                            first(&blk, &mut wl, keep, &abuf);
                             s = 1;
                         }
-                        let hot = lmin.clamp(s, t1);
-                        for a in abuf[(s - t0) * BLOCK..(hot - t0) * BLOCK].chunks_exact(BLOCK) {
-                            step_keep(&mut wl, keep, a);
-                        }
-                        let (k, a) = (
-                            &kbuf[(hot - t0) * BLOCK..(t1 - t0) * BLOCK],
-                            &abuf[(hot - t0) * BLOCK..(t1 - t0) * BLOCK],
-                        );
-                        for (k, a) in k.chunks_exact(BLOCK).zip(a.chunks_exact(BLOCK)) {
-                            step_lanes(&mut wl, k, a);
-                        }
+                        run(&blk, &mut wl, keep, &abuf, t0, s, t1, 1);
                         t0 = t1;
                     }
                 }
@@ -761,39 +820,25 @@ fn average_transposed_lanes(
                 let mut t0 = 0;
                 while t0 < lmax {
                     let t1 = (t0 + CHUNK).min(lmax);
-                    gather(&mut abuf, &mut kbuf, t0, t1);
+                    gather(&blk, rows, targets, alpha, &mut abuf, t0, t1);
                     let mut s = t0;
                     if t0 == 0 {
-                        first(&mut wl, &abuf);
+                        first(&blk, &mut wl, keep, &abuf);
                         for _ in 1..d {
-                            step_lanes(&mut wl, &kbuf[..BLOCK], &abuf[..BLOCK]);
+                            step_tail(&mut wl, keep, 0, &blk.len, &abuf[..BLOCK]);
                         }
                         s = 1;
                     }
-                    let hot = lmin.clamp(s, t1);
-                    for a in abuf[(s - t0) * BLOCK..(hot - t0) * BLOCK].chunks_exact(BLOCK) {
-                        for _ in 0..d {
-                            step_keep(&mut wl, keep, a);
-                        }
-                    }
-                    let (k, a) = (
-                        &kbuf[(hot - t0) * BLOCK..(t1 - t0) * BLOCK],
-                        &abuf[(hot - t0) * BLOCK..(t1 - t0) * BLOCK],
-                    );
-                    for (k, a) in k.chunks_exact(BLOCK).zip(a.chunks_exact(BLOCK)) {
-                        for _ in 0..d {
-                            step_lanes(&mut wl, k, a);
-                        }
-                    }
+                    run(&blk, &mut wl, keep, &abuf, t0, s, t1, d);
                     t0 = t1;
                 }
             }
         }
-        for (&f, &v) in t.features[b..b + lanes].iter().zip(&wl) {
+        for (&f, &v) in t.features[b..b + blk.lanes].iter().zip(&wl) {
             let f = f as usize;
             w[f] = v;
             updated[f >> 6] |= 1u64 << (f & 63);
         }
-        b += lanes;
+        b += blk.lanes;
     }
 }

@@ -10,7 +10,8 @@ use crate::{
 };
 
 /// When a fit prefetches the weights of the patterns a few steps ahead (software prefetch on
-/// x86_64, nothing elsewhere). The fit's numbers do not depend on it.
+/// x86_64, nothing elsewhere). The fit's numbers do not depend on it. The averagers' fit in
+/// `Sweeps` and `Consecutive` order, which runs weight by weight, does not read it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Prefetch {
     /// Prefetch when the presentation order scatters the accesses ([`Order::Shuffled`]), not for
@@ -202,7 +203,10 @@ impl Learner {
     ///
     /// The pass prefetches the weights of the patterns a few steps ahead and runs without bounds
     /// checks, proved safe by the O(1) check of the matrix's recorded maximum index; its numbers
-    /// are bit-identical to the plain loop of [`reference::fit`](crate::reference::fit).
+    /// are bit-identical to the plain loop of [`reference::fit`](crate::reference::fit). The
+    /// A-CMAC and AE-CMAC in `Sweeps` and `Consecutive` order run weight by weight instead, over
+    /// the transposed index that `inputs` builds on first use and keeps (see [`FeatureMatrix`]),
+    /// with the same bits.
     ///
     /// # Errors
     /// [`CmacError::ShapeMismatch`] if `inputs.n_grids() != n_grids`, if `targets` has not one

@@ -37,6 +37,18 @@
 //! same arithmetic in the same order, so the results are bit-identical (tested) and the benchmarks
 //! report the ratio.
 //!
+//! The averagers (A-CMAC, AE-CMAC) in `Sweeps` and `Consecutive` order fit weight by weight
+//! instead of pattern by pattern. An averager update of a weight reads only that weight, its
+//! "updated" flag and the pattern's target, so each final weight depends only on the targets of
+//! the patterns that activate it, in presentation order; running those sequences weight by
+//! weight performs, per weight, the same operations in the same order, hence the same bits. The
+//! pass reads a transposed index of the inputs (for each feature, the ascending rows that activate
+//! it), which a [`FeatureMatrix`] builds on the first such fit and keeps until it is extended
+//! (fitted Q iteration reuses it in every iteration of a round), and runs 16 weights side by side
+//! (AVX where the CPU has it): 3–4× faster than the row-by-row pass at acrobot size.
+//! `Shuffled` order, the LMS CMAC (whose update depends on all active weights) and the exact-mean
+//! CMAC (one pass, the same n·m scattered accesses either way) stay row by row.
+//!
 //! Decisions where SPEC §4 is silent (each stated again where it applies):
 //! - A sum of active weights is taken in 4 partial sums (lane j adds the terms k ≡ j mod 4 in
 //!   row order, then (lane 0 + lane 1) + (lane 2 + lane 3)): this halves the chain of dependent
@@ -49,6 +61,11 @@
 //!   construction; weight reset does not rewind the stream.
 //! - A max over actions propagates NaN (divergence stays visible in targets); a greedy action
 //!   never prefers a NaN value.
+//! - The transposed index orders the features by the length of their row list (ties by first row,
+//!   then feature index) so that the weights run side by side have lists of about the same
+//!   length and share targets in cache; a weight whose list has ended steps as `1 · w + (−0)`,
+//!   which returns every w exactly. The index costs 4 bytes per matrix entry plus 12 per distinct
+//!   feature (about 20 MB at acrobot size).
 //! - A fit reports whether every weight is still finite ([`FitReport::finite`]): one pass over the
 //!   weights, well under 1 % of a fit.
 //!
