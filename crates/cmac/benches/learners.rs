@@ -8,6 +8,11 @@
 //! compiling at once, and wall time would count the time the thread waits for a core. The
 //! throughput line reads directly in ns per pattern update (fit) or per target (target pass).
 //!
+//! For the A-CMAC and AE-CMAC, `fast` is the weight-by-weight pass over the inputs' transposed
+//! index (built by the warm-up fit and reused, as in every iteration after a round's first),
+//! `fast-portable` the same on the baseline instruction set, `fast-first-of-round` includes
+//! building the index, and `rows` is the row-by-row pass it replaced.
+//!
 //! Inputs: real random-action episodes of the plants of `fqi-plants` (the paper's first
 //! exploration round) and of a swinging ε-greedy acrobot policy (standing in for later rounds),
 //! encoded with the paper's `fqi-tiles` layouts.
@@ -253,6 +258,13 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
                     b.iter_batched_ref(
                         || start.clone(),
                         |l| l.fit_by_rows(&p.inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+                group.bench_function(BenchmarkId::new(name, "fast-portable"), |b| {
+                    b.iter_batched_ref(
+                        || start.clone(),
+                        |l| l.fit_portable(&p.inputs, &y).unwrap(),
                         BatchSize::LargeInput,
                     )
                 });
