@@ -8,6 +8,11 @@
 //! compiling at once, and wall time would count the time the thread waits for a core. The
 //! throughput line reads directly in ns per pattern update (fit) or per target (target pass).
 //!
+//! For the A-CMAC and AE-CMAC, `fast` is the weight-by-weight pass over the inputs' transposed
+//! index (built by the warm-up fit and reused, as in every iteration after a round's first),
+//! `fast-portable` the same on the baseline instruction set, `fast-first-of-round` includes
+//! building the index, and `rows` is the row-by-row pass it replaced.
+//!
 //! Inputs: real random-action episodes of the plants of `fqi-plants` (the paper's first
 //! exploration round) and of a swinging ε-greedy acrobot policy (standing in for later rounds),
 //! encoded with the paper's `fqi-tiles` layouts.
@@ -225,10 +230,15 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
         let mut group = c.benchmark_group(format!("fit/{}", p.name));
         group.sample_size(10);
         group.throughput(Throughput::Elements(p.inputs.n_rows() as u64 * 10));
+        let consecutive = LearnerParams {
+            order: Order::Consecutive,
+            ..LearnerParams::acmac()
+        };
         let learners = [
             ("cmac", LearnerParams::cmac()),
             ("acmac", LearnerParams::acmac()),
             ("aecmac", LearnerParams::aecmac()),
+            ("acmac-consecutive", consecutive),
             ("aecmac-exact", LearnerParams::aecmac_exact()),
             ("cmac-shuffled", shuffled),
         ];
@@ -241,6 +251,31 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
                     BatchSize::LargeInput,
                 )
             });
+            if matches!(params.kind, LearnerKind::ACmac | LearnerKind::AeCmac) {
+                // The row-by-row pass the weight-by-weight pass replaced, and the fast pass
+                // including the transposition of the inputs (the first fit of a round).
+                group.bench_function(BenchmarkId::new(name, "rows"), |b| {
+                    b.iter_batched_ref(
+                        || start.clone(),
+                        |l| l.fit_by_rows(&p.inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+                group.bench_function(BenchmarkId::new(name, "fast-portable"), |b| {
+                    b.iter_batched_ref(
+                        || start.clone(),
+                        |l| l.fit_portable(&p.inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+                group.bench_function(BenchmarkId::new(name, "fast-first-of-round"), |b| {
+                    b.iter_batched_ref(
+                        || (start.clone(), p.inputs.clone()),
+                        |(l, inputs)| l.fit(inputs, &y).unwrap(),
+                        BatchSize::LargeInput,
+                    )
+                });
+            }
             if params.kind != LearnerKind::AeCmacExact {
                 // The other prefetch choice than the default's for this order.
                 let mut other = start.clone();

@@ -3,14 +3,15 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::kernels::{self, Averager, Lms, Sequence};
+use crate::kernels::{self, Averager, Lms, Repeat, Sequence};
 use crate::qfunction::check_len;
 use crate::{
     CmacError, FeatureMatrix, LearnerKind, LmsStep, Order, QFunction, Readout, ValidLearnerParams,
 };
 
 /// When a fit prefetches the weights of the patterns a few steps ahead (software prefetch on
-/// x86_64, nothing elsewhere). The fit's numbers do not depend on it.
+/// x86_64, nothing elsewhere). The fit's numbers do not depend on it. The averagers' fit in
+/// `Sweeps` and `Consecutive` order, which runs weight by weight, does not read it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Prefetch {
     /// Prefetch when the presentation order scatters the accesses ([`Order::Shuffled`]), not for
@@ -65,9 +66,17 @@ pub struct Learner {
     prefetch: Prefetch,
 }
 
+/// Which loops a fit runs.
 #[derive(Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Kernel {
+    /// The crate's fastest: the averagers in `Sweeps` and `Consecutive` order weight by weight
+    /// over the transposed index (AVX where the CPU has it), everything else row by row.
     Fast,
+    /// [`Kernel::Fast`] on the baseline instruction set.
+    Portable,
+    /// Row by row, unchecked and optionally prefetching, for every learner and order.
+    Rows,
+    /// The plain loops of [`crate::reference`].
     Plain,
 }
 
@@ -194,7 +203,10 @@ impl Learner {
     ///
     /// The pass prefetches the weights of the patterns a few steps ahead and runs without bounds
     /// checks, proved safe by the O(1) check of the matrix's recorded maximum index; its numbers
-    /// are bit-identical to the plain loop of [`reference::fit`](crate::reference::fit).
+    /// are bit-identical to the plain loop of [`reference::fit`](crate::reference::fit). The
+    /// A-CMAC and AE-CMAC in `Sweeps` and `Consecutive` order run weight by weight instead, over
+    /// the transposed index that `inputs` builds on first use and keeps (see [`FeatureMatrix`]),
+    /// with the same bits.
     ///
     /// # Errors
     /// [`CmacError::ShapeMismatch`] if `inputs.n_grids() != n_grids`, if `targets` has not one
@@ -202,6 +214,34 @@ impl Learner {
     /// an index is not below `n_features`. On error the weights are unchanged.
     pub fn fit(&mut self, inputs: &FeatureMatrix, targets: &[f64]) -> Result<FitReport, CmacError> {
         self.fit_with(inputs, targets, Kernel::Fast)
+    }
+
+    /// [`fit`](Self::fit) on the baseline instruction set whatever the CPU, so that tests check
+    /// the path that machines without AVX take.
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit).
+    #[doc(hidden)]
+    pub fn fit_portable(
+        &mut self,
+        inputs: &FeatureMatrix,
+        targets: &[f64],
+    ) -> Result<FitReport, CmacError> {
+        self.fit_with(inputs, targets, Kernel::Portable)
+    }
+
+    /// [`fit`](Self::fit) row by row for every learner and order (the averagers' fit before the
+    /// weight-by-weight pass), so that benchmarks report the ratio in one run.
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit).
+    #[doc(hidden)]
+    pub fn fit_by_rows(
+        &mut self,
+        inputs: &FeatureMatrix,
+        targets: &[f64],
+    ) -> Result<FitReport, CmacError> {
+        self.fit_with(inputs, targets, Kernel::Rows)
     }
 
     pub(crate) fn fit_with(
@@ -241,7 +281,7 @@ impl Learner {
                         LearnerKind::AeCmac => 1.0 / n_patterns as f64,
                         _ => self.params.alpha(),
                     };
-                    self.present(kind, alpha, idx, m, targets, kernel);
+                    self.present(kind, alpha, inputs, targets, kernel);
                     Some(alpha)
                 }
             }
@@ -257,12 +297,33 @@ impl Learner {
         &mut self,
         kind: LearnerKind,
         alpha: f64,
-        idx: &[u32],
-        m: usize,
+        inputs: &FeatureMatrix,
         targets: &[f64],
         kernel: Kernel,
     ) {
+        let (idx, m) = (inputs.as_slice(), inputs.n_grids());
         let d = self.params.n_duplicates() as usize;
+        if kind != LearnerKind::Cmac && matches!(kernel, Kernel::Fast | Kernel::Portable) {
+            let repeat = match self.params.order() {
+                Order::Sweeps => Some(Repeat::Sweeps(d)),
+                Order::Consecutive => Some(Repeat::Consecutive(d)),
+                Order::Shuffled { .. } => None,
+            };
+            if let Some(repeat) = repeat {
+                // `fit_with` checked that every index is below n_features = w.len() (the bit set
+                // covers n_features bits) and that there are fewer than 2^32 rows.
+                kernels::average_transposed(
+                    inputs.transposed(),
+                    self.q.weights_vec_mut().as_mut_slice(),
+                    &mut self.updated,
+                    targets,
+                    alpha,
+                    repeat,
+                    kernel == Kernel::Fast,
+                );
+                return;
+            }
+        }
         if let Some(rng) = self.rng.as_mut() {
             shuffle_patterns(&mut self.order, targets.len(), d, rng);
         }
@@ -339,10 +400,11 @@ fn run<R: kernels::Rule>(
 ) {
     match kernel {
         Kernel::Plain => kernels::present(rule, w, idx, m, targets, seq),
+        Kernel::Fast | Kernel::Portable | Kernel::Rows =>
         // SAFETY: `fit_with` checked that every index is below n_features = w.len() (the bit set
         // of an averager covers n_features bits), that idx holds m indices per target, and the
         // shuffled order holds row ids below targets.len().
-        Kernel::Fast => unsafe { kernels::present_fast(rule, w, idx, m, targets, seq, prefetch) },
+        unsafe { kernels::present_fast(rule, w, idx, m, targets, seq, prefetch) },
     }
 }
 
