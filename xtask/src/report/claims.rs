@@ -528,13 +528,34 @@ pub(crate) fn falls_geometrically(residuals: &[f64]) -> bool {
     last <= 1e-3 * largest && factor < 1.0
 }
 
-fn geometric_factor(residuals: &[f64]) -> f64 {
-    if residuals.len() < 2 {
-        return f64::NAN;
-    }
+/// The mean per-iteration factor of a falling residual over the second half of the iterations,
+/// as text: the factor, and where the residual reaches exactly 0 (a fixed point reached in
+/// floating point), the factor up to the last positive value and the iteration (1-based) from
+/// which it is 0.
+fn geometric_factor(residuals: &[f64]) -> String {
+    let Some(last_positive) = residuals.iter().rposition(|r| *r > 0.0) else {
+        return "n/a".to_owned();
+    };
     let mid_index = residuals.len() / 2;
-    let steps = (residuals.len() - 1 - mid_index) as f64;
-    (residuals[residuals.len() - 1] / residuals[mid_index]).powf(1.0 / steps)
+    // Over the second half, or over everything before the residual reached 0 if that was
+    // earlier.
+    let from = if last_positive > mid_index {
+        mid_index
+    } else {
+        0
+    };
+    let factor = if last_positive > from {
+        let f =
+            (residuals[last_positive] / residuals[from]).powf(1.0 / (last_positive - from) as f64);
+        format!("{} per iteration", num(f))
+    } else {
+        "n/a".to_owned()
+    };
+    if last_positive + 1 == residuals.len() {
+        factor
+    } else {
+        format!("{factor}, exactly 0 from iteration {}", last_positive + 2)
+    }
 }
 
 /// T1's criterion on one measurement.
@@ -568,16 +589,16 @@ pub(crate) fn t1(results: &Results) -> Claim {
                 .ok_or_else(|| "no results/mc-50/theorem1.json".to_owned())?;
             let last = |r: &[f64]| r.last().copied().unwrap_or(f64::NAN);
             let numbers = format!(
-                "run {}: residual from zero {} → {} (factor {} per iteration), from random {} → {} \
+                "run {}: residual from zero {} → {} (factor {}), from random {} → {} \
                  (factor {}); max difference, untouched equal {}, untouched different {}; {} \
                  untouched features",
                 t.run,
                 num(t.residuals_from_zero.first().copied().unwrap_or(f64::NAN)),
                 num(last(&t.residuals_from_zero)),
-                num(geometric_factor(&t.residuals_from_zero)),
+                geometric_factor(&t.residuals_from_zero),
                 num(t.residuals_from_random.first().copied().unwrap_or(f64::NAN)),
                 num(last(&t.residuals_from_random)),
-                num(geometric_factor(&t.residuals_from_random)),
+                geometric_factor(&t.residuals_from_random),
                 num(t.max_difference_same_untouched.unwrap_or(f64::NAN)),
                 num(t.max_difference_other_untouched.unwrap_or(f64::NAN)),
                 t.n_untouched_features
@@ -978,6 +999,26 @@ mod tests {
             })
             .collect();
         assert!(!falls_geometrically(&rising));
+    }
+
+    #[test]
+    fn geometric_factor_text() {
+        // Halving every iteration: the factor over the second half is 0.5.
+        let halving: Vec<f64> = (0..10).map(|i| 0.5f64.powi(i)).collect();
+        assert_eq!(geometric_factor(&halving), "0.5000 per iteration");
+        // Reaching exactly 0 at index 7 (iteration 8): the factor over the second half up to the
+        // last positive value (indices 5 to 6).
+        let exact = [4.0, 2.0, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.0, 0.0, 0.0];
+        assert_eq!(
+            geometric_factor(&exact),
+            "0.5000 per iteration, exactly 0 from iteration 8"
+        );
+        // 0 from the second iteration: no factor can be measured.
+        assert_eq!(
+            geometric_factor(&[3.0, 0.0, 0.0]),
+            "n/a, exactly 0 from iteration 2"
+        );
+        assert_eq!(geometric_factor(&[0.0, 0.0]), "n/a");
     }
 
     #[test]
