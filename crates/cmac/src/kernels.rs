@@ -393,6 +393,68 @@ pub(crate) fn max_action_sum(w: &[f64], row: &[u32], n_actions: usize) -> f64 {
     best
 }
 
+/// The sum of every action of one row of bases, unchecked: `out[a]` = Σ_k w[b_k + a] in the
+/// crate's order (lane j adds the terms k ≡ j (mod 4) in row order, then [`combine`]), so that
+/// `out[a]` equals [`sum_row`] of the row whose indices are the bases + a, bit for bit.
+///
+/// # Safety
+/// `row..row + m` readable, every base + A − 1 below the length of `w`'s allocation; `A` > 0.
+#[inline(always)]
+unsafe fn action_sums_unchecked<const A: usize>(
+    w: *const f64,
+    row: *const u32,
+    m: usize,
+) -> [f64; A] {
+    // All actions in one sweep over the row: each (grid, cell) block is read once. The loops
+    // are unrolled over the lanes so that the A × 4 partial sums stay in registers; every
+    // sum still adds its terms k ≡ j (mod 4) in row order, so the numbers equal the plain
+    // loop's.
+    // Lane-major accumulators: acc[j] holds lane j of every action, so that adding the A
+    // adjacent weights of a (grid, cell) is one contiguous add the compiler vectorises.
+    let mut acc = [[0.0f64; A]; LANES];
+    // SAFETY (all reads): forwarded precondition; a < A.
+    let at = |k: usize, a: usize| unsafe { *w.add(*row.add(k) as usize + a) };
+    let full = m - m % LANES;
+    let mut k = 0;
+    while k < full {
+        for (j, lane) in acc.iter_mut().enumerate() {
+            for (a, acc) in lane.iter_mut().enumerate() {
+                *acc += at(k + j, a);
+            }
+        }
+        k += LANES;
+    }
+    // Constant lane indices keep the partial sums in registers.
+    let rem = m - full;
+    for j in 0..LANES - 1 {
+        if rem > j {
+            for (a, acc) in acc[j].iter_mut().enumerate() {
+                *acc += at(full + j, a);
+            }
+        }
+    }
+    let mut out = [0.0f64; A];
+    for (a, o) in out.iter_mut().enumerate() {
+        *o = combine([acc[0][a], acc[1][a], acc[2][a], acc[3][a]]);
+    }
+    out
+}
+
+/// The sum of action `a` of one row of bases, unchecked, in the crate's order (the general path
+/// of any action count).
+///
+/// # Safety
+/// `row..row + m` readable, every base + a below the length of `w`'s allocation.
+#[inline(always)]
+unsafe fn action_sum_unchecked(w: *const f64, row: *const u32, m: usize, a: usize) -> f64 {
+    let mut l = [0.0; LANES];
+    for k in 0..m {
+        // SAFETY: forwarded precondition.
+        l[k % LANES] += unsafe { *w.add(*row.add(k) as usize + a) };
+    }
+    combine(l)
+}
+
 /// [`max_action_sum`] without bounds checks, with the action count known at compile time
 /// (`A` > 0) or given at run time (`A` = 0).
 ///
@@ -405,53 +467,19 @@ unsafe fn max_action_sum_unchecked<const A: usize>(
     m: usize,
     n_actions: usize,
 ) -> f64 {
+    let mut best = f64::NEG_INFINITY;
     if A > 0 {
-        // All actions in one sweep over the row: each (grid, cell) block is read once. The loops
-        // are unrolled over the lanes so that the A × 4 partial sums stay in registers; every
-        // sum still adds its terms k ≡ j (mod 4) in row order, so the numbers equal the plain
-        // loop's.
-        // Lane-major accumulators: acc[j] holds lane j of every action, so that adding the A
-        // adjacent weights of a (grid, cell) is one contiguous add the compiler vectorises.
-        let mut acc = [[0.0f64; A]; LANES];
-        // SAFETY (all reads): forwarded precondition; a < A = n_actions.
-        let at = |k: usize, a: usize| unsafe { *w.add(*row.add(k) as usize + a) };
-        let full = m - m % LANES;
-        let mut k = 0;
-        while k < full {
-            for (j, lane) in acc.iter_mut().enumerate() {
-                for (a, acc) in lane.iter_mut().enumerate() {
-                    *acc += at(k + j, a);
-                }
-            }
-            k += LANES;
+        // SAFETY: forwarded precondition (A = n_actions).
+        for s in unsafe { action_sums_unchecked::<A>(w, row, m) } {
+            best = max_update(best, s);
         }
-        // Constant lane indices keep the partial sums in registers.
-        let rem = m - full;
-        for j in 0..LANES - 1 {
-            if rem > j {
-                for (a, acc) in acc[j].iter_mut().enumerate() {
-                    *acc += at(full + j, a);
-                }
-            }
-        }
-        let mut best = f64::NEG_INFINITY;
-        #[allow(clippy::needless_range_loop)] // reads column a of every lane
-        for a in 0..A {
-            best = max_update(best, combine([acc[0][a], acc[1][a], acc[2][a], acc[3][a]]));
-        }
-        best
     } else {
-        let mut best = f64::NEG_INFINITY;
         for a in 0..n_actions {
-            let mut l = [0.0; LANES];
-            for k in 0..m {
-                // SAFETY: forwarded precondition.
-                l[k % LANES] += unsafe { *w.add(*row.add(k) as usize + a) };
-            }
-            best = max_update(best, combine(l));
+            // SAFETY: forwarded precondition.
+            best = max_update(best, unsafe { action_sum_unchecked(w, row, m, a) });
         }
-        best
     }
+    best
 }
 
 /// The target pass: `out[l]` = r_l if terminal, else r_l + γ · max_a Q̂(s′_l, a); with `rewards`
@@ -554,6 +582,249 @@ unsafe fn targets_fast_n<const A: usize>(
                 }
             };
         }
+    }
+}
+
+/// The mark of a row that is not linked to the row before it (see [`targets_and_values_fast`]).
+pub(crate) const UNLINKED: u32 = u32::MAX;
+
+/// The target pass and the value pass in one: `targets` as [`targets_fast`] with Bellman
+/// targets, and `values` as [`values_fast`] on `features`, where a linked row (`links[l]` = a,
+/// the row's indices are row l − 1's bases + a) takes its sum from action a's sum of row l − 1's
+/// bases, which the target pass computes anyway and whose terms and order are the same (hence
+/// the same bits). The other rows sum their own indices. A terminal row whose successor is
+/// linked still sums its bases (for the successor), although its target is its reward alone.
+///
+/// # Safety
+/// `bases.len() == features.len() == targets.len() * m`, `values`, `links`, `rewards` and
+/// `terminal` hold `targets.len()` entries; every base + n_actions − 1 and every feature index
+/// below `w.len()`. (Links are read with bounds checks: a wrong link gives a wrong value, never
+/// an out-of-bounds read.)
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn targets_and_values_fast(
+    w: &[f64],
+    bases: &[u32],
+    features: &[u32],
+    links: &[u32],
+    m: usize,
+    n_actions: usize,
+    divisor: Option<f64>,
+    bellman: (&[f64], &[bool], f64),
+    targets: &mut [f64],
+    values: &mut [f64],
+    prefetch_rows: bool,
+) {
+    // SAFETY: forwarded precondition.
+    unsafe {
+        match n_actions {
+            2 => fused_n::<2>(
+                w,
+                bases,
+                features,
+                links,
+                m,
+                divisor,
+                bellman,
+                targets,
+                values,
+                prefetch_rows,
+            ),
+            3 => fused_n::<3>(
+                w,
+                bases,
+                features,
+                links,
+                m,
+                divisor,
+                bellman,
+                targets,
+                values,
+                prefetch_rows,
+            ),
+            4 => fused_n::<4>(
+                w,
+                bases,
+                features,
+                links,
+                m,
+                divisor,
+                bellman,
+                targets,
+                values,
+                prefetch_rows,
+            ),
+            _ => fused_general(
+                w,
+                bases,
+                features,
+                links,
+                m,
+                n_actions,
+                divisor,
+                bellman,
+                targets,
+                values,
+                prefetch_rows,
+            ),
+        }
+    }
+}
+
+/// Divides by the readout's divisor, if any.
+#[inline(always)]
+fn read(s: f64, divisor: Option<f64>) -> f64 {
+    match divisor {
+        Some(d) => s / d,
+        None => s,
+    }
+}
+
+/// Whether row `l` needs its action sums: for its own target, or for the next row's value.
+///
+/// # Safety
+/// `l < n` ≤ the lengths of `terminal` and `links`.
+#[inline(always)]
+unsafe fn needs_sums(terminal: &[bool], links: &[u32], l: usize, n: usize) -> bool {
+    // SAFETY: forwarded precondition.
+    unsafe { !*terminal.get_unchecked(l) || (l + 1 < n && *links.get_unchecked(l + 1) != UNLINKED) }
+}
+
+/// The target of a row from the max of its action sums (as [`targets_fast_n`] computes it).
+#[inline(always)]
+fn target(reward: f64, terminal: bool, discount: f64, max: f64, divisor: Option<f64>) -> f64 {
+    if terminal {
+        reward
+    } else {
+        reward + discount * read(max, divisor)
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn fused_n<const A: usize>(
+    w: &[f64],
+    bases: &[u32],
+    features: &[u32],
+    links: &[u32],
+    m: usize,
+    divisor: Option<f64>,
+    (rewards, terminal, discount): (&[f64], &[bool], f64),
+    targets: &mut [f64],
+    values: &mut [f64],
+    prefetch_rows: bool,
+) {
+    let n = targets.len();
+    let wp = w.as_ptr();
+    let (bp, fp) = (bases.as_ptr(), features.as_ptr());
+    // The action sums of the previous row's bases (valid whenever the current row is linked:
+    // the previous row then needed its sums).
+    let mut prev = [0.0f64; A];
+    for l in 0..n {
+        // SAFETY (the whole body): rows l < n are inside `bases` and `features`, their indices
+        // (bases + A − 1) are below `w.len()`, and l < n is inside every other slice, all by the
+        // precondition.
+        unsafe {
+            if prefetch_rows && l + PREFETCH_DISTANCE < n {
+                prefetch_bases(wp, bp.add((l + PREFETCH_DISTANCE) * m), m, A);
+            }
+            let link = *links.get_unchecked(l);
+            let v = if link == UNLINKED {
+                sum_row_unchecked(wp, fp.add(l * m), m)
+            } else {
+                prev[link as usize]
+            };
+            *values.get_unchecked_mut(l) = read(v, divisor);
+            let t = *terminal.get_unchecked(l);
+            let r = *rewards.get_unchecked(l);
+            *targets.get_unchecked_mut(l) = if needs_sums(terminal, links, l, n) {
+                prev = action_sums_unchecked::<A>(wp, bp.add(l * m), m);
+                let mut best = f64::NEG_INFINITY;
+                for s in prev {
+                    best = max_update(best, s);
+                }
+                target(r, t, discount, best, divisor)
+            } else {
+                r
+            };
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+unsafe fn fused_general(
+    w: &[f64],
+    bases: &[u32],
+    features: &[u32],
+    links: &[u32],
+    m: usize,
+    n_actions: usize,
+    divisor: Option<f64>,
+    (rewards, terminal, discount): (&[f64], &[bool], f64),
+    targets: &mut [f64],
+    values: &mut [f64],
+    prefetch_rows: bool,
+) {
+    let n = targets.len();
+    let wp = w.as_ptr();
+    let (bp, fp) = (bases.as_ptr(), features.as_ptr());
+    let mut prev = vec![0.0f64; n_actions];
+    for l in 0..n {
+        // SAFETY (the whole body): as in `fused_n`, with n_actions for A.
+        unsafe {
+            if prefetch_rows && l + PREFETCH_DISTANCE < n {
+                prefetch_bases(wp, bp.add((l + PREFETCH_DISTANCE) * m), m, n_actions);
+            }
+            let link = *links.get_unchecked(l);
+            let v = if link == UNLINKED {
+                sum_row_unchecked(wp, fp.add(l * m), m)
+            } else {
+                prev[link as usize]
+            };
+            *values.get_unchecked_mut(l) = read(v, divisor);
+            let t = *terminal.get_unchecked(l);
+            let r = *rewards.get_unchecked(l);
+            *targets.get_unchecked_mut(l) = if needs_sums(terminal, links, l, n) {
+                let mut best = f64::NEG_INFINITY;
+                for (a, p) in prev.iter_mut().enumerate() {
+                    *p = action_sum_unchecked(wp, bp.add(l * m), m, a);
+                    best = max_update(best, *p);
+                }
+                target(r, t, discount, best, divisor)
+            } else {
+                r
+            };
+        }
+    }
+}
+
+/// The links of the rows of `features` to the rows before them in `bases`: `out[l]` = a if
+/// l ≥ 1 and `features` row l is `bases` row l − 1 plus a (a < `n_actions`) in every grid, else
+/// [`UNLINKED`].
+pub(crate) fn links(
+    features: &[u32],
+    bases: &[u32],
+    m: usize,
+    n_actions: usize,
+    out: &mut Vec<u32>,
+) {
+    out.clear();
+    let rows = features.chunks_exact(m).zip(bases.chunks_exact(m));
+    let mut prev: Option<&[u32]> = None;
+    for (f, b) in rows {
+        let link = match prev {
+            Some(p) => {
+                let a = u64::from(f[0]).wrapping_sub(u64::from(p[0]));
+                let linked = a < n_actions as u64
+                    && a < u64::from(UNLINKED)
+                    && f.iter()
+                        .zip(p)
+                        .all(|(&fi, &pi)| u64::from(fi) == u64::from(pi) + a);
+                if linked { a as u32 } else { UNLINKED }
+            }
+            None => UNLINKED,
+        };
+        out.push(link);
+        prev = Some(b);
     }
 }
 

@@ -127,4 +127,4 @@ pub use features::FeatureMatrix;
 pub use file::{decode_q_function, encode_q_function, load_q_function, save_q_function};
 pub use learner::{FitReport, Learner, Prefetch};
 pub use params::{LearnerKind, LearnerParams, LmsStep, Order, ValidLearnerParams};
-pub use qfunction::{QFunction, Readout};
+pub use qfunction::{QFunction, Readout, RowLinks};

@@ -447,6 +447,60 @@ impl QFunction {
         Ok(())
     }
 
+    /// The target pass and the value pass of fitted Q iteration in one pass over the weights:
+    /// `targets` as [`targets`](Self::targets) gives them (`rewards[l]` if `terminal[l]`, else
+    /// `rewards[l] + discount · max_a Q̂(s′_l, a)`) and `values[l]` = Q̂(x_l) as
+    /// [`values`](Self::values) gives it for the rows of `features`, bit for bit.
+    ///
+    /// Where `links` records that row l's features are row l − 1's next-state bases plus an
+    /// action a (episode data: x_l = (s′_{l−1}, a_l)), Q̂(x_l) is the sum of action a that the
+    /// target pass of row l − 1 computes anyway, with the same terms in the same order; the other
+    /// rows (episode starts) read their own features. After a fit this gives the values of the
+    /// Bellman residual and the next iteration's targets for about the cost of the targets alone.
+    ///
+    /// # Errors
+    /// As [`targets`](Self::targets) and [`values`](Self::values) (the same checks on `features`
+    /// and `values`), and [`CmacError::ShapeMismatch`] if `links` was not built for matrices of
+    /// this shape and this number of actions (its rows, grids or actions differ).
+    #[allow(clippy::too_many_arguments)]
+    pub fn targets_and_values(
+        &self,
+        features: &FeatureMatrix,
+        next_bases: &FeatureMatrix,
+        links: &RowLinks,
+        rewards: &[f64],
+        terminal: &[bool],
+        discount: f64,
+        targets: &mut [f64],
+        values: &mut [f64],
+    ) -> Result<(), CmacError> {
+        self.check_target_inputs(next_bases, rewards, terminal, discount, targets)?;
+        self.check_inputs(features)?;
+        let n = next_bases.n_rows();
+        check_len("number of feature rows", n, features.n_rows())?;
+        check_len("length of values", n, values.len())?;
+        check_len("number of rows of the links", n, links.len())?;
+        check_len("n_grids of the links", self.n_grids, links.n_grids)?;
+        check_len("n_actions of the links", self.n_actions, links.n_actions)?;
+        // SAFETY: the checks above establish the kernel's precondition.
+        unsafe {
+            kernels::targets_and_values_fast(
+                &self.weights,
+                next_bases.as_slice(),
+                features.as_slice(),
+                &links.links,
+                self.n_grids,
+                self.n_actions,
+                self.divisor(),
+                (rewards, terminal, discount),
+                targets,
+                values,
+                self.prefetch_rows(),
+            )
+        };
+        Ok(())
+    }
+
     pub(crate) fn check_target_inputs(
         &self,
         next_bases: &FeatureMatrix,
@@ -480,6 +534,90 @@ impl QFunction {
 
     pub(crate) fn divisor_for_reference(&self) -> Option<f64> {
         self.divisor()
+    }
+}
+
+/// Which rows of a transition set continue the row before them, for
+/// [`QFunction::targets_and_values`]: row l ≥ 1 is linked, with action a, if its m active
+/// features are exactly row l − 1's next-state base indices plus a (a < `n_actions`), grid by
+/// grid. In episode data that holds for every transition but an episode's first (x_l = (s′_{l−1},
+/// a_l)); the links are computed from the indices themselves, never assumed from the episodes.
+///
+/// Built from the two matrices in one pass over their indices (O(n·m) comparisons, no weights);
+/// rebuild it when the matrices grow.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RowLinks {
+    links: Vec<u32>,
+    n_grids: usize,
+    n_actions: usize,
+}
+
+impl RowLinks {
+    /// The links of the rows of `features` (the active features of each (s_l, u_l)) to the rows
+    /// of `next_bases` (the base indices of each s′_l) for `n_actions` actions.
+    ///
+    /// # Errors
+    /// [`CmacError::InvalidParameter`] if `n_actions` is 0; [`CmacError::ShapeMismatch`] if the
+    /// matrices differ in their number of grids or rows.
+    pub fn new(
+        features: &FeatureMatrix,
+        next_bases: &FeatureMatrix,
+        n_actions: usize,
+    ) -> Result<Self, CmacError> {
+        if n_actions == 0 {
+            return Err(CmacError::InvalidParameter {
+                field: "n_actions",
+                expected: "at least 1",
+                value: "0".into(),
+            });
+        }
+        let m = features.n_grids();
+        check_len("n_grids of the base matrix", m, next_bases.n_grids())?;
+        check_len(
+            "number of rows of the base matrix",
+            features.n_rows(),
+            next_bases.n_rows(),
+        )?;
+        let mut links = Vec::with_capacity(features.n_rows());
+        kernels::links(
+            features.as_slice(),
+            next_bases.as_slice(),
+            m,
+            n_actions,
+            &mut links,
+        );
+        Ok(Self {
+            links,
+            n_grids: m,
+            n_actions,
+        })
+    }
+
+    /// The number of rows.
+    pub fn len(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.links.is_empty()
+    }
+
+    /// The action that links row `l` to row `l − 1`, or `None` if row `l` is not linked (or
+    /// out of range).
+    pub fn action(&self, l: usize) -> Option<usize> {
+        match self.links.get(l) {
+            Some(&a) if a != kernels::UNLINKED => Some(a as usize),
+            _ => None,
+        }
+    }
+
+    /// The number of linked rows.
+    pub fn n_linked(&self) -> usize {
+        self.links
+            .iter()
+            .filter(|&&a| a != kernels::UNLINKED)
+            .count()
     }
 }
 

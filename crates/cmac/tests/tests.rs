@@ -1460,3 +1460,260 @@ mod fuzz_regressions {
         );
     }
 }
+
+/// The fused target-and-value pass against the separate plain passes of `reference`, bit for bit,
+/// on episode data with linked rows, episode starts, rows that look linked but are not, and
+/// terminal rows.
+mod fused {
+    use super::*;
+    use fqi_cmac::{Prefetch, QFunction, Readout, RowLinks, reference};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Episode data over `n_cells` cells per grid: the rows, their next-state bases, rewards,
+    /// terminal flags and the link each row should have (computed by construction, not from the
+    /// indices).
+    struct Episodes {
+        features: FeatureMatrix,
+        next_bases: FeatureMatrix,
+        rewards: Vec<f64>,
+        terminal: Vec<bool>,
+        expected: Vec<Option<usize>>,
+    }
+
+    fn episodes(n_actions: usize, m: usize, n_cells: u32, seed: u64) -> Episodes {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let na = n_actions as u32;
+        // Grid k's cells are k·n_cells.., so the base of cell c is (k·n_cells + c)·n_actions.
+        let state = |rng: &mut ChaCha8Rng| -> Vec<u32> {
+            (0..m as u32)
+                .map(|k| (k * n_cells + rng.random_range(0..n_cells)) * na)
+                .collect()
+        };
+        let (mut f, mut b) = (Vec::new(), Vec::new());
+        let (mut rewards, mut terminal, mut expected) = (Vec::new(), Vec::new(), Vec::new());
+        let mut last_next: Option<Vec<u32>> = None;
+        for episode in 0..12 {
+            // Episode 5 starts where episode 4 ended (linked across the boundary, after a
+            // terminal row: the indices say so, whatever the episodes are).
+            let mut s = match (episode, &last_next) {
+                (5, Some(prev)) => prev.clone(),
+                (_, prev) => loop {
+                    // Another cell in grid 0 than where the last episode ended: no link by
+                    // chance (bases are multiples of n_actions).
+                    let s = state(&mut rng);
+                    if prev.as_ref().is_none_or(|p| p[0] != s[0]) {
+                        break s;
+                    }
+                },
+            };
+            let len = rng.random_range(1..15);
+            for t in 0..len {
+                let a = rng.random_range(0..na);
+                let mut row: Vec<u32> = s.iter().map(|&x| x + a).collect();
+                let first = t == 0 && !(episode == 5 && last_next.is_some());
+                let mut link = if first { None } else { Some(a as usize) };
+                if t == 3 && m > 1 {
+                    // A jump in one grid inside an episode: not linked.
+                    row[m - 1] = (row[m - 1] + na) % (m as u32 * n_cells * na);
+                    link = None;
+                } else if t == 5 && m > 1 && n_actions > 1 {
+                    // Another action in one grid: not linked.
+                    row[0] = s[0] + (a + 1) % na;
+                    link = None;
+                }
+                let next = state(&mut rng);
+                let ends = t + 1 == len;
+                f.extend_from_slice(&row);
+                b.extend_from_slice(&next);
+                rewards.push(rng.random_range(-2.0..1.0));
+                terminal.push(ends && (episode % 2 == 0 || episode == 4));
+                expected.push(link);
+                last_next = Some(next.clone());
+                s = next;
+            }
+        }
+        Episodes {
+            features: FeatureMatrix::from_vec(f, m).unwrap(),
+            next_bases: FeatureMatrix::from_vec(b, m).unwrap(),
+            rewards,
+            terminal,
+            expected,
+        }
+    }
+
+    #[track_caller]
+    fn check(n_actions: usize, m: usize, readout: Readout, prefetch: Prefetch, seed: u64) {
+        let n_cells = 6;
+        let e = episodes(n_actions, m, n_cells, seed);
+        let n = e.rewards.len();
+        let links = RowLinks::new(&e.features, &e.next_bases, n_actions).unwrap();
+        assert_eq!(links.len(), n);
+        for l in 0..n {
+            assert_eq!(links.action(l), e.expected[l], "link of row {l}");
+        }
+        let n_linked = e.expected.iter().filter(|x| x.is_some()).count();
+        assert_eq!(links.n_linked(), n_linked);
+        assert!(n_linked > n / 2 && n_linked < n, "{n_linked} of {n} linked");
+        assert!(
+            e.terminal[..n - 1]
+                .iter()
+                .zip(&e.expected[1..])
+                .any(|(&t, x)| t && x.is_some())
+        );
+
+        let n_features = m * n_cells as usize * n_actions;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+        // Weights of mixed magnitudes, so that a different order of additions would show.
+        let weights: Vec<f64> = (0..n_features)
+            .map(|i| rng.random_range(-1.0..1.0) * 10f64.powi((i % 7) as i32 - 3))
+            .collect();
+        let mut q = QFunction::from_weights(weights, m, n_actions, readout).unwrap();
+        q.set_prefetch(prefetch);
+        let (mut y, mut v) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+        q.targets_and_values(
+            &e.features,
+            &e.next_bases,
+            &links,
+            &e.rewards,
+            &e.terminal,
+            0.95,
+            &mut y,
+            &mut v,
+        )
+        .unwrap();
+        let (mut y_ref, mut v_ref) = (vec![0.0; n], vec![0.0; n]);
+        reference::targets(&q, &e.next_bases, &e.rewards, &e.terminal, 0.95, &mut y_ref).unwrap();
+        reference::values(&q, &e.features, &mut v_ref).unwrap();
+        assert_eq!(bits(&y), bits(&y_ref), "targets");
+        assert_eq!(bits(&v), bits(&v_ref), "values");
+        // And against the single-input reads, row by row.
+        for (l, x) in v.iter().enumerate() {
+            assert_eq!(x.to_bits(), q.value(e.features.row(l)).to_bits(), "row {l}");
+        }
+    }
+
+    #[test]
+    fn fused_pass_is_bit_identical_to_the_separate_passes() {
+        for seed in 0..4 {
+            for n_actions in [1, 2, 3, 4, 5] {
+                for m in [1, 3, 10, 20] {
+                    for readout in [Readout::Sum, Readout::Mean] {
+                        let prefetch = [Prefetch::Auto, Prefetch::Always][seed as usize % 2];
+                        check(n_actions, m, readout, prefetch, seed);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_weights_reach_targets_and_values_as_in_the_separate_passes() {
+        let (n_actions, m) = (3, 10);
+        let e = episodes(n_actions, m, 6, 9);
+        let n = e.rewards.len();
+        let links = RowLinks::new(&e.features, &e.next_bases, n_actions).unwrap();
+        let mut weights = vec![0.25; m * 6 * n_actions];
+        // One NaN and one infinite weight, each read by some rows.
+        weights[e.features.row(2)[4] as usize] = f64::NAN;
+        weights[e.next_bases.row(7)[1] as usize + 1] = f64::INFINITY;
+        let q = QFunction::from_weights(weights, m, n_actions, Readout::Mean).unwrap();
+        let (mut y, mut v) = (vec![0.0; n], vec![0.0; n]);
+        q.targets_and_values(
+            &e.features,
+            &e.next_bases,
+            &links,
+            &e.rewards,
+            &e.terminal,
+            1.0,
+            &mut y,
+            &mut v,
+        )
+        .unwrap();
+        let (mut y_ref, mut v_ref) = (vec![0.0; n], vec![0.0; n]);
+        reference::targets(&q, &e.next_bases, &e.rewards, &e.terminal, 1.0, &mut y_ref).unwrap();
+        reference::values(&q, &e.features, &mut v_ref).unwrap();
+        assert_eq!(bits(&y), bits(&y_ref));
+        assert_eq!(bits(&v), bits(&v_ref));
+        assert!(v[2].is_nan() && y.iter().any(|x| x.is_infinite() || x.is_nan()));
+    }
+
+    #[test]
+    fn links_of_hand_made_rows() {
+        // Two grids, two actions. Row 1 = row 0's next bases + 1; row 2 adds 1 in one grid and 0
+        // in the other; row 3 = row 2's next bases + 0; row 4 lies below row 3's next bases.
+        let features = matrix(&[&[0, 8], &[3, 11], &[4, 13], &[6, 14], &[5, 14]]);
+        let next = matrix(&[&[2, 10], &[4, 12], &[6, 14], &[6, 14], &[0, 8]]);
+        let links = RowLinks::new(&features, &next, 2).unwrap();
+        let got: Vec<_> = (0..5).map(|l| links.action(l)).collect();
+        assert_eq!(got, [None, Some(1), None, Some(0), None]);
+        assert_eq!(links.action(5), None);
+        // With one action, the link with action 1 is not one.
+        let links = RowLinks::new(&features, &next, 1).unwrap();
+        assert_eq!(links.n_linked(), 1);
+        let empty = FeatureMatrix::new(2).unwrap();
+        let links = RowLinks::new(&empty, &empty, 2).unwrap();
+        assert!(links.is_empty() && links.action(0).is_none());
+    }
+
+    #[test]
+    fn mismatched_shapes_are_errors() {
+        let features = matrix(&[&[0, 8], &[3, 11]]);
+        let next = matrix(&[&[2, 10], &[4, 12]]);
+        let short = matrix(&[&[2, 10]]);
+        let wide = matrix(&[&[2, 10, 4], &[4, 12, 4]]);
+        let shape = |e: CmacError| match e {
+            CmacError::ShapeMismatch {
+                what,
+                expected,
+                actual,
+            } => (what, expected, actual),
+            e => panic!("not a shape mismatch: {e}"),
+        };
+        assert_eq!(
+            shape(RowLinks::new(&features, &short, 2).unwrap_err()),
+            ("number of rows of the base matrix", 2, 1)
+        );
+        assert_eq!(
+            shape(RowLinks::new(&features, &wide, 2).unwrap_err()),
+            ("n_grids of the base matrix", 2, 3)
+        );
+        assert!(matches!(
+            RowLinks::new(&features, &next, 0),
+            Err(CmacError::InvalidParameter {
+                field: "n_actions",
+                ..
+            })
+        ));
+        let q = QFunction::new(16, 2, 2, Readout::Sum).unwrap();
+        let links = RowLinks::new(&features, &next, 2).unwrap();
+        let other = RowLinks::new(&features, &next, 4).unwrap();
+        let (r, t) = ([0.0; 2], [false; 2]);
+        let (mut y, mut v, mut v1) = ([0.0; 2], [0.0; 2], [0.0; 1]);
+        let err = |res: Result<(), CmacError>| shape(res.unwrap_err());
+        assert_eq!(
+            err(q.targets_and_values(&features, &next, &other, &r, &t, 0.9, &mut y, &mut v)),
+            ("n_actions of the links", 2, 4)
+        );
+        assert_eq!(
+            err(q.targets_and_values(&features, &next, &links, &r, &t, 0.9, &mut y, &mut v1)),
+            ("length of values", 2, 1)
+        );
+        let one = RowLinks::new(&short, &short, 2).unwrap();
+        assert_eq!(
+            err(q.targets_and_values(&features, &next, &one, &r, &t, 0.9, &mut y, &mut v)),
+            ("number of rows of the links", 2, 1)
+        );
+        assert_eq!(
+            err(q.targets_and_values(&short, &next, &links, &r, &t, 0.9, &mut y, &mut v)),
+            ("number of feature rows", 2, 1)
+        );
+        assert!(matches!(
+            q.targets_and_values(&features, &next, &links, &r, &t, 1.5, &mut y, &mut v),
+            Err(CmacError::InvalidParameter {
+                field: "discount",
+                ..
+            })
+        ));
+    }
+}

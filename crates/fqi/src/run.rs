@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use fqi_cmac::{FeatureMatrix, Learner, LearnerParams, QFunction, ValidLearnerParams};
+use fqi_cmac::{FeatureMatrix, Learner, LearnerParams, QFunction, RowLinks, ValidLearnerParams};
 use fqi_plants::{Acrobot, BoxDimension, MountainCar, Plant, Status, Step};
 use fqi_tiles::{DimensionParams, Layout, LayoutParams};
 use fqi_transitions::TransitionSet;
@@ -445,16 +445,25 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
         pred.resize(len, 0.0);
         pred_new.resize(len, 0.0);
         y.resize(len, 0.0);
-        learner.q_function().values(&data.features, &mut pred)?;
-        for _ in 0..iterations {
+        // F grows only here, so the links hold for the whole round. One fused pass gives the
+        // values of the current Q̂ on F (the residual's reference) and the targets of the round's
+        // first iteration; after each fit but the round's last, another gives the fit's values
+        // and the next iteration's targets from the same weights (read before any weight reset,
+        // which happens inside the next fit), with the bits of separate passes.
+        let links = RowLinks::new(&data.features, &data.next_bases, layout.n_actions())?;
+        learner.q_function().targets_and_values(
+            &data.features,
+            &data.next_bases,
+            &links,
+            data.set.rewards(),
+            &data.terminal,
+            s.discount,
+            &mut y,
+            &mut pred,
+        )?;
+        for i in 0..iterations {
             n += 1;
-            learner.q_function().targets(
-                &data.next_bases,
-                data.set.rewards(),
-                &data.terminal,
-                s.discount,
-                &mut y,
-            )?;
+            // y holds the targets of iteration n, from Q̂_{n−1}.
             let mut finite = y.iter().all(|v| v.is_finite());
             if finite {
                 finite = learner.fit(&data.features, &y)?.finite;
@@ -467,7 +476,21 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
                 });
                 break 'rounds;
             }
-            learner.q_function().values(&data.features, &mut pred_new)?;
+            if i + 1 < iterations {
+                learner.q_function().targets_and_values(
+                    &data.features,
+                    &data.next_bases,
+                    &links,
+                    data.set.rewards(),
+                    &data.terminal,
+                    s.discount,
+                    &mut y,
+                    &mut pred_new,
+                )?;
+            } else {
+                // The next round's targets are on the grown F.
+                learner.q_function().values(&data.features, &mut pred_new)?;
+            }
             out.iterations.push(IterationRecord {
                 n: n as u32,
                 bellman_residual: bellman_residual(&pred_new, &pred),
