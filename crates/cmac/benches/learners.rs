@@ -22,7 +22,9 @@
 
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, Order, Prefetch, reference};
+use fqi_cmac::{
+    FeatureMatrix, Learner, LearnerKind, LearnerParams, Order, Prefetch, RowLinks, reference,
+};
 use fqi_plants::{Acrobot, MountainCar, Plant};
 use fqi_tiles::LayoutParams;
 use rand::{Rng, SeedableRng};
@@ -329,6 +331,22 @@ fn target_passes(c: &mut Criterion<ThreadCpuTime>) {
         });
         group.bench_function("values-plain", |b| {
             b.iter(|| reference::values(q, &p.inputs, &mut out).unwrap())
+        });
+        // The passes after a fit in fitted Q iteration: the next targets and the values of the
+        // inputs, in one fused pass or as two (the same bits).
+        let links = RowLinks::new(&p.inputs, next, p.n_actions).unwrap();
+        let mut values = vec![0.0; p.inputs.n_rows()];
+        group.bench_function("targets-and-values-fused", |b| {
+            b.iter(|| {
+                q.targets_and_values(&p.inputs, next, &links, r, t, 0.98, &mut out, &mut values)
+                    .unwrap()
+            })
+        });
+        group.bench_function("targets-and-values-separate", |b| {
+            b.iter(|| {
+                q.targets(next, r, t, 0.98, &mut out).unwrap();
+                q.values(&p.inputs, &mut values).unwrap()
+            })
         });
         group.finish();
     }

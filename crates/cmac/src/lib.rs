@@ -18,7 +18,9 @@
 //! [`QFunction`] view answers single queries (value, values of all actions from base indices,
 //! greedy action) and runs the batched passes of the fitted Q iteration loop
 //! ([`values`](QFunction::values), [`max_values`](QFunction::max_values),
-//! [`targets`](QFunction::targets)).
+//! [`targets`](QFunction::targets), and [`targets_and_values`](QFunction::targets_and_values),
+//! which gives the next targets and the values of the training inputs in one pass, with the
+//! [`RowLinks`] of the transition set).
 //!
 //! # Design
 //!
@@ -66,6 +68,13 @@
 //!   length and share targets in cache; a weight whose list has ended steps as `1 · w + (−0)`,
 //!   which returns every w exactly. The index costs 4 bytes per matrix entry plus 12 per distinct
 //!   feature (about 20 MB at acrobot size).
+//! - The fused pass [`QFunction::targets_and_values`] takes Q̂(x_l) of a linked row (its m
+//!   features are row l − 1's next-state bases + a, so x_l = (s′_{l−1}, a)) from action a's sum of
+//!   row l − 1's bases, which the target pass computes in the same lanes and order as a value
+//!   pass would (hence the same bits). The links are found from the indices ([`RowLinks::new`],
+//!   grid by grid, a < n_actions), never assumed from episode boundaries; a terminal row whose
+//!   successor is linked still sums its bases (its target stays its reward). A link array built
+//!   for other matrices of the same shape gives wrong values but never an out-of-bounds read.
 //! - A fit reports whether every weight is still finite ([`FitReport::finite`]): one pass over the
 //!   weights, well under 1 % of a fit.
 //!

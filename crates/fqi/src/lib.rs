@@ -17,8 +17,11 @@
 //! # Design
 //!
 //! A run encodes every transition once, when it enters F ([`EncodedTransitions`]): the active
-//! features of (s, u) and the base features of s′. An iteration is then the learner's fused
-//! target pass, its fit, and one value pass for the Bellman residual, all on flat index arrays.
+//! features of (s, u) and the base features of s′. An iteration is then the learner's fit and
+//! one pass over the weights that gives both the values for the Bellman residual and the next
+//! iteration's targets (`fqi_cmac::QFunction::targets_and_values`: in episode data x_{l+1} =
+//! (s′_l, u_{l+1}), so a value is one of the action sums the target pass computes anyway), all
+//! on flat index arrays; only a round's last iteration runs a value pass alone.
 //! Evaluation steps all test episodes together, so that the mountain car steps them in lanes.
 //!
 //! Decisions where SPEC §5 is silent:

@@ -1,5 +1,13 @@
 //! The loop of the paper's Fig. 1 (SPEC §5): ε-greedy exploration, targets, fits, the Bellman
 //! residual, evaluation on fixed test starts and divergence handling.
+//!
+//! The passes over the weights per iteration N: the fit, then one fused pass
+//! (`QFunction::targets_and_values`) that gives Q̂_N on F (the residual BR_N) and the targets of
+//! iteration N + 1 from Q̂_N's weights, read right after the fit, before the next fit (where a
+//! weight reset happens). A round's last iteration runs the value pass alone: the next round's
+//! targets are on the grown F, and its first fused pass gives them with Q̂ on the grown F. The
+//! numbers, divergence included, are those of separate passes: a non-finite target computed
+//! ahead is found at the start of the iteration that uses it, as before.
 
 use std::collections::BTreeMap;
 use std::time::Instant;

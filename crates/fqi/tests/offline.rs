@@ -62,3 +62,88 @@ fn a_file_of_another_plant_is_refused() {
     let err = fqi::fitted_q_iteration(&missing.run_configs()[0], 0, "x").unwrap_err();
     assert!(err.to_string().contains("/nonexistent/f.fqt"), "{err}");
 }
+
+/// The loop's residuals and last Q̂ against a plain loop written here: per iteration the target
+/// pass, the fit and the value pass, each separate (the targets and values from the plain loops
+/// of `fqi_cmac::reference`), over two rounds of a fixed F. The loop computes the values and the
+/// next targets in one fused pass; the bits must be those of the separate passes.
+#[test]
+fn the_loop_equals_separate_passes_bit_for_bit() {
+    let e = small_mc(12, 1, 1, 0, 1, &[LearnerKind::ACmac])
+        .check()
+        .unwrap();
+    let online = fqi::fitted_q_iteration(&e.run_configs()[0], 0, e.id()).unwrap();
+    let path = std::env::temp_dir().join(format!("fqi-separate-{}.fqt", std::process::id()));
+    online.transitions.transition_set().save(&path).unwrap();
+    let f = &online.transitions;
+    let (rounds, iterations) = (2usize, 15usize);
+    for (kind, reset, alpha) in [
+        (LearnerKind::Cmac, false, 0.01),
+        (LearnerKind::Cmac, true, 0.01),
+        (LearnerKind::ACmac, false, 0.3),
+        (LearnerKind::AeCmac, false, 0.01),
+    ] {
+        let mut c = small_mc(0, iterations as i64, 5, 0, 1, &[kind]);
+        c.fqi.rounds = rounds as i64;
+        c.learners[0].weight_reset = reset;
+        c.learners[0].alpha = alpha;
+        c.transitions = Some(path.clone());
+        let c = c.check().unwrap();
+        let rc = &c.run_configs()[0];
+        let run = fqi::fitted_q_iteration(rc, 0, c.id()).unwrap();
+        assert_eq!(run.result.diverged_at, None);
+
+        let params = fqi_cmac::LearnerParams {
+            kind,
+            alpha,
+            n_duplicates: rc.fqi.n_duplicates as u32,
+            order: fqi_cmac::Order::Sweeps,
+            lms_step: rc.learner.lms_step,
+            weight_reset: reset,
+        }
+        .check()
+        .unwrap();
+        let layout = &run.layout;
+        let mut learner = fqi_cmac::Learner::new(
+            &params,
+            layout.n_features(),
+            layout.n_grids(),
+            layout.n_actions(),
+        )
+        .unwrap();
+        let n = f.len();
+        let (mut pred, mut pred_new, mut y) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut residuals = Vec::new();
+        for _ in 0..rounds {
+            fqi_cmac::reference::values(learner.q_function(), f.features(), &mut pred).unwrap();
+            for _ in 0..iterations {
+                let q = learner.q_function();
+                let (b, r, t) = (f.next_bases(), f.rewards(), f.terminal());
+                fqi_cmac::reference::targets(q, b, r, t, rc.fqi.discount, &mut y).unwrap();
+                assert!(learner.fit(f.features(), &y).unwrap().finite);
+                let q = learner.q_function();
+                fqi_cmac::reference::values(q, f.features(), &mut pred_new).unwrap();
+                let sum: f64 = pred_new
+                    .iter()
+                    .zip(&pred)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum();
+                residuals.push((sum / n as f64).to_bits());
+                std::mem::swap(&mut pred, &mut pred_new);
+            }
+        }
+        let got: Vec<u64> = run
+            .result
+            .iterations
+            .iter()
+            .map(|i| i.bellman_residual.to_bits())
+            .collect();
+        assert_eq!(got, residuals, "{kind:?}, reset {reset}");
+        assert_eq!(
+            &run.q_function,
+            learner.q_function(),
+            "{kind:?}, reset {reset}"
+        );
+    }
+    let _ = std::fs::remove_file(&path);
+}
