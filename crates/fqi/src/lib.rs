@@ -21,7 +21,9 @@
 //! one pass over the weights that gives both the values for the Bellman residual and the next
 //! iteration's targets (`fqi_cmac::QFunction::targets_and_values`: in episode data x_{l+1} =
 //! (s′_l, u_{l+1}), so a value is one of the action sums the target pass computes anyway), all
-//! on flat index arrays; only a round's last iteration runs a value pass alone.
+//! on flat index arrays; only a round's last iteration runs a value pass alone. Weights of at
+//! most 256 KiB (the mountain car's) sit in cache, where the two passes measured faster than
+//! the fused one; such runs keep the separate target and value passes (the same bits).
 //! Evaluation steps all test episodes together, so that the mountain car steps them in lanes.
 //!
 //! Decisions where SPEC §5 is silent:

@@ -1,7 +1,8 @@
 //! The loop of the paper's Fig. 1 (SPEC §5): ε-greedy exploration, targets, fits, the Bellman
 //! residual, evaluation on fixed test starts and divergence handling.
 //!
-//! The passes over the weights per iteration N: the fit, then one fused pass
+//! The passes over the weights per iteration N: the fit, then one fused pass (for weights above
+//! [`FUSE_MIN_WEIGHT_BYTES`]; below, the two passes it replaces)
 //! (`QFunction::targets_and_values`) that gives Q̂_N on F (the residual BR_N) and the targets of
 //! iteration N + 1 from Q̂_N's weights, read right after the fit, before the next fit (where a
 //! weight reset happens). A round's last iteration runs the value pass alone: the next round's
@@ -398,6 +399,38 @@ fn bellman_residual(new: &[f64], old: &[f64]) -> f64 {
     sum / new.len() as f64
 }
 
+/// Below this many bytes of weights the loop runs the target and the value pass separately:
+/// the weights then sit in L1/L2, both passes are compute-bound and the fused pass's bookkeeping
+/// costs more than the reads it saves (mountain car, 19 KiB: the fused pass measured 5–18 %
+/// slower than the two passes); above it the passes wait on cache misses and the fused pass saves
+/// most of the value pass (acrobot, several MiB: 0.6–0.8× the two passes). The bits are the same
+/// either way.
+const FUSE_MIN_WEIGHT_BYTES: usize = 256 << 10;
+
+/// The targets of the next iteration into `y` and Q̂ on F into `values`, from the same weights:
+/// in one fused pass, or in the target pass and the value pass (the same bits).
+fn targets_and_values(
+    q: &QFunction,
+    data: &EncodedTransitions,
+    links: &RowLinks,
+    fuse: bool,
+    discount: f64,
+    y: &mut [f64],
+    values: &mut [f64],
+) -> Result<(), FqiError> {
+    let (features, next_bases) = (&data.features, &data.next_bases);
+    let (rewards, terminal) = (data.set.rewards(), data.terminal.as_slice());
+    if fuse {
+        q.targets_and_values(
+            features, next_bases, links, rewards, terminal, discount, y, values,
+        )?;
+    } else {
+        q.targets(next_bases, rewards, terminal, discount, y)?;
+        q.values(features, values)?;
+    }
+    Ok(())
+}
+
 /// What the loop produces.
 pub(crate) struct LoopOutput {
     pub(crate) iterations: Vec<IterationRecord>,
@@ -432,6 +465,7 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
     };
     let (mut pred, mut pred_new, mut y) = (Vec::new(), Vec::new(), Vec::new());
     let mut n = 0usize;
+    let fuse = layout.n_features() * std::mem::size_of::<f64>() > FUSE_MIN_WEIGHT_BYTES;
     'rounds: for _ in 0..rounds {
         for _ in 0..s.episodes_per_round {
             explore_episode(
@@ -459,12 +493,11 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
         // and the next iteration's targets from the same weights (read before any weight reset,
         // which happens inside the next fit), with the bits of separate passes.
         let links = RowLinks::new(&data.features, &data.next_bases, layout.n_actions())?;
-        learner.q_function().targets_and_values(
-            &data.features,
-            &data.next_bases,
+        targets_and_values(
+            learner.q_function(),
+            data,
             &links,
-            data.set.rewards(),
-            &data.terminal,
+            fuse,
             s.discount,
             &mut y,
             &mut pred,
@@ -485,16 +518,8 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
                 break 'rounds;
             }
             if i + 1 < iterations {
-                learner.q_function().targets_and_values(
-                    &data.features,
-                    &data.next_bases,
-                    &links,
-                    data.set.rewards(),
-                    &data.terminal,
-                    s.discount,
-                    &mut y,
-                    &mut pred_new,
-                )?;
+                let q = learner.q_function();
+                targets_and_values(q, data, &links, fuse, s.discount, &mut y, &mut pred_new)?;
             } else {
                 // The next round's targets are on the grown F.
                 learner.q_function().values(&data.features, &mut pred_new)?;

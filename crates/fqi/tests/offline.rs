@@ -75,15 +75,18 @@ fn the_loop_equals_separate_passes_bit_for_bit() {
     let online = fqi::fitted_q_iteration(&e.run_configs()[0], 0, e.id()).unwrap();
     let path = std::env::temp_dir().join(format!("fqi-separate-{}.fqt", std::process::id()));
     online.transitions.transition_set().save(&path).unwrap();
-    let f = &online.transitions;
     let (rounds, iterations) = (2usize, 15usize);
-    for (kind, reset, alpha) in [
-        (LearnerKind::Cmac, false, 0.01),
-        (LearnerKind::Cmac, true, 0.01),
-        (LearnerKind::ACmac, false, 0.3),
-        (LearnerKind::AeCmac, false, 0.01),
+    // Resolution 10: 19 KiB of weights (the loop runs two passes); 50: 0.4 MiB (one fused pass).
+    for (kind, reset, alpha, resolution) in [
+        (LearnerKind::Cmac, false, 0.01, 10),
+        (LearnerKind::Cmac, false, 0.01, 50),
+        (LearnerKind::Cmac, true, 0.01, 50),
+        (LearnerKind::ACmac, false, 0.3, 50),
+        (LearnerKind::AeCmac, false, 0.01, 50),
+        (LearnerKind::AeCmac, false, 0.01, 10),
     ] {
         let mut c = small_mc(0, iterations as i64, 5, 0, 1, &[kind]);
+        c.tiles.resolution = resolution;
         c.fqi.rounds = rounds as i64;
         c.learners[0].weight_reset = reset;
         c.learners[0].alpha = alpha;
@@ -92,6 +95,11 @@ fn the_loop_equals_separate_passes_bit_for_bit() {
         let rc = &c.run_configs()[0];
         let run = fqi::fitted_q_iteration(rc, 0, c.id()).unwrap();
         assert_eq!(run.result.diverged_at, None);
+        // F as the run encoded it with its layout (no exploration: the file's transitions).
+        let f = &run.transitions;
+        assert_eq!(f.len(), online.transitions.len());
+        let fused = run.layout.n_features() * 8 > 256 << 10;
+        assert_eq!(fused, resolution == 50);
 
         let params = fqi_cmac::LearnerParams {
             kind,
