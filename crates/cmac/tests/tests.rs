@@ -1570,27 +1570,50 @@ mod fused {
             .collect();
         let mut q = QFunction::from_weights(weights, m, n_actions, readout).unwrap();
         q.set_prefetch(prefetch);
+        let (_, v) = fused_equals_separate(&q, &e, &links, 0.95);
+        // And against the single-input reads, row by row.
+        for (l, x) in v.iter().enumerate() {
+            assert_eq!(x.to_bits(), q.value(e.features.row(l)).to_bits(), "row {l}");
+        }
+    }
+
+    /// The fused pass on `e` (outputs pre-filled with NaN, so that a slot it leaves unwritten
+    /// shows), asserted bit for bit equal to the plain target and values passes; returns its
+    /// targets and values.
+    #[track_caller]
+    fn fused_equals_separate(
+        q: &QFunction,
+        e: &Episodes,
+        links: &RowLinks,
+        discount: f64,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = e.rewards.len();
         let (mut y, mut v) = (vec![f64::NAN; n], vec![f64::NAN; n]);
         q.targets_and_values(
             &e.features,
             &e.next_bases,
-            &links,
+            links,
             &e.rewards,
             &e.terminal,
-            0.95,
+            discount,
             &mut y,
             &mut v,
         )
         .unwrap();
         let (mut y_ref, mut v_ref) = (vec![0.0; n], vec![0.0; n]);
-        reference::targets(&q, &e.next_bases, &e.rewards, &e.terminal, 0.95, &mut y_ref).unwrap();
-        reference::values(&q, &e.features, &mut v_ref).unwrap();
+        reference::targets(
+            q,
+            &e.next_bases,
+            &e.rewards,
+            &e.terminal,
+            discount,
+            &mut y_ref,
+        )
+        .unwrap();
+        reference::values(q, &e.features, &mut v_ref).unwrap();
         assert_eq!(bits(&y), bits(&y_ref), "targets");
         assert_eq!(bits(&v), bits(&v_ref), "values");
-        // And against the single-input reads, row by row.
-        for (l, x) in v.iter().enumerate() {
-            assert_eq!(x.to_bits(), q.value(e.features.row(l)).to_bits(), "row {l}");
-        }
+        (y, v)
     }
 
     #[test]
@@ -1611,30 +1634,13 @@ mod fused {
     fn non_finite_weights_reach_targets_and_values_as_in_the_separate_passes() {
         let (n_actions, m) = (3, 10);
         let e = episodes(n_actions, m, 6, 9);
-        let n = e.rewards.len();
         let links = RowLinks::new(&e.features, &e.next_bases, n_actions).unwrap();
         let mut weights = vec![0.25; m * 6 * n_actions];
         // One NaN and one infinite weight, each read by some rows.
         weights[e.features.row(2)[4] as usize] = f64::NAN;
         weights[e.next_bases.row(7)[1] as usize + 1] = f64::INFINITY;
         let q = QFunction::from_weights(weights, m, n_actions, Readout::Mean).unwrap();
-        let (mut y, mut v) = (vec![0.0; n], vec![0.0; n]);
-        q.targets_and_values(
-            &e.features,
-            &e.next_bases,
-            &links,
-            &e.rewards,
-            &e.terminal,
-            1.0,
-            &mut y,
-            &mut v,
-        )
-        .unwrap();
-        let (mut y_ref, mut v_ref) = (vec![0.0; n], vec![0.0; n]);
-        reference::targets(&q, &e.next_bases, &e.rewards, &e.terminal, 1.0, &mut y_ref).unwrap();
-        reference::values(&q, &e.features, &mut v_ref).unwrap();
-        assert_eq!(bits(&y), bits(&y_ref));
-        assert_eq!(bits(&v), bits(&v_ref));
+        let (y, v) = fused_equals_separate(&q, &e, &links, 1.0);
         assert!(v[2].is_nan() && y.iter().any(|x| x.is_infinite() || x.is_nan()));
     }
 
