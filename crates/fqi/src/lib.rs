@@ -82,6 +82,7 @@
 
 mod config;
 mod error;
+mod evaluate;
 mod presets;
 mod result;
 mod run;
@@ -93,11 +94,12 @@ pub use crate::config::{
     PlantConfig, RunConfig, SeedConfig, TilesConfig, ValidRunConfig,
 };
 pub use crate::error::FqiError;
+pub use crate::evaluate::TestSteps;
 pub use crate::presets::PRESET_NAMES;
 pub use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult, config_hash};
 pub use crate::run::{
     EncodedTransitions, RunOutcome, evaluation_starts, fitted_q_iteration, fitted_q_iteration_on,
-    run_experiment,
+    fitted_q_iteration_without_replay, run_experiment,
 };
 pub use crate::theorem1::{Theorem1Report, theorem1_check};
 pub use fqi_cmac::{LearnerKind, LmsStep};

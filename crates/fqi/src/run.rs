@@ -24,6 +24,7 @@ use rayon::prelude::*;
 
 use crate::config::{Experiment, Offsets, Order, PlantConfig, RunConfig, ValidRunConfig};
 use crate::error::FqiError;
+use crate::evaluate::{REPLAY_BUDGET_BYTES, Replay, TestSteps, evaluate, evaluation_record};
 use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult, config_hash};
 use crate::seeds;
 
@@ -310,86 +311,6 @@ fn explore_episode<const D: usize, P: Plant<D>>(
 pub(crate) type StepBatch<'a, const D: usize> =
     &'a (dyn Fn(&[SVector<f64, D>], &[usize], &mut [Step<D>]) + Sync);
 
-/// Runs the greedy policy (ties to the lowest action) from every start with the test step limit,
-/// all episodes together so that the plant can step them in lanes (SPEC §8 P5).
-#[allow(clippy::too_many_arguments)]
-fn evaluate<const D: usize, P: Plant<D>>(
-    plant: &P,
-    step_batch: StepBatch<'_, D>,
-    layout: &Layout,
-    q: &QFunction,
-    starts: &[SVector<f64, D>],
-    max_steps: usize,
-    n: u32,
-    bases: &mut [u32],
-) -> EvaluationRecord {
-    let mut successes = 0u64;
-    let mut steps_success = 0u64;
-    let mut steps_capped = 0u64;
-    let mut states: Vec<SVector<f64, D>> = Vec::with_capacity(starts.len());
-    for s in starts {
-        if plant.is_goal(s) {
-            successes += 1;
-        } else {
-            states.push(*s);
-        }
-    }
-    let mut actions = vec![0usize; states.len()];
-    let mut next = vec![
-        Step {
-            next_state: SVector::<f64, D>::zeros(),
-            reward: 0.0,
-            status: Status::Continuing,
-        };
-        states.len()
-    ];
-    for t in 1..=max_steps {
-        if states.is_empty() {
-            break;
-        }
-        let k = states.len();
-        for (s, a) in states.iter().zip(&mut actions[..k]) {
-            layout.encode_base(s.as_slice(), bases);
-            *a = q.greedy_action(bases);
-        }
-        step_batch(&states, &actions[..k], &mut next[..k]);
-        states.clear();
-        for step in &next[..k] {
-            match step.status {
-                Status::Goal => {
-                    successes += 1;
-                    steps_success += t as u64;
-                }
-                Status::Failure => {}
-                Status::Continuing => states.push(step.next_state),
-            }
-        }
-    }
-    let failures = starts.len() as u64 - successes;
-    steps_capped += steps_success + failures * max_steps as u64;
-    evaluation_record(n, starts.len(), successes, steps_success, steps_capped)
-}
-
-fn evaluation_record(
-    n: u32,
-    n_episodes: usize,
-    successes: u64,
-    steps_success: u64,
-    steps_capped: u64,
-) -> EvaluationRecord {
-    let total = n_episodes as f64;
-    EvaluationRecord {
-        n,
-        success_rate: successes as f64 / total,
-        mean_steps_success: if successes == 0 {
-            f64::NAN
-        } else {
-            steps_success as f64 / successes as f64
-        },
-        mean_steps_capped: steps_capped as f64 / total,
-    }
-}
-
 /// Mean squared difference of two prediction vectors (0 for an empty F).
 fn bellman_residual(new: &[f64], old: &[f64]) -> f64 {
     if new.is_empty() {
@@ -437,6 +358,7 @@ pub(crate) struct LoopOutput {
     pub(crate) evaluations: Vec<EvaluationRecord>,
     pub(crate) rounds: Vec<RoundRecord>,
     pub(crate) diverged_at: Option<u32>,
+    pub(crate) test_steps: TestSteps,
 }
 
 /// The paper's Fig. 1 on one plant, layout and learner; `data` holds F's initial contents (empty,
@@ -451,6 +373,7 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
     eval_starts: &[SVector<f64, D>],
     rng: &mut ChaCha8Rng,
     data: &mut EncodedTransitions,
+    replay_budget: usize,
 ) -> Result<LoopOutput, FqiError> {
     let s = &config.fqi;
     let (rounds, iterations) = (s.rounds as usize, s.iterations_per_round as usize);
@@ -462,10 +385,12 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
         evaluations: Vec::new(),
         rounds: Vec::with_capacity(rounds),
         diverged_at: None,
+        test_steps: TestSteps::default(),
     };
     let (mut pred, mut pred_new, mut y) = (Vec::new(), Vec::new(), Vec::new());
     let mut n = 0usize;
     let fuse = layout.n_features() * std::mem::size_of::<f64>() > FUSE_MIN_WEIGHT_BYTES;
+    let mut replay = Replay::<D>::new(replay_budget);
     'rounds: for _ in 0..rounds {
         for _ in 0..s.episodes_per_round {
             explore_episode(
@@ -539,10 +464,12 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
                     s.max_steps_test as usize,
                     n as u32,
                     &mut bases,
+                    &mut replay,
                 ));
             }
         }
     }
+    out.test_steps = replay.counts();
     if let (Some(at), false) = (out.diverged_at, eval_starts.is_empty()) {
         let at = at as usize;
         let limit = s.max_steps_test as usize;
@@ -572,6 +499,9 @@ pub struct RunOutcome {
     pub q_function: QFunction,
     /// The run's tile layout.
     pub layout: Layout,
+    /// The test steps of the run's evaluations: stepped by the plant, or replayed from the
+    /// previous evaluation's trajectories (they give the same records).
+    pub test_steps: TestSteps,
 }
 
 /// Fitted Q iteration (the paper's Fig. 1 with the evaluation of SPEC §5) on a built-in plant:
@@ -589,20 +519,40 @@ pub fn fitted_q_iteration(
     run: u32,
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
+    fitted_q_iteration_replaying(config, run, experiment, REPLAY_BUDGET_BYTES)
+}
+
+/// [`fitted_q_iteration`] with every test step taken by the plant (no replay of the previous
+/// evaluation's trajectories): the same result, for benchmarks and tests that compare the two.
+#[doc(hidden)]
+pub fn fitted_q_iteration_without_replay(
+    config: &ValidRunConfig,
+    run: u32,
+    experiment: &str,
+) -> Result<RunOutcome, FqiError> {
+    fitted_q_iteration_replaying(config, run, experiment, 0)
+}
+
+fn fitted_q_iteration_replaying(
+    config: &ValidRunConfig,
+    run: u32,
+    experiment: &str,
+    replay_budget: usize,
+) -> Result<RunOutcome, FqiError> {
     match &config.plant {
         PlantConfig::MountainCar(p) => {
             let plant = MountainCar::new(*p)?;
             let batch = |s: &[SVector<f64, 2>], a: &[usize], o: &mut [Step<2>]| {
                 plant.step_batch(s, a, o);
             };
-            run_on(&plant, &batch, config, run, experiment)
+            run_on(&plant, &batch, config, run, experiment, replay_budget)
         }
         PlantConfig::Acrobot(p) => {
             let plant = Acrobot::new(*p)?;
             let batch = |s: &[SVector<f64, 4>], a: &[usize], o: &mut [Step<4>]| {
                 step_each(&plant, s, a, o);
             };
-            run_on(&plant, &batch, config, run, experiment)
+            run_on(&plant, &batch, config, run, experiment, replay_budget)
         }
         PlantConfig::Custom(c) => Err(FqiError::CustomPlant(c.label.clone())),
     }
@@ -631,7 +581,7 @@ pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>>(
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
     let batch = |s: &[SVector<f64, D>], a: &[usize], o: &mut [Step<D>]| step_each(plant, s, a, o);
-    run_on(plant, &batch, config, run, experiment)
+    run_on(plant, &batch, config, run, experiment, REPLAY_BUDGET_BYTES)
 }
 
 fn run_on<const D: usize, P: Plant<D>>(
@@ -640,6 +590,7 @@ fn run_on<const D: usize, P: Plant<D>>(
     config: &ValidRunConfig,
     run: u32,
     experiment: &str,
+    replay_budget: usize,
 ) -> Result<RunOutcome, FqiError> {
     let started = Instant::now();
     let layout = layout_params(&plant.state_box(), plant.n_actions(), config).check()?;
@@ -698,6 +649,7 @@ fn run_on<const D: usize, P: Plant<D>>(
         &starts,
         &mut rng,
         &mut data,
+        replay_budget,
     )?;
     let result = RunResult {
         experiment: experiment.to_owned(),
@@ -717,6 +669,7 @@ fn run_on<const D: usize, P: Plant<D>>(
         transitions: data,
         q_function: learner.into_q_function(),
         layout,
+        test_steps: out.test_steps,
     })
 }
 

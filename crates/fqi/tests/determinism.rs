@@ -100,3 +100,45 @@ fn common_random_numbers() {
     e.fqi.epsilon = 0.0;
     check_same(&transitions(&e, 0, 0), &transitions(&e, 1, 0), false);
 }
+
+/// Replaying the previous evaluation's trajectories changes no bit of a run: every learner on
+/// the mountain car (batched stepping, policies that change and that settle) and the acrobot.
+#[test]
+fn replayed_evaluations_give_the_results_of_stepping_every_test_step() {
+    let mc = experiment().check().unwrap();
+    let mut configs = mc.run_configs().to_vec();
+    let mut acrobot = ExperimentConfig::acrobot();
+    acrobot.fqi.rounds = 2;
+    acrobot.fqi.episodes_per_round = 4;
+    acrobot.fqi.iterations_per_round = 12;
+    acrobot.fqi.eval_every = 3;
+    acrobot.fqi.n_eval_episodes = 30;
+    acrobot.fqi.max_steps_test = 300;
+    configs.extend_from_slice(acrobot.check().unwrap().run_configs());
+    let mut replayed_some = 0;
+    for config in &configs {
+        for run in 0..2 {
+            let a = fqi::fitted_q_iteration(config, run, "replay").unwrap();
+            let b = fqi::fitted_q_iteration_without_replay(config, run, "replay").unwrap();
+            assert_eq!(json_without_time(&a.result), json_without_time(&b.result));
+            assert_eq!(b.test_steps.replayed, 0);
+            let all = a.test_steps.stepped + a.test_steps.replayed;
+            assert_eq!(all, b.test_steps.stepped);
+            // Every test step is counted: the capped means times the episodes bound them.
+            let n = config.config().fqi.n_eval_episodes as f64;
+            let capped: f64 = a
+                .result
+                .evaluations
+                .iter()
+                .map(|e| e.mean_steps_capped * n)
+                .sum();
+            assert!(all as f64 <= capped + 0.5, "{all} steps, at most {capped}");
+            replayed_some += usize::from(a.test_steps.replayed > 0);
+        }
+    }
+    assert!(
+        replayed_some >= configs.len(),
+        "{replayed_some} of {} runs replayed",
+        2 * configs.len()
+    );
+}

@@ -1,0 +1,473 @@
+//! Evaluation of the greedy policy on the run's fixed test starts (SPEC §5), with the previous
+//! evaluation's trajectories replayed.
+//!
+//! Every evaluation of a run starts from the same test states, and a plant's step is a pure
+//! function of the state and the action ([`Plant`]'s contract). So while the greedy action at a
+//! stored state equals the action stored with it, the next state is the stored next state: an
+//! evaluation steps the plant only where its policy first chooses differently from the previous
+//! evaluation's (and beyond the stored trajectory), and its record is the one that stepping every
+//! episode gives, bit for bit. The greedy action is still computed at every state of every
+//! episode; what a replayed step saves is the plant's step. Late in a run the policy changes
+//! little from one evaluation to the next, and when it fails, its episodes run to the step limit:
+//! there, replay removes most of an evaluation's plant steps.
+
+use fqi_cmac::QFunction;
+use fqi_plants::{Plant, Status, Step};
+use fqi_tiles::Layout;
+use nalgebra::SVector;
+
+use crate::result::EvaluationRecord;
+use crate::run::StepBatch;
+
+/// Most bytes of stored steps per run (next state and action). A mountain-car evaluation needs
+/// 6 MB at most (1,000 episodes of 300 steps), an acrobot one 36 MB, of which this stores the
+/// first steps of each episode in test-start order until the budget is spent.
+pub(crate) const REPLAY_BUDGET_BYTES: usize = 8 << 20;
+
+/// One test episode's stored steps: the action of step t + 1 and its next state s_{t+1}.
+#[derive(Debug, Clone, Default)]
+struct Trace<const D: usize> {
+    actions: Vec<u32>,
+    next: Vec<SVector<f64, D>>,
+    /// The status after the last stored step (terminal only there).
+    last: Option<Status>,
+}
+
+/// The trajectories of a run's last evaluation, one per test start that is not a goal state.
+#[derive(Debug, Clone)]
+pub(crate) struct Replay<const D: usize> {
+    traces: Vec<Trace<D>>,
+    /// Steps stored in all traces together.
+    stored: usize,
+    /// Most steps stored, from [`REPLAY_BUDGET_BYTES`].
+    capacity: usize,
+    /// The test steps so far.
+    steps: TestSteps,
+}
+
+/// The test steps of a run's evaluations, by how they were taken.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TestSteps {
+    /// Steps taken by the plant.
+    pub stepped: u64,
+    /// Steps replayed from the previous evaluation's trajectories.
+    pub replayed: u64,
+}
+
+impl<const D: usize> Replay<D> {
+    /// An empty store for `budget_bytes` of steps.
+    pub(crate) fn new(budget_bytes: usize) -> Self {
+        let per_step = std::mem::size_of::<SVector<f64, D>>() + std::mem::size_of::<u32>();
+        Self {
+            traces: Vec::new(),
+            stored: 0,
+            capacity: budget_bytes / per_step,
+            steps: TestSteps::default(),
+        }
+    }
+
+    /// The test steps of the evaluations so far.
+    pub(crate) fn counts(&self) -> TestSteps {
+        self.steps
+    }
+}
+
+/// Runs the greedy policy (ties to the lowest action) from every start with the test step limit,
+/// all episodes together so that the plant can step them in lanes (SPEC §8 P5), replaying the
+/// steps of `replay` where the policy agrees with them and storing what it steps.
+///
+/// `replay` must come from evaluations of the same plant from the same `starts`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn evaluate<const D: usize, P: Plant<D>>(
+    plant: &P,
+    step_batch: StepBatch<'_, D>,
+    layout: &Layout,
+    q: &QFunction,
+    starts: &[SVector<f64, D>],
+    max_steps: usize,
+    n: u32,
+    bases: &mut [u32],
+    replay: &mut Replay<D>,
+) -> EvaluationRecord {
+    let mut successes = 0u64;
+    let mut steps_success = 0u64;
+    // The running episodes: their lane (index into the traces) and current state.
+    let mut lanes: Vec<usize> = Vec::with_capacity(starts.len());
+    let mut states: Vec<SVector<f64, D>> = Vec::with_capacity(starts.len());
+    for s in starts {
+        if plant.is_goal(s) {
+            successes += 1;
+        } else {
+            lanes.push(lanes.len());
+            states.push(*s);
+        }
+    }
+    if replay.traces.len() != lanes.len() {
+        replay.traces = vec![Trace::default(); lanes.len()];
+        replay.stored = 0;
+    }
+    // Whether a lane still follows its stored trace (it has agreed at every step so far), and
+    // whether its steps are still being stored (the budget was not spent when it needed it).
+    let mut following = vec![true; lanes.len()];
+    let mut storing = vec![true; lanes.len()];
+    // Per running episode, this step's outcome; the episodes to step, with their positions.
+    let mut outcome: Vec<(SVector<f64, D>, Status)> = Vec::with_capacity(lanes.len());
+    let mut to_step: Vec<usize> = Vec::with_capacity(lanes.len());
+    let mut batch_states: Vec<SVector<f64, D>> = Vec::with_capacity(lanes.len());
+    let mut batch_actions: Vec<usize> = Vec::with_capacity(lanes.len());
+    let mut stepped = vec![
+        Step {
+            next_state: SVector::<f64, D>::zeros(),
+            reward: 0.0,
+            status: Status::Continuing,
+        };
+        lanes.len()
+    ];
+    for t in 1..=max_steps {
+        if lanes.is_empty() {
+            break;
+        }
+        outcome.clear();
+        to_step.clear();
+        batch_states.clear();
+        batch_actions.clear();
+        for (j, (&lane, s)) in lanes.iter().zip(&states).enumerate() {
+            layout.encode_base(s.as_slice(), bases);
+            let action = q.greedy_action(bases);
+            let trace = &mut replay.traces[lane];
+            // Step t is stored at index t − 1.
+            if following[lane]
+                && trace.actions.len() >= t
+                && trace.actions[t - 1] as usize == action
+            {
+                let status = if trace.actions.len() == t {
+                    trace.last.unwrap_or(Status::Continuing)
+                } else {
+                    Status::Continuing
+                };
+                outcome.push((trace.next[t - 1], status));
+            } else {
+                if following[lane] {
+                    following[lane] = false;
+                    let kept = t - 1;
+                    replay.stored -= trace.actions.len().saturating_sub(kept);
+                    trace.actions.truncate(kept);
+                    trace.next.truncate(kept);
+                    trace.last = None;
+                }
+                to_step.push(j);
+                batch_states.push(*s);
+                batch_actions.push(action);
+                // A placeholder, filled in from the batch below.
+                outcome.push((*s, Status::Continuing));
+            }
+        }
+        let k = to_step.len();
+        if k > 0 {
+            step_batch(&batch_states, &batch_actions, &mut stepped[..k]);
+        }
+        replay.steps.stepped += k as u64;
+        replay.steps.replayed += (outcome.len() - k) as u64;
+        for ((&j, step), &action) in to_step.iter().zip(&stepped[..k]).zip(&batch_actions) {
+            outcome[j] = (step.next_state, step.status);
+            let lane = lanes[j];
+            if storing[lane] {
+                if replay.stored < replay.capacity {
+                    let trace = &mut replay.traces[lane];
+                    trace.actions.push(action as u32);
+                    trace.next.push(step.next_state);
+                    trace.last = Some(step.status);
+                    replay.stored += 1;
+                } else {
+                    storing[lane] = false;
+                }
+            }
+        }
+        let mut kept = 0;
+        for j in 0..outcome.len() {
+            let (next, status) = outcome[j];
+            match status {
+                Status::Goal => {
+                    successes += 1;
+                    steps_success += t as u64;
+                }
+                Status::Failure => {}
+                Status::Continuing => {
+                    lanes[kept] = lanes[j];
+                    states[kept] = next;
+                    kept += 1;
+                }
+            }
+        }
+        lanes.truncate(kept);
+        states.truncate(kept);
+    }
+    let failures = starts.len() as u64 - successes;
+    let steps_capped = steps_success + failures * max_steps as u64;
+    evaluation_record(n, starts.len(), successes, steps_success, steps_capped)
+}
+
+/// An evaluation's record from its counts.
+pub(crate) fn evaluation_record(
+    n: u32,
+    n_episodes: usize,
+    successes: u64,
+    steps_success: u64,
+    steps_capped: u64,
+) -> EvaluationRecord {
+    let total = n_episodes as f64;
+    EvaluationRecord {
+        n,
+        success_rate: successes as f64 / total,
+        mean_steps_success: if successes == 0 {
+            f64::NAN
+        } else {
+            steps_success as f64 / successes as f64
+        },
+        mean_steps_capped: steps_capped as f64 / total,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use fqi_cmac::Readout;
+    use fqi_plants::{Acrobot, AcrobotParams, MountainCar, MountainCarParams};
+    use fqi_tiles::LayoutParams;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    /// The record of an evaluation that steps one episode at a time with `Plant::step`, from the
+    /// definition (SPEC §5), sharing no code with [`evaluate`].
+    fn one_at_a_time<const D: usize, P: Plant<D>>(
+        plant: &P,
+        layout: &Layout,
+        q: &QFunction,
+        starts: &[SVector<f64, D>],
+        max_steps: usize,
+    ) -> (u64, u64) {
+        let mut bases = vec![0u32; layout.n_grids()];
+        let (mut successes, mut steps) = (0u64, 0u64);
+        for start in starts {
+            if plant.is_goal(start) {
+                successes += 1;
+                continue;
+            }
+            let mut s = *start;
+            for t in 1..=max_steps {
+                layout.encode_base(s.as_slice(), &mut bases);
+                let step = plant.step(&s, q.greedy_action(&bases));
+                match step.status {
+                    Status::Goal => {
+                        successes += 1;
+                        steps += t as u64;
+                        break;
+                    }
+                    Status::Failure => break,
+                    Status::Continuing => s = step.next_state,
+                }
+            }
+        }
+        (successes, steps)
+    }
+
+    fn expected(
+        n: u32,
+        k: usize,
+        max_steps: usize,
+        (successes, steps): (u64, u64),
+    ) -> EvaluationRecord {
+        let capped = steps + (k as u64 - successes) * max_steps as u64;
+        evaluation_record(n, k, successes, steps, capped)
+    }
+
+    fn assert_same(a: &EvaluationRecord, b: &EvaluationRecord) {
+        assert_eq!(a.n, b.n);
+        assert_eq!(a.success_rate.to_bits(), b.success_rate.to_bits());
+        assert_eq!(
+            a.mean_steps_success.to_bits(),
+            b.mean_steps_success.to_bits()
+        );
+        assert_eq!(a.mean_steps_capped.to_bits(), b.mean_steps_capped.to_bits());
+    }
+
+    /// Mountain-car weights whose greedy policy pushes in the direction of motion (it reaches
+    /// the goal from most starts), from the cells that a lattice of states falls in.
+    fn pumping_weights(layout: &Layout) -> Vec<f64> {
+        let mut w = vec![0.0; layout.n_features()];
+        let mut bases = vec![0u32; layout.n_grids()];
+        for i in 0..=80 {
+            for j in 0..=80 {
+                let (x, v) = (-2.0 + 0.05 * f64::from(i), -5.0 + 0.125 * f64::from(j));
+                layout.encode_base(&[x, v], &mut bases);
+                for &b in &bases {
+                    w[b as usize] -= v;
+                    w[b as usize + 1] += v;
+                }
+            }
+        }
+        w
+    }
+
+    /// A run of policies as an FQI run makes them: the pumping policy, then more and more noise
+    /// on a few weights (the policy changes in some cells from one evaluation to the next), the
+    /// same weights twice, and fully random weights (episodes that run to the limit).
+    fn policy_sequence(layout: &Layout, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
+        let base = pumping_weights(layout);
+        let mut out = vec![base.clone(), base.clone()];
+        let top = base.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut w = base;
+        for scale in [0.1, 0.3, 1.0, 1.0, 3.0] {
+            for _ in 0..w.len() / 20 {
+                let i = rng.random_range(0..w.len());
+                w[i] += scale * top * (rng.random::<f64>() - 0.5);
+            }
+            out.push(w.clone());
+        }
+        out.push(w.clone());
+        out.push((0..w.len()).map(|_| rng.random::<f64>() - 0.5).collect());
+        out.push(out[0].clone());
+        out
+    }
+
+    fn mountain_car_setup(n_starts: usize) -> (MountainCar, Layout, Vec<SVector<f64, 2>>) {
+        let plant = MountainCar::new(MountainCarParams::paper()).unwrap();
+        let layout = LayoutParams::mountain_car().check().unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut starts: Vec<SVector<f64, 2>> = (0..n_starts)
+            .map(|_| plant.sample_start(&mut rng))
+            .collect();
+        // A start in the goal counts as a success at step 0 and has no trace.
+        starts.insert(3, SVector::<f64, 2>::new(1.5, 0.0));
+        (plant, layout, starts)
+    }
+
+    /// Evaluates each policy of the sequence with one replay store and checks every record
+    /// against one-at-a-time stepping; returns the (stepped, replayed) counts per evaluation.
+    fn check_sequence(budget_bytes: usize, n_starts: usize) -> Vec<(u64, u64)> {
+        let (plant, layout, starts) = mountain_car_setup(n_starts);
+        let batch = |s: &[SVector<f64, 2>], a: &[usize], o: &mut [Step<2>]| {
+            plant.step_batch(s, a, o);
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut replay = Replay::<2>::new(budget_bytes);
+        let mut bases = vec![0u32; layout.n_grids()];
+        let mut counts = Vec::new();
+        let mut before = (0, 0);
+        for (i, w) in policy_sequence(&layout, &mut rng).into_iter().enumerate() {
+            let q = QFunction::from_weights(w, layout.n_grids(), 2, Readout::Sum).unwrap();
+            let n = 10 * (i as u32 + 1);
+            let got = evaluate(
+                &plant,
+                &batch,
+                &layout,
+                &q,
+                &starts,
+                300,
+                n,
+                &mut bases,
+                &mut replay,
+            );
+            let want = expected(
+                n,
+                starts.len(),
+                300,
+                one_at_a_time(&plant, &layout, &q, &starts, 300),
+            );
+            assert_same(&got, &want);
+            let now = replay.counts();
+            counts.push((now.stepped - before.0, now.replayed - before.1));
+            before = (now.stepped, now.replayed);
+        }
+        counts
+    }
+
+    #[test]
+    fn replayed_evaluations_equal_one_at_a_time_stepping() {
+        let counts = check_sequence(REPLAY_BUDGET_BYTES, 300);
+        // The first evaluation steps everything; the same policy again steps nothing.
+        assert_eq!(counts[0].1, 0);
+        assert!(counts[0].0 > 0);
+        assert_eq!(counts[1], (0, counts[0].0));
+        // Small changes of the policy replay part of the previous trajectories.
+        assert!(
+            counts[2..7].iter().any(|c| c.0 > 0 && c.1 > 0),
+            "{counts:?}"
+        );
+        // Unchanged weights after a change replay everything again.
+        assert_eq!(counts[7].0, 0);
+        // The random policy's episodes run longer than the pumping policy's.
+        let total = |c: (u64, u64)| c.0 + c.1;
+        assert!(total(counts[8]) > total(counts[0]), "{counts:?}");
+    }
+
+    #[test]
+    fn no_budget_steps_everything_and_a_small_budget_gives_the_same_records() {
+        let unlimited = check_sequence(REPLAY_BUDGET_BYTES, 120);
+        let none = check_sequence(0, 120);
+        let small = check_sequence(3_000 * 20, 120);
+        for ((u, n), s) in unlimited.iter().zip(&none).zip(&small) {
+            // Every evaluation steps the same number of steps in all.
+            assert_eq!(u.0 + u.1, n.0 + n.1);
+            assert_eq!(u.0 + u.1, s.0 + s.1);
+            assert_eq!(n.1, 0);
+            assert!(s.0 >= u.0);
+        }
+        assert!(small.iter().any(|s| s.1 > 0), "{small:?}");
+    }
+
+    #[test]
+    fn acrobot_evaluations_replay_one_at_a_time_stepping() {
+        let plant = Acrobot::new(AcrobotParams::paper()).unwrap();
+        let layout = LayoutParams::acrobot().check().unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let starts: Vec<SVector<f64, 4>> = (0..40).map(|_| plant.sample_start(&mut rng)).collect();
+        let batch = |s: &[SVector<f64, 4>], a: &[usize], o: &mut [Step<4>]| {
+            for ((s, &a), o) in s.iter().zip(a).zip(o) {
+                *o = plant.step(s, a);
+            }
+        };
+        let mut replay = Replay::<4>::new(REPLAY_BUDGET_BYTES);
+        let mut bases = vec![0u32; layout.n_grids()];
+        let mut w: Vec<f64> = (0..layout.n_features())
+            .map(|_| rng.random::<f64>())
+            .collect();
+        let mut before = 0;
+        for i in 0..4u32 {
+            let q = QFunction::from_weights(w.clone(), layout.n_grids(), 3, Readout::Sum).unwrap();
+            let got = evaluate(
+                &plant,
+                &batch,
+                &layout,
+                &q,
+                &starts,
+                400,
+                i,
+                &mut bases,
+                &mut replay,
+            );
+            let want = expected(
+                i,
+                starts.len(),
+                400,
+                one_at_a_time(&plant, &layout, &q, &starts, 400),
+            );
+            assert_same(&got, &want);
+            if i == 1 {
+                assert_eq!(
+                    replay.counts().stepped,
+                    before,
+                    "the same weights step nothing"
+                );
+            }
+            before = replay.counts().stepped;
+            if i >= 1 {
+                for _ in 0..2_000 {
+                    let j = rng.random_range(0..w.len());
+                    w[j] = rng.random::<f64>();
+                }
+            }
+        }
+    }
+}
