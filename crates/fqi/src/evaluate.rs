@@ -20,8 +20,8 @@ use crate::result::EvaluationRecord;
 use crate::run::StepBatch;
 
 /// Most bytes of stored steps per run (next state and action). A mountain-car evaluation needs
-/// 6 MB at most (1,000 episodes of 300 steps), an acrobot one 36 MB, of which this stores the
-/// first steps of each episode in test-start order until the budget is spent.
+/// 6 MB at most (1,000 episodes of 300 steps), an acrobot one 36 MB, of which this stores what
+/// the episodes, which advance together, step first (about their first 233 steps each).
 pub(crate) const REPLAY_BUDGET_BYTES: usize = 8 << 20;
 
 /// One test episode's stored steps: the action of step t + 1 and its next state s_{t+1}.
