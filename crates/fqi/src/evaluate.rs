@@ -292,6 +292,26 @@ mod tests {
         assert_eq!(a.mean_steps_capped.to_bits(), b.mean_steps_capped.to_bits());
     }
 
+    /// Evaluates `q` with `replay` and checks the record against one-at-a-time stepping.
+    #[allow(clippy::too_many_arguments)]
+    fn check_evaluation<const D: usize, P: Plant<D>>(
+        plant: &P,
+        batch: StepBatch<'_, D>,
+        layout: &Layout,
+        q: &QFunction,
+        starts: &[SVector<f64, D>],
+        max_steps: usize,
+        n: u32,
+        replay: &mut Replay<D>,
+    ) {
+        let mut bases = vec![0u32; layout.n_grids()];
+        let got = evaluate(
+            plant, batch, layout, q, starts, max_steps, n, &mut bases, replay,
+        );
+        let reference = one_at_a_time(plant, layout, q, starts, max_steps);
+        assert_same(&got, &expected(n, starts.len(), max_steps, reference));
+    }
+
     /// Mountain-car weights whose greedy policy pushes in the direction of motion (it reaches
     /// the goal from most starts), from the cells that a lattice of states falls in.
     fn pumping_weights(layout: &Layout) -> Vec<f64> {
@@ -352,30 +372,12 @@ mod tests {
         };
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let mut replay = Replay::<2>::new(budget_bytes);
-        let mut bases = vec![0u32; layout.n_grids()];
         let mut counts = Vec::new();
         let mut before = (0, 0);
         for (i, w) in policy_sequence(&layout, &mut rng).into_iter().enumerate() {
             let q = QFunction::from_weights(w, layout.n_grids(), 2, Readout::Sum).unwrap();
             let n = 10 * (i as u32 + 1);
-            let got = evaluate(
-                &plant,
-                &batch,
-                &layout,
-                &q,
-                &starts,
-                300,
-                n,
-                &mut bases,
-                &mut replay,
-            );
-            let want = expected(
-                n,
-                starts.len(),
-                300,
-                one_at_a_time(&plant, &layout, &q, &starts, 300),
-            );
-            assert_same(&got, &want);
+            check_evaluation(&plant, &batch, &layout, &q, &starts, 300, n, &mut replay);
             let now = replay.counts();
             counts.push((now.stepped - before.0, now.replayed - before.1));
             before = (now.stepped, now.replayed);
@@ -429,31 +431,13 @@ mod tests {
             }
         };
         let mut replay = Replay::<4>::new(REPLAY_BUDGET_BYTES);
-        let mut bases = vec![0u32; layout.n_grids()];
         let mut w: Vec<f64> = (0..layout.n_features())
             .map(|_| rng.random::<f64>())
             .collect();
         let mut before = 0;
         for i in 0..4u32 {
             let q = QFunction::from_weights(w.clone(), layout.n_grids(), 3, Readout::Sum).unwrap();
-            let got = evaluate(
-                &plant,
-                &batch,
-                &layout,
-                &q,
-                &starts,
-                400,
-                i,
-                &mut bases,
-                &mut replay,
-            );
-            let want = expected(
-                i,
-                starts.len(),
-                400,
-                one_at_a_time(&plant, &layout, &q, &starts, 400),
-            );
-            assert_same(&got, &want);
+            check_evaluation(&plant, &batch, &layout, &q, &starts, 400, i, &mut replay);
             if i == 1 {
                 assert_eq!(
                     replay.counts().stepped,
