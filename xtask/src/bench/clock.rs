@@ -42,6 +42,13 @@ pub(crate) struct Clock {
 /// without periodic ticks on a busy core would otherwise spin forever).
 const MAX_SPIN: Duration = Duration::from_millis(25);
 
+/// The most CPU time the final spin of [`Clock::time`] can take: one tick (HZ ≥ 100). Its wall
+/// time is more when the thread is preempted while it spins (the counter then moves at the
+/// context switch); subtracting that wall time would take away CPU time that `f` used, down to
+/// nothing, and a calibration that divides by the result would repeat an operation millions of
+/// times.
+const MAX_TICK_NS: f64 = 10e6;
+
 impl Clock {
     /// The thread CPU clock where `/proc/thread-self/schedstat` reads and counts (a kernel
     /// without schedstats writes zeros), else wall time.
@@ -82,12 +89,18 @@ impl Clock {
                 let done = Instant::now();
                 let (cpu1, ticked) = next_tick();
                 let spun = ticked.duration_since(done).as_nanos() as f64;
-                let total = cpu1.saturating_sub(cpu0) as f64;
-                // A spin that was preempted took more wall than CPU time; never go below 0.
-                if spun < total { total - spun } else { total }
+                without_spin(cpu1.saturating_sub(cpu0) as f64, spun)
             }
         }
     }
+}
+
+/// The CPU time of the timed call: the counter's `total` (the call and the final spin) less the
+/// spin's CPU time, which is its wall time `spun` but at most one tick (a preempted spin took
+/// more wall than CPU time); never below 0.
+fn without_spin(total: f64, spun: f64) -> f64 {
+    let spun = spun.min(MAX_TICK_NS);
+    if spun < total { total - spun } else { total }
 }
 
 /// The thread's `sum_exec_runtime` in ns, if the file reads.
@@ -178,5 +191,20 @@ pub(crate) fn median(mut v: Vec<f64>) -> f64 {
         v[n / 2]
     } else {
         0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_preempted_final_spin_takes_away_at_most_one_tick() {
+        // A quiet spin: its wall time is its CPU time.
+        assert_eq!(without_spin(100e6, 2e6), 98e6);
+        // Preempted for 97 ms while it spun: the call's 100 ms must not shrink to 3 ms.
+        assert_eq!(without_spin(100e6, 97e6), 90e6);
+        // A spin longer than the counter's total leaves the total.
+        assert_eq!(without_spin(3e6, 40e6), 3e6);
     }
 }
