@@ -2,6 +2,7 @@
 
 mod ablations;
 mod bench;
+mod golden;
 mod report;
 mod reproduce;
 mod rollout;
