@@ -822,3 +822,361 @@ mod user_config {
         );
     }
 }
+
+/// A quick run never mixes with, or replaces, the results of another configuration.
+mod profiles {
+    use super::*;
+
+    fn run_in(out: &Path, args: &[&str]) -> Output {
+        let mut full: Vec<&str> = args.to_vec();
+        full.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        xtask(&full)
+    }
+
+    #[track_caller]
+    fn assert_ok(output: &Output) {
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+
+    /// The issue a user met: `reproduce mc-50`, then `reproduce --quick mc-50` into the same
+    /// directory replaced runs 0–1 and judged the claims on the mix. Now the quick run is refused
+    /// (exit 2, nothing changed) unless `--fresh`; and if a mix exists all the same (a fresh
+    /// quick run over fewer runs), the report refuses to merge it.
+    #[test]
+    fn a_quick_run_never_replaces_or_mixes_with_paper_scale_results() {
+        let out = scratch("profiles-mix");
+        let paper = ["reproduce", "mc-50", "--learners", "acmac", "--runs", "2"];
+        assert_ok(&run_in(&out, &paper));
+        let run0 = out.join("results/mc-50/acmac/run-0.json");
+        let before = fs::read(&run0).unwrap();
+        let report = fs::read_to_string(out.join("REPORT.md")).unwrap();
+        assert!(!report.contains("quick profile"), "{report}");
+
+        let quick = ["reproduce", "--quick", "mc-50", "--learners", "acmac"];
+        let refused = run_in(&out, &quick);
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("2 complete results") && stderr.contains("another configuration"),
+            "{stderr}"
+        );
+        assert!(stderr.contains("--fresh"), "{stderr}");
+        assert_eq!(
+            fs::read(&run0).unwrap(),
+            before,
+            "the paper-scale run was changed"
+        );
+
+        // A fresh quick run of one run leaves run 1 at paper scale: the report will not merge.
+        let mut fresh: Vec<&str> = quick.to_vec();
+        fresh.extend_from_slice(&["--fresh", "--runs", "1"]);
+        let mixed = run_in(&out, &fresh);
+        let stderr = String::from_utf8_lossy(&mixed.stderr);
+        assert_eq!(mixed.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("run-1.json has another configuration than")
+                && stderr.contains("never merges")
+                && stderr.contains("fqi.episodes_per_round: 5 there, 50 here"),
+            "{stderr}"
+        );
+        let report_again = xtask(&["report", "--out", out.to_str().unwrap()]);
+        assert_eq!(report_again.status.code(), Some(2));
+    }
+
+    /// The quick profile says so in the report's first lines and in the terminal summary.
+    #[test]
+    fn the_quick_profile_is_stated_in_the_report_and_the_summary() {
+        let out = scratch("profiles-quick");
+        let output = reproduce_quick(&out, &["mc-50", "--learners", "acmac"]);
+        let notice = "quick profile: a smoke run, the verdicts are not meaningful at this scale";
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        assert!(
+            stdout.lines().next().unwrap_or("").contains(notice),
+            "{stdout}"
+        );
+        let report = fs::read_to_string(out.join("REPORT.md")).unwrap();
+        let head: Vec<&str> = report.lines().take(3).collect();
+        assert!(head.iter().any(|l| l.contains(notice)), "{head:?}");
+        // `report` alone says it too.
+        let again = xtask(&["report", "--out", out.to_str().unwrap()]);
+        assert!(String::from_utf8_lossy(&again.stdout).contains(notice));
+    }
+
+    /// `report` without `--out` reads the workspace's `target/reproduce`, as `reproduce` writes
+    /// it, from any current directory (it used to resolve against the current directory).
+    #[test]
+    fn report_defaults_to_the_workspace_output_from_any_directory() {
+        let dir = scratch("report-cwd");
+        let output = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .arg("report")
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+        let expected = workspace.join("target").join("reproduce");
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&output.stdout),
+            String::from_utf8_lossy(&output.stderr)
+        );
+        assert!(
+            text.contains(&expected.display().to_string()),
+            "{expected:?} not in: {text}"
+        );
+        assert!(!dir.join("target").exists());
+    }
+
+    /// A user's own experiment gets a report of its own: settings, curves, figures, no claims.
+    #[test]
+    fn a_users_experiment_gets_its_own_report() {
+        let dir = scratch("own-report");
+        let mut e = fqi::ExperimentConfig::mc_50();
+        e.id = "mine".to_owned();
+        e.runs = 2;
+        e.fqi.episodes_per_round = 4;
+        e.fqi.iterations_per_round = 10;
+        e.fqi.eval_every = 5;
+        e.fqi.n_eval_episodes = 10;
+        e.learners.truncate(2);
+        let config = dir.join("mine.toml");
+        fs::write(&config, e.to_toml().unwrap()).unwrap();
+        let out = dir.join("out");
+        let output = xtask(&[
+            "run",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(output.status.success());
+        let report = fs::read_to_string(out.join("REPORT.md")).unwrap();
+        assert!(
+            report.starts_with("# Experiment report: `mine`\n"),
+            "{report}"
+        );
+        for absent in ["## Claims", "Reproduction report", "| C1 |", "Table I"] {
+            assert!(!report.contains(absent), "`{absent}` in\n{report}");
+        }
+        for present in [
+            "## Settings",
+            "## Figures",
+            "### Last evaluation",
+            "| `mine` | CMAC | 2 |",
+            "| `mine` | A-CMAC | 2 |",
+            "mine/steps.svg",
+        ] {
+            assert!(report.contains(present), "`{present}` not in\n{report}");
+        }
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        assert!(stdout.contains("not a paper preset"), "{stdout}");
+    }
+
+    /// The goal starts and the steps over the other starts, in the run files and the report.
+    #[test]
+    fn goal_starts_are_recorded_and_reported() {
+        let out = baseline();
+        let path = out.join("results/acrobot/acmac/run-0.json");
+        let v: Value = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
+        let n_eval = v["config"]["fqi"]["n_eval_episodes"].as_u64().unwrap();
+        for ev in v["evaluations"].as_array().unwrap() {
+            let goal = ev["goal_starts"].as_u64().unwrap();
+            // About a third of the acrobot's starts are goal states (SPEC §1.4).
+            assert!(goal > 0 && goal < n_eval, "{ev}");
+            let rate = ev["success_rate"].as_f64().unwrap();
+            let successes = (rate * n_eval as f64).round() as u64;
+            let all = ev["mean_steps_success"].as_f64().unwrap();
+            match ev["mean_steps_success_non_goal"].as_f64() {
+                // Goal starts add successes in 0 steps: the mean over all successes is lower.
+                Some(other) => {
+                    let expected = all * successes as f64 / (successes - goal) as f64;
+                    assert!((other - expected).abs() < 1e-9 * expected.max(1.0), "{ev}");
+                }
+                None => assert_eq!(successes, goal, "{ev}"),
+            }
+            let capped = ev["mean_steps_capped"].as_f64().unwrap();
+            let other = ev["mean_steps_capped_non_goal"].as_f64().unwrap();
+            let expected = capped * n_eval as f64 / (n_eval - goal) as f64;
+            assert!((other - expected).abs() < 1e-9 * expected, "{ev}");
+        }
+        let mc = out.join("results/mc-50/cmac/run-0.json");
+        let v: Value = serde_json::from_slice(&fs::read(&mc).unwrap()).unwrap();
+        assert_eq!(v["evaluations"][0]["goal_starts"], 0);
+        let report = fs::read_to_string(out.join("REPORT.md")).unwrap();
+        assert!(report.contains("## Test starts"), "{report}");
+        assert!(report.contains("one draw per experiment"), "{report}");
+        assert!(
+            report
+                .lines()
+                .any(|l| l.starts_with("| `acrobot` | A-CMAC | 50 |")),
+            "{report}"
+        );
+    }
+}
+
+/// Offline mode from the command line: the file's contents key the results, a CSV is accepted,
+/// a relative path is the configuration's neighbour, and a bad file stops before any run.
+mod offline {
+    use super::*;
+
+    /// Saves the transitions of a small mountain-car run with `episodes` random episodes.
+    fn save_set(path: &Path, episodes: i64) -> fqi_transitions::TransitionSet {
+        let mut e = fqi::ExperimentConfig::mc_50();
+        e.runs = 1;
+        e.fqi.episodes_per_round = episodes;
+        e.fqi.iterations_per_round = 1;
+        e.fqi.n_eval_episodes = 0;
+        e.learners.truncate(1);
+        let e = e.check().unwrap();
+        let run = fqi::fitted_q_iteration(&e.run_configs()[0], 0, e.id()).unwrap();
+        let set = run.transitions.into_transition_set();
+        if path.extension().is_some_and(|x| x == "csv") {
+            set.save_csv(path).unwrap();
+        } else {
+            set.save(path).unwrap();
+        }
+        set
+    }
+
+    /// An offline configuration reading `file` (relative), one A-CMAC run.
+    fn config_text(file: &str, plant: &str) -> String {
+        let mut e = match plant {
+            "acrobot" => fqi::ExperimentConfig::acrobot(),
+            _ => fqi::ExperimentConfig::mc_50(),
+        };
+        e.id = "offline".to_owned();
+        e.runs = 1;
+        e.transitions = Some(file.into());
+        e.fqi.rounds = 1;
+        e.fqi.episodes_per_round = 0;
+        e.fqi.iterations_per_round = 5;
+        e.fqi.eval_every = 5;
+        e.fqi.n_eval_episodes = 10;
+        e.learners.retain(|l| l.name() == "acmac");
+        e.to_toml().unwrap()
+    }
+
+    /// Runs `xtask run` from the scratch root (not the configuration's folder).
+    fn run(config: &Path, out: &Path, extra: &[&str]) -> Output {
+        let mut args = vec![
+            "run",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(&args)
+            .current_dir(Path::new(env!("CARGO_TARGET_TMPDIR")))
+            .output()
+            .unwrap()
+    }
+
+    fn result(out: &Path) -> Value {
+        let path = out.join("results/offline/acmac/run-0.json");
+        serde_json::from_slice(&fs::read(path).unwrap()).unwrap()
+    }
+
+    /// The issue a user met: replace `mine.fqt` with another set and run again, and the old
+    /// results were reported complete. Now the hash covers the contents, the stale result is not
+    /// taken for this one (and not silently replaced), and `--fresh` computes it on the new set.
+    #[test]
+    fn results_follow_the_transition_files_contents() {
+        let dir = scratch("offline-contents");
+        let first = save_set(&dir.join("mine.fqt"), 3);
+        let config = dir.join("mine.toml");
+        fs::write(&config, config_text("mine.fqt", "mountain-car")).unwrap();
+        let out = dir.join("out");
+        let output = run(&config, &out, &[]);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let v = result(&out);
+        let bytes = fs::read(dir.join("mine.fqt")).unwrap();
+        let crc = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().unwrap());
+        assert_eq!(v["transitions_crc32"], format!("{crc:08x}"));
+        assert_eq!(v["rounds"][0]["transitions"], first.len() as u64);
+        assert_eq!(v["config"]["transitions"], "mine.fqt");
+
+        let second = save_set(&dir.join("mine.fqt"), 6);
+        assert_ne!(first.len(), second.len());
+        let again = run(&config, &out, &[]);
+        let stderr = String::from_utf8_lossy(&again.stderr);
+        assert_eq!(again.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("another configuration"), "{stderr}");
+        let fresh = run(&config, &out, &["--fresh"]);
+        assert!(
+            fresh.status.success(),
+            "{}",
+            String::from_utf8_lossy(&fresh.stderr)
+        );
+        let w = result(&out);
+        assert_eq!(w["rounds"][0]["transitions"], second.len() as u64);
+        assert_ne!(w["config_hash"], v["config_hash"]);
+        assert_ne!(w["transitions_crc32"], v["transitions_crc32"]);
+        // Unchanged contents: the run is complete.
+        let rerun = run(&config, &out, &[]);
+        assert!(rerun.status.success());
+        assert!(computed_runs(&rerun).is_empty());
+    }
+
+    /// A `.csv` file (what `transitions convert` writes) is accepted, with the checksum of its
+    /// contents: the same as the `.fqt` file of the same set.
+    #[test]
+    fn a_csv_transition_file_is_accepted() {
+        let dir = scratch("offline-csv");
+        let set = save_set(&dir.join("mine.csv"), 3);
+        let config = dir.join("mine.toml");
+        fs::write(&config, config_text("mine.csv", "mountain-car")).unwrap();
+        let out = dir.join("out");
+        let output = run(&config, &out, &[]);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let v = result(&out);
+        let bytes = set.to_bytes().unwrap();
+        let crc = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().unwrap());
+        assert_eq!(v["transitions_crc32"], format!("{crc:08x}"));
+        assert_eq!(v["rounds"][0]["transitions"], set.len() as u64);
+    }
+
+    /// A missing file, a damaged file or a file of another plant stops the command before the
+    /// first run, with exit status 2 and the file's name, and writes nothing.
+    #[test]
+    fn a_bad_transition_file_is_refused_before_any_run() {
+        let dir = scratch("offline-bad");
+        save_set(&dir.join("mc.fqt"), 2);
+        fs::write(dir.join("garbage.fqt"), b"not a transition file").unwrap();
+        for (i, (file, plant, expected)) in [
+            ("missing.fqt", "mountain-car", "missing.fqt"),
+            ("garbage.fqt", "mountain-car", "bad magic"),
+            (
+                "mc.fqt",
+                "acrobot",
+                "the plant `mountain-car`, not `acrobot`",
+            ),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let config = dir.join(format!("case-{i}.toml"));
+            fs::write(&config, config_text(file, plant)).unwrap();
+            let out = dir.join(format!("out-{i}"));
+            let output = run(&config, &out, &[]);
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            assert_eq!(output.status.code(), Some(2), "{file}: {stderr}");
+            assert!(stderr.contains(expected), "{file}: {stderr}");
+            assert!(stderr.contains(file), "{file}: {stderr}");
+            assert!(!stderr.contains("run again to resume"), "{stderr}");
+            assert!(!out.exists(), "{file}: wrote {}", out.display());
+        }
+    }
+}

@@ -125,7 +125,7 @@ fn bad_csv_and_bad_names_exit_with_status_2() {
     .unwrap();
     check_input_error(
         &[Path::new("convert"), &csv, &dir.join("out.fqt")],
-        "non-finite value in row 0, column ns0",
+        "csv error at line 2, column ns0: every value should be finite",
     );
     check_input_error(
         &[Path::new("inspect"), &dir.join("set.txt")],

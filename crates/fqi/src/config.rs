@@ -5,9 +5,12 @@
 //! parser message about an unsigned type. Checked configurations ([`Experiment`],
 //! [`ValidRunConfig`]) can only be made by `check()`, and only they can be run.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
+
+use fqi_transitions::TransitionSet;
 
 use fqi_cmac::{LearnerKind, LmsStep};
 use fqi_plants::{AcrobotParams, MountainCarParams, Plant};
@@ -214,8 +217,12 @@ pub struct FqiSettings {
 pub struct RunConfig {
     /// Seeds.
     pub seed: SeedConfig,
-    /// A transition file (`.fqt`) whose transitions form F before the first round (offline mode,
-    /// SPEC §7); with `episodes_per_round = 0` FQI iterates on that fixed set.
+    /// A transition file whose transitions form F before the first round (offline mode,
+    /// SPEC §7): a `.fqt` file, or a `.csv` file in the format of `transitions convert` (chosen
+    /// by the extension, case-insensitive). With `episodes_per_round = 0` FQI iterates on that
+    /// fixed set. [`RunConfig::check`] reads and validates the file; a relative path is resolved
+    /// against the folder given to [`RunConfig::check_in`] (the configuration file's folder for
+    /// `cargo xtask run`), and is recorded as written.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transitions: Option<PathBuf>,
     /// The algorithm's settings.
@@ -228,21 +235,67 @@ pub struct RunConfig {
     pub learner: LearnerConfig,
 }
 
-/// A run configuration that passed [`RunConfig::check`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct ValidRunConfig(RunConfig);
+/// The transition file of an offline configuration, read and validated once by `check()`.
+#[derive(Debug)]
+struct OfflineTransitions {
+    /// The path the file was read from (resolved against the configuration's folder).
+    path: PathBuf,
+    /// The transitions, as read.
+    set: TransitionSet,
+    /// The CRC-32 of the set's `.fqt` encoding: for a `.fqt` file the checksum its last four bytes
+    /// hold (the loader accepts only canonical files, which encode back to the same bytes).
+    crc32: u32,
+}
+
+/// A run configuration that passed [`RunConfig::check`]; in offline mode it holds the transition
+/// file's contents as read by the check, so that the run uses exactly the transitions whose
+/// checksum its [`config_hash`](ValidRunConfig::config_hash) covers.
+#[derive(Debug, Clone)]
+pub struct ValidRunConfig {
+    config: RunConfig,
+    offline: Option<Arc<OfflineTransitions>>,
+}
+
+impl PartialEq for ValidRunConfig {
+    fn eq(&self, other: &Self) -> bool {
+        self.config == other.config && self.transitions_crc32() == other.transitions_crc32()
+    }
+}
 
 impl std::ops::Deref for ValidRunConfig {
     type Target = RunConfig;
     fn deref(&self) -> &RunConfig {
-        &self.0
+        &self.config
     }
 }
 
 impl ValidRunConfig {
     /// The configuration as data.
     pub fn config(&self) -> &RunConfig {
-        &self.0
+        &self.config
+    }
+
+    /// In offline mode, the CRC-32 of the transition file's contents (see
+    /// [`crate::config_hash`]); `None` without a transition file.
+    pub fn transitions_crc32(&self) -> Option<u32> {
+        self.offline.as_ref().map(|o| o.crc32)
+    }
+
+    /// In offline mode, the transitions read from the file by the check.
+    pub fn offline_transitions(&self) -> Option<&TransitionSet> {
+        self.offline.as_ref().map(|o| &o.set)
+    }
+
+    /// In offline mode, the path the transition file was read from (a relative path of the
+    /// configuration resolved against its folder).
+    pub fn transitions_path(&self) -> Option<&Path> {
+        self.offline.as_ref().map(|o| o.path.as_path())
+    }
+
+    /// The hash that keys run `run` of this configuration: [`crate::config_hash`] of the
+    /// configuration, the transition file's checksum (offline mode) and `run`.
+    pub fn config_hash(&self, run: u32) -> String {
+        crate::config_hash(&self.config, self.transitions_crc32(), run)
     }
 }
 
@@ -418,12 +471,108 @@ impl LearnerConfig {
     }
 }
 
+/// Reads the transition file `path` of an offline configuration (a relative path against
+/// `base`) and checks it against the plant: the plant's name (when the file names one), the state
+/// dimension and the number of actions.
+fn load_offline(
+    path: &Path,
+    base: &Path,
+    plant: &PlantConfig,
+) -> Result<Arc<OfflineTransitions>, FqiError> {
+    let resolved = if path.is_relative() {
+        base.join(path)
+    } else {
+        path.to_owned()
+    };
+    let file_error = |source| FqiError::TransitionFile {
+        path: resolved.clone(),
+        source,
+    };
+    let is_csv = resolved
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let set = if is_csv {
+        TransitionSet::load_csv(&resolved)
+    } else {
+        TransitionSet::load(&resolved)
+    }
+    .map_err(file_error)?;
+    let built_in = match plant {
+        PlantConfig::MountainCar(p) => {
+            let plant = fqi_plants::MountainCar::new(*p)?;
+            Some((plant.name(), plant.state_box().len(), plant.n_actions()))
+        }
+        PlantConfig::Acrobot(p) => {
+            let plant = fqi_plants::Acrobot::new(*p)?;
+            Some((plant.name(), plant.state_box().len(), plant.n_actions()))
+        }
+        PlantConfig::Custom(_) => None,
+    };
+    if let Some((name, state_dim, n_actions)) = built_in {
+        let mismatch = |what: String| FqiError::TransitionsMismatch {
+            reason: format!("{}: {what}", resolved.display()),
+        };
+        if !set.plant().is_empty() && set.plant() != name {
+            return Err(mismatch(format!(
+                "the file holds transitions of the plant `{}`, not `{name}`",
+                set.plant()
+            )));
+        }
+        if set.state_dim() != state_dim {
+            return Err(mismatch(format!(
+                "the states should have {state_dim} values (the plant `{name}`), but have {}",
+                set.state_dim()
+            )));
+        }
+        if set.n_actions() != n_actions {
+            return Err(mismatch(format!(
+                "the file should have {n_actions} actions (the plant `{name}`), but has {}",
+                set.n_actions()
+            )));
+        }
+    }
+    let bytes = set.to_bytes().map_err(file_error)?;
+    let crc32 = bytes
+        .last_chunk::<4>()
+        .map_or(0, |tail| u32::from_le_bytes(*tail));
+    Ok(Arc::new(OfflineTransitions {
+        path: resolved,
+        set,
+        crc32,
+    }))
+}
+
 impl RunConfig {
-    /// Checks every field against its range.
+    /// Checks every field against its range and, in offline mode, reads and checks the transition
+    /// file (a relative path is taken as relative to the current directory; see
+    /// [`RunConfig::check_in`]).
     ///
     /// # Errors
-    /// [`FqiError::OutOfRange`] naming the first field out of range.
+    /// [`FqiError::OutOfRange`] naming the first field out of range; for the transition file,
+    /// [`FqiError::TransitionFile`] (it cannot be read or is not valid) or
+    /// [`FqiError::TransitionsMismatch`] (another plant, state dimension or number of actions).
     pub fn check(self) -> Result<ValidRunConfig, FqiError> {
+        self.check_in(Path::new(""))
+    }
+
+    /// [`RunConfig::check`], with a relative `transitions` path resolved against `base` (the
+    /// folder of the configuration file).
+    ///
+    /// # Errors
+    /// As [`RunConfig::check`].
+    pub fn check_in(self, base: &Path) -> Result<ValidRunConfig, FqiError> {
+        self.check_fields()?;
+        let offline = match &self.transitions {
+            Some(path) => Some(load_offline(path, base, &self.plant)?),
+            None => None,
+        };
+        Ok(ValidRunConfig {
+            config: self,
+            offline,
+        })
+    }
+
+    fn check_fields(&self) -> Result<(), FqiError> {
         if self.seed.key.is_empty() {
             return Err(FqiError::range("seed.key", "a non-empty name", "\"\""));
         }
@@ -444,10 +593,10 @@ impl RunConfig {
             PlantConfig::Custom(_) => None,
         };
         if let Some((state_box, n_actions)) = built_in {
-            crate::run::layout_params(&state_box, n_actions, &self).check()?;
+            crate::run::layout_params(&state_box, n_actions, self).check()?;
         }
-        crate::run::learner_params(&self, 0)?;
-        Ok(ValidRunConfig(self))
+        crate::run::learner_params(self, 0)?;
+        Ok(())
     }
 
     /// Parses a run configuration from TOML (unchecked).
@@ -468,11 +617,23 @@ impl RunConfig {
 }
 
 impl ExperimentConfig {
-    /// Checks every field against its range, and that learner names are distinct.
+    /// Checks every field against its range, that learner names are distinct and, in offline
+    /// mode, the transition file (read once for every learner; a relative path is relative to
+    /// the current directory, see [`ExperimentConfig::check_in`]).
     ///
     /// # Errors
-    /// [`FqiError::OutOfRange`] naming the first field out of range.
+    /// [`FqiError::OutOfRange`] naming the first field out of range; the transition file's errors
+    /// as for [`RunConfig::check`].
     pub fn check(self) -> Result<Experiment, FqiError> {
+        self.check_in(Path::new(""))
+    }
+
+    /// [`ExperimentConfig::check`], with a relative `transitions` path resolved against `base`
+    /// (the folder of the configuration file).
+    ///
+    /// # Errors
+    /// As [`ExperimentConfig::check`].
+    pub fn check_in(self, base: &Path) -> Result<Experiment, FqiError> {
         count("runs", self.runs, 1)?;
         // The id names a directory of the results (`results/<id>/…`): a path separator or `..`
         // would write outside the output directory.
@@ -495,6 +656,7 @@ impl ExperimentConfig {
             ));
         }
         let mut run_configs = Vec::with_capacity(self.learners.len());
+        let mut offline = None;
         for (i, learner) in self.learners.iter().enumerate() {
             learner.check(&format!("learners[{i}]"))?;
             if self.learners[..i]
@@ -507,7 +669,16 @@ impl ExperimentConfig {
                     learner.name(),
                 ));
             }
-            run_configs.push(self.run_config(learner.clone()).check()?);
+            let config = self.run_config(learner.clone());
+            config.check_fields()?;
+            // Read the file once, after the fields passed, and share it between the learners.
+            if let (None, Some(path)) = (&offline, &config.transitions) {
+                offline = Some(load_offline(path, base, &config.plant)?);
+            }
+            run_configs.push(ValidRunConfig {
+                config,
+                offline: offline.clone(),
+            });
         }
         Ok(Experiment {
             config: self,

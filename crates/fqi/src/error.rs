@@ -51,6 +51,14 @@ pub enum FqiError {
         /// What does not fit (with the file, if there is one).
         reason: String,
     },
+    /// The transition file of an offline configuration cannot be read or is not valid.
+    #[error("transitions = {}: {source}", path.display())]
+    TransitionFile {
+        /// The file, as resolved.
+        path: std::path::PathBuf,
+        /// The loader's error.
+        source: fqi_transitions::Error,
+    },
     /// A transition set or file could not be built, read or written.
     #[error("transitions: {0}")]
     Transitions(#[from] fqi_transitions::Error),

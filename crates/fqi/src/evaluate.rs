@@ -102,6 +102,7 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>>(
             states.push(*s);
         }
     }
+    let goal_starts = successes;
     if replay.traces.len() != lanes.len() {
         replay.traces = vec![Trace::default(); lanes.len()];
         replay.stored = 0;
@@ -204,27 +205,44 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>>(
     }
     let failures = starts.len() as u64 - successes;
     let steps_capped = steps_success + failures * max_steps as u64;
-    evaluation_record(n, starts.len(), successes, steps_success, steps_capped)
+    evaluation_record(
+        n,
+        starts.len(),
+        goal_starts,
+        successes,
+        steps_success,
+        steps_capped,
+    )
 }
 
-/// An evaluation's record from its counts.
+/// An evaluation's record from its counts: `goal_starts` of the `n_episodes` test starts are goal
+/// states (successes in 0 steps, included in `successes`).
 pub(crate) fn evaluation_record(
     n: u32,
     n_episodes: usize,
+    goal_starts: u64,
     successes: u64,
     steps_success: u64,
     steps_capped: u64,
 ) -> EvaluationRecord {
-    let total = n_episodes as f64;
-    EvaluationRecord {
-        n,
-        success_rate: successes as f64 / total,
-        mean_steps_success: if successes == 0 {
+    let mean = |sum: u64, count: u64| {
+        if count == 0 {
             f64::NAN
         } else {
-            steps_success as f64 / successes as f64
-        },
-        mean_steps_capped: steps_capped as f64 / total,
+            sum as f64 / count as f64
+        }
+    };
+    let total = n_episodes as u64;
+    // A goal start adds a success and 0 steps: the other starts' means leave both out.
+    let successes_non_goal = successes.saturating_sub(goal_starts);
+    EvaluationRecord {
+        n,
+        success_rate: successes as f64 / total as f64,
+        mean_steps_success: mean(steps_success, successes),
+        mean_steps_capped: steps_capped as f64 / total as f64,
+        goal_starts: Some(goal_starts as u32),
+        mean_steps_success_non_goal: mean(steps_success, successes_non_goal),
+        mean_steps_capped_non_goal: mean(steps_capped, total - goal_starts.min(total)),
     }
 }
 
@@ -246,11 +264,12 @@ mod tests {
         q: &QFunction,
         starts: &[SVector<f64, D>],
         max_steps: usize,
-    ) -> (u64, u64) {
+    ) -> (u64, u64, u64) {
         let mut bases = vec![0u32; layout.n_grids()];
-        let (mut successes, mut steps) = (0u64, 0u64);
+        let (mut goals, mut successes, mut steps) = (0u64, 0u64, 0u64);
         for start in starts {
             if plant.is_goal(start) {
+                goals += 1;
                 successes += 1;
                 continue;
             }
@@ -269,17 +288,17 @@ mod tests {
                 }
             }
         }
-        (successes, steps)
+        (goals, successes, steps)
     }
 
     fn expected(
         n: u32,
         k: usize,
         max_steps: usize,
-        (successes, steps): (u64, u64),
+        (goals, successes, steps): (u64, u64, u64),
     ) -> EvaluationRecord {
         let capped = steps + (k as u64 - successes) * max_steps as u64;
-        evaluation_record(n, k, successes, steps, capped)
+        evaluation_record(n, k, goals, successes, steps, capped)
     }
 
     fn assert_same(a: &EvaluationRecord, b: &EvaluationRecord) {
@@ -290,6 +309,15 @@ mod tests {
             b.mean_steps_success.to_bits()
         );
         assert_eq!(a.mean_steps_capped.to_bits(), b.mean_steps_capped.to_bits());
+        assert_eq!(a.goal_starts, b.goal_starts);
+        assert_eq!(
+            a.mean_steps_success_non_goal.to_bits(),
+            b.mean_steps_success_non_goal.to_bits()
+        );
+        assert_eq!(
+            a.mean_steps_capped_non_goal.to_bits(),
+            b.mean_steps_capped_non_goal.to_bits()
+        );
     }
 
     /// Evaluates `q` with `replay` and checks the record against one-at-a-time stepping.
@@ -383,6 +411,80 @@ mod tests {
             before = (now.stepped, now.replayed);
         }
         counts
+    }
+
+    /// The goal starts' count and the means over the other starts, against a list of episode
+    /// lengths stepped one at a time here.
+    #[test]
+    fn goal_starts_are_counted_and_left_out_of_the_non_goal_means() {
+        let (plant, layout, mut starts) = mountain_car_setup(60);
+        // A second goal start (x ≥ 1), beside the one the setup inserts.
+        starts.push(SVector::<f64, 2>::new(1.25, 0.5));
+        let q =
+            QFunction::from_weights(pumping_weights(&layout), layout.n_grids(), 2, Readout::Sum)
+                .unwrap();
+        let batch = |s: &[SVector<f64, 2>], a: &[usize], o: &mut [Step<2>]| {
+            plant.step_batch(s, a, o);
+        };
+        let max_steps = 300;
+        let mut bases = vec![0u32; layout.n_grids()];
+        let got = evaluate(
+            &plant,
+            &batch,
+            &layout,
+            &q,
+            &starts,
+            max_steps,
+            10,
+            &mut bases,
+            &mut Replay::<2>::new(0),
+        );
+        // Per start that is not a goal state: Some(steps) on success, None otherwise.
+        let mut lengths: Vec<Option<usize>> = Vec::new();
+        for start in starts.iter().filter(|s| !plant.is_goal(s)) {
+            let mut s = *start;
+            let mut length = None;
+            for t in 1..=max_steps {
+                layout.encode_base(s.as_slice(), &mut bases);
+                let step = plant.step(&s, q.greedy_action(&bases));
+                match step.status {
+                    Status::Goal => {
+                        length = Some(t);
+                        break;
+                    }
+                    Status::Failure => break,
+                    Status::Continuing => s = step.next_state,
+                }
+            }
+            lengths.push(length);
+        }
+        assert_eq!(lengths.len(), starts.len() - 2);
+        let successes: Vec<f64> = lengths.iter().flatten().map(|&t| t as f64).collect();
+        assert!(!successes.is_empty() && successes.len() < lengths.len());
+        let capped: f64 = lengths.iter().map(|l| l.unwrap_or(max_steps) as f64).sum();
+        let sum: f64 = successes.iter().sum();
+        assert_eq!(got.goal_starts, Some(2));
+        approx::assert_relative_eq!(
+            got.mean_steps_success_non_goal,
+            sum / successes.len() as f64,
+            max_relative = 1e-12
+        );
+        approx::assert_relative_eq!(
+            got.mean_steps_capped_non_goal,
+            capped / lengths.len() as f64,
+            max_relative = 1e-12
+        );
+        // The paper's means count the two goal starts as successes in 0 steps.
+        approx::assert_relative_eq!(
+            got.mean_steps_success,
+            sum / (successes.len() + 2) as f64,
+            max_relative = 1e-12
+        );
+        approx::assert_relative_eq!(
+            got.mean_steps_capped,
+            capped / starts.len() as f64,
+            max_relative = 1e-12
+        );
     }
 
     #[test]

@@ -33,6 +33,23 @@ pub struct EvaluationRecord {
     /// Mean steps over all episodes, failed or truncated ones counted at the test step limit.
     #[serde(with = "finite_or_null")]
     pub mean_steps_capped: f64,
+    /// How many of the test starts are goal states (each a success in 0 steps, counted in the
+    /// three fields above). The test starts are one draw per experiment, so this is the same in
+    /// every evaluation of an experiment. `None` in files written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_starts: Option<u32>,
+    /// Mean steps over the successful episodes that did not start in a goal state (NaN, written
+    /// `null`, if there is none, or in files written before it was recorded).
+    #[serde(default = "nan", with = "finite_or_null")]
+    pub mean_steps_success_non_goal: f64,
+    /// Mean steps over the episodes that did not start in a goal state, failed or truncated ones
+    /// counted at the test step limit (NaN, written `null`, if every start is a goal state).
+    #[serde(default = "nan", with = "finite_or_null")]
+    pub mean_steps_capped_non_goal: f64,
+}
+
+fn nan() -> f64 {
+    f64::NAN
 }
 
 /// Cumulative counts after one round (the paper's Table I).
@@ -55,11 +72,19 @@ pub struct RunResult {
     pub learner: String,
     /// The run index k.
     pub run: u32,
-    /// The 64-bit seed of the run's exploration stream (see [`crate::seeds`]).
+    /// The 64-bit seed of the run's exploration stream (see [`crate::seeds`]), written as a
+    /// decimal string so that every JSON reader keeps it exact (half of all seeds are above 2⁶³,
+    /// and JavaScript's numbers are exact only up to 2⁵³); a bare number, as files written
+    /// before carry it, is read too.
+    #[serde(with = "u64_as_string")]
     pub seed: u64,
     /// The whole run configuration.
     pub config: RunConfig,
-    /// [`config_hash`] of `config` and `run`.
+    /// In offline mode, the CRC-32 of the transition file's contents as 8 lower-case hex digits
+    /// ([`crate::ValidRunConfig::transitions_crc32`]); absent without a transition file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transitions_crc32: Option<String>,
+    /// [`config_hash`] of `config`, `transitions_crc32` and `run`.
     pub config_hash: String,
     /// The Bellman residual of every iteration computed.
     pub iterations: Vec<IterationRecord>,
@@ -74,19 +99,54 @@ pub struct RunResult {
 }
 
 /// A stable hash of a run: FNV-1a (64 bits, as 16 lower-case hex digits) of the canonical JSON
-/// of the run configuration (serde_json, fields in declaration order, no whitespace), followed by
-/// the byte `0xff` and the run index as 4 little-endian bytes.
+/// of the run configuration (serde_json, fields in declaration order, no whitespace); in offline
+/// mode followed by the byte `0xfe` and the transition file's CRC-32 (`transitions_crc32`, see
+/// [`crate::ValidRunConfig::transitions_crc32`]) as 4 little-endian bytes; then the byte `0xff`
+/// and the run index as 4 little-endian bytes.
 ///
 /// The experiment id is not part of it, so that two experiments that share a run (SPEC §6's
-/// `acrobot-reset` and `acrobot`) share its result.
-pub fn config_hash(config: &RunConfig, run: u32) -> String {
+/// `acrobot-reset` and `acrobot`) share its result. The file's checksum is, so that a result
+/// never outlives the transitions it was computed on; a configuration without a transition file
+/// hashes exactly as before the checksum existed. [`crate::ValidRunConfig::config_hash`] passes
+/// the checksum of the file its check read.
+pub fn config_hash(config: &RunConfig, transitions_crc32: Option<u32>, run: u32) -> String {
     // A RunConfig has only strings, integers, booleans and finite floats: serialising it cannot
     // fail, and a failure would be a bug worth a distinct hash rather than a panic.
     let json = serde_json::to_vec(config).unwrap_or_default();
     let mut h = fnv1a64(&json);
+    if let Some(crc) = transitions_crc32 {
+        h = crate::seeds::fnv1a(h, &[0xfe]);
+        h = crate::seeds::fnv1a(h, &crc.to_le_bytes());
+    }
     h = crate::seeds::fnv1a(h, &[0xff]);
     h = crate::seeds::fnv1a(h, &run.to_le_bytes());
     format!("{h:016x}")
+}
+
+mod u64_as_string {
+    use serde::{Deserialize, Deserializer, Serializer, de::Error as _};
+
+    pub(super) fn serialize<S: Serializer>(v: &u64, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(v)
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Either {
+        Number(u64),
+        Text(String),
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+        match Either::deserialize(d)? {
+            Either::Number(n) => Ok(n),
+            Either::Text(t) => t.parse().map_err(|_| {
+                D::Error::custom(format!(
+                    "seed should be an integer in [0, 2^64) or its decimal string, but is {t:?}"
+                ))
+            }),
+        }
+    }
 }
 
 mod finite_or_null {

@@ -11,6 +11,7 @@
 //! ahead is found at the start of the iteration that uses it, as before.
 
 use std::collections::BTreeMap;
+use std::path::Path;
 use std::time::Instant;
 
 use fqi_cmac::{FeatureMatrix, Learner, LearnerParams, QFunction, RowLinks, ValidLearnerParams};
@@ -25,7 +26,7 @@ use rayon::prelude::*;
 use crate::config::{Experiment, Offsets, Order, PlantConfig, RunConfig, ValidRunConfig};
 use crate::error::FqiError;
 use crate::evaluate::{REPLAY_BUDGET_BYTES, Replay, TestSteps, evaluate, evaluation_record};
-use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult, config_hash};
+use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult};
 use crate::seeds;
 
 /// A transition set F with its features computed once (SPEC §4, last points): the m active
@@ -479,10 +480,17 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
         if total % eval_every != 0 {
             points.push(total);
         }
+        let k = eval_starts.len();
+        let goal_starts = eval_starts.iter().filter(|s| plant.is_goal(s)).count() as u64;
         for p in points {
-            let k = eval_starts.len();
-            out.evaluations
-                .push(evaluation_record(p as u32, k, 0, 0, (k * limit) as u64));
+            out.evaluations.push(evaluation_record(
+                p as u32,
+                k,
+                goal_starts,
+                0,
+                0,
+                (k * limit) as u64,
+            ));
         }
     }
     Ok(out)
@@ -609,10 +617,10 @@ fn run_on<const D: usize, P: Plant<D>>(
     );
     let seed = seeds::exploration_seed(config.seed.master, &config.seed.key, run);
     let mut rng = seeds::rng_from_seed(seed);
-    let mut data = match &config.transitions {
+    let mut data = match config.offline_transitions() {
         None => EncodedTransitions::new(D, layout.n_actions(), layout.n_grids())?,
-        Some(path) => {
-            let set = TransitionSet::load(path)?;
+        Some(set) => {
+            let path = config.transitions_path().unwrap_or(Path::new(""));
             if !set.plant().is_empty() && set.plant() != plant.name() {
                 return Err(FqiError::TransitionsMismatch {
                     reason: format!(
@@ -623,7 +631,7 @@ fn run_on<const D: usize, P: Plant<D>>(
                     ),
                 });
             }
-            EncodedTransitions::from_set(set, &layout).map_err(|e| match e {
+            EncodedTransitions::from_set(set.clone(), &layout).map_err(|e| match e {
                 FqiError::TransitionsMismatch { reason } => FqiError::TransitionsMismatch {
                     reason: format!("{}: {reason}", path.display()),
                 },
@@ -639,7 +647,7 @@ fn run_on<const D: usize, P: Plant<D>>(
     metadata.insert("experiment".into(), experiment.to_owned());
     metadata.insert("learner".into(), config.learner.name());
     metadata.insert("run".into(), run.to_string());
-    metadata.insert("config_hash".into(), config_hash(config, run));
+    metadata.insert("config_hash".into(), config.config_hash(run));
     let out = fqi_loop(
         plant,
         step_batch,
@@ -657,7 +665,8 @@ fn run_on<const D: usize, P: Plant<D>>(
         run,
         seed,
         config: config.config().clone(),
-        config_hash: config_hash(config, run),
+        transitions_crc32: config.transitions_crc32().map(|c| format!("{c:08x}")),
+        config_hash: config.config_hash(run),
         iterations: out.iterations,
         evaluations: out.evaluations,
         rounds: out.rounds,

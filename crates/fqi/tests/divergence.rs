@@ -38,15 +38,21 @@ fn exploding_cmac_is_recorded() {
     assert!(json["iterations"][at - 1]["bellman_residual"].is_null());
     assert_eq!(json["diverged_at"], at);
     // Every non-finite number of the result is a null in its JSON, and nothing else is: the
-    // diverged residual and the mean steps of each evaluation without a success.
+    // diverged residual and the mean steps of each evaluation without a success (over all
+    // starts and over the starts that are not goal states).
     let nulls = count_nulls(&json);
     let no_success = r
         .evaluations
         .iter()
         .filter(|ev| ev.mean_steps_success.is_nan())
         .count();
+    let no_success_non_goal = r
+        .evaluations
+        .iter()
+        .filter(|ev| ev.mean_steps_success_non_goal.is_nan())
+        .count();
     assert!(no_success >= 1);
-    assert_eq!(nulls, 1 + no_success, "{json}");
+    assert_eq!(nulls, 1 + no_success + no_success_non_goal, "{json}");
     // The JSON text parses back to the same result: the nulls read back as NaN, and printing it
     // again gives the same bytes.
     let text = serde_json::to_string_pretty(&r).unwrap();
@@ -129,7 +135,7 @@ fn forge(bytes: &[u8], offset: usize, patch: &[u8]) -> Vec<u8> {
 }
 
 #[test]
-fn non_finite_values_in_an_offline_file_are_a_typed_error_at_load() {
+fn non_finite_values_in_an_offline_file_are_a_typed_error_at_the_check() {
     let e = small_mc(4, 1, 1, 0, 1, &[LearnerKind::ACmac])
         .check()
         .unwrap();
@@ -164,10 +170,14 @@ fn non_finite_values_in_an_offline_file_are_a_typed_error_at_load() {
         std::fs::write(&path, forge(&bytes, offset, &value.to_le_bytes())).unwrap();
         let mut offline = small_mc(0, 5, 5, 0, 1, &[LearnerKind::ACmac]);
         offline.transitions = Some(path.clone());
-        let offline = offline.check().unwrap();
-        let err = fqi::fitted_q_iteration(&offline.run_configs()[0], 0, "x").unwrap_err();
+        // The check reads the file, so the error comes before any run starts.
+        let err = offline.check().unwrap_err();
         let _ = std::fs::remove_file(&path);
-        assert!(matches!(err, FqiError::Transitions(_)), "{err:?}");
+        assert!(matches!(err, FqiError::TransitionFile { .. }), "{err:?}");
+        assert!(
+            err.to_string().contains(&path.display().to_string()),
+            "{err}"
+        );
         let message = err.to_string();
         for part in ["non-finite value", expected, &format!("is {value}")] {
             assert!(

@@ -36,7 +36,7 @@ fn a_saved_set_replays_the_run() {
 }
 
 #[test]
-fn a_file_of_another_plant_is_refused() {
+fn a_file_of_another_plant_is_refused_by_the_check() {
     let e = small_mc(3, 1, 1, 0, 1, &[LearnerKind::ACmac])
         .check()
         .unwrap();
@@ -46,21 +46,98 @@ fn a_file_of_another_plant_is_refused() {
     let mut acrobot = fqi::ExperimentConfig::acrobot();
     acrobot.fqi.episodes_per_round = 0;
     acrobot.transitions = Some(path.clone());
-    let acrobot = acrobot.check().unwrap();
-    let err = fqi::fitted_q_iteration(&acrobot.run_configs()[0], 0, "x").unwrap_err();
-    let _ = std::fs::remove_file(&path);
+    // The check reads the file: a wrong plant is an error before any run starts.
+    let err = acrobot.check().unwrap_err();
     let message = err.to_string();
     assert!(
         message.contains("mountain-car") && message.contains("acrobot"),
         "{message}"
     );
-    // A missing file is the loader's typed error, not a panic.
+    // A file without a plant name but with the wrong state dimension is refused too.
+    let mut unnamed = out.transitions.transition_set().clone();
+    unnamed.set_plant("", Default::default()).unwrap();
+    unnamed.save(&path).unwrap();
+    let mut acrobot = fqi::ExperimentConfig::acrobot();
+    acrobot.fqi.episodes_per_round = 0;
+    acrobot.transitions = Some(path.clone());
+    let err = acrobot.check().unwrap_err().to_string();
+    assert!(
+        err.contains("should have 4 values") && err.contains("have 2"),
+        "{err}"
+    );
+    let _ = std::fs::remove_file(&path);
+    // A missing file is the loader's typed error, naming the file, not a panic.
     let mut missing = fqi::ExperimentConfig::mc_50();
     missing.fqi.episodes_per_round = 0;
     missing.transitions = Some("/nonexistent/f.fqt".into());
-    let missing = missing.check().unwrap();
-    let err = fqi::fitted_q_iteration(&missing.run_configs()[0], 0, "x").unwrap_err();
+    let err = missing.check().unwrap_err();
     assert!(err.to_string().contains("/nonexistent/f.fqt"), "{err}");
+}
+
+/// A CSV file (the format of `transitions convert`) is read like the `.fqt` it converts to: the
+/// same run, the same checksum; a relative path is resolved against the folder given to the
+/// check; the checksum of a `.fqt` file is the one its last four bytes hold.
+#[test]
+fn a_csv_file_and_a_relative_path_are_accepted() {
+    let e = small_mc(6, 1, 1, 0, 1, &[LearnerKind::ACmac])
+        .check()
+        .unwrap();
+    let out = fqi::fitted_q_iteration(&e.run_configs()[0], 0, e.id()).unwrap();
+    let dir = std::env::temp_dir().join(format!("fqi-offline-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let set = out.transitions.transition_set();
+    set.save(dir.join("f.fqt")).unwrap();
+    set.save_csv(dir.join("f.CSV")).unwrap();
+    let bytes = std::fs::read(dir.join("f.fqt")).unwrap();
+    let stored = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().unwrap());
+    let run = |file: &str| {
+        let mut c = small_mc(0, 4, 5, 0, 1, &[LearnerKind::ACmac]);
+        c.transitions = Some(file.into());
+        let c = c.check_in(&dir).unwrap();
+        let rc = &c.run_configs()[0];
+        assert_eq!(rc.transitions_crc32(), Some(stored), "{file}");
+        assert_eq!(rc.transitions_path(), Some(dir.join(file).as_path()));
+        let r = fqi::fitted_q_iteration(rc, 0, "x").unwrap().result;
+        assert_eq!(r.transitions_crc32, Some(format!("{stored:08x}")));
+        assert_eq!(r.config_hash, rc.config_hash(0));
+        assert_eq!(r.config.transitions, Some(file.into()));
+        r
+    };
+    let (fqt, csv) = (run("f.fqt"), run("f.CSV"));
+    assert_eq!(
+        serde_json::to_string(&fqt.iterations).unwrap(),
+        serde_json::to_string(&csv.iterations).unwrap()
+    );
+    assert_eq!(fqt.rounds, csv.rounds);
+    // Relative to the current directory (the crate's, which holds no such file), the same name
+    // is another, missing, file.
+    let mut c = small_mc(0, 4, 5, 0, 1, &[LearnerKind::ACmac]);
+    c.transitions = Some("f.fqt".into());
+    assert!(c.check().is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Another file at the same path gives another hash: results never outlive the transitions they
+/// were computed on.
+#[test]
+fn the_hash_follows_the_file_contents() {
+    let dir = std::env::temp_dir().join(format!("fqi-offline-hash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("mine.fqt");
+    let mut hashes = Vec::new();
+    for episodes in [3, 4] {
+        let e = small_mc(episodes, 1, 1, 0, 1, &[LearnerKind::ACmac])
+            .check()
+            .unwrap();
+        let out = fqi::fitted_q_iteration(&e.run_configs()[0], 0, e.id()).unwrap();
+        out.transitions.transition_set().save(&path).unwrap();
+        let mut c = small_mc(0, 4, 5, 0, 1, &[LearnerKind::ACmac]);
+        c.transitions = Some(path.clone());
+        let c = c.check().unwrap();
+        hashes.push(c.run_configs()[0].config_hash(0));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_ne!(hashes[0], hashes[1]);
 }
 
 /// The loop's residuals and last Q̂ against a plain loop written here: per iteration the target

@@ -102,12 +102,15 @@ fn acrobot_reset_shares_acrobots_acmac_runs() {
     assert_eq!(acmac(&acrobot), acmac(&reset));
     for run in 0..10 {
         assert_eq!(
-            fqi::config_hash(&acmac(&acrobot), run),
-            fqi::config_hash(&acmac(&reset), run)
+            fqi::config_hash(&acmac(&acrobot), None, run),
+            fqi::config_hash(&acmac(&reset), None, run)
         );
     }
     // The CMAC with weight reset is another run configuration.
     let cmac_reset = reset.run_config(reset.learners[0].clone());
     let cmac = acrobot.run_config(acrobot.learners[0].clone());
-    assert_ne!(fqi::config_hash(&cmac, 0), fqi::config_hash(&cmac_reset, 0));
+    assert_ne!(
+        fqi::config_hash(&cmac, None, 0),
+        fqi::config_hash(&cmac_reset, None, 0)
+    );
 }

@@ -260,10 +260,11 @@ impl TransitionSet {
     /// Reads and validates CSV text.
     ///
     /// # Errors
-    /// [`Error::Csv`] (line and column) for a malformed field, a bad `#` line or episode and step
-    /// numbers that do not count up; [`Error::CsvHeader`] for a header without the format's
-    /// columns; [`Error::NonFinite`] (row and column) for NaN or infinity; and the other
-    /// validation errors of [`Self::push`].
+    /// [`Error::Csv`] (line and column) for a malformed field, a bad `#` line, episode and step
+    /// numbers that do not count up, NaN or infinity, an action out of range and the other
+    /// validation errors of [`Self::push`] (every error of a row is told by the file's line,
+    /// 1-based, `#` lines and the column row included); [`Error::CsvHeader`] for a header without
+    /// the format's columns.
     pub fn read_csv<R: Read>(reader: R) -> Result<Self> {
         let mut text = String::new();
         let mut reader = reader;
@@ -391,13 +392,28 @@ impl TransitionSet {
                     ));
                 }
             }
+            // The set numbers its transitions; a CSV reader counts lines, as every other error of
+            // this parser does: the set's errors are told by line.
             set.push(
                 &row.state,
                 row.action,
                 row.reward,
                 &row.next_state,
                 row.status,
-            )?;
+            )
+            .map_err(|e| match e {
+                Error::NonFinite { column, value, .. } => bad(
+                    &column,
+                    format!("every value should be finite, but this one is {value}"),
+                ),
+                Error::ActionOutOfRange {
+                    action, n_actions, ..
+                } => bad(
+                    "action",
+                    format!("action should be in [0, {n_actions}), but is {action}"),
+                ),
+                other => bad("-", other.to_string()),
+            })?;
             previous = Some((row.episode, row.step));
         }
         if set.has_open_episode() && !pre.last_open {

@@ -137,9 +137,8 @@ pub enum Error {
         "non-finite value in row {row}, column {column}: every value should be finite, but this one is {value}"
     )]
     NonFinite {
-        /// The transition's index in the set (0-based); in a CSV file, the data row (0-based, the
-        /// header line not counted), so the file's line number is `row + 2` plus any leading
-        /// `#` lines.
+        /// The transition's index in the set (0-based). The CSV reader reports the same fault as
+        /// [`Error::Csv`], by the file's line.
         row: u64,
         /// The column's name as in the CSV header (`s0`, `reward`, `ns3`, …).
         column: String,

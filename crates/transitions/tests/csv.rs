@@ -53,21 +53,35 @@ fn a_plain_csv_without_header_lines_is_read() {
     assert_eq!(set.next_state(0), &[1.5, 2.5]);
 }
 
+/// A value the set refuses is told by the file's line, as a parse error is.
 #[test]
-fn a_nan_names_its_row_and_column() {
+fn a_nan_names_its_line_and_column() {
     let text = format!("{HEADER}0,0,1,2,0,-1,1,2,continuing\n0,1,1,2,0,-1,1,NaN,continuing\n");
     let e = error_of(TransitionSet::read_csv(text.as_bytes()));
     assert!(
-        matches!(e, Error::NonFinite { row: 1, ref column, value } if column == "ns1" && value.is_nan()),
+        matches!(e, Error::Csv { line: 3, ref column, .. } if column == "ns1"),
         "{e}"
     );
     check_rejected(
         &format!("{HEADER}0,0,1,2,0,inf,1,2,continuing\n"),
-        "non-finite value in row 0, column reward: every value should be finite, but this one is inf",
+        "csv error at line 2, column reward: every value should be finite, but this one is inf",
     );
     check_rejected(
         &format!("# n_actions\t2\n{HEADER}0,0,-inf,2,0,-1,1,2,continuing\n"),
-        "non-finite value in row 0, column s0: every value should be finite, but this one is -inf",
+        "csv error at line 3, column s0: every value should be finite, but this one is -inf",
+    );
+    // The same line numbering as the parse errors of the same file.
+    check_rejected(
+        &format!(
+            "# n_actions\t2\n{HEADER}0,0,1,2,0,-1,1,2,continuing\n0,1,1,x,0,-1,1,2,continuing\n"
+        ),
+        "csv error at line 4, column s1: s1 should be a number, but is `x`",
+    );
+    check_rejected(
+        &format!(
+            "# n_actions\t2\n{HEADER}0,0,1,2,0,-1,1,2,continuing\n0,1,1,2,0,-1,1,NaN,continuing\n"
+        ),
+        "csv error at line 4, column ns1: every value should be finite, but this one is NaN",
     );
 }
 
@@ -87,7 +101,7 @@ fn malformed_csv_names_line_and_column() {
     );
     check_rejected(
         &format!("# n_actions\t2\n{HEADER}0,0,1,2,2,-1,1,2,continuing\n"),
-        "action out of range in row 0: action should be in [0, 2), but is 2",
+        "csv error at line 3, column action: action should be in [0, 2), but is 2",
     );
     check_rejected(
         &format!("{HEADER}0,1,1,2,0,-1,1,2,continuing\n"),

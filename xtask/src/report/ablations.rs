@@ -539,6 +539,7 @@ mod tests {
                         success_rate: Some(success),
                         mean_steps_success: Some(capped),
                         mean_steps_capped: Some(capped + k as f64),
+                        ..Evaluation::default()
                     }],
                     rounds: vec![(10, 100)],
                     diverged_at: None,

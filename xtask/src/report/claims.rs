@@ -652,6 +652,7 @@ mod tests {
                     success_rate: Some(s),
                     mean_steps_success: Some(m),
                     mean_steps_capped: Some(c),
+                    ..Evaluation::default()
                 })
                 .collect(),
             rounds: rounds.to_vec(),

@@ -32,7 +32,7 @@ pub(crate) struct Run {
 }
 
 /// One evaluation point of a run; `None` stands for a null (non-finite or undefined) number.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
 pub(crate) struct Evaluation {
     /// The iteration N after which the greedy policy was tested.
     pub(crate) n: u64,
@@ -45,6 +45,15 @@ pub(crate) struct Evaluation {
     /// Mean steps with failed or truncated episodes counted at the step limit.
     #[serde(deserialize_with = "nullable")]
     pub(crate) mean_steps_capped: Option<f64>,
+    /// How many test starts are goal states (absent in files written before it was recorded).
+    #[serde(default)]
+    pub(crate) goal_starts: Option<u64>,
+    /// Mean steps over the successful episodes from starts that are not goal states.
+    #[serde(default)]
+    pub(crate) mean_steps_success_non_goal: Option<f64>,
+    /// Mean steps over the starts that are not goal states, failures counted at the limit.
+    #[serde(default)]
+    pub(crate) mean_steps_capped_non_goal: Option<f64>,
 }
 
 /// The Theorem 1 measurement of one experiment, read from `results/<experiment>/theorem1.json`.

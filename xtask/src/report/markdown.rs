@@ -8,6 +8,7 @@ use super::claims::{Claim, Verdict, count, display_name, num};
 use super::curves::{LearnerCurves, Metric};
 use super::figures::figure_specs;
 use super::load::{Experiment, Results, learner_rank};
+use super::profile::{Profile, QUICK_NOTICE};
 use super::stats::Stat;
 
 /// The paper's Table I: (learner, cumulative episodes, transitions).
@@ -39,14 +40,55 @@ const PAPER_RUNS: [(&str, usize); 5] = [
     ("acrobot-reset", 10),
 ];
 
-/// The whole `REPORT.md`; `ablations` is the section "Ablations" when readings were run.
+/// The whole `REPORT.md`; `profiles` gives each experiment's profile, and `ablations` is the
+/// section "Ablations" when readings were run.
+///
+/// A report whose experiments are all of the user's own (`cargo xtask run`) describes them:
+/// settings, the last evaluation, test starts and figures, with no paper claim. Otherwise it is
+/// the reproduction report, whose claims judge the presets only; experiments that are not a
+/// preset get their last evaluation in a section of their own.
 pub(crate) fn report_markdown(
     results: &Results,
+    profiles: &[(String, Profile)],
     claims: &[Claim],
     ablations: Option<&str>,
 ) -> String {
+    let ids = |wanted: Profile| -> Vec<String> {
+        profiles
+            .iter()
+            .filter(|(_, p)| *p == wanted)
+            .map(|(id, _)| format!("`{id}`"))
+            .collect()
+    };
+    let (quick, custom) = (ids(Profile::Quick), ids(Profile::Custom));
     let mut md = String::new();
+    if !profiles.is_empty() && custom.len() == profiles.len() {
+        let _ = writeln!(md, "# Experiment report: {}\n", custom.join(", "));
+        let _ = writeln!(
+            md,
+            "Written by `cargo xtask report` from the {} run files under `results/` (all shards \
+             present are merged): the settings of the experiment, its last evaluation, its test \
+             starts and its curves. It is not a preset of the paper (`cargo xtask preset NAME` \
+             prints those), so none of the paper's claims is judged here.\n",
+            results.n_runs()
+        );
+        write_present(&mut md, results);
+        write_last_evaluation(&mut md, results, profiles);
+        write_test_starts(&mut md, results);
+        write_settings(&mut md, results);
+        write_figures(&mut md, results);
+        write_method(&mut md);
+        return md;
+    }
     let _ = writeln!(md, "# Reproduction report: Fitted Q Iteration with CMACs\n");
+    if !quick.is_empty() {
+        let _ = writeln!(
+            md,
+            "**{QUICK_NOTICE}** ({}: `cargo xtask reproduce --quick`; the paper's scale is \
+             `cargo xtask reproduce`).\n",
+            quick.join(", ")
+        );
+    }
     let _ = writeln!(
         md,
         "Timmer & Riedmiller, ADPRL 2007. Written by `cargo xtask report` from the {} run files \
@@ -54,9 +96,22 @@ pub(crate) fn report_markdown(
          those files; the criteria of the claims were fixed before any result was seen.\n",
         results.n_runs()
     );
+    if !custom.is_empty() {
+        let _ = writeln!(
+            md,
+            "Not a preset of the paper, so not judged by its claims: {} (see \"Experiments of \
+             your own\").\n",
+            custom.join(", ")
+        );
+    }
     write_present(&mut md, results);
     write_claims(&mut md, claims);
     write_transitions(&mut md, results);
+    write_test_starts(&mut md, results);
+    if !custom.is_empty() {
+        let _ = writeln!(md, "## Experiments of your own\n");
+        write_last_evaluation(&mut md, results, profiles);
+    }
     write_settings(&mut md, results);
     write_figures(&mut md, results);
     if let Some(section) = ablations {
@@ -64,6 +119,114 @@ pub(crate) fn report_markdown(
     }
     write_method(&mut md);
     md
+}
+
+/// The interval of a statistic: `mean (low – high)`, or the mean alone for a single run.
+fn with_interval(s: &Stat) -> String {
+    if s.runs < 2 {
+        num(s.mean)
+    } else {
+        format!("{} ({} – {})", num(s.mean), num(s.ci_low), num(s.ci_high))
+    }
+}
+
+/// Per learner of the experiments that are not a preset: the last evaluation and residual.
+fn write_last_evaluation(md: &mut String, results: &Results, profiles: &[(String, Profile)]) {
+    let _ = writeln!(
+        md,
+        "### Last evaluation\n\nMeans over runs at the last evaluation point, with 95% intervals; \
+         the residual is the median over runs of the last iteration's.\n\n\
+         | experiment | learner | runs | success rate | steps (successful episodes) | steps \
+         (failures at the limit) | Bellman residual, median | transitions |\n\
+         |---|---|---|---|---|---|---|---|"
+    );
+    for e in &results.experiments {
+        let custom = profiles
+            .iter()
+            .any(|(id, p)| *id == e.id && *p == Profile::Custom);
+        if !custom {
+            continue;
+        }
+        for l in &e.learners {
+            let c = LearnerCurves::of(l);
+            let transitions: Vec<f64> = l
+                .runs
+                .iter()
+                .filter_map(|r| r.rounds.last().map(|&(_, t)| t as f64))
+                .collect();
+            let _ = writeln!(
+                md,
+                "| `{}` | {} | {} | {} | {} | {} | {} | {} |",
+                e.id,
+                display_name(&l.learner),
+                c.runs,
+                with_interval(&c.last(Metric::SuccessRate)),
+                with_interval(&c.last(Metric::StepsSuccess)),
+                with_interval(&c.last(Metric::StepsCapped)),
+                num(c.last(Metric::Residual).median),
+                count(Stat::of(&transitions).mean)
+            );
+        }
+    }
+    md.push('\n');
+}
+
+/// The goal starts among the test starts, and the steps over the other starts.
+fn write_test_starts(md: &mut String, results: &Results) {
+    let _ = writeln!(
+        md,
+        "## Test starts\n\n\
+         Every evaluation of an experiment runs from the same test starts: one draw per \
+         experiment (from the master seed and the seed key), shared by every learner and run. \
+         The means over runs therefore carry that one draw's sampling error on top of the \
+         run-to-run spread, and the 95% intervals, which measure the spread only, do not include \
+         it. A test episode that starts in a goal state is a success in 0 steps (SPEC §5; about a \
+         third of the acrobot's starts): the table gives how many there are and, at the last \
+         evaluation (means over runs), the steps over the starts that are not goal states beside \
+         the paper's measure.\n\n\
+         | experiment | learner | test starts | goal starts | steps (successful episodes, goal \
+         starts as 0) | steps (successful episodes from other starts) | steps (other starts, \
+         failures at the limit) |\n|---|---|---|---|---|---|---|"
+    );
+    for e in &results.experiments {
+        for l in &e.learners {
+            let last: Vec<_> = l.runs.iter().filter_map(|r| r.evaluations.last()).collect();
+            if last.is_empty() {
+                continue;
+            }
+            let n_starts: BTreeSet<String> = l
+                .runs
+                .iter()
+                .filter_map(|r| r.config.get("fqi")?.get("n_eval_episodes"))
+                .map(ToString::to_string)
+                .collect();
+            let goal: BTreeSet<Option<u64>> = last.iter().map(|v| v.goal_starts).collect();
+            let goal = match goal.iter().collect::<Vec<_>>().as_slice() {
+                [Some(g)] => g.to_string(),
+                [None] => "not recorded".to_owned(),
+                _ => "varies by run".to_owned(),
+            };
+            let stat = |f: fn(&super::load::Evaluation) -> Option<f64>| {
+                let values: Vec<f64> = last.iter().filter_map(|v| f(v)).collect();
+                if values.is_empty() {
+                    "n/a".to_owned()
+                } else {
+                    with_interval(&Stat::of(&values))
+                }
+            };
+            let _ = writeln!(
+                md,
+                "| `{}` | {} | {} | {goal} | {} | {} | {} |",
+                e.id,
+                display_name(&l.learner),
+                n_starts.into_iter().collect::<Vec<_>>().join(", "),
+                stat(|v| v.mean_steps_success),
+                stat(|v| v.mean_steps_success_non_goal),
+                stat(|v| v.mean_steps_capped_non_goal),
+            );
+        }
+    }
+    md.push('\n');
 }
 
 fn cell(text: &str) -> String {

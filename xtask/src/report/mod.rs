@@ -36,6 +36,7 @@ mod curves;
 mod figures;
 mod load;
 mod markdown;
+mod profile;
 mod stats;
 mod summary;
 
@@ -43,14 +44,17 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use crate::Failure;
+use profile::Profile;
+pub(crate) use profile::QUICK_NOTICE;
 
 /// Arguments of `cargo xtask report`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct ReportArgs {
     /// The output directory of a reproduction: reads DIR/results/, writes DIR/REPORT.md,
-    /// DIR/EXPERIMENT/summary.csv and the figures.
-    #[arg(long, value_name = "DIR", default_value = "target/reproduce")]
-    pub(crate) out: PathBuf,
+    /// DIR/EXPERIMENT/summary.csv and the figures (default: target/reproduce in the workspace,
+    /// as for `reproduce`, from any directory).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: Option<PathBuf>,
     /// Also copy REPORT.md and every figure into DIR/figures/ (for `docs/`: `--publish docs`),
     /// so that a recorded reproduction in the documentation is the report's own output.
     #[arg(long, value_name = "DIR")]
@@ -71,6 +75,10 @@ pub(crate) struct ReportSummary {
     /// With readings present (`OUT/ablations/`): each claim's kind over them (`robust`,
     /// `hinges`, `fails`, `passes`, `not run`).
     pub(crate) ablations: Option<Vec<(&'static str, &'static str)>>,
+    /// The experiments computed with the quick smoke profile.
+    pub(crate) quick: Vec<String>,
+    /// The experiments that are not a paper preset (not judged by the claims).
+    pub(crate) custom: Vec<String>,
 }
 
 /// Runs `cargo xtask report`: writes the report and prints one line per claim.
@@ -78,9 +86,13 @@ pub(crate) struct ReportSummary {
 /// # Errors
 /// As [`write_report`].
 pub(crate) fn run(args: &ReportArgs) -> Result<(), Failure> {
-    let summary = write_report(&args.out)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::reproduce::default_out("reproduce"));
+    let summary = write_report(&out)?;
     if let Some(docs) = &args.publish {
-        publish(&args.out, &summary, &docs.join("figures"))?;
+        publish(&out, &summary, &docs.join("figures"))?;
     }
     let verdicts: Vec<String> = summary
         .claims
@@ -89,6 +101,15 @@ pub(crate) fn run(args: &ReportArgs) -> Result<(), Failure> {
         .collect();
     #[allow(clippy::print_stdout)]
     {
+        if !summary.quick.is_empty() {
+            println!("{QUICK_NOTICE} ({})", summary.quick.join(", "));
+        }
+        if !summary.custom.is_empty() {
+            println!(
+                "not a paper preset, so no claim judges it: {}",
+                summary.custom.join(", ")
+            );
+        }
         println!(
             "read {} run files ({}); wrote {}\nclaims: {}",
             summary.runs,
@@ -115,6 +136,16 @@ pub(crate) fn run(args: &ReportArgs) -> Result<(), Failure> {
 /// the path and field); 1 for a file that cannot be written.
 pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
     let results = load::load_results(&out.join("results"))?;
+    profile::check_consistent(&results, &out.join("results"), true)?;
+    let profiles = profile::profiles(&results);
+    let of = |wanted: Profile| -> Vec<String> {
+        profiles
+            .iter()
+            .filter(|(_, p)| *p == wanted)
+            .map(|(id, _)| id.clone())
+            .collect()
+    };
+    let (quick, custom) = (of(Profile::Quick), of(Profile::Custom));
     for experiment in results
         .experiments
         .iter()
@@ -140,7 +171,16 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
             write_atomic(&dir.join(spec.file), &svg)?;
         }
     }
-    let claims = claims::judge_all(&results);
+    // The paper's claims judge the presets only (at paper scale or quick).
+    let presets = load::Results {
+        experiments: results
+            .experiments
+            .iter()
+            .filter(|e| !custom.contains(&e.id))
+            .cloned()
+            .collect(),
+    };
+    let claims = claims::judge_all(&presets);
     let section = if out
         .join(crate::reproduce::ablations::ABLATIONS_DIR)
         .is_dir()
@@ -179,7 +219,7 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
     let report = out.join("REPORT.md");
     write_atomic(
         &report,
-        &markdown::report_markdown(&results, &claims, section.as_deref()),
+        &markdown::report_markdown(&results, &profiles, &claims, section.as_deref()),
     )?;
     Ok(ReportSummary {
         runs: results.n_runs(),
@@ -187,6 +227,8 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
         claims: claims.iter().map(|c| (c.id, c.verdict.label())).collect(),
         report,
         ablations: kinds,
+        quick,
+        custom,
     })
 }
 

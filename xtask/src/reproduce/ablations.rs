@@ -237,7 +237,7 @@ pub(crate) fn planned(
 
 #[cfg(test)]
 mod tests {
-    use fqi::{ExperimentConfig, config_hash};
+    use fqi::ExperimentConfig;
 
     use super::*;
 
@@ -301,7 +301,7 @@ mod tests {
                 reading.name()
             );
             // The hash changes exactly when the configuration does; the seed key never changes.
-            let same_hash = config_hash(base.config(), 0) == config_hash(config.config(), 0);
+            let same_hash = base.config_hash(0) == config.config_hash(0);
             assert_eq!(same_hash, want_fields.is_empty(), "{name}");
             assert_eq!(config.seed, base.seed);
         }

@@ -91,9 +91,13 @@ pub(crate) fn presets(
 /// The experiment of a TOML file (the format of `cargo xtask preset`), restricted to
 /// `learners`, checked.
 ///
+/// A relative `transitions` path is resolved against the folder of `path`, and the transition
+/// file is read and checked against the plant here, before any run starts.
+///
 /// # Errors
 /// Exit status 2 if the file cannot be read, does not parse (an unknown field is named), a field
-/// is out of range (named, with its range), or it has none of the learners asked for.
+/// is out of range (named, with its range), it has none of the learners asked for, or its
+/// transition file is missing, damaged or of another plant.
 pub(crate) fn from_file(path: &Path, learners: &[String]) -> Result<Experiment, Failure> {
     let origin = path.display().to_string();
     let text = std::fs::read_to_string(path)
@@ -103,7 +107,10 @@ pub(crate) fn from_file(path: &Path, learners: &[String]) -> Result<Experiment, 
     if !keep_learners(&mut e, learners) {
         return Err(no_learner_left(std::slice::from_ref(&e.id), learners));
     }
-    checked(e, &origin)
+    // A relative transition file is the configuration file's neighbour, wherever it is run from.
+    let base = path.parent().unwrap_or(Path::new(""));
+    e.check_in(base)
+        .map_err(|err| Failure::input(format!("{origin}: {err}")))
 }
 
 /// The planner's view of checked experiments.
@@ -125,7 +132,7 @@ pub(crate) fn planned(experiments: &[Experiment]) -> Vec<PlannedExperiment<Valid
 
 /// A job's identity: `fqi`'s hash of the run configuration and the run index.
 pub(crate) fn hash(config: &ValidRunConfig, run: u32) -> String {
-    fqi::config_hash(config.config(), run)
+    config.config_hash(run)
 }
 
 /// Computes one run with `fqi::fitted_q_iteration` under the job's first experiment id (the

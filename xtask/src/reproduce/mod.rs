@@ -35,8 +35,9 @@
 //! part of the default `reproduce`.
 //!
 //! Decisions where SPEC.md is silent:
-//! - The default output directory is `target/reproduce` (for `run`: `target/run`, so that a
-//!   user's experiment named like a preset never replaces the paper's results) under the
+//! - The default output directory is `target/reproduce` (for `reproduce --quick`:
+//!   `target/reproduce-quick`; for `run`: `target/run`, so that neither a smoke run nor a user's
+//!   experiment named like a preset ever mixes with the paper's results) under the
 //!   workspace root, found as the parent of xtask's manifest directory at build time; if that
 //!   directory no longer holds a `Cargo.toml` (a moved binary), under the current directory. So
 //!   `cargo xtask reproduce` writes to the same place from any subdirectory. A relative `--out`
@@ -45,9 +46,11 @@
 //!   of that order is in shard `i mod N + 1`. Shards of the same command line are disjoint and
 //!   together complete; the split does not depend on the order of the experiments named.
 //! - A result file is complete when it parses as a result and its `experiment`, `learner`, `run`
-//!   and `config_hash` are those of the job; anything else (missing, truncated, corrupt, another
-//!   configuration) is recomputed and replaced atomically. With `--save-transitions` a run is
-//!   complete only if its `run-<k>.fqt` exists too.
+//!   and `config_hash` are those of the job; anything else (missing, truncated, corrupt) is
+//!   recomputed and replaced atomically. A complete result of another configuration (another
+//!   `config_hash`) is not replaced: the command stops with exit status 2 before writing anything,
+//!   unless `--fresh` is given. With `--save-transitions` a run is complete only if its
+//!   `run-<k>.fqt` exists too.
 //! - A shared run's result is written for each experiment with that experiment's id in its
 //!   `experiment` field; every other byte is the same.
 
@@ -64,10 +67,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Args;
 
+pub(crate) use experiments::quick as quick_profile;
 pub(crate) use plan::Shard;
 pub(crate) use store::write_atomic;
 
 use crate::Failure;
+
+/// The default output of `reproduce --quick`, under the workspace's `target/`: a smoke run never
+/// shares a directory with a paper-scale reproduction unless `--out` says so.
+pub(crate) const QUICK_OUT: &str = "reproduce-quick";
 
 /// The learner names of SPEC §7.
 pub(crate) const LEARNERS: [&str; 5] = ["cmac", "acmac", "aecmac", "aecmac-exact", "cmac-reset"];
@@ -80,7 +88,8 @@ pub(crate) struct ReproduceArgs {
     #[arg(value_name = "EXPERIMENT")]
     pub(crate) experiments: Vec<String>,
     /// A scaled-down smoke profile: few runs, episodes, iterations and test episodes (well under
-    /// a minute for all five experiments).
+    /// a minute for all five experiments); its verdicts mean nothing at this scale. Default
+    /// output: target/reproduce-quick.
     #[arg(long)]
     pub(crate) quick: bool,
     /// Runs per learner, instead of each experiment's own number (at least 1).
@@ -111,7 +120,9 @@ pub(crate) struct RunArgs {
 /// The flags that `reproduce` and `run` share.
 #[derive(Debug, Args)]
 pub(crate) struct CommonArgs {
-    /// Output directory (default: target/reproduce, or target/run for `run`, in the workspace).
+    /// Output directory (default, in the workspace: target/reproduce, target/reproduce-quick with
+    /// --quick, target/run for `run`). A complete result of another configuration in it is never
+    /// replaced without --fresh.
     #[arg(long, value_name = "DIR")]
     pub(crate) out: Option<PathBuf>,
     /// Runs computed at once: the thread pool's size (default: the available cores).
@@ -121,7 +132,8 @@ pub(crate) struct CommonArgs {
     /// merges the parts.
     #[arg(long, value_name = "K/N")]
     pub(crate) shard: Option<Shard>,
-    /// Recompute every run, ignoring results already present.
+    /// Recompute every run, ignoring results already present and replacing results of another
+    /// configuration.
     #[arg(long)]
     pub(crate) fresh: bool,
     /// Only these learners, comma-separated: cmac, acmac, aecmac, aecmac-exact, cmac-reset.
@@ -210,11 +222,14 @@ pub(crate) fn reproduce(args: &ReproduceArgs) -> Result<(), Failure> {
     } else {
         experiments::planned(&experiments)
     };
+    if args.quick {
+        note(crate::report::QUICK_NOTICE);
+    }
     let out = args
         .common
         .out
         .clone()
-        .unwrap_or_else(|| default_out("reproduce"));
+        .unwrap_or_else(|| default_out(if args.quick { QUICK_OUT } else { "reproduce" }));
     run_experiments(&experiments, &planned, &args.common, &out)
 }
 
@@ -315,7 +330,7 @@ fn run_experiments(
     }
     // The report reads every result present, so after the last shard it covers them all.
     crate::report::run(&crate::report::ReportArgs {
-        out: out.to_owned(),
+        out: Some(out.to_owned()),
         publish: None,
     })
 }
@@ -323,4 +338,18 @@ fn run_experiments(
 #[allow(clippy::print_stderr)]
 fn note(text: &str) {
     eprintln!("{text}");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_quick_profile_has_a_default_output_of_its_own() {
+        let paper = default_out("reproduce");
+        let quick = default_out(QUICK_OUT);
+        assert_ne!(paper, quick);
+        assert!(quick.ends_with("target/reproduce-quick"), "{quick:?}");
+        assert_eq!(paper.parent(), quick.parent());
+    }
 }

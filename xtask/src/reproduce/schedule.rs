@@ -119,11 +119,50 @@ fn write_all<C, R: RunRecord>(
     Ok(())
 }
 
+/// Refuses, unless `--fresh`, to replace a complete result of another configuration: a result
+/// tree holds one configuration per run, so that a quick or otherwise changed run never mixes
+/// silently with (or overwrites) the results of another one.
+fn refuse_foreign<C, R: RunRecord>(
+    jobs: &[Job<C>],
+    layout: &Layout,
+    options: &Options,
+) -> Result<(), Failure> {
+    if options.fresh {
+        return Ok(());
+    }
+    let mut foreign = Vec::new();
+    for job in jobs {
+        for target in &job.experiments {
+            let (tree, experiment) = (layout.tree(&target.tree), &target.experiment);
+            let path = tree.result_path(experiment, &job.learner, job.run);
+            if let Some(hash) =
+                store::foreign_hash::<R>(&path, experiment, &job.learner, job.run, &job.config_hash)
+            {
+                foreign.push((path, hash, &job.config_hash));
+            }
+        }
+    }
+    let Some((path, theirs, ours)) = foreign.first() else {
+        return Ok(());
+    };
+    Err(Failure::input(format!(
+        "{} complete result{} in {} {} computed with another configuration (e.g. {}: config_hash          {theirs}, this run's {ours}); nothing was changed. Pass --fresh to replace {}, or --out          DIR to write elsewhere",
+        foreign.len(),
+        if foreign.len() == 1 { "" } else { "s" },
+        layout.results().display(),
+        if foreign.len() == 1 { "was" } else { "were" },
+        path.display(),
+        if foreign.len() == 1 { "it" } else { "them" },
+    )))
+}
+
 /// Runs `jobs`: skips complete ones, copies shared ones, computes the rest with `compute`.
 ///
 /// # Errors
-/// Exit status 1 when the output directory cannot be written (before anything is computed), a
-/// result cannot be written, or `compute` fails or panics; the message names the path or run.
+/// Exit status 2 (before anything is written) when a complete result of another configuration
+/// is in the way and `--fresh` is not given; exit status 1 when the output directory cannot be
+/// written (before anything is computed), a result cannot be written, or `compute` fails or
+/// panics; the message names the path or run.
 pub(crate) fn execute<C, R, F>(
     jobs: &[Job<C>],
     layout: &Layout,
@@ -136,6 +175,7 @@ where
     F: Fn(&Job<C>) -> Result<Computed<R>, String> + Sync,
 {
     let fail = |message: String| Failure { code: 1, message };
+    refuse_foreign::<C, R>(jobs, layout, options)?;
     // An unwritable output directory is found before any run is computed.
     store::ensure_writable(&layout.results()).map_err(fail)?;
     for job in jobs {

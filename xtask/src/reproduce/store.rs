@@ -103,6 +103,25 @@ pub(crate) fn load_complete<R: RunRecord>(
         .then_some(record)
 }
 
+/// The `config_hash` of the result at `path` if it is a complete result of this run (experiment,
+/// learner and run as expected) computed with another configuration: a file that a rerun would
+/// replace by a result of another configuration.
+pub(crate) fn foreign_hash<R: RunRecord>(
+    path: &Path,
+    experiment: &str,
+    learner: &str,
+    run: u32,
+    config_hash: &str,
+) -> Option<String> {
+    let bytes = fs::read(path).ok()?;
+    let record: R = serde_json::from_slice(&bytes).ok()?;
+    (record.experiment() == experiment
+        && record.learner() == learner
+        && record.run() == run
+        && record.config_hash() != config_hash)
+        .then(|| record.config_hash().to_owned())
+}
+
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// A fresh temporary path beside `path`, unique within this process and across processes.
