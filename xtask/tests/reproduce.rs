@@ -1017,6 +1017,21 @@ mod profiles {
     }
 }
 
+/// `run --help` documents the offline key.
+#[test]
+fn run_help_documents_offline_mode() {
+    let output = xtask(&["run", "--help"]);
+    assert!(output.status.success());
+    let help = String::from_utf8_lossy(&output.stdout);
+    for part in [
+        "transitions = \"FILE\"",
+        ".csv",
+        "configuration file's folder",
+    ] {
+        assert!(help.contains(part), "`{part}` not in\n{help}");
+    }
+}
+
 /// Offline mode from the command line: the file's contents key the results, a CSV is accepted,
 /// a relative path is the configuration's neighbour, and a bad file stops before any run.
 mod offline {

@@ -109,8 +109,17 @@ pub(crate) struct ReproduceArgs {
 
 /// Run a user's own experiment (a TOML file in the format `cargo xtask preset` prints).
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Offline mode: a top-level key `transitions = \"FILE\"` (beside `id` and \
+`runs`) names a transition file, `.fqt` or `.csv` (the CSV of `cargo xtask transitions convert`), \
+whose transitions form F before the first round; with `episodes_per_round = 0` FQI iterates on \
+that fixed set. A relative path is relative to the configuration file's folder. The file is \
+checked (it loads, its plant, state dimension and actions match) before any run starts, and the \
+results are keyed by its contents."
+)]
 pub(crate) struct RunArgs {
-    /// The experiment's configuration (TOML; unknown fields and out-of-range values are errors).
+    /// The experiment's configuration (TOML; unknown fields and out-of-range values are errors;
+    /// an optional `transitions = "FILE"` runs offline, see below).
     #[arg(long, value_name = "FILE.toml")]
     pub(crate) config: PathBuf,
     #[command(flatten)]

@@ -146,7 +146,9 @@ fn refuse_foreign<C, R: RunRecord>(
         return Ok(());
     };
     Err(Failure::input(format!(
-        "{} complete result{} in {} {} computed with another configuration (e.g. {}: config_hash          {theirs}, this run's {ours}); nothing was changed. Pass --fresh to replace {}, or --out          DIR to write elsewhere",
+        "{} complete result{} in {} {} computed with another configuration (e.g. {}: config_hash \
+         {theirs}, this run's {ours}); nothing was changed. Pass --fresh to replace {}, or --out \
+         DIR to write elsewhere",
         foreign.len(),
         if foreign.len() == 1 { "" } else { "s" },
         layout.results().display(),
@@ -283,7 +285,7 @@ where
 #[cfg(test)]
 mod tests {
     use std::fs;
-    use std::path::Path;
+    use std::path::{Path, PathBuf};
 
     use fqi::{RunResult, ValidRunConfig};
     use serde_json::Value;
@@ -382,6 +384,42 @@ mod tests {
         fs::write(&foreign, text.replace(&hash, "0123456789abcdef")).unwrap();
         fs::remove_file(layout.result_path("b", "acmac", 1)).unwrap();
         fs::write(layout.result_path("a", "acmac", 2), b"{").unwrap();
+        // The result of another configuration is not replaced without --fresh: nothing is
+        // computed or written, and the message names the file.
+        let raw = |dir: &Path| -> Vec<(PathBuf, Vec<u8>)> {
+            let mut out = Vec::new();
+            for e in ["a", "b"] {
+                for l in ["cmac", "acmac", "cmac-reset"] {
+                    for k in 0..3 {
+                        let p = Layout::new(dir).result_path(e, l, k);
+                        if let Ok(bytes) = fs::read(&p) {
+                            out.push((p, bytes));
+                        }
+                    }
+                }
+            }
+            out
+        };
+        let damaged_tree = raw(&dir);
+        let refused = execute(&shared_jobs(), &layout, &options(2), |job| {
+            let computed: Result<Computed<RunResult>, String> =
+                Err(format!("{} computed", job.name()));
+            computed
+        })
+        .unwrap_err();
+        assert_eq!(refused.code, 2);
+        assert!(
+            refused.message.contains("1 complete result")
+                && refused.message.contains(&foreign.display().to_string())
+                && refused
+                    .message
+                    .contains("config_hash 0123456789abcdef, this run's"),
+            "{}",
+            refused.message
+        );
+        assert_eq!(raw(&dir), damaged_tree);
+        // Moved away, it is missing like any other.
+        fs::remove_file(&foreign).unwrap();
         let recomputed = Mutex::new(Vec::new());
         let outcome = execute(&shared_jobs(), &layout, &options(2), |job| {
             recomputed.lock().unwrap().push(job.name());
