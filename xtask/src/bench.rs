@@ -630,18 +630,27 @@ enum Target {
     None,
 }
 
-/// The table of the figures, each with its SPEC §8 target and verdict.
+/// The verdict on a figure against its target: none with `--quick` or without a target.
+fn verdict(quick: bool, value: f64, target: Target) -> &'static str {
+    match target {
+        _ if quick => "",
+        Target::AtMost(t) if value <= t => "pass",
+        Target::AtLeast(t) if value >= t => "pass",
+        Target::None => "",
+        _ => "FAIL",
+    }
+}
+
+/// The table of the figures, each with its SPEC §8 target and, in the full bench, its verdict.
+/// `--quick` prints no verdicts: its reduced sizes and 5 ms repetitions measure the plumbing, and
+/// under load its figures swing widely from run to run, so a pass or a fail would say nothing.
 fn table(f: &Figures) -> String {
     use std::fmt::Write as _;
     let p3 = Target::AtMost(30.0);
+    let quick = f.method.quick;
     let mut rows: Vec<(&str, String, &str, &str)> = Vec::new();
     let mut row = |name, value: f64, unit, target, label| {
-        let verdict = match target {
-            Target::AtMost(t) if value <= t => "pass",
-            Target::AtLeast(t) if value >= t => "pass",
-            Target::None => "",
-            _ => "FAIL",
-        };
+        let verdict = verdict(quick, value, target);
         rows.push((name, format_value(value, unit), label, verdict));
     };
     row(
@@ -858,7 +867,8 @@ fn table(f: &Figures) -> String {
         m.repetitions,
         m.min_repetition_seconds,
         if m.quick {
-            " (--quick: a smoke test, not a measurement)"
+            " (--quick: a smoke test, not a measurement; no verdicts, run `cargo xtask bench` \
+             for them)"
         } else {
             ""
         }
@@ -875,11 +885,15 @@ fn table(f: &Figures) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<50} {:>14}  {:<20} verdict",
-        "figure", "measured", "target (SPEC §8)"
+        "{:<50} {:>14}  {:<20}{}",
+        "figure",
+        "measured",
+        "target (SPEC §8)",
+        if quick { "" } else { " verdict" }
     );
     for (name, value, label, verdict) in &rows {
-        let _ = writeln!(s, "{name:<50} {value:>14}  {label:<20} {verdict}");
+        let line = format!("{name:<50} {value:>14}  {label:<20} {verdict}");
+        let _ = writeln!(s, "{}", line.trim_end());
     }
     let ratio = |a: f64, b: f64| a / b;
     let _ = writeln!(
@@ -934,5 +948,24 @@ fn format_value(v: f64, unit: &str) -> String {
         "steps" => format!("{:.2} M", v / 1e6),
         "s" => format!("{v:.3} s"),
         _ => format!("{v:.2} ns"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn verdicts_only_in_the_full_bench() {
+        for (value, target, full) in [
+            (28.0, Target::AtMost(30.0), "pass"),
+            (31.0, Target::AtMost(30.0), "FAIL"),
+            (5e6, Target::AtLeast(4e6), "pass"),
+            (3e6, Target::AtLeast(4e6), "FAIL"),
+            (1.0, Target::None, ""),
+        ] {
+            assert_eq!(verdict(false, value, target), full, "{value}");
+            assert_eq!(verdict(true, value, target), "", "{value}");
+        }
     }
 }

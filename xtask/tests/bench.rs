@@ -101,8 +101,10 @@ fn json_has_every_figure_as_a_positive_finite_number() {
     assert_eq!(method["mountain_car_transitions"], 18_600);
 }
 
+/// `--quick` prints every figure and its target, but no verdict: a smoke run at reduced sizes
+/// cannot support a pass or a fail (the full bench's verdicts are tested in `bench.rs`).
 #[test]
-fn table_names_every_figure_and_its_verdict() {
+fn quick_table_names_every_figure_and_target_without_verdicts() {
     let out = bench(&["--quick", "--repetitions", "1"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
@@ -112,6 +114,14 @@ fn table_names_every_figure_and_its_verdict() {
     for target in ["P2 <= 2 s", "P3 <= 30 ns", "P5 >= 3 M/s", "P5 >= 4 M/s"] {
         assert!(text.contains(target), "the table lacks {target}:\n{text}");
     }
+    for line in text.lines() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        assert!(
+            !words.contains(&"pass") && !words.contains(&"FAIL") && !words.contains(&"verdict"),
+            "--quick prints a verdict: {line}"
+        );
+    }
+    assert!(text.contains("no verdicts"), "{text}");
 }
 
 #[test]
