@@ -143,7 +143,16 @@ fn check_row(
         .iter()
         .find(|r| r["learner"] == key.0 && r["metric"] == key.1 && r["n"] == key.2.to_string())
         .unwrap_or_else(|| panic!("no row {key:?}"));
-    let cell = |c: &str| -> Option<f64> { (!row[c].is_empty()).then(|| row[c].parse().unwrap()) };
+    // Every numeric cell parses as a float (as Python's `float()` and pandas read it): an
+    // undefined statistic is `nan`, never an empty cell.
+    for c in ["mean", "std", "ci95_low", "ci95_high", "median"] {
+        assert!(
+            row[c].parse::<f64>().is_ok(),
+            "{key:?} {c} is not a number: {:?}",
+            row[c]
+        );
+    }
+    let cell = |c: &str| -> Option<f64> { row[c].parse().ok() };
     let close = |a: f64, b: f64| a == b || (a - b).abs() <= 1e-12 * b.abs().max(1.0);
     assert_eq!(row["runs"], runs.to_string(), "{key:?}");
     assert!(
@@ -171,10 +180,10 @@ fn check_row(
             );
         }
         None => {
-            assert_eq!(row["std"], "", "{key:?}");
+            assert_eq!(row["std"], "nan", "{key:?}");
             assert_eq!(
                 (row["ci95_low"].as_str(), row["ci95_high"].as_str()),
-                ("", ""),
+                ("nan", "nan"),
                 "{key:?}"
             );
         }
@@ -538,7 +547,9 @@ fn report_has_every_claim_with_not_run_for_absent_experiments() {
     }
     assert!(row("C4").contains("no results for `acrobot`"));
     assert!(row("C1").contains("no `aecmac` runs in `mc-50`"));
-    assert!(md.contains("[steps to the goal, mean over runs (paper Fig. 4)](mc-50/steps.svg)"));
+    assert!(
+        md.contains("![mc-50: steps to the goal, mean over runs (paper Fig. 4)](mc-50/steps.svg)")
+    );
     assert!(
         md.contains("| `mc-50` | CMAC | 50 | 6,100 (6,000 – 6,200) | ≈6,200 |"),
         "{md}"
@@ -786,4 +797,110 @@ fn publish_copies_the_report_and_every_figure() {
     // The report links its figures relatively, so the links hold in the copy.
     let report = fs::read_to_string(figures.join("REPORT.md")).unwrap();
     assert!(report.contains("](mc-50/steps.svg)"));
+}
+
+/// The numbers of the y-axis tick labels of an SVG figure (the texts left of the plot that parse
+/// as numbers).
+fn y_tick_labels(svg: &str) -> Vec<f64> {
+    parse_xml(svg)
+        .unwrap()
+        .iter()
+        .filter(|e| e.0 == "text")
+        .filter(|e| {
+            e.1.iter()
+                .any(|a| a.0 == "x" && a.1.parse::<f64>().is_ok_and(|x| x < 100.0))
+        })
+        .filter_map(|e| e.2.trim().parse::<f64>().ok())
+        // The x axis's "0" sits left of the plot too; every label of a log axis is positive.
+        .filter(|v| *v > 0.0)
+        .collect()
+}
+
+/// A residual falling to 1e-28: the log axis labels decades down to the bottom of the axis (they
+/// stopped at 1e-12), and the caption names the band as a 95 % interval.
+#[test]
+fn log_residual_figures_label_small_decades_and_name_the_band() {
+    let out = out_dir("small-decades");
+    for k in 0..2 {
+        write(
+            &out,
+            &format!("mc-50/acmac/run-{k}.json"),
+            &run_file(
+                "mc-50",
+                "acmac",
+                k,
+                &[Some(10.0 + k as f64), Some(1e-28 * (1.0 + k as f64))],
+                &[(0.9, Some(60.0), 84.0)],
+            ),
+        );
+    }
+    let output = report(&out);
+    assert!(output.status.success());
+    for file in ["residual-mean.svg", "residual-median.svg"] {
+        let svg = fs::read_to_string(out.join("mc-50").join(file)).unwrap();
+        let labels = y_tick_labels(&svg);
+        let smallest = labels.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(smallest <= 1e-25, "{file}: labels {labels:?}");
+        assert!(labels.contains(&1.0), "{file}: labels {labels:?}");
+        assert!(labels.len() >= 8, "{file}: labels {labels:?}");
+    }
+    let mean = fs::read_to_string(out.join("mc-50/residual-mean.svg")).unwrap();
+    assert!(mean.contains("95 % interval of the geometric"), "caption");
+    let steps = fs::read_to_string(out.join("mc-50/steps.svg")).unwrap();
+    assert!(steps.contains("95 % interval of the mean"), "caption");
+}
+
+/// REPORT.md shows every figure inline (an image, not a link) under the number of the paper's
+/// figure it reproduces, with the paper's description beside it.
+#[test]
+fn report_shows_each_figure_inline_under_its_paper_figure() {
+    let out = out_dir("inline");
+    write_mc50(&out);
+    for (k, experiment) in ["acrobot-reset"].iter().enumerate() {
+        write(
+            &out,
+            &format!("{experiment}/cmac-reset/run-{k}.json"),
+            &run_file(
+                experiment,
+                "cmac-reset",
+                0,
+                &[Some(1.0)],
+                &[(1.0, Some(44.0), 44.0)],
+            ),
+        );
+    }
+    let output = report(&out);
+    assert!(output.status.success());
+    let md = fs::read_to_string(out.join("REPORT.md")).unwrap();
+    for (heading, image) in [
+        ("#### Paper Fig. 4: ", "](mc-50/steps.svg)"),
+        ("#### Paper Fig. 5: ", "](mc-50/success.svg)"),
+        ("#### Paper Figs. 6–7: ", "](mc-50/residual-mean.svg)"),
+        ("#### Paper Fig. 16: ", "](acrobot-reset/steps.svg)"),
+    ] {
+        let at = md
+            .find(heading)
+            .unwrap_or_else(|| panic!("no {heading}:\n{md}"));
+        let rest = &md[at..];
+        let description = rest.lines().nth(2).unwrap();
+        assert!(
+            description.starts_with("The paper's Fig"),
+            "{heading}: {description}"
+        );
+        let image_at = rest.find(image).unwrap();
+        assert!(
+            rest[..image_at]
+                .rfind("![")
+                .is_some_and(|i| !rest[i..image_at].contains('\n')),
+            "{heading}: the figure is not inline"
+        );
+        assert!(rest[image_at..].lines().nth(2).unwrap().contains("band: "));
+    }
+    // Figures without a paper figure are shown too, and say so.
+    assert!(md.contains("](mc-50/steps-capped.svg)\n"));
+    assert!(md.contains("(companion to paper Fig. 4)\n"));
+    assert!(
+        !md.contains("- [steps to the goal"),
+        "links instead of images"
+    );
 }

@@ -12,8 +12,12 @@
 //! Five figures per experiment: `steps.svg` (mean steps over successful test episodes, the
 //! paper's "steps to the goal"), `steps-capped.svg` (failed or truncated episodes counted at the
 //! step limit), `success.svg`, `residual-mean.svg` (the residual averaged over runs, as in the
-//! paper, log axis) and `residual-median.svg` (its median, log axis). Bands: the 95% t-interval
-//! of the mean; the interquartile range for the median figure.
+//! paper, log axis) and `residual-median.svg` (its median, log axis). Bands, named in a caption
+//! under the legend: on the linear axes the 95% t-interval of the mean; on the mean residual's
+//! log axis the 95% t-interval of the geometric mean, computed on the logarithms of the values
+//! (an interval of the arithmetic mean reaches below zero when one run's residual is far above
+//! the others', and cannot be drawn on a log axis); the interquartile range for the median
+//! figure. The log axes label their decades themselves (plotters' own labels stop at 1e-16).
 
 use std::fmt::Display;
 
@@ -27,10 +31,19 @@ use super::stats::Stat;
 /// Which statistic a figure draws as its line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Center {
-    /// The mean, with its 95% interval.
+    /// The mean, with the 95% interval of the mean (of the geometric mean on a log axis).
     Mean,
     /// The median, with the interquartile range.
     Median,
+}
+
+/// A figure of the paper: its number and what it shows, in this project's words.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct PaperFigure {
+    /// "Fig. 4", "Figs. 6–7".
+    pub(crate) number: &'static str,
+    /// What the paper's figure shows and what the paper reads from it.
+    pub(crate) description: &'static str,
 }
 
 /// One figure of an experiment.
@@ -42,6 +55,8 @@ pub(crate) struct FigureSpec {
     pub(crate) what: &'static str,
     /// The paper figure it reproduces (or why there is none).
     pub(crate) paper: String,
+    /// The paper's figure this one reproduces, if it reproduces one.
+    pub(crate) paper_figure: Option<PaperFigure>,
     metric: Metric,
     center: Center,
     y_label: &'static str,
@@ -52,6 +67,144 @@ impl FigureSpec {
     /// The title drawn on the figure.
     pub(crate) fn title(&self, experiment: &str) -> String {
         format!("{experiment}: {} ({})", self.what, self.paper)
+    }
+
+    /// What the line and the band are, in one sentence (the report's caption).
+    pub(crate) fn caption(&self) -> String {
+        let line = match self.center {
+            Center::Mean => "the mean over runs",
+            Center::Median => "the median over runs",
+        };
+        format!("Line: {line}; band: {}.", self.band())
+    }
+
+    /// What the band is.
+    pub(crate) fn band(&self) -> &'static str {
+        match (self.center, self.log) {
+            (Center::Mean, false) => "95 % interval of the mean (Student t)",
+            (Center::Mean, true) => {
+                "95 % interval of the geometric mean (a Student-t interval on the log of the values)"
+            }
+            (Center::Median, _) => "interquartile range (25 % to 75 % of the runs)",
+        }
+    }
+
+    /// The caption drawn under the legend: the line and the band, in lines of at most 32
+    /// characters.
+    fn legend_caption(&self) -> Vec<String> {
+        let mut lines = Vec::new();
+        let mut current = String::new();
+        for word in self.caption().split(' ') {
+            if !current.is_empty() && current.chars().count() + 1 + word.chars().count() > 32 {
+                lines.push(std::mem::take(&mut current));
+            }
+            if !current.is_empty() {
+                current.push(' ');
+            }
+            current.push_str(word);
+        }
+        lines.push(current);
+        lines
+    }
+}
+
+/// The paper's figures of each experiment, by figure kind: steps, success, residual.
+fn paper_descriptions(experiment: &str) -> [Option<PaperFigure>; 3] {
+    let fig = |number, description| {
+        Some(PaperFigure {
+            number,
+            description,
+        })
+    };
+    match experiment {
+        "mc-50" => [
+            fig(
+                "Fig. 4",
+                concat!(
+                    "The paper's Fig. 4 shows, after 50 randomly sampled episodes (about 6,200 \
+                     transitions) and averaged over 20 runs, ",
+                    "the mean number of steps that the learned greedy policies need to reach the \
+                     goal, tested on 1000 episodes from random start states, over the iterations N",
+                    ". The paper reads from it that the CMAC does not settle on a stable policy, \
+                     and that the A-CMAC's policy is good but longer than the optimal 17 steps."
+                ),
+            ),
+            fig(
+                "Fig. 5",
+                "The paper's Fig. 5 shows the share of those 1000 test episodes that reach the \
+                 goal, in the same setting (50 episodes, 20 runs).",
+            ),
+            fig(
+                "Figs. 6–7",
+                "The paper's Figs. 6 and 7 show the Bellman residual, the mean squared change of \
+                 the Q-function from one iteration to the next over the training set, on a log \
+                 scale (50 episodes): the CMAC's grows without bound, the averagers' converge.",
+            ),
+        ],
+        "mc-150" => [
+            fig(
+                "Fig. 8",
+                "The paper's Fig. 8 shows the steps to the goal as in Fig. 4, after 150 random \
+                 episodes (about 18,600 transitions), averaged over 20 runs. With more data the \
+                 paper's CMAC converges to a stable policy more often and then does better than \
+                 both averagers.",
+            ),
+            fig(
+                "Fig. 9",
+                "The paper's Fig. 9 shows the success rate of the test episodes after 150 \
+                 random episodes.",
+            ),
+            fig(
+                "Figs. 10–11",
+                "The paper's Figs. 10 and 11 show the Bellman residual after 150 episodes; the \
+                 paper points out that the CMAC's residual may diverge even when its policy \
+                 comes close to the optimum.",
+            ),
+        ],
+        "acrobot" => [
+            fig(
+                "Fig. 12",
+                concat!(
+                    "The paper's Fig. 12 shows, over 6 rounds of 100 ε-greedy episodes with 100 \
+                     iterations each and averaged over 10 runs, ",
+                    "the mean number of steps that the learned greedy policies need to swing the \
+                     tip above the line, tested on 1000 episodes of at most 1000 steps from \
+                     random start states, over the iterations N",
+                    "."
+                ),
+            ),
+            fig(
+                "Fig. 13",
+                "The paper's Fig. 13 shows the share of those test episodes that reach the goal.",
+            ),
+            None,
+        ],
+        "acrobot-large" => [
+            fig(
+                "Fig. 14",
+                "The paper's Fig. 14 shows the steps to the goal as in Fig. 12, with 3 rounds of \
+                 500 episodes and 500 iterations each (1,500 episodes, about 242,720 \
+                 transitions): the CMAC does much better than with 600 episodes, and the text \
+                 adds that the A-CMAC reaches about 55 steps.",
+            ),
+            fig(
+                "Fig. 15",
+                "The paper's Fig. 15 shows the success rate of the test episodes after 1,500 \
+                 episodes.",
+            ),
+            None,
+        ],
+        "acrobot-reset" => [
+            fig(
+                "Fig. 16",
+                "The paper's Fig. 16 shows the steps to the goal of a CMAC whose weights are \
+                 reset to zero before every iteration, against the A-CMAC, in the setting of \
+                 Fig. 12: the CMAC with weight reset clearly does better.",
+            ),
+            None,
+            None,
+        ],
+        _ => [None, None, None],
     }
 }
 
@@ -83,10 +236,12 @@ fn companion(paper: &str, relation: &str) -> String {
 /// The figures of `experiment`.
 pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
     let [steps, success, residual] = paper_figures(experiment);
-    let spec = |file, what, paper, metric, center, y_label, log| FigureSpec {
+    let [steps_fig, success_fig, residual_fig] = paper_descriptions(experiment);
+    let spec = |file, what, paper, paper_figure, metric, center, y_label, log| FigureSpec {
         file,
         what,
         paper,
+        paper_figure,
         metric,
         center,
         y_label,
@@ -97,6 +252,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             "steps.svg",
             "steps to the goal, mean over runs",
             steps.to_owned(),
+            steps_fig,
             Metric::StepsSuccess,
             Center::Mean,
             "mean steps of successful test episodes",
@@ -106,6 +262,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             "steps-capped.svg",
             "steps with failures at the step limit, mean over runs",
             companion(steps, "companion to"),
+            None,
             Metric::StepsCapped,
             Center::Mean,
             "mean steps (failures count as the limit)",
@@ -115,6 +272,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             "success.svg",
             "success rate, mean over runs",
             success.to_owned(),
+            success_fig,
             Metric::SuccessRate,
             Center::Mean,
             "fraction of test episodes reaching the goal",
@@ -124,6 +282,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             "residual-mean.svg",
             "Bellman residual, mean over runs",
             residual.to_owned(),
+            residual_fig,
             Metric::Residual,
             Center::Mean,
             "Bellman residual (log scale)",
@@ -133,6 +292,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             "residual-median.svg",
             "Bellman residual, median over runs",
             companion(residual, "median beside the mean of"),
+            None,
             Metric::Residual,
             Center::Median,
             "Bellman residual (log scale)",
@@ -180,22 +340,7 @@ pub(crate) fn render(
     experiment: &str,
     learners: &[LearnerCurves],
 ) -> Result<String, String> {
-    let series: Vec<Series> = learners
-        .iter()
-        .enumerate()
-        .map(|(i, l)| Series {
-            name: super::claims::display_name(&l.learner).to_owned(),
-            colour: colour(&l.learner, i),
-            points: l
-                .curve(spec.metric)
-                .iter()
-                .map(|&(n, s): &(u64, Stat)| match spec.center {
-                    Center::Mean => (n as f64, s.mean, s.ci_low, s.ci_high),
-                    Center::Median => (n as f64, s.median, s.q1, s.q3),
-                })
-                .collect(),
-        })
-        .collect();
+    let series = series(spec, learners);
     let x_max = series
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.0))
@@ -207,6 +352,37 @@ pub(crate) fn render(
             .flat_map(|s| s.points.iter().flat_map(|p| [p.1, p.2, p.3]))
             .filter(|v| drawable(*v))
     };
+    render_series(spec, experiment, &series, x_max, values)
+}
+
+/// The points of each learner's line and band in `spec`.
+fn series(spec: &FigureSpec, learners: &[LearnerCurves]) -> Vec<Series> {
+    learners
+        .iter()
+        .enumerate()
+        .map(|(i, l)| Series {
+            name: super::claims::display_name(&l.learner).to_owned(),
+            colour: colour(&l.learner, i),
+            points: l
+                .curve(spec.metric)
+                .iter()
+                .map(|&(n, s): &(u64, Stat)| match (spec.center, spec.log) {
+                    (Center::Mean, false) => (n as f64, s.mean, s.ci_low, s.ci_high),
+                    (Center::Mean, true) => (n as f64, s.mean, s.log_ci_low, s.log_ci_high),
+                    (Center::Median, _) => (n as f64, s.median, s.q1, s.q3),
+                })
+                .collect(),
+        })
+        .collect()
+}
+
+fn render_series<I: Iterator<Item = f64>>(
+    spec: &FigureSpec,
+    experiment: &str,
+    series: &[Series],
+    x_max: f64,
+    values: impl Fn() -> I,
+) -> Result<String, String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (LEGEND_X + 230, 500)).into_drawing_area();
@@ -221,20 +397,23 @@ pub(crate) fn render(
             let (lo, hi) = (lo.max(1e-300), hi.min(1e300));
             let lo = lo.max(hi * 1e-290);
             let (lo, hi) = if lo.is_finite() && lo <= hi {
-                (
-                    10f64.powf(lo.log10().floor()),
-                    10f64.powf((hi.log10() + 1e-9).ceil()).max(lo * 10.0),
-                )
+                let first = lo.log10().floor() as i32;
+                let last = ((hi.log10() + 1e-9).ceil() as i32).max(first + 1);
+                (decade(first), decade(last))
             } else {
                 (1e-3, 1e3)
             };
+            let (labels, decades) = log_key_points(lo, hi);
             draw(
                 &root,
                 &title,
                 spec,
-                &series,
+                series,
                 x_max,
-                (lo..hi).log_scale(),
+                (lo..hi)
+                    .log_scale()
+                    .with_key_points(labels)
+                    .with_light_points(decades),
                 lo,
                 hi,
             )?;
@@ -245,7 +424,7 @@ pub(crate) fn render(
                 // Bounded, so that the axis range and its ticks stay finite.
                 (0.0, (values().fold(1.0, f64::max) * 1.05).min(1e300))
             };
-            draw(&root, &title, spec, &series, x_max, lo..hi, lo, hi)?;
+            draw(&root, &title, spec, series, x_max, lo..hi, lo, hi)?;
         }
         root.present().map_err(err)?;
     }
@@ -355,7 +534,47 @@ where
             ))
             .map_err(err)?;
     }
+    // The caption: what the line and the band are.
+    let below = 60 + 24 * series.len() as i32 + 8;
+    for (i, line) in spec.legend_caption().into_iter().enumerate() {
+        legend
+            .draw(&Text::new(
+                line,
+                (8, below + 17 * i as i32),
+                ("sans-serif", 12)
+                    .into_text_style(&legend)
+                    .pos(Pos::new(HPos::Left, VPos::Center)),
+            ))
+            .map_err(err)?;
+    }
     Ok(())
+}
+
+/// The labelled ticks of a log axis from `lo` to `hi` (both powers of ten): every k-th decade,
+/// k chosen so that at most 12 are labelled, on multiples of k; and every decade for the light
+/// mesh lines. plotters' own log ticks skip every value below f64::EPSILON (it takes them for
+/// the axis's zero point), which left the decades under 1e-16 without a label.
+fn log_key_points(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let first = lo.log10().round() as i32;
+    let last = hi.log10().round() as i32;
+    let span = (last - first).max(1);
+    let k = (span + 11) / 12;
+    let labels = (first..=last)
+        .filter(|e| e.rem_euclid(k) == 0)
+        .map(decade)
+        .collect();
+    let decades = if span <= 60 {
+        (first..=last).map(decade).collect()
+    } else {
+        Vec::new()
+    };
+    (labels, decades)
+}
+
+/// 10^e, as exactly as an f64 holds it (the decimal literal `1e<e>`, not a power computed with
+/// rounding), so that the axis ends and its labels are the same numbers.
+fn decade(e: i32) -> f64 {
+    format!("1e{e}").parse().unwrap_or(f64::NAN)
 }
 
 /// Maximal runs of consecutive points that satisfy `keep`.
@@ -372,6 +591,96 @@ fn axis_number(y: f64) -> String {
     } else if y.fract() == 0.0 {
         format!("{y:.0}")
     } else {
-        format!("{y:.2}")
+        // 0.1 rather than 0.10, 0.25 as it is.
+        let text = format!("{y:.2}");
+        text.trim_end_matches('0').to_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::load::{LearnerRuns, Run};
+
+    fn learner(name: &str, residuals: &[f64]) -> LearnerCurves {
+        LearnerCurves::of(&LearnerRuns {
+            learner: name.to_owned(),
+            runs: residuals
+                .iter()
+                .enumerate()
+                .map(|(k, &r)| Run {
+                    run: k as u64,
+                    config: serde_json::Map::new(),
+                    residuals: vec![(1, r)],
+                    evaluations: Vec::new(),
+                    rounds: Vec::new(),
+                    diverged_at: None,
+                })
+                .collect(),
+        })
+    }
+
+    /// On the log axis of the mean residual, the band is the geometric mean's interval and stays
+    /// positive where the arithmetic interval reaches below zero (one run far above the others).
+    #[test]
+    fn log_band_stays_positive() {
+        let spec = figure_specs("mc-50")
+            .into_iter()
+            .find(|s| s.file == "residual-mean.svg")
+            .unwrap();
+        let curves = [learner("cmac", &[1e-6, 2e-6, 100.0])];
+        let arithmetic = curves[0].last(Metric::Residual);
+        assert!(arithmetic.ci_low < 0.0, "{arithmetic:?}");
+        let points = &series(&spec, &curves)[0].points;
+        let (_, line, low, high) = points[0];
+        assert_eq!(line, arithmetic.mean);
+        let geometric = (1e-6f64.ln() + 2e-6f64.ln() + 100f64.ln()) / 3.0;
+        assert!(low > 0.0 && low < geometric.exp() && geometric.exp() < high);
+        assert!(
+            spec.caption()
+                .contains("95 % interval of the geometric mean")
+        );
+        // The linear figures keep the interval of the mean.
+        let steps = figure_specs("mc-50").remove(0);
+        assert!(steps.caption().contains("95 % interval of the mean"));
+    }
+
+    #[test]
+    fn log_ticks_label_every_span_of_decades() {
+        let (labels, decades) = log_key_points(1e-29, 1e17);
+        assert!(labels.len() <= 13, "{labels:?}");
+        assert!(labels.iter().any(|&v| v < 1e-16), "{labels:?}");
+        assert!(labels.iter().all(|&v| (1e-29..=1e17).contains(&v)));
+        // Labels every 4 decades, on multiples of 4: 1e-28, 1e-24, …, 1e16.
+        assert_eq!(labels.first().copied(), Some(1e-28));
+        assert_eq!(labels.last().copied(), Some(1e16));
+        assert_eq!(decades.len(), 47);
+        let (labels, _) = log_key_points(1e-3, 1e2);
+        assert_eq!(labels, vec![1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2]);
+        assert_eq!(axis_number(0.1), "0.1");
+        assert_eq!(axis_number(1e-28), "1e-28");
+    }
+
+    #[test]
+    fn every_paper_figure_from_4_to_16_has_a_description() {
+        let mut numbers = Vec::new();
+        for experiment in crate::reproduce::EXPERIMENTS {
+            for spec in figure_specs(experiment) {
+                if let Some(paper) = spec.paper_figure {
+                    assert!(spec.paper.contains(paper.number), "{}", spec.paper);
+                    assert!(paper.description.starts_with("The paper's Fig"));
+                    numbers.push(paper.number);
+                }
+            }
+        }
+        let all = numbers.join(" ");
+        for n in 4..=16 {
+            assert!(
+                all.contains(&format!(" {n}"))
+                    || all.contains(&format!("{n}–"))
+                    || all.contains(&format!("–{n}")),
+                "Fig. {n} is missing: {all}"
+            );
+        }
     }
 }

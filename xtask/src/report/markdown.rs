@@ -325,8 +325,15 @@ fn write_settings(md: &mut String, results: &Results) {
     }
 }
 
+/// Every figure inline, under the number of the paper's figure it reproduces and beside the
+/// paper's description of it; figures that reproduce none say what they add.
 fn write_figures(md: &mut String, results: &Results) {
-    let _ = writeln!(md, "## Figures\n");
+    let _ = writeln!(
+        md,
+        "## Figures\n\nEach figure is shown under the number of the paper's figure it reproduces, \
+         with what the paper's figure shows; the others are companions that the paper does not \
+         have. The numbers behind every line and band are in each experiment's `summary.csv`.\n"
+    );
     for e in results
         .experiments
         .iter()
@@ -334,14 +341,33 @@ fn write_figures(md: &mut String, results: &Results) {
     {
         let _ = writeln!(md, "### `{}`\n", e.id);
         for spec in figure_specs(&e.id) {
+            match spec.paper_figure {
+                Some(paper) => {
+                    let _ = writeln!(md, "#### Paper {}: {}\n", paper.number, spec.what);
+                    let _ = writeln!(md, "{}\n", paper.description);
+                }
+                None => {
+                    let _ = writeln!(md, "#### {} ({})\n", capitalised(spec.what), spec.paper);
+                }
+            }
             let _ = writeln!(
                 md,
-                "- [{} ({})]({}/{})",
-                spec.what, spec.paper, e.id, spec.file
+                "![{}]({}/{})\n\n{}\n",
+                spec.title(&e.id),
+                e.id,
+                spec.file,
+                spec.caption()
             );
         }
-        let _ = writeln!(md, "- [summary.csv]({}/summary.csv)\n", e.id);
+        let _ = writeln!(md, "Numbers: [summary.csv]({}/summary.csv)\n", e.id);
     }
+}
+
+fn capitalised(text: &str) -> String {
+    let mut chars = text.chars();
+    chars.next().map_or_else(String::new, |c| {
+        c.to_uppercase().collect::<String>() + chars.as_str()
+    })
 }
 
 fn write_method(md: &mut String) {
@@ -353,7 +379,7 @@ fn write_method(md: &mut String) {
            runs: the mean, the sample standard deviation (n − 1), the 95% Student-t interval mean \
            ± t(0.975, n − 1) · sd / √n, and the median; `summary.csv` holds them all.\n\
          - A null (non-finite) residual is read as +∞: the mean over runs is then +∞, as in the \
-           paper's figures, and its deviation and interval are undefined (empty in `summary.csv`, \
+           paper's figures, and its deviation and interval are undefined (`nan` in `summary.csv`, \
            n/a here); the median stays finite while fewer than half of the runs diverged. A null \
            step count (no successful episode) is left out of that point's statistics.\n\
          - A run's residual diverges (SPEC §5) if it became non-finite, or if its final value \

@@ -4,7 +4,7 @@
 //! Non-finite values (a null residual is read as `+∞`) enter as follows: if any value at a point is
 //! non-finite, the mean is `+∞` (the residual averaged over runs is infinite once one run
 //! diverged, as in the paper's figures) and the standard deviation and interval are undefined
-//! (NaN, written as empty cells); the median and quartiles order `+∞` above every number and stay
+//! (NaN, written as `nan` in `summary.csv`); the median and quartiles order `+∞` above every number and stay
 //! finite while fewer than half (a quarter) of the runs diverged. Values that are missing (a null
 //! success rate or step count, e.g. mean steps when no test episode succeeded) are left out, and
 //! `runs` counts the values that entered.
@@ -53,6 +53,13 @@ pub(crate) struct Stat {
     pub(crate) ci_low: f64,
     /// Upper end of that interval.
     pub(crate) ci_high: f64,
+    /// Lower end of the 95% interval of the geometric mean, computed on the logarithms:
+    /// exp(m ± t_{0.975, n−1} · s / √n) with m and s the mean and sample standard deviation of
+    /// ln v. Positive wherever it is defined, so it can be drawn on a log axis; NaN for fewer than
+    /// two values or when a value is not finite and positive (the log of 0 or of +∞).
+    pub(crate) log_ci_low: f64,
+    /// Upper end of that interval.
+    pub(crate) log_ci_high: f64,
     /// Median (linear interpolation between order statistics).
     pub(crate) median: f64,
     /// First quartile (same interpolation: R's type 7).
@@ -89,17 +96,33 @@ impl Stat {
             (mean, std)
         };
         let half = t_975(n.saturating_sub(1)) * std / (n as f64).sqrt();
+        let (log_ci_low, log_ci_high) = log_interval(values);
         Self {
             runs: n,
             mean,
             std,
             ci_low: mean - half,
             ci_high: mean + half,
+            log_ci_low,
+            log_ci_high,
             median: quantile(&sorted, 0.5),
             q1: quantile(&sorted, 0.25),
             q3: quantile(&sorted, 0.75),
         }
     }
+}
+
+/// The 95% t-interval of the geometric mean, computed on ln v (see [`Stat::log_ci_low`]).
+fn log_interval(values: &[f64]) -> (f64, f64) {
+    let n = values.len();
+    if n < 2 || !values.iter().all(|v| v.is_finite() && *v > 0.0) {
+        return (f64::NAN, f64::NAN);
+    }
+    let logs: Vec<f64> = values.iter().map(|v| v.ln()).collect();
+    let m = logs.iter().sum::<f64>() / n as f64;
+    let ss: f64 = logs.iter().map(|l| (l - m).powi(2)).sum();
+    let half = t_975(n - 1) * (ss / (n - 1) as f64).sqrt() / (n as f64).sqrt();
+    ((m - half).exp(), (m + half).exp())
 }
 
 /// The p-quantile of sorted values, interpolating linearly between order statistics.
@@ -165,6 +188,26 @@ mod tests {
             3.0,
         );
         check(&[5.0, 5.0], 5.0, 0.0, 0.0, 5.0);
+    }
+
+    #[test]
+    fn log_interval_by_hand() {
+        // ln of 1, e², e⁴ is 0, 2, 4: mean 2, sd 2, t_{0.975,2} = 4.302653, half = t · 2 / √3.
+        let e = std::f64::consts::E;
+        let s = Stat::of(&[1.0, e * e, e.powi(4)]);
+        let half = 4.302653 * 2.0 / 3f64.sqrt();
+        assert!((s.log_ci_low.ln() - (2.0 - half)).abs() < 1e-12);
+        assert!((s.log_ci_high.ln() - (2.0 + half)).abs() < 1e-12);
+        // The arithmetic interval of the same values reaches below zero; this one cannot.
+        assert!(s.ci_low < 0.0 && s.log_ci_low > 0.0);
+        // Undefined for one value, a zero or an infinite value.
+        for values in [&[3.0][..], &[0.0, 1.0], &[1.0, f64::INFINITY]] {
+            let s = Stat::of(values);
+            assert!(
+                s.log_ci_low.is_nan() && s.log_ci_high.is_nan(),
+                "{values:?}"
+            );
+        }
     }
 
     #[test]

@@ -5,8 +5,10 @@
 //! `mean_steps_capped` per evaluation). `runs` counts the values that entered (a missing value,
 //! e.g. mean steps with no successful episode, is left out). `std` is the sample standard deviation
 //! (n − 1), the interval is mean ± t_{0.975, runs−1} · std / √runs. Numbers are written so that
-//! they parse back to the same f64; `inf` is +∞ (the mean once a run diverged); an empty cell is
-//! undefined (std and interval of one run, or of values with a non-finite one).
+//! they parse back to the same f64; `inf` is +∞ (the mean once a run diverged) and `nan` an
+//! undefined statistic (std and interval of one run, or of values with a non-finite one), so that
+//! every numeric cell reads as a float (Python's `float()`, pandas, Rust's `str::parse`); no cell
+//! is empty.
 
 use super::curves::{LearnerCurves, Metric};
 
@@ -47,7 +49,7 @@ pub(crate) fn summary_csv(learners: &[LearnerCurves]) -> Result<String, csv::Err
 
 fn cell(x: f64) -> String {
     if x.is_nan() {
-        String::new()
+        "nan".to_owned()
     } else if x.is_infinite() {
         if x > 0.0 {
             "inf".to_owned()
