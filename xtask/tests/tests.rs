@@ -3,6 +3,7 @@
 mod ablations;
 mod bench;
 mod golden;
+mod packaging;
 mod report;
 mod reproduce;
 mod rollout;

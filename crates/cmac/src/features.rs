@@ -160,7 +160,7 @@ impl FeatureMatrix {
 }
 
 fn check_rows(len: usize, n_grids: usize) -> Result<(), CmacError> {
-    if len % n_grids != 0 {
+    if !len.is_multiple_of(n_grids) {
         return Err(CmacError::ShapeMismatch {
             what: "number of indices (a multiple of n_grids)",
             expected: len - len % n_grids,

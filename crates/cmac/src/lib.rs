@@ -137,3 +137,8 @@ pub use file::{decode_q_function, encode_q_function, load_q_function, save_q_fun
 pub use learner::{FitReport, Learner, Prefetch};
 pub use params::{LearnerKind, LearnerParams, LmsStep, Order, ValidLearnerParams};
 pub use qfunction::{QFunction, Readout, RowLinks};
+
+// The README's example, compiled and run with the doctests (never built otherwise).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -103,7 +103,7 @@ impl QFunction {
             });
         }
         let n = weights.len();
-        if n == 0 || n as u64 > MAX_FEATURES || n % n_actions != 0 {
+        if n == 0 || n as u64 > MAX_FEATURES || !n.is_multiple_of(n_actions) {
             return Err(invalid_features(n));
         }
         Ok(Self {
@@ -397,18 +397,18 @@ impl QFunction {
         for (l, o) in out.iter_mut().enumerate() {
             if !self.prefetch_rows() {
                 // No prefetch.
-            } else if let Some(ahead) = idx.get((l + kernels::PREFETCH_DISTANCE) * m..) {
-                if ahead.len() >= m {
-                    // SAFETY: `ahead` holds at least m readable indices.
-                    unsafe {
-                        kernels::prefetch_bases(
-                            self.weights.as_ptr(),
-                            ahead.as_ptr(),
-                            m,
-                            self.n_actions,
-                        )
-                    };
-                }
+            } else if let Some(ahead) = idx.get((l + kernels::PREFETCH_DISTANCE) * m..)
+                && ahead.len() >= m
+            {
+                // SAFETY: `ahead` holds at least m readable indices.
+                unsafe {
+                    kernels::prefetch_bases(
+                        self.weights.as_ptr(),
+                        ahead.as_ptr(),
+                        m,
+                        self.n_actions,
+                    )
+                };
             }
             *o = self.greedy_action(&idx[l * m..(l + 1) * m]) as u32;
         }

@@ -103,3 +103,8 @@ pub use crate::run::{
 };
 pub use crate::theorem1::{Theorem1Report, theorem1_check};
 pub use fqi_cmac::{LearnerKind, LmsStep};
+
+// The README's example, compiled and run with the doctests (never built otherwise).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

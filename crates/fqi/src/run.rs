@@ -454,7 +454,7 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
                 bellman_residual: bellman_residual(&pred_new, &pred),
             });
             std::mem::swap(&mut pred, &mut pred_new);
-            if (n % eval_every == 0 || n == total) && !eval_starts.is_empty() {
+            if (n.is_multiple_of(eval_every) || n == total) && !eval_starts.is_empty() {
                 out.evaluations.push(evaluate(
                     plant,
                     step_batch,

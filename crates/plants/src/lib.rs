@@ -92,3 +92,8 @@ pub use crate::error::{MAX_SUBSTEPS, PlantsError};
 pub use crate::mountain_car::{Integrator, LanePath, MountainCar, MountainCarParams};
 pub use crate::plant::{BoxDimension, Plant, Status, Step};
 pub use crate::rk4::{rk4, rk4_step};
+
+// The README's example, compiled and run with the doctests (never built otherwise).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

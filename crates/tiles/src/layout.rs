@@ -394,7 +394,7 @@ impl Layout {
     pub fn encode_base_batch(&self, states: &[f64]) -> Vec<u32> {
         let d = self.dim();
         assert!(
-            states.len() % d == 0,
+            states.len().is_multiple_of(d),
             "states should hold whole rows of {d} coordinates, but holds {} values",
             states.len()
         );
@@ -411,7 +411,7 @@ impl Layout {
     pub fn encode_base_batch_into(&self, states: &[f64], out: &mut [u32]) {
         let (d, g) = (self.dim(), self.n_grids());
         assert!(
-            states.len() % d == 0 && out.len() == states.len() / d * g,
+            states.len().is_multiple_of(d) && out.len() == states.len() / d * g,
             "states ({} values) and out ({} indices) should hold n × {d} and n × {g} values",
             states.len(),
             out.len()

@@ -93,3 +93,8 @@ pub use crate::layout::{Features, Layout};
 pub use crate::params::{
     DimensionParams, LayoutParams, MAX_RESOLUTION, Offsets, default_displacement,
 };
+
+// The README's example, compiled and run with the doctests (never built otherwise).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

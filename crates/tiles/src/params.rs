@@ -217,13 +217,13 @@ impl LayoutParams {
                 return Err(Error::CellWidth { dimension, width });
             }
         }
-        if let Offsets::Explicit(delta) = &self.offsets {
-            if delta.len() != self.dims.len() {
-                return Err(Error::DisplacementLength {
-                    expected: self.dims.len(),
-                    found: delta.len(),
-                });
-            }
+        if let Offsets::Explicit(delta) = &self.offsets
+            && delta.len() != self.dims.len()
+        {
+            return Err(Error::DisplacementLength {
+                expected: self.dims.len(),
+                found: delta.len(),
+            });
         }
         let per_grid_and_action = self.n_grids as u128 * self.n_actions as u128;
         match self.hash_table_size {

@@ -298,7 +298,7 @@ impl TransitionSet {
             .clone();
         let found: Vec<&str> = header.iter().collect();
         let shape = "episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status";
-        if found.len() < 7 || found.len() % 2 == 0 {
+        if found.len() < 7 || found.len().is_multiple_of(2) {
             return Err(Error::CsvHeader {
                 expected: shape.to_owned(),
                 found: found.join(","),

@@ -121,3 +121,8 @@ pub use crate::set::{
     EpisodeBuilder, Header, MAX_N_ACTIONS, MAX_STATE_DIM, Summary, TransitionSet,
 };
 pub use crate::status::{Episode, EpisodeEnd, Status};
+
+// The README's example, compiled and run with the doctests (never built otherwise).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

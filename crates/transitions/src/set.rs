@@ -615,12 +615,12 @@ impl EpisodeBuilder {
         next_state: &[f64],
         status: Status,
     ) -> Result<()> {
-        if let Some(e) = self.inner.episodes.last() {
-            if e.end != EpisodeEnd::Open {
-                return Err(Error::EpisodeEnded {
-                    end: e.end.as_str(),
-                });
-            }
+        if let Some(e) = self.inner.episodes.last()
+            && e.end != EpisodeEnd::Open
+        {
+            return Err(Error::EpisodeEnded {
+                end: e.end.as_str(),
+            });
         }
         self.inner.push(state, action, reward, next_state, status)
     }
