@@ -1,0 +1,261 @@
+//! The ensemble: fitting the trees in parallel, predicting, refitting with the structure frozen.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::tree::{GrowParams, Scratch, Tree, grow};
+use crate::{TreesError, ValidForestParams, lookup};
+
+/// An ensemble of regression trees fitted on (inputs, targets); its prediction is the mean of
+/// its trees' predictions.
+///
+/// Inputs are row-major `&[f64]`, `dim` values per sample. The forest keeps, per tree, the
+/// permutation of the training samples that growing left behind (4 bytes per sample and tree),
+/// so that the leaf values can be recomputed from new targets with the structure kept
+/// ([`refit`](Self::refit)) and the predictions at the training inputs come without a lookup
+/// ([`training_predictions`](Self::training_predictions)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Forest {
+    params: ValidForestParams,
+    dim: usize,
+    n_samples: usize,
+    trees: Vec<Tree>,
+}
+
+/// The training samples' largest count: sample indices are `u32`.
+const MAX_SAMPLES: usize = u32::MAX as usize;
+
+impl Forest {
+    /// Fits `params.n_trees()` trees on `inputs` (n × `dim`, row-major) and `targets` (n).
+    ///
+    /// Tree t draws from ChaCha8 seeded with `seed` (`seed_from_u64`) on stream t, so each tree
+    /// is a function of (seed, t, data) alone; the trees are grown in parallel on the current
+    /// rayon pool and kept in index order, so the forest is bit-identical whatever the number of
+    /// threads.
+    ///
+    /// # Errors
+    /// [`TreesError::InvalidParameter`] if `dim` is 0 or `k` exceeds `dim` (for Extra-Trees);
+    /// [`TreesError::ShapeMismatch`] if `inputs` does not hold `dim` values per target;
+    /// [`TreesError::Empty`] without samples; [`TreesError::NonFinite`] for a NaN or infinite
+    /// input or target; [`TreesError::TooManySamples`] beyond `u32::MAX` samples.
+    pub fn fit(
+        params: &ValidForestParams,
+        inputs: &[f64],
+        dim: usize,
+        targets: &[f64],
+        seed: u64,
+    ) -> Result<Self, TreesError> {
+        check_training(params, inputs, dim, targets)?;
+        let grow_params = GrowParams {
+            method: params.method(),
+            k: params.k(),
+            n_min: params.n_min(),
+        };
+        let trees = (0..params.n_trees() as u64)
+            .into_par_iter()
+            .map_init(Scratch::default, |scratch, t| {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(t);
+                grow(grow_params, inputs, dim, targets, &mut rng, scratch)
+            })
+            .collect();
+        Ok(Self {
+            params: *params,
+            dim,
+            n_samples: targets.len(),
+            trees,
+        })
+    }
+
+    /// Recomputes every leaf value from `targets` with the structure of every tree kept: each
+    /// leaf becomes the mean of the new targets of the training samples it holds.
+    ///
+    /// The result is bit-identical to what fitting on `targets` gives where fitting grows the
+    /// same structure, which totally randomized trees do for any targets (their structure depends
+    /// on the inputs and the seed only). With the structure frozen, the forest's prediction at
+    /// any point is a fixed convex combination of the targets: an averager.
+    ///
+    /// # Errors
+    /// [`TreesError::ShapeMismatch`] if `targets` does not hold one value per training sample;
+    /// [`TreesError::NonFinite`] for a NaN or infinite target (the forest is left unchanged).
+    pub fn refit(&mut self, targets: &[f64]) -> Result<(), TreesError> {
+        if targets.len() != self.n_samples {
+            return Err(TreesError::ShapeMismatch {
+                what: "number of targets",
+                expected: self.n_samples,
+                actual: targets.len(),
+            });
+        }
+        check_finite("targets", targets)?;
+        self.trees.par_iter_mut().for_each(|t| t.refit(targets));
+        Ok(())
+    }
+
+    /// The prediction at every row of `inputs` (row-major, [`dim`](Self::dim) values per row).
+    ///
+    /// The mean over the trees is summed in tree order for every row; rows are shared among the
+    /// threads of the current rayon pool in fixed chunks, so the result does not depend on the
+    /// number of threads. An input that is NaN in an attribute goes right at every test of it.
+    ///
+    /// # Errors
+    /// [`TreesError::ShapeMismatch`] if `inputs.len()` is not a multiple of the dimension.
+    pub fn predict(&self, inputs: &[f64]) -> Result<Vec<f64>, TreesError> {
+        let mut out = vec![0.0; inputs.len() / self.dim.max(1)];
+        self.predict_into(inputs, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`predict`](Self::predict) into a caller's buffer of one value per row.
+    ///
+    /// # Errors
+    /// [`TreesError::ShapeMismatch`] if `inputs.len()` is not `out.len()` × the dimension.
+    pub fn predict_into(&self, inputs: &[f64], out: &mut [f64]) -> Result<(), TreesError> {
+        if inputs.len() != out.len() * self.dim {
+            return Err(TreesError::ShapeMismatch {
+                what: "number of input values",
+                expected: out.len() * self.dim,
+                actual: inputs.len(),
+            });
+        }
+        let chunk = lookup::CHUNK;
+        out.par_chunks_mut(chunk)
+            .zip(inputs.par_chunks(chunk * self.dim))
+            .for_each(|(out, inputs)| lookup::predict_chunk(&self.trees, self.dim, inputs, out));
+        Ok(())
+    }
+
+    /// The prediction at one input of [`dim`](Self::dim) values, one tree after another (the
+    /// plain lookup, which [`predict`](Self::predict) matches bit for bit).
+    ///
+    /// # Errors
+    /// [`TreesError::ShapeMismatch`] if `x` does not hold `dim` values.
+    pub fn predict_one(&self, x: &[f64]) -> Result<f64, TreesError> {
+        if x.len() != self.dim {
+            return Err(TreesError::ShapeMismatch {
+                what: "number of input values",
+                expected: self.dim,
+                actual: x.len(),
+            });
+        }
+        let mut sum = 0.0;
+        for tree in &self.trees {
+            sum += tree.predict(x);
+        }
+        Ok(sum / self.trees.len() as f64)
+    }
+
+    /// The prediction at every training input, from the leaves that hold the training samples
+    /// (no lookup): the same bits as [`predict`](Self::predict) on the training inputs, since a
+    /// training sample was sent down by the same tests.
+    pub fn training_predictions(&self) -> Vec<f64> {
+        let mut sums = vec![0.0; self.n_samples];
+        for tree in &self.trees {
+            for leaf in &tree.leaves {
+                let value = tree.values[leaf.node as usize];
+                for &i in &tree.order[leaf.start as usize..leaf.end as usize] {
+                    sums[i as usize] += value;
+                }
+            }
+        }
+        let m = self.trees.len() as f64;
+        for s in &mut sums {
+            *s /= m;
+        }
+        sums
+    }
+
+    /// The parameters the forest was fitted with.
+    pub fn params(&self) -> &ValidForestParams {
+        &self.params
+    }
+
+    /// The input dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The number of training samples.
+    pub fn n_samples(&self) -> usize {
+        self.n_samples
+    }
+
+    /// The number of trees.
+    pub fn n_trees(&self) -> usize {
+        self.trees.len()
+    }
+
+    /// The number of nodes of each tree, in tree order.
+    pub fn n_nodes(&self) -> Vec<usize> {
+        self.trees.iter().map(|t| t.nodes.len()).collect()
+    }
+
+    /// The number of leaves of each tree, in tree order.
+    pub fn n_leaves(&self) -> Vec<usize> {
+        self.trees.iter().map(|t| t.leaves.len()).collect()
+    }
+
+    /// Whether two forests have the same trees node for node (tests and thresholds, leaf
+    /// sample sets), whatever their leaf values.
+    pub fn same_structure(&self, other: &Self) -> bool {
+        self.dim == other.dim
+            && self.n_samples == other.n_samples
+            && self.trees.len() == other.trees.len()
+            && self
+                .trees
+                .iter()
+                .zip(&other.trees)
+                .all(|(a, b)| a.leaves == b.leaves && a.order == b.order && a.nodes == b.nodes)
+    }
+}
+
+fn check_training(
+    params: &ValidForestParams,
+    inputs: &[f64],
+    dim: usize,
+    targets: &[f64],
+) -> Result<(), TreesError> {
+    if dim == 0 {
+        return Err(TreesError::InvalidParameter {
+            field: "dim",
+            expected: "at least 1".to_owned(),
+            value: "0".to_owned(),
+        });
+    }
+    if params.k() > dim {
+        return Err(TreesError::InvalidParameter {
+            field: "k",
+            expected: format!("in [1, {dim}] (the input dimension)"),
+            value: params.k().to_string(),
+        });
+    }
+    if targets.is_empty() {
+        return Err(TreesError::Empty);
+    }
+    if targets.len() > MAX_SAMPLES {
+        return Err(TreesError::TooManySamples {
+            max: MAX_SAMPLES,
+            actual: targets.len(),
+        });
+    }
+    if inputs.len() != targets.len() * dim {
+        return Err(TreesError::ShapeMismatch {
+            what: "number of input values",
+            expected: targets.len() * dim,
+            actual: inputs.len(),
+        });
+    }
+    check_finite("inputs", inputs)?;
+    check_finite("targets", targets)
+}
+
+fn check_finite(what: &'static str, values: &[f64]) -> Result<(), TreesError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(TreesError::NonFinite {
+            what,
+            index,
+            value: values[index],
+        }),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,108 @@
+//! Totally randomized trees: a structure independent of the targets, and the frozen-structure
+//! refit.
+
+use fqi_trees::{Forest, ForestParams};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::analytic::uniform_inputs;
+
+fn targets(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n).map(|_| rng.random_range(-1.0..1.0)).collect()
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+#[test]
+fn totally_randomized_structure_does_not_depend_on_the_targets() {
+    let inputs = uniform_inputs(1500, 2, 20);
+    let p = ForestParams::totally_randomized().check().unwrap();
+    let a = Forest::fit(&p, &inputs, 2, &targets(1500, 1), 5).unwrap();
+    // Constant targets too: totally randomized trees do not stop at a constant output.
+    let b = Forest::fit(&p, &inputs, 2, &vec![0.0; 1500], 5).unwrap();
+    let c = Forest::fit(&p, &inputs, 2, &targets(1500, 2), 5).unwrap();
+    assert!(a.same_structure(&b) && a.same_structure(&c));
+    // A different seed grows different trees.
+    let d = Forest::fit(&p, &inputs, 2, &targets(1500, 1), 6).unwrap();
+    assert!(!a.same_structure(&d));
+    // Extra-Trees' structure does depend on the targets.
+    let e = ForestParams::extra_trees(2).check().unwrap();
+    let e1 = Forest::fit(&e, &inputs, 2, &targets(1500, 1), 5).unwrap();
+    let e2 = Forest::fit(&e, &inputs, 2, &targets(1500, 2), 5).unwrap();
+    assert!(!e1.same_structure(&e2));
+}
+
+#[test]
+fn the_frozen_refit_equals_a_fresh_fit_on_the_same_structure() {
+    let inputs = uniform_inputs(2000, 3, 21);
+    let p = ForestParams::totally_randomized().check().unwrap();
+    let (y1, y2) = (targets(2000, 3), targets(2000, 4));
+    let mut refitted = Forest::fit(&p, &inputs, 3, &y1, 9).unwrap();
+    refitted.refit(&y2).unwrap();
+    let fresh = Forest::fit(&p, &inputs, 3, &y2, 9).unwrap();
+    assert_eq!(refitted, fresh);
+    let queries = uniform_inputs(500, 3, 22);
+    assert_eq!(
+        bits(&refitted.predict(&queries).unwrap()),
+        bits(&fresh.predict(&queries).unwrap())
+    );
+}
+
+#[test]
+fn a_refit_on_the_fit_targets_changes_nothing_and_keeps_extra_trees_structure() {
+    let inputs = uniform_inputs(800, 2, 23);
+    let y = targets(800, 5);
+    let p = ForestParams::extra_trees(2).check().unwrap();
+    let fitted = Forest::fit(&p, &inputs, 2, &y, 1).unwrap();
+    let mut refitted = fitted.clone();
+    refitted.refit(&y).unwrap();
+    assert_eq!(fitted, refitted);
+    refitted.refit(&targets(800, 6)).unwrap();
+    assert!(fitted.same_structure(&refitted));
+}
+
+#[test]
+fn a_frozen_forest_is_a_fixed_averager() {
+    // With the structure frozen the prediction is linear in the targets, with non-negative
+    // weights that sum to 1: Q(a y1 + b y2) = a Q(y1) + b Q(y2) up to rounding, Q(1) = 1.
+    let inputs = uniform_inputs(600, 2, 24);
+    let p = ForestParams::totally_randomized().check().unwrap();
+    let mut f = Forest::fit(&p, &inputs, 2, &targets(600, 7), 2).unwrap();
+    let queries = uniform_inputs(300, 2, 25);
+    let (y1, y2) = (targets(600, 8), targets(600, 9));
+    f.refit(&y1).unwrap();
+    let q1 = f.predict(&queries).unwrap();
+    f.refit(&y2).unwrap();
+    let q2 = f.predict(&queries).unwrap();
+    let mix: Vec<f64> = y1
+        .iter()
+        .zip(&y2)
+        .map(|(a, b)| 0.25 * a + 0.75 * b)
+        .collect();
+    f.refit(&mix).unwrap();
+    for ((m, a), b) in f.predict(&queries).unwrap().iter().zip(&q1).zip(&q2) {
+        approx::assert_relative_eq!(*m, 0.25 * a + 0.75 * b, epsilon = 1e-12);
+    }
+    f.refit(&vec![1.0; 600]).unwrap();
+    assert!(f.predict(&queries).unwrap().iter().all(|&v| v == 1.0));
+}
+
+#[test]
+fn a_refit_with_bad_targets_is_an_error_and_changes_nothing() {
+    let inputs = uniform_inputs(100, 2, 26);
+    let p = ForestParams::totally_randomized().check().unwrap();
+    let f = Forest::fit(&p, &inputs, 2, &targets(100, 1), 2).unwrap();
+    let mut g = f.clone();
+    assert!(g.refit(&targets(99, 1)).is_err());
+    let mut bad = targets(100, 2);
+    bad[17] = f64::NAN;
+    let e = g.refit(&bad).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "targets should be finite, but the value at index 17 is NaN"
+    );
+    assert_eq!(f, g);
+}
