@@ -36,11 +36,7 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
                 for l in 0..LANES {
                     let node = &nodes[at[l] as usize];
                     let v = inputs[rows[l] + node.feature as usize];
-                    let next = if v <= node.threshold {
-                        at[l] + 1
-                    } else {
-                        node.right
-                    };
+                    let next = select(v <= node.threshold, at[l] + 1, node.right);
                     moved |= next != at[l];
                     at[l] = next;
                 }
@@ -57,4 +53,13 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
     for o in out {
         *o /= m;
     }
+}
+
+/// `if c { a } else { b }` without a branch, which would be mispredicted at about every other
+/// level: the compiler turns a plain `if`, a mask select or an index into a pair back into a
+/// branch here, and `black_box` on the mask keeps it from seeing through the arithmetic.
+#[inline(always)]
+fn select(c: bool, a: u32, b: u32) -> u32 {
+    let mask = std::hint::black_box(0u32.wrapping_sub(u32::from(c)));
+    (a & mask) | (b & !mask)
 }

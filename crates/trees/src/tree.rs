@@ -311,7 +311,10 @@ pub(crate) fn grow(
         positions.clear();
         for &v in split_column {
             let goes_left = v <= cut;
-            positions.push(if goes_left { left } else { right - 1 } as u32);
+            // `black_box` keeps the compiler from turning the mask back into a branch, which
+            // would be mispredicted for about every other row.
+            let mask = std::hint::black_box(0usize.wrapping_sub(usize::from(goes_left)));
+            positions.push(((left & mask) | ((right - 1) & !mask)) as u32);
             left += usize::from(goes_left);
             right -= usize::from(!goes_left);
         }
@@ -406,17 +409,19 @@ fn left_count_and_sum(column: &[f64], y: &[f64], cut: f64) -> (f64, f64) {
     let xc = column.chunks_exact(W);
     let yc = y.chunks_exact(W);
     let (xr, yr) = (xc.remainder(), yc.remainder());
+    // Branch-free: a mask keeps y or makes it +0.0 (the sides are unpredictable).
+    let step = |count: &mut f64, sum: &mut f64, x: f64, y: f64| {
+        let mask = 0u64.wrapping_sub(u64::from(x <= cut));
+        *count += f64::from_bits(1f64.to_bits() & mask);
+        *sum += f64::from_bits(y.to_bits() & mask);
+    };
     for (xc, yc) in xc.zip(yc) {
         for l in 0..W {
-            let goes_left = xc[l] <= cut;
-            count[l] += if goes_left { 1.0 } else { 0.0 };
-            sum[l] += if goes_left { yc[l] } else { 0.0 };
+            step(&mut count[l], &mut sum[l], xc[l], yc[l]);
         }
     }
     for l in 0..xr.len() {
-        let goes_left = xr[l] <= cut;
-        count[l] += if goes_left { 1.0 } else { 0.0 };
-        sum[l] += if goes_left { yr[l] } else { 0.0 };
+        step(&mut count[l], &mut sum[l], xr[l], yr[l]);
     }
     (
         (count[0] + count[1]) + (count[2] + count[3]),
