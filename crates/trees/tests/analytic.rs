@@ -157,7 +157,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
     /// The averager property: every prediction lies within [min, max] of the targets, for any
-    /// query (far outside the data included).
+    /// query (far outside the data included), up to the rounding of the means: a mean of 7
+    /// copies of the smallest target can round one ulp below it (seed 137, n = 23 found it).
     #[test]
     fn predictions_lie_between_the_smallest_and_largest_target(
         seed in 0u64..1000,
@@ -183,8 +184,9 @@ proptest! {
         let queries: Vec<f64> = (0..400).map(|_| rng.random_range(-6.0..6.0)).collect();
         let lo = targets.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = targets.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let slack = 4.0 * f64::EPSILON * lo.abs().max(hi.abs());
         for y in forest.predict(&queries).unwrap() {
-            prop_assert!(y >= lo && y <= hi, "{} outside [{}, {}]", y, lo, hi);
+            prop_assert!(y >= lo - slack && y <= hi + slack, "{} outside [{}, {}]", y, lo, hi);
         }
         // Every tree's leaves partition the training samples.
         prop_assert!(forest.n_leaves().iter().all(|&l| l >= 1 && l <= n));
