@@ -3,6 +3,8 @@
 //! The experiment logic lives in the library crates; each task here wires configuration, library
 //! calls and files together. With no arguments, the tasks are listed.
 
+#![forbid(unsafe_code)]
+
 use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};

@@ -80,6 +80,8 @@
 //! T. Timmer and M. Riedmiller, "Fitted Q Iteration with CMACs", IEEE ADPRL 2007, §II (Fig. 1),
 //! §III-B (Theorem 1) and §IV (the experiments).
 
+#![forbid(unsafe_code)]
+
 mod config;
 mod error;
 mod evaluate;

@@ -84,6 +84,8 @@
 //!   §9.5.4 (tile coding, asymmetric offsets).
 //! - S. Timmer and M. Riedmiller, "Fitted Q Iteration with CMACs", ADPRL 2007, §III (the layouts).
 
+#![forbid(unsafe_code)]
+
 mod error;
 mod layout;
 mod params;

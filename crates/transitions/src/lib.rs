@@ -108,6 +108,8 @@
 //! # }
 //! ```
 
+#![forbid(unsafe_code)]
+
 mod codec;
 mod csv_io;
 mod error;
