@@ -1314,48 +1314,9 @@ mod files {
 
 /// Inputs found by the `qfunction_from_bytes` fuzz target (`fuzz/`, see `docs/reliability.md`).
 mod fuzz_regressions {
-    use std::alloc::{GlobalAlloc, Layout, System};
-    use std::cell::Cell;
-
     use fqi_cmac::{CmacError, QFunction, Readout, decode_q_function, encode_q_function};
+    use fqi_testing::largest_allocation;
     use fqi_tiles::{DimensionParams, LayoutParams};
-
-    thread_local! {
-        static LARGEST: Cell<usize> = const { Cell::new(0) };
-    }
-
-    /// Wraps the system allocator to record, per thread, the largest single allocation request,
-    /// so that a test can assert that the loader allocates no more than the file holds.
-    struct Recording;
-
-    fn record(size: usize) {
-        let _ = LARGEST.try_with(|c| c.set(c.get().max(size)));
-    }
-
-    // SAFETY: every call is forwarded unchanged to `System`.
-    unsafe impl GlobalAlloc for Recording {
-        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-            record(layout.size());
-            unsafe { System.alloc(layout) }
-        }
-
-        unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-            record(layout.size());
-            unsafe { System.alloc_zeroed(layout) }
-        }
-
-        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-            unsafe { System.dealloc(ptr, layout) }
-        }
-
-        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-            record(new_size);
-            unsafe { System.realloc(ptr, layout, new_size) }
-        }
-    }
-
-    #[global_allocator]
-    static ALLOCATOR: Recording = Recording;
 
     /// The fuzzer's first crash (323 bytes, found after 1,741 executions), as the target tried it:
     /// with its payload length and checksum rewritten ([`reseal`]). Its layout has `n_grids` =
@@ -1420,9 +1381,7 @@ mod fuzz_regressions {
     /// above 64 KiB (every file here is a few hundred bytes).
     #[track_caller]
     fn check(bytes: &[u8], message: &str) {
-        LARGEST.with(|c| c.set(0));
-        let result = decode_q_function(bytes);
-        let largest = LARGEST.with(Cell::get);
+        let (result, largest) = largest_allocation(|| decode_q_function(bytes));
         match result {
             Err(CmacError::InvalidFile(m)) => assert_eq!(m, message),
             other => panic!("expected an invalid-file error, got {other:?}"),
@@ -1438,9 +1397,8 @@ mod fuzz_regressions {
     fn forged_grid_counts_are_rejected_before_the_layout_is_built() {
         assert!(decode_q_function(&one_feature_per_grid()).is_ok());
         // The recorder sees allocations (so the bound in `check` can fail).
-        LARGEST.with(|c| c.set(0));
-        let v = vec![0u8; 100_000];
-        assert!(LARGEST.with(Cell::get) >= v.len());
+        let (v, largest) = largest_allocation(|| vec![0u8; 100_000]);
+        assert!(largest >= v.len());
         // Its payload then fails on the weights: the layout must not have been built before.
         check(
             &reseal(CRASH_670F67C8.to_vec()),

@@ -49,13 +49,11 @@ pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
     fnv1a(FNV_OFFSET, bytes)
 }
 
-/// One step of SplitMix64 (Steele, Lea & Flood 2014).
+/// One step of the SplitMix64 generator (Steele, Lea & Flood 2014): advance the state by the
+/// golden-ratio increment, then apply the finaliser.
 fn splitmix64(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+    fqi_tiles::splitmix64(*state)
 }
 
 /// The 64-bit seed of the stream `tag` with `parts` (see the module docs).

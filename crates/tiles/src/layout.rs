@@ -193,9 +193,11 @@ fn hash_mix(h: u64, c: u32) -> u64 {
     (h.rotate_left(23) ^ u64::from(c)).wrapping_mul(0x9e37_79b9_7f4a_7c15)
 }
 
-/// The SplitMix64 finaliser: a fixed, portable 64-bit mixer.
+/// The SplitMix64 finaliser (Steele, Lea & Flood 2014): a fixed, portable 64-bit mixer. The
+/// hashed layouts use it to seed and to spread their grids' hashes; `fqi` derives its ChaCha8
+/// keys with it, so that the one mixer is defined once, in the lowest crate that needs it.
 #[inline(always)]
-fn splitmix64(mut z: u64) -> u64 {
+pub fn splitmix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)

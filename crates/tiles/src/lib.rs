@@ -91,7 +91,7 @@ mod layout;
 mod params;
 
 pub use crate::error::Error;
-pub use crate::layout::{Features, Layout};
+pub use crate::layout::{Features, Layout, splitmix64};
 pub use crate::params::{
     DimensionParams, LayoutParams, MAX_RESOLUTION, Offsets, default_displacement,
 };
