@@ -35,10 +35,9 @@
 //!   needs the previous state; test limit 1000 steps); the mountain car one episode after another
 //!   and 1000 episodes at a time through `MountainCar::step_batch` (the evaluation path), under
 //!   an energy-pumping policy (push along the velocity) that, like a learned greedy policy,
-//!   crosses the hill's kink at x = 0 and reaches the goal; test limit 300 steps. Beside the
-//!   dispatched path (AVX2 blocks on this machine), the same batches on the baseline instruction
-//!   set (`_portable`) and on the former 32-lane AVX2 path (`_wide32`: unsorted lanes, both
-//!   branches of the hill in every sub-step), round-robin, for the ratios.
+//!   crosses the hill's kink at x = 0 and reaches the goal; test limit 300 steps. The batched
+//!   figure runs the dispatched path (AVX2 blocks where the CPU has them); earlier paths are
+//!   compared by running the bench of an earlier commit.
 //!
 //! `--quick` shrinks the acrobot problems to 24,000 transitions, the mc-150 runs to 20 iterations
 //! with 100 test episodes, and the repetitions to 2 of 5 ms: a smoke test of the figures'
@@ -50,7 +49,7 @@ use std::time::Duration;
 use clap::Args;
 use fqi::{ExperimentConfig, LearnerKind, ValidRunConfig};
 use fqi_cmac::{Learner, LearnerParams, reference};
-use fqi_plants::{Acrobot, LanePath, MountainCar, Plant, Status, Step};
+use fqi_plants::{Acrobot, MountainCar, Plant, Status, Step};
 use fqi_tiles::LayoutParams;
 use nalgebra::{SVector, Vector2};
 use rand::{Rng, SeedableRng};
@@ -133,11 +132,6 @@ struct Figures {
     acrobot_steps_per_second: f64,
     mountain_car_steps_per_second: f64,
     mountain_car_batched_steps_per_second: f64,
-    /// The batched mountain car on the baseline instruction set (no AVX2), for the ratio.
-    mountain_car_batched_portable_steps_per_second: f64,
-    /// The batched mountain car on the former AVX2 path (32 unsorted lanes, both branches of the
-    /// hill evaluated in every sub-step), for the ratio.
-    mountain_car_batched_wide32_steps_per_second: f64,
     machine: Machine,
     method: Method,
 }
@@ -283,9 +277,7 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         &mut [
             acrobot_job(),
             mountain_car_job(),
-            mountain_car_batched_job(None),
-            mountain_car_batched_job(Some(LanePath::Portable)),
-            mountain_car_batched_job(Some(LanePath::Wide32Avx2)),
+            mountain_car_batched_job(),
         ],
     );
     let per_second = |ns: f64| 1e9 / ns;
@@ -318,8 +310,6 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         acrobot_steps_per_second: per_second(steps[0]),
         mountain_car_steps_per_second: per_second(steps[1]),
         mountain_car_batched_steps_per_second: per_second(steps[2]),
-        mountain_car_batched_portable_steps_per_second: per_second(steps[3]),
-        mountain_car_batched_wide32_steps_per_second: per_second(steps[4]),
         machine: machine(),
         method: Method {
             clock: clock.source().name(),
@@ -558,10 +548,9 @@ fn mountain_car_job() -> Job<'static> {
     chained_job(MountainCar::paper(), 300, |s, _| pump(s))
 }
 
-/// [`LANES`] episodes at once through `step_batch` (or, given a path, `step_batch_on` that
-/// path): after each batch, every lane takes its next state, or restarts when its episode is
+/// [`LANES`] episodes at once through `step_batch`: after each batch, every lane takes its next state, or restarts when its episode is
 /// over.
-fn mountain_car_batched_job(path: Option<LanePath>) -> Job<'static> {
+fn mountain_car_batched_job() -> Job<'static> {
     const BATCHES: usize = 100;
     let plant = MountainCar::paper();
     let starts = starts(&plant);
@@ -579,10 +568,7 @@ fn mountain_car_batched_job(path: Option<LanePath>) -> Job<'static> {
     ];
     Job::new(LANES * BATCHES, move || {
         for _ in 0..BATCHES {
-            match path {
-                Some(path) => plant.step_batch_on(path, black_box(&states), &actions, &mut next),
-                None => plant.step_batch(black_box(&states), &actions, &mut next),
-            }
+            plant.step_batch(black_box(&states), &actions, &mut next);
             for i in 0..LANES {
                 t[i] += 1;
                 if next[i].status.is_terminal() || t[i] == 300 {
@@ -827,20 +813,6 @@ fn table(f: &Figures) -> String {
         Target::AtLeast(4e6),
         "P5 >= 4 M/s",
     );
-    row(
-        "mountain_car_batched_portable_steps_per_second",
-        f.mountain_car_batched_portable_steps_per_second,
-        "/s",
-        Target::None,
-        "(no AVX2)",
-    );
-    row(
-        "mountain_car_batched_wide32_steps_per_second",
-        f.mountain_car_batched_wide32_steps_per_second,
-        "/s",
-        Target::None,
-        "(former AVX2 path)",
-    );
 
     let mut s = String::new();
     let m = &f.method;
@@ -885,8 +857,7 @@ fn table(f: &Figures) -> String {
     let _ = writeln!(
         s,
         "\nratios in this run: plain/fast LMS {:.2}x (acrobot), {:.2}x (swing), {:.2}x (mountain car); \
-         plain/fast targets {:.2}x, {:.2}x, {:.2}x; mountain car batched/one-at-a-time {:.2}x, \
-         batched AVX2/portable {:.2}x, batched AVX2 blocks/former 32 lanes {:.2}x",
+         plain/fast targets {:.2}x, {:.2}x, {:.2}x; mountain car batched/one-at-a-time {:.2}x",
         ratio(
             f.reference_lms_ns_per_pattern_acrobot,
             f.lms_ns_per_pattern_acrobot
@@ -914,14 +885,6 @@ fn table(f: &Figures) -> String {
         ratio(
             f.mountain_car_batched_steps_per_second,
             f.mountain_car_steps_per_second
-        ),
-        ratio(
-            f.mountain_car_batched_steps_per_second,
-            f.mountain_car_batched_portable_steps_per_second
-        ),
-        ratio(
-            f.mountain_car_batched_steps_per_second,
-            f.mountain_car_batched_wide32_steps_per_second
         ),
     );
     s

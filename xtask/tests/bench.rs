@@ -41,8 +41,6 @@ const FIGURES: &[&str] = &[
     "acrobot_steps_per_second",
     "mountain_car_steps_per_second",
     "mountain_car_batched_steps_per_second",
-    "mountain_car_batched_portable_steps_per_second",
-    "mountain_car_batched_wide32_steps_per_second",
 ];
 
 #[track_caller]

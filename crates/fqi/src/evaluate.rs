@@ -17,7 +17,6 @@ use fqi_tiles::Layout;
 use nalgebra::SVector;
 
 use crate::result::EvaluationRecord;
-use crate::run::StepBatch;
 
 /// Most bytes of stored steps per run (next state and action). A mountain-car evaluation needs
 /// 6 MB at most (1,000 episodes of 300 steps), an acrobot one 36 MB, of which this stores what
@@ -80,7 +79,6 @@ impl<const D: usize> Replay<D> {
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate<const D: usize, P: Plant<D>>(
     plant: &P,
-    step_batch: StepBatch<'_, D>,
     layout: &Layout,
     q: &QFunction,
     starts: &[SVector<f64, D>],
@@ -164,7 +162,7 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>>(
         }
         let k = to_step.len();
         if k > 0 {
-            step_batch(&batch_states, &batch_actions, &mut stepped[..k]);
+            plant.step_batch(&batch_states, &batch_actions, &mut stepped[..k]);
         }
         replay.steps.stepped += k as u64;
         replay.steps.replayed += (outcome.len() - k) as u64;
@@ -296,7 +294,6 @@ mod tests {
     #[allow(clippy::too_many_arguments)]
     fn check_evaluation<const D: usize, P: Plant<D>>(
         plant: &P,
-        batch: StepBatch<'_, D>,
         layout: &Layout,
         q: &QFunction,
         starts: &[SVector<f64, D>],
@@ -305,9 +302,7 @@ mod tests {
         replay: &mut Replay<D>,
     ) {
         let mut bases = vec![0u32; layout.n_grids()];
-        let got = evaluate(
-            plant, batch, layout, q, starts, max_steps, n, &mut bases, replay,
-        );
+        let got = evaluate(plant, layout, q, starts, max_steps, n, &mut bases, replay);
         let reference = one_at_a_time(plant, layout, q, starts, max_steps);
         assert_same(&got, &expected(n, starts.len(), max_steps, reference));
     }
@@ -367,9 +362,6 @@ mod tests {
     /// against one-at-a-time stepping; returns the (stepped, replayed) counts per evaluation.
     fn check_sequence(budget_bytes: usize, n_starts: usize) -> Vec<(u64, u64)> {
         let (plant, layout, starts) = mountain_car_setup(n_starts);
-        let batch = |s: &[SVector<f64, 2>], a: &[usize], o: &mut [Step<2>]| {
-            plant.step_batch(s, a, o);
-        };
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let mut replay = Replay::<2>::new(budget_bytes);
         let mut counts = Vec::new();
@@ -377,7 +369,7 @@ mod tests {
         for (i, w) in policy_sequence(&layout, &mut rng).into_iter().enumerate() {
             let q = QFunction::from_weights(w, layout.n_grids(), 2, Readout::Sum).unwrap();
             let n = 10 * (i as u32 + 1);
-            check_evaluation(&plant, &batch, &layout, &q, &starts, 300, n, &mut replay);
+            check_evaluation(&plant, &layout, &q, &starts, 300, n, &mut replay);
             let now = replay.counts();
             counts.push((now.stepped - before.0, now.replayed - before.1));
             before = (now.stepped, now.replayed);
@@ -425,11 +417,6 @@ mod tests {
         let layout = LayoutParams::acrobot().check().unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let starts: Vec<SVector<f64, 4>> = (0..40).map(|_| plant.sample_start(&mut rng)).collect();
-        let batch = |s: &[SVector<f64, 4>], a: &[usize], o: &mut [Step<4>]| {
-            for ((s, &a), o) in s.iter().zip(a).zip(o) {
-                *o = plant.step(s, a);
-            }
-        };
         let mut replay = Replay::<4>::new(REPLAY_BUDGET_BYTES);
         let mut w: Vec<f64> = (0..layout.n_features())
             .map(|_| rng.random::<f64>())
@@ -437,7 +424,7 @@ mod tests {
         let mut before = 0;
         for i in 0..4u32 {
             let q = QFunction::from_weights(w.clone(), layout.n_grids(), 3, Readout::Sum).unwrap();
-            check_evaluation(&plant, &batch, &layout, &q, &starts, 400, i, &mut replay);
+            check_evaluation(&plant, &layout, &q, &starts, 400, i, &mut replay);
             if i == 1 {
                 assert_eq!(
                     replay.counts().stepped,

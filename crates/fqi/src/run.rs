@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use fqi_cmac::{FeatureMatrix, Learner, LearnerParams, QFunction, RowLinks, ValidLearnerParams};
-use fqi_plants::{Acrobot, BoxDimension, MountainCar, Plant, Status, Step};
+use fqi_plants::{Acrobot, BoxDimension, MountainCar, Plant, Status};
 use fqi_tiles::{DimensionParams, Layout, LayoutParams};
 use fqi_transitions::TransitionSet;
 use nalgebra::SVector;
@@ -307,10 +307,6 @@ fn explore_episode<const D: usize, P: Plant<D>>(
     Ok(())
 }
 
-/// Steps many states at once: `out[i] = plant.step(states[i], actions[i])`.
-pub(crate) type StepBatch<'a, const D: usize> =
-    &'a (dyn Fn(&[SVector<f64, D>], &[usize], &mut [Step<D>]) + Sync);
-
 /// Mean squared difference of two prediction vectors (0 for an empty F).
 fn bellman_residual(new: &[f64], old: &[f64]) -> f64 {
     if new.is_empty() {
@@ -366,7 +362,6 @@ pub(crate) struct LoopOutput {
 #[allow(clippy::too_many_arguments)]
 fn fqi_loop<const D: usize, P: Plant<D>>(
     plant: &P,
-    step_batch: StepBatch<'_, D>,
     layout: &Layout,
     learner: &mut Learner,
     config: &RunConfig,
@@ -457,7 +452,6 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
             if (n % eval_every == 0 || n == total) && !eval_starts.is_empty() {
                 out.evaluations.push(evaluate(
                     plant,
-                    step_batch,
                     layout,
                     learner.q_function(),
                     eval_starts,
@@ -540,32 +534,17 @@ fn fitted_q_iteration_replaying(
     replay_budget: usize,
 ) -> Result<RunOutcome, FqiError> {
     match &config.plant {
-        PlantConfig::MountainCar(p) => {
-            let plant = MountainCar::new(*p)?;
-            let batch = |s: &[SVector<f64, 2>], a: &[usize], o: &mut [Step<2>]| {
-                plant.step_batch(s, a, o);
-            };
-            run_on(&plant, &batch, config, run, experiment, replay_budget)
-        }
+        PlantConfig::MountainCar(p) => run_on(
+            &MountainCar::new(*p)?,
+            config,
+            run,
+            experiment,
+            replay_budget,
+        ),
         PlantConfig::Acrobot(p) => {
-            let plant = Acrobot::new(*p)?;
-            let batch = |s: &[SVector<f64, 4>], a: &[usize], o: &mut [Step<4>]| {
-                step_each(&plant, s, a, o);
-            };
-            run_on(&plant, &batch, config, run, experiment, replay_budget)
+            run_on(&Acrobot::new(*p)?, config, run, experiment, replay_budget)
         }
         PlantConfig::Custom(c) => Err(FqiError::CustomPlant(c.label.clone())),
-    }
-}
-
-fn step_each<const D: usize, P: Plant<D>>(
-    plant: &P,
-    states: &[SVector<f64, D>],
-    actions: &[usize],
-    out: &mut [Step<D>],
-) {
-    for ((s, &a), o) in states.iter().zip(actions).zip(out) {
-        *o = plant.step(s, a);
     }
 }
 
@@ -580,13 +559,11 @@ pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>>(
     run: u32,
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
-    let batch = |s: &[SVector<f64, D>], a: &[usize], o: &mut [Step<D>]| step_each(plant, s, a, o);
-    run_on(plant, &batch, config, run, experiment, REPLAY_BUDGET_BYTES)
+    run_on(plant, config, run, experiment, REPLAY_BUDGET_BYTES)
 }
 
 fn run_on<const D: usize, P: Plant<D>>(
     plant: &P,
-    step_batch: StepBatch<'_, D>,
     config: &ValidRunConfig,
     run: u32,
     experiment: &str,
@@ -642,7 +619,6 @@ fn run_on<const D: usize, P: Plant<D>>(
     metadata.insert("config_hash".into(), config_hash(config, run));
     let out = fqi_loop(
         plant,
-        step_batch,
         &layout,
         &mut learner,
         config,

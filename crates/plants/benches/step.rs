@@ -3,7 +3,7 @@
 #![allow(missing_docs)] // criterion_group! generates an undocumented function.
 
 use criterion::{Criterion, Throughput, black_box, criterion_group, criterion_main};
-use fqi_plants::{Acrobot, LanePath, MountainCar, Plant, Status, Step};
+use fqi_plants::{Acrobot, MountainCar, Plant, Status, Step};
 use nalgebra::{Vector2, Vector4};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -90,23 +90,6 @@ fn mountain_car(c: &mut Criterion) {
             next[0].next_state[0]
         })
     });
-    group.finish();
-    // Each instruction set of the batched step on the same 1000 states: the former 32-lane path
-    // (unsorted, both branches in every sub-step) against the blocks.
-    let mut group = c.benchmark_group("mountain_car_lanes");
-    group.throughput(Throughput::Elements(states.len() as u64));
-    for (name, path) in [
-        ("wide32_avx2", LanePath::Wide32Avx2),
-        ("portable", LanePath::Portable),
-        ("avx2", LanePath::Avx2),
-    ] {
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                plant.step_batch_on(path, black_box(&states), &actions, &mut next);
-                next[0].next_state[0]
-            })
-        });
-    }
     group.finish();
 }
 

@@ -94,6 +94,26 @@ pub trait Plant<const D: usize>: Send + Sync {
     /// If `action >= self.n_actions()`: callers validate user input before stepping.
     fn step(&self, state: &SVector<f64, D>, action: usize) -> Step<D>;
 
+    /// Steps many states at once: `next[i]` is `self.step(&states[i], actions[i])`, bit for bit
+    /// (e.g. the test episodes of an evaluation, stepped together). The default steps them one
+    /// at a time; a plant overrides it with a faster path that keeps those bits
+    /// ([`MountainCar`](crate::MountainCar) integrates blocks of lanes).
+    ///
+    /// # Panics
+    /// If the three slices differ in length, or as [`step`](Self::step) for an action out of
+    /// range.
+    fn step_batch(&self, states: &[SVector<f64, D>], actions: &[usize], next: &mut [Step<D>]) {
+        assert_eq!(
+            states.len(),
+            actions.len(),
+            "states and actions differ in length"
+        );
+        assert_eq!(states.len(), next.len(), "states and next differ in length");
+        for ((s, &a), out) in states.iter().zip(actions).zip(next.iter_mut()) {
+            *out = self.step(s, a);
+        }
+    }
+
     /// Draws a start state from the plant's start distribution.
     fn sample_start<R: Rng + ?Sized>(&self, rng: &mut R) -> SVector<f64, D>;
 

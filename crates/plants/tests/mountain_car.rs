@@ -1,9 +1,7 @@
 //! Mountain car: the check values of SPEC §1.3, the need for the split at x = 0, and the batched
 //! step.
 
-use fqi_plants::{
-    Integrator, LanePath, MountainCar, MountainCarParams, Plant, Status, Step, rk4, rollout,
-};
+use fqi_plants::{Integrator, MountainCar, MountainCarParams, Plant, Status, Step, rk4, rollout};
 use nalgebra::Vector2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -177,31 +175,7 @@ fn batched_step_is_bit_identical_to_one_at_a_time() {
             states.len()
         ];
         car.step_batch(&states, &actions, &mut batched);
-        // Every instruction set's path (those the CPU lacks fall back to the portable one).
-        let paths = [LanePath::Portable, LanePath::Avx2, LanePath::Wide32Avx2];
-        let others: Vec<Vec<Step<2>>> = paths
-            .iter()
-            .map(|&path| {
-                let mut out = batched.clone();
-                car.step_batch_on(path, &states, &actions, &mut out);
-                out
-            })
-            .collect();
-        for (k, ((s, &a), b)) in states.iter().zip(&actions).zip(&batched).enumerate() {
-            for (path, other) in paths.iter().zip(&others) {
-                let p = &other[k];
-                assert_eq!(
-                    b.next_state[0].to_bits(),
-                    p.next_state[0].to_bits(),
-                    "{path:?}"
-                );
-                assert_eq!(
-                    b.next_state[1].to_bits(),
-                    p.next_state[1].to_bits(),
-                    "{path:?}"
-                );
-                assert_eq!(b.status, p.status, "{path:?}");
-            }
+        for ((s, &a), b) in states.iter().zip(&actions).zip(&batched) {
             let one = car.step(s, a);
             assert_eq!(
                 one.next_state[0].to_bits(),
@@ -247,12 +221,12 @@ fn check_lanes(n: usize, xs: std::ops::Range<f64>) {
         .zip(&actions)
         .map(|(s, &a)| car.step(s, a))
         .collect();
-    for path in [LanePath::Portable, LanePath::Avx2, LanePath::Wide32Avx2] {
+    {
         let mut next = expected
             .iter()
             .map(|_| car.step(&Vector2::zeros(), 0))
             .collect::<Vec<_>>();
-        car.step_batch_on(path, &states, &actions, &mut next);
+        car.step_batch(&states, &actions, &mut next);
         for (k, (e, b)) in expected.iter().zip(&next).enumerate() {
             assert_eq!(
                 (
@@ -265,7 +239,7 @@ fn check_lanes(n: usize, xs: std::ops::Range<f64>) {
                     b.next_state[1].to_bits(),
                     b.status
                 ),
-                "{path:?}, {n} states in {xs:?}, lane {k} from {:?}",
+                "{n} states in {xs:?}, lane {k} from {:?}",
                 states[k]
             );
         }
@@ -273,7 +247,7 @@ fn check_lanes(n: usize, xs: std::ops::Range<f64>) {
 }
 
 #[test]
-fn every_lane_path_on_every_batch_shape_is_bit_identical() {
+fn the_batched_step_on_every_batch_shape_is_bit_identical() {
     // Batches that are empty, shorter than a block, a block and one more, a chunk (512) and
     // one more; states all left of the kink (blocks of one branch, the left's field alone),
     // all right of it (the right's), and on both sides (blocks of both, and crossings).
