@@ -93,12 +93,7 @@ fn q_functions() -> Result<Vec<(&'static str, Vec<u8>)>, Box<dyn Error>> {
     let mut out = Vec::new();
     for (i, (name, params, readout)) in cases.into_iter().enumerate() {
         let layout = params.check()?;
-        let mut q = QFunction::new(
-            layout.n_features(),
-            layout.n_grids(),
-            layout.n_actions(),
-            readout,
-        )?;
+        let mut q = QFunction::new(fqi_cmac::Dims::of(&layout), readout)?;
         for (k, w) in q.weights_mut().iter_mut().enumerate() {
             *w = (k as f64 - 3.0) * 0.25;
         }

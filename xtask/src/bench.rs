@@ -21,8 +21,8 @@
 //!   replayed from the previous evaluation), and `mc150_cmac_run_seconds_without_replay` the
 //!   CMAC run with every test step stepped (the same result), round-robin with the run.
 //! - Learners (P3): one fit pass of the LMS CMAC and of the A-CMAC (ns per pattern update:
-//!   transitions × 10 duplicates, sweeps in collection order, `Prefetch::Auto`) and the target
-//!   pass (ns per transition), on warm weights, with the plain loops of `fqi_cmac::reference`
+//!   transitions × 10 duplicates, sweeps in collection order) and the target pass (ns per
+//!   transition), on warm weights, with the plain loops of the rules (`fqi_cmac::rules`)
 //!   over the same precomputed indices beside them. Acrobot size: 240,000 transitions of random
 //!   acrobot episodes (the paper's first round), 20 grids (726,000 features); also on ε-greedy
 //!   swinging episodes (`_acrobot_swing`, the wider state coverage of later rounds). Mountain car
@@ -48,7 +48,7 @@ use std::time::Duration;
 
 use clap::Args;
 use fqi::{ExperimentConfig, LearnerKind, ValidRunConfig};
-use fqi_cmac::{Learner, LearnerParams, reference};
+use fqi_cmac::{Learner, LearnerParams, rules};
 use fqi_plants::{Acrobot, MountainCar, Plant, Status, Step};
 use fqi_tiles::LayoutParams;
 use nalgebra::{SVector, Vector2};
@@ -429,7 +429,7 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
                 black_box(lms.fit(&p.inputs, y).expect(fit_error));
             }),
             Job::new(patterns, || {
-                black_box(reference::fit(&mut plain_lms, &p.inputs, y).expect(fit_error));
+                black_box(rules::fit(&mut plain_lms, &p.inputs, y).expect(fit_error));
             }),
             Job::new(patterns, || {
                 black_box(acmac.fit(&p.inputs, y).expect(fit_error));
@@ -446,7 +446,7 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
                 black_box(&out_fast);
             }),
             Job::new(p.len(), || {
-                reference::targets(
+                rules::targets(
                     q,
                     &p.next_bases,
                     &p.rewards,

@@ -1,7 +1,7 @@
 //! Criterion benches of the fit pass of each learner and of the target pass, at mountain-car size
 //! (18,600 transitions, 10 grids, 2,420 features) and acrobot size (240,000 transitions, 20 grids,
-//! 726,000 features), for the crate's prefetching passes and the plain loops of
-//! `fqi_cmac::reference`, measured in the same run (SPEC §8 P3).
+//! 726,000 features), for the crate's passes and the plain loops of its rules
+//! (`fqi_cmac::rules`), measured in the same run (SPEC §8 P3).
 //!
 //! The clock is the benchmark thread's own CPU time (`/proc/thread-self/schedstat`, in ns; wall
 //! time where that file is missing): the reference machine is shared by several engineers
@@ -9,9 +9,8 @@
 //! throughput line reads directly in ns per pattern update (fit) or per target (target pass).
 //!
 //! For the A-CMAC and AE-CMAC, `fast` is the weight-by-weight pass over the inputs' transposed
-//! index (built by the warm-up fit and reused, as in every iteration after a round's first),
-//! `fast-portable` the same on the baseline instruction set, `fast-first-of-round` includes
-//! building the index, and `rows` is the row-by-row pass it replaced.
+//! index (built by the warm-up fit and reused, as in every iteration after a round's first), and
+//! `fast-first-of-round` includes building the index.
 //!
 //! Inputs: real random-action episodes of the plants of `fqi-plants` (the paper's first
 //! exploration round) and of a swinging ε-greedy acrobot policy (standing in for later rounds),
@@ -22,9 +21,7 @@
 
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use fqi_cmac::{
-    FeatureMatrix, Learner, LearnerKind, LearnerParams, Order, Prefetch, RowLinks, reference,
-};
+use fqi_cmac::{Dims, FeatureMatrix, Learner, LearnerKind, LearnerParams, Order, RowLinks, rules};
 use fqi_plants::{Acrobot, MountainCar, Plant};
 use fqi_tiles::LayoutParams;
 use rand::{Rng, SeedableRng};
@@ -213,7 +210,12 @@ fn problems() -> Vec<Problem> {
 /// A learner after one fit (warm weights, flags set) and the targets of the next iteration.
 fn warmed(p: &Problem, params: &LearnerParams) -> (Learner, Vec<f64>) {
     let params = params.check().unwrap();
-    let mut l = Learner::new(&params, p.n_features, p.n_grids, p.n_actions).unwrap();
+    let dims = Dims {
+        n_features: p.n_features,
+        n_grids: p.n_grids,
+        n_actions: p.n_actions,
+    };
+    let mut l = Learner::new(&params, dims).unwrap();
     let minus_one = vec![-1.0; p.inputs.n_rows()];
     l.fit(&p.inputs, &minus_one).unwrap();
     let mut y = vec![0.0; p.inputs.n_rows()];
@@ -254,22 +256,8 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
                 )
             });
             if matches!(params.kind, LearnerKind::ACmac | LearnerKind::AeCmac) {
-                // The row-by-row pass the weight-by-weight pass replaced, and the fast pass
-                // including the transposition of the inputs (the first fit of a round).
-                group.bench_function(BenchmarkId::new(name, "rows"), |b| {
-                    b.iter_batched_ref(
-                        || start.clone(),
-                        |l| l.fit_by_rows(&p.inputs, &y).unwrap(),
-                        BatchSize::LargeInput,
-                    )
-                });
-                group.bench_function(BenchmarkId::new(name, "fast-portable"), |b| {
-                    b.iter_batched_ref(
-                        || start.clone(),
-                        |l| l.fit_portable(&p.inputs, &y).unwrap(),
-                        BatchSize::LargeInput,
-                    )
-                });
+                // The fast pass including the transposition of the inputs (the first fit of a
+                // round).
                 group.bench_function(BenchmarkId::new(name, "fast-first-of-round"), |b| {
                     b.iter_batched_ref(
                         || (start.clone(), p.inputs.clone()),
@@ -279,24 +267,10 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
                 });
             }
             if params.kind != LearnerKind::AeCmacExact {
-                // The other prefetch choice than the default's for this order.
-                let mut other = start.clone();
-                let (other_name, other_choice) = match params.order {
-                    Order::Shuffled { .. } => ("fast-no-prefetch", Prefetch::Never),
-                    _ => ("fast-prefetch", Prefetch::Always),
-                };
-                other.set_prefetch(other_choice);
-                group.bench_function(BenchmarkId::new(name, other_name), |b| {
-                    b.iter_batched_ref(
-                        || other.clone(),
-                        |l| l.fit(&p.inputs, &y).unwrap(),
-                        BatchSize::LargeInput,
-                    )
-                });
                 group.bench_function(BenchmarkId::new(name, "plain"), |b| {
                     b.iter_batched_ref(
                         || start.clone(),
-                        |l| reference::fit(l, &p.inputs, &y).unwrap(),
+                        |l| rules::fit(l, &p.inputs, &y).unwrap(),
                         BatchSize::LargeInput,
                     )
                 });
@@ -313,24 +287,19 @@ fn target_passes(c: &mut Criterion<ThreadCpuTime>) {
         group.throughput(Throughput::Elements(p.inputs.n_rows() as u64));
         let (l, _) = warmed(&p, &LearnerParams::cmac());
         let q = l.q_function();
-        let mut prefetching = q.clone();
-        prefetching.set_prefetch(Prefetch::Always);
         let mut out = vec![0.0; p.inputs.n_rows()];
         let (next, r, t) = (&p.next_bases, &p.rewards, &p.terminal);
         group.bench_function("fast", |b| {
             b.iter(|| q.targets(next, r, t, 0.98, &mut out).unwrap())
         });
-        group.bench_function("fast-prefetch", |b| {
-            b.iter(|| prefetching.targets(next, r, t, 0.98, &mut out).unwrap())
-        });
         group.bench_function("plain", |b| {
-            b.iter(|| reference::targets(q, next, r, t, 0.98, &mut out).unwrap())
+            b.iter(|| rules::targets(q, next, r, t, 0.98, &mut out).unwrap())
         });
         group.bench_function("values-fast", |b| {
             b.iter(|| q.values(&p.inputs, &mut out).unwrap())
         });
         group.bench_function("values-plain", |b| {
-            b.iter(|| reference::values(q, &p.inputs, &mut out).unwrap())
+            b.iter(|| rules::values(q, &p.inputs, &mut out).unwrap())
         });
         // The passes after a fit in fitted Q iteration: the next targets and the values of the
         // inputs, in one fused pass or as two (the same bits).

@@ -87,3 +87,19 @@ pub enum CmacError {
     #[error("q-function file is invalid: {0}")]
     InvalidFile(String),
 }
+
+/// [`CmacError::ShapeMismatch`] unless `actual == expected`.
+pub(crate) fn check_len(
+    what: &'static str,
+    expected: usize,
+    actual: usize,
+) -> Result<(), CmacError> {
+    if expected != actual {
+        return Err(CmacError::ShapeMismatch {
+            what,
+            expected,
+            actual,
+        });
+    }
+    Ok(())
+}

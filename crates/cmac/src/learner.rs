@@ -3,30 +3,13 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::kernels::{self, Averager, Lms, Repeat, Sequence};
-use crate::qfunction::check_len;
+use crate::dispatch::{self, Path, Presentation, Update};
+use crate::error::check_len;
+use crate::rules::eq::exact_mean;
 use crate::{
-    CmacError, FeatureMatrix, LearnerKind, LmsStep, Order, QFunction, Readout, ValidLearnerParams,
+    CmacError, Dims, FeatureMatrix, LearnerKind, LmsStep, Order, QFunction, Readout,
+    ValidLearnerParams,
 };
-
-/// When a fit prefetches the weights of the patterns a few steps ahead (software prefetch on
-/// x86_64, nothing elsewhere). The fit's numbers do not depend on it. The averagers' fit in
-/// `Sweeps` and `Consecutive` order, which runs weight by weight, does not read it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Prefetch {
-    /// Prefetch when the presentation order scatters the accesses ([`Order::Shuffled`]), not for
-    /// [`Order::Sweeps`] and [`Order::Consecutive`]: in collection order, consecutive episode
-    /// transitions share most of their cells and the hardware already has their weights, so
-    /// prefetching costs a few percent there (measured in the crate's benches: no gain on real
-    /// acrobot and mountain-car episodes, 1.8× on a shuffled acrobot-size fit).
-    #[default]
-    Auto,
-    /// Always prefetch (e.g. for scattered training inputs in collection order, or weights far
-    /// larger than the caches).
-    Always,
-    /// Never prefetch.
-    Never,
-}
 
 /// What one fit did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,22 +45,6 @@ pub struct Learner {
     /// Per-feature sums and counts of the exact-mean CMAC, reused between fits.
     sums: Vec<f64>,
     counts: Vec<u32>,
-    /// When the fit prefetches the weights of the patterns ahead.
-    prefetch: Prefetch,
-}
-
-/// Which loops a fit runs.
-#[derive(Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Kernel {
-    /// The crate's fastest: the averagers in `Sweeps` and `Consecutive` order weight by weight
-    /// over the transposed index (AVX where the CPU has it), everything else row by row.
-    Fast,
-    /// [`Kernel::Fast`] on the baseline instruction set.
-    Portable,
-    /// Row by row, unchecked and optionally prefetching, for every learner and order.
-    Rows,
-    /// The plain loops of [`crate::reference`].
-    Plain,
 }
 
 impl Learner {
@@ -86,18 +53,14 @@ impl Learner {
     /// # Errors
     /// As [`QFunction::new`]: `n_grids` and `n_actions` at least 1, `n_features` in [1, 2³²] and
     /// a multiple of `n_actions`.
-    pub fn new(
-        params: &ValidLearnerParams,
-        n_features: usize,
-        n_grids: usize,
-        n_actions: usize,
-    ) -> Result<Self, CmacError> {
+    pub fn new(params: &ValidLearnerParams, dims: Dims) -> Result<Self, CmacError> {
+        let n_features = dims.n_features;
         let readout = if params.kind().is_averager() {
             Readout::Mean
         } else {
             Readout::Sum
         };
-        let q = QFunction::new(n_features, n_grids, n_actions, readout)?;
+        let q = QFunction::new(dims, readout)?;
         let averager = matches!(params.kind(), LearnerKind::ACmac | LearnerKind::AeCmac);
         let exact = params.kind() == LearnerKind::AeCmacExact;
         let shuffled = !exact;
@@ -123,7 +86,6 @@ impl Learner {
             } else {
                 Vec::new()
             },
-            prefetch: Prefetch::Auto,
             q,
         })
     }
@@ -136,23 +98,7 @@ impl Learner {
         params: &ValidLearnerParams,
         layout: &fqi_tiles::Layout,
     ) -> Result<Self, CmacError> {
-        Self::new(
-            params,
-            layout.n_features(),
-            layout.n_grids(),
-            layout.n_actions(),
-        )
-    }
-
-    /// Sets when the fit prefetches the weights of the patterns ahead (default
-    /// [`Prefetch::Auto`]). The numbers are the same in every case; only the speed differs.
-    pub fn set_prefetch(&mut self, prefetch: Prefetch) {
-        self.prefetch = prefetch;
-    }
-
-    /// When the fit prefetches.
-    pub fn prefetch(&self) -> Prefetch {
-        self.prefetch
+        Self::new(params, Dims::of(layout))
     }
 
     /// The parameters the learner was built with.
@@ -201,54 +147,26 @@ impl Learner {
     /// the parameters' order. Starts from the current weights (warm start) unless the parameters
     /// ask for weight reset.
     ///
-    /// The pass prefetches the weights of the patterns a few steps ahead and runs without bounds
-    /// checks, proved safe by the O(1) check of the matrix's recorded maximum index; its numbers
-    /// are bit-identical to the plain loop of [`reference::fit`](crate::reference::fit). The
-    /// A-CMAC and AE-CMAC in `Sweeps` and `Consecutive` order run weight by weight instead, over
-    /// the transposed index that `inputs` builds on first use and keeps (see [`FeatureMatrix`]),
-    /// with the same bits.
+    /// The pass runs without bounds checks, proved safe by the O(1) check of the matrix's
+    /// recorded maximum index, and prefetches the weights of the patterns ahead in `Shuffled`
+    /// order; its numbers are bit-identical to the rules of [`rules::fit`](crate::rules::fit).
+    /// The A-CMAC and AE-CMAC in `Sweeps` and `Consecutive` order run weight by weight instead,
+    /// over the transposed index that `inputs` builds on first use and keeps (see
+    /// [`FeatureMatrix`]), with the same bits.
     ///
     /// # Errors
     /// [`CmacError::ShapeMismatch`] if `inputs.n_grids() != n_grids`, if `targets` has not one
     /// entry per row, or if there are more than 2³² − 1 rows; [`CmacError::FeatureOutOfRange`] if
     /// an index is not below `n_features`. On error the weights are unchanged.
     pub fn fit(&mut self, inputs: &FeatureMatrix, targets: &[f64]) -> Result<FitReport, CmacError> {
-        self.fit_with(inputs, targets, Kernel::Fast)
+        self.fit_on(inputs, targets, Path::Fast)
     }
 
-    /// [`fit`](Self::fit) on the baseline instruction set whatever the CPU, so that tests check
-    /// the path that machines without AVX take.
-    ///
-    /// # Errors
-    /// As [`fit`](Self::fit).
-    #[doc(hidden)]
-    pub fn fit_portable(
+    pub(crate) fn fit_on(
         &mut self,
         inputs: &FeatureMatrix,
         targets: &[f64],
-    ) -> Result<FitReport, CmacError> {
-        self.fit_with(inputs, targets, Kernel::Portable)
-    }
-
-    /// [`fit`](Self::fit) row by row for every learner and order (the averagers' fit before the
-    /// weight-by-weight pass), so that benchmarks report the ratio in one run.
-    ///
-    /// # Errors
-    /// As [`fit`](Self::fit).
-    #[doc(hidden)]
-    pub fn fit_by_rows(
-        &mut self,
-        inputs: &FeatureMatrix,
-        targets: &[f64],
-    ) -> Result<FitReport, CmacError> {
-        self.fit_with(inputs, targets, Kernel::Rows)
-    }
-
-    pub(crate) fn fit_with(
-        &mut self,
-        inputs: &FeatureMatrix,
-        targets: &[f64],
-        kernel: Kernel,
+        path: Path,
     ) -> Result<FitReport, CmacError> {
         self.q.check_inputs(inputs)?;
         let n = inputs.n_rows();
@@ -270,7 +188,8 @@ impl Learner {
 
         let alpha = match self.params.kind() {
             LearnerKind::AeCmacExact => {
-                self.fit_exact(idx, m, targets);
+                let w = self.q.weights_vec_mut();
+                exact_mean(w, idx, m, targets, &mut self.sums, &mut self.counts);
                 None
             }
             kind => {
@@ -281,7 +200,7 @@ impl Learner {
                         LearnerKind::AeCmac => 1.0 / n_patterns as f64,
                         _ => self.params.alpha(),
                     };
-                    self.present(kind, alpha, inputs, targets, kernel);
+                    self.present(kind, alpha, inputs, targets, path);
                     Some(alpha)
                 }
             }
@@ -299,112 +218,36 @@ impl Learner {
         alpha: f64,
         inputs: &FeatureMatrix,
         targets: &[f64],
-        kernel: Kernel,
+        path: Path,
     ) {
-        let (idx, m) = (inputs.as_slice(), inputs.n_grids());
         let d = self.params.n_duplicates() as usize;
-        if kind != LearnerKind::Cmac && matches!(kernel, Kernel::Fast | Kernel::Portable) {
-            let repeat = match self.params.order() {
-                Order::Sweeps => Some(Repeat::Sweeps(d)),
-                Order::Consecutive => Some(Repeat::Consecutive(d)),
-                Order::Shuffled { .. } => None,
-            };
-            if let Some(repeat) = repeat {
-                // `fit_with` checked that every index is below n_features = w.len() (the bit set
-                // covers n_features bits) and that there are fewer than 2^32 rows.
-                kernels::average_transposed(
-                    inputs.transposed(),
-                    self.q.weights_vec_mut().as_mut_slice(),
-                    &mut self.updated,
-                    targets,
-                    alpha,
-                    repeat,
-                    kernel == Kernel::Fast,
-                );
-                return;
-            }
-        }
         if let Some(rng) = self.rng.as_mut() {
             shuffle_patterns(&mut self.order, targets.len(), d, rng);
         }
-        let seq = match self.params.order() {
-            Order::Sweeps => Sequence::Sweeps(d),
-            Order::Consecutive => Sequence::Consecutive(d),
-            Order::Shuffled { .. } => Sequence::Rows(&self.order),
+        let update = match kind {
+            LearnerKind::Cmac => Update::Lms {
+                scale: match self.params.lms_step() {
+                    LmsStep::PerWeight => alpha,
+                    LmsStep::Normalized => alpha / self.q.n_grids() as f64,
+                },
+            },
+            _ => Update::Averager {
+                alpha,
+                updated: &mut self.updated,
+            },
         };
-        let prefetch = match self.prefetch {
-            Prefetch::Always => true,
-            Prefetch::Never => false,
-            Prefetch::Auto => matches!(self.params.order(), Order::Shuffled { .. }),
+        let presentation = Presentation {
+            inputs,
+            targets,
+            order: self.params.order(),
+            d,
+            shuffled: &self.order,
         };
         let w = self.q.weights_vec_mut().as_mut_slice();
-        match kind {
-            LearnerKind::Cmac => {
-                let scale = match self.params.lms_step() {
-                    LmsStep::PerWeight => alpha,
-                    LmsStep::Normalized => alpha / m as f64,
-                };
-                run(
-                    &mut Lms { scale },
-                    w,
-                    idx,
-                    m,
-                    targets,
-                    seq,
-                    kernel,
-                    prefetch,
-                );
-            }
-            _ => {
-                let mut rule = Averager {
-                    alpha,
-                    updated: &mut self.updated,
-                };
-                run(&mut rule, w, idx, m, targets, seq, kernel, prefetch);
-            }
-        }
-    }
-
-    /// The exact-mean CMAC: w_i = (Σ targets of the rows that activate i) / (their count), the
-    /// sums taken in row order (so the result does not depend on the presentation order, and
-    /// duplicates, which do not change a mean, are not replayed).
-    fn fit_exact(&mut self, idx: &[u32], m: usize, targets: &[f64]) {
-        self.sums.fill(0.0);
-        self.counts.fill(0);
-        for (row, &y) in idx.chunks_exact(m).zip(targets) {
-            for &i in row {
-                let i = i as usize;
-                self.sums[i] += y;
-                self.counts[i] += 1;
-            }
-        }
-        let w = self.q.weights_vec_mut();
-        for ((w, &s), &c) in w.iter_mut().zip(&self.sums).zip(&self.counts) {
-            if c > 0 {
-                *w = s / f64::from(c);
-            }
-        }
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn run<R: kernels::Rule>(
-    rule: &mut R,
-    w: &mut [f64],
-    idx: &[u32],
-    m: usize,
-    targets: &[f64],
-    seq: Sequence<'_>,
-    kernel: Kernel,
-    prefetch: bool,
-) {
-    match kernel {
-        Kernel::Plain => kernels::present(rule, w, idx, m, targets, seq),
-        Kernel::Fast | Kernel::Portable | Kernel::Rows =>
-        // SAFETY: `fit_with` checked that every index is below n_features = w.len() (the bit set
-        // of an averager covers n_features bits), that idx holds m indices per target, and the
-        // shuffled order holds row ids below targets.len().
-        unsafe { kernels::present_fast(rule, w, idx, m, targets, seq, prefetch) },
+        // SAFETY: `fit_on` checked that every index is below n_features = w.len() (the bit set
+        // of an averager covers n_features bits), that there is one target per row and fewer
+        // than 2^32 rows; the shuffled order holds row ids below targets.len().
+        unsafe { dispatch::fit(presentation, update, w, path) };
     }
 }
 

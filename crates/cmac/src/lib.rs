@@ -3,7 +3,8 @@
 //!
 //! A tile-coded Q-function ([`QFunction`]) holds one f64 weight per feature, all 0 at first. An
 //! input x = (s, u) activates m = `n_grids` features A(x); the learners differ in how they read
-//! and update those weights:
+//! and update those weights (the module [`rules`] writes each rule as the paper's equation reads;
+//! it is the reference that the fast passes are held to, bit for bit):
 //!
 //! | learner ([`LearnerKind`]) | Q̂(x) | update per training pattern (x, y) |
 //! |---|---|---|
@@ -13,8 +14,9 @@
 //! | `aecmac-exact` | (1/m) Σ w_i | w_i = mean of the targets of all patterns activating i (untouched weights keep their value) |
 //!
 //! The principal types: [`LearnerParams`] (unchecked, serde) → [`ValidLearnerParams`] via
-//! [`LearnerParams::check`] → [`Learner`], whose [`fit`](Learner::fit) takes the training inputs
-//! as a [`FeatureMatrix`] (n × m `u32` feature indices, row-major) plus one target per row. The
+//! [`LearnerParams::check`] → [`Learner`] (sized by named [`Dims`]), whose [`fit`](Learner::fit)
+//! takes the training inputs as a [`FeatureMatrix`] (n × m `u32` feature indices, row-major) plus
+//! one target per row. The
 //! [`QFunction`] view answers single queries (value, values of all actions from base indices,
 //! greedy action) and runs the batched passes of the fitted Q iteration loop
 //! ([`values`](QFunction::values), [`max_values`](QFunction::max_values),
@@ -31,13 +33,12 @@
 //! when it is built and every pass compares it with the number of weights once; sums of active
 //! weights run in four partial sums, which shortens the chain of dependent additions that each
 //! LMS update waits on; the target pass reads the actions of a (grid, cell) from adjacent memory
-//! with one vectorisable add per cell. Software prefetching of the weights a few rows ahead is
-//! there ([`Prefetch`], on `Learner` and `QFunction`) but by default only for shuffled fits: on
-//! real episode data in collection order the hardware already holds the weights (consecutive
-//! transitions share most cells), and prefetching measured as a 10–20 % loss there, while a
-//! shuffled acrobot-size fit gains 1.7–2×. The plain loops of [`reference`](mod@reference) do the
-//! same arithmetic in the same order, so the results are bit-identical (tested) and the benchmarks
-//! report the ratio.
+//! with one vectorisable add per cell. Shuffled fits prefetch the weights a few patterns ahead;
+//! fits and passes in collection order do not (consecutive transitions share most cells, and the
+//! hardware already holds their weights). One private dispatch point chooses these paths; no
+//! speed switch is part of the API. The rules of [`rules`] do the same arithmetic in the same
+//! order in plain loops, so the results are bit-identical (tested) and the benchmarks report the
+//! ratio.
 //!
 //! The averagers (A-CMAC, AE-CMAC) in `Sweeps` and `Consecutive` order fit weight by weight
 //! instead of pattern by pattern. An averager update of a weight reads only that weight, its
@@ -81,12 +82,13 @@
 //! # Example
 //!
 //! ```
-//! use fqi_cmac::{FeatureMatrix, Learner, LearnerParams};
+//! use fqi_cmac::{Dims, FeatureMatrix, Learner, LearnerParams};
 //!
 //! # fn main() -> Result<(), fqi_cmac::CmacError> {
 //! // Two grids, two actions, 8 features: base indices are multiples of 2, action a adds a.
 //! let params = LearnerParams { alpha: 0.5, n_duplicates: 2, ..LearnerParams::acmac() }.check()?;
-//! let mut learner = Learner::new(&params, 8, 2, 2)?;
+//! let dims = Dims { n_features: 8, n_grids: 2, n_actions: 2 };
+//! let mut learner = Learner::new(&params, dims)?;
 //!
 //! // Three transitions: the active features of their (state, action) inputs, and their targets.
 //! let inputs = FeatureMatrix::from_vec(vec![0, 4, 1, 5, 2, 6], 2)?;
@@ -121,19 +123,22 @@
 //! - G. J. Gordon, "Stable function approximation in dynamic programming", ICML 1995 (averagers
 //!   and exaggerators).
 
+pub mod rules;
+
+mod dispatch;
 mod error;
 mod features;
 mod file;
-mod kernels;
+mod fused;
 mod learner;
 mod params;
 mod qfunction;
-pub mod reference;
+mod rows;
 mod transposed;
 
 pub use error::CmacError;
 pub use features::FeatureMatrix;
 pub use file::{decode_q_function, encode_q_function, load_q_function, save_q_function};
-pub use learner::{FitReport, Learner, Prefetch};
+pub use learner::{FitReport, Learner};
 pub use params::{LearnerKind, LearnerParams, LmsStep, Order, ValidLearnerParams};
-pub use qfunction::{QFunction, Readout, RowLinks};
+pub use qfunction::{Dims, QFunction, Readout, RowLinks};

@@ -3,7 +3,34 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::{CmacError, FeatureMatrix, Prefetch, kernels};
+use crate::dispatch;
+use crate::error::check_len;
+use crate::fused::{self, Linked, UNLINKED};
+use crate::rules::eq::{Bellman, Weights, sum_offset};
+use crate::{CmacError, FeatureMatrix};
+
+/// The sizes of a tile-coded Q-function, by name: how many weights, how many features an input
+/// activates, and how many actions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Dims {
+    /// The number of features (weights): in [1, 2³²] and a multiple of `n_actions`.
+    pub n_features: usize,
+    /// The number of features an input activates, m (one per grid): at least 1.
+    pub n_grids: usize,
+    /// The number of discrete actions: at least 1.
+    pub n_actions: usize,
+}
+
+impl Dims {
+    /// The sizes of a tile-coding layout's features.
+    pub fn of(layout: &fqi_tiles::Layout) -> Self {
+        Self {
+            n_features: layout.n_features(),
+            n_grids: layout.n_grids(),
+            n_actions: layout.n_actions(),
+        }
+    }
+}
 
 /// How a Q-function reads its active weights.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -37,9 +64,6 @@ pub struct QFunction {
     n_grids: usize,
     n_actions: usize,
     readout: Readout,
-    /// When the batched passes prefetch (a run-time setting, not serialized).
-    #[serde(skip_serializing)]
-    prefetch: Prefetch,
 }
 
 /// The serialized fields of a [`QFunction`], before validation.
@@ -66,16 +90,12 @@ impl QFunction {
     /// # Errors
     /// [`CmacError::InvalidParameter`] if `n_grids` or `n_actions` is 0, or if `n_features` is 0,
     /// above 2³² (indices are `u32`) or not a multiple of `n_actions` (the tiles layout).
-    pub fn new(
-        n_features: usize,
-        n_grids: usize,
-        n_actions: usize,
-        readout: Readout,
-    ) -> Result<Self, CmacError> {
-        if n_features as u64 > MAX_FEATURES {
-            return Err(invalid_features(n_features));
+    pub fn new(dims: Dims, readout: Readout) -> Result<Self, CmacError> {
+        if dims.n_features as u64 > MAX_FEATURES {
+            return Err(invalid_features(dims.n_features));
         }
-        Self::from_weights(vec![0.0; n_features], n_grids, n_actions, readout)
+        let weights = vec![0.0; dims.n_features];
+        Self::from_weights(weights, dims.n_grids, dims.n_actions, readout)
     }
 
     /// A Q-function with the given weights.
@@ -111,26 +131,7 @@ impl QFunction {
             n_grids,
             n_actions,
             readout,
-            prefetch: Prefetch::Auto,
         })
-    }
-
-    /// Sets when the batched passes ([`values`](Self::values), [`max_values`](Self::max_values),
-    /// [`targets`](Self::targets)) prefetch the weights of the rows a few steps ahead. With
-    /// [`Prefetch::Auto`] (the default) they do not: their rows come in collection order, whose
-    /// locality the hardware already exploits (prefetching measured as a loss of up to 10 % on
-    /// real episodes); [`Prefetch::Always`] suits scattered rows. The numbers never change.
-    pub fn set_prefetch(&mut self, prefetch: Prefetch) {
-        self.prefetch = prefetch;
-    }
-
-    /// When the batched passes prefetch.
-    pub fn prefetch(&self) -> Prefetch {
-        self.prefetch
-    }
-
-    fn prefetch_rows(&self) -> bool {
-        self.prefetch == Prefetch::Always
     }
 
     /// The weights, one per feature.
@@ -176,9 +177,16 @@ impl QFunction {
     }
 
     fn read(&self, sum: f64) -> f64 {
-        match self.divisor() {
-            Some(d) => sum / d,
-            None => sum,
+        self.reader().read(sum)
+    }
+
+    /// The weights and how a pass reads them.
+    pub(crate) fn reader(&self) -> Weights<'_> {
+        Weights {
+            w: &self.weights,
+            m: self.n_grids,
+            n_actions: self.n_actions,
+            divisor: self.divisor(),
         }
     }
 
@@ -200,7 +208,7 @@ impl QFunction {
             self.n_grids,
             "an input has n_grids features"
         );
-        self.read(kernels::sum_row(&self.weights, features))
+        self.read(crate::rules::sum(&self.weights, features))
     }
 
     /// The values of all actions of a state from its base indices: `out[a]` = Q̂(s, a), whose
@@ -222,7 +230,7 @@ impl QFunction {
     }
 
     fn action_value(&self, bases: &[u32], a: usize) -> f64 {
-        self.read(kernels::sum_offset(&self.weights, bases, a))
+        self.read(sum_offset(&self.weights, bases, a))
     }
 
     /// The greedy action of a state, ties broken towards the lowest action index (the rule of the
@@ -335,8 +343,8 @@ impl QFunction {
     }
 
     /// The batched value pass: `out[l]` = Q̂(x_l) for every row of `features` (e.g. the training
-    /// inputs, for the Bellman residual). Prefetches a few rows ahead; the numbers are those of
-    /// [`value`](Self::value) on each row.
+    /// inputs, for the Bellman residual). The numbers are those of [`value`](Self::value) on
+    /// each row.
     ///
     /// # Errors
     /// [`CmacError::ShapeMismatch`] if `features.n_grids() != n_grids` or `out` has not one slot
@@ -345,16 +353,7 @@ impl QFunction {
         self.check_inputs(features)?;
         check_len("length of out", features.n_rows(), out.len())?;
         // SAFETY: the checks above establish the kernel's precondition.
-        unsafe {
-            kernels::values_fast(
-                &self.weights,
-                features.as_slice(),
-                self.n_grids,
-                self.divisor(),
-                out,
-                self.prefetch_rows(),
-            )
-        };
+        unsafe { dispatch::values(self.reader(), features.as_slice(), out) };
         Ok(())
     }
 
@@ -369,18 +368,7 @@ impl QFunction {
         self.check_bases(next_bases)?;
         check_len("length of out", next_bases.n_rows(), out.len())?;
         // SAFETY: the checks above establish the kernel's precondition.
-        unsafe {
-            kernels::targets_fast(
-                &self.weights,
-                next_bases.as_slice(),
-                self.n_grids,
-                self.n_actions,
-                self.divisor(),
-                None,
-                out,
-                self.prefetch_rows(),
-            )
-        };
+        unsafe { dispatch::targets(self.reader(), next_bases.as_slice(), None, out) };
         Ok(())
     }
 
@@ -395,21 +383,6 @@ impl QFunction {
         check_len("length of out", bases.n_rows(), out.len())?;
         let (m, idx) = (self.n_grids, bases.as_slice());
         for (l, o) in out.iter_mut().enumerate() {
-            if !self.prefetch_rows() {
-                // No prefetch.
-            } else if let Some(ahead) = idx.get((l + kernels::PREFETCH_DISTANCE) * m..) {
-                if ahead.len() >= m {
-                    // SAFETY: `ahead` holds at least m readable indices.
-                    unsafe {
-                        kernels::prefetch_bases(
-                            self.weights.as_ptr(),
-                            ahead.as_ptr(),
-                            m,
-                            self.n_actions,
-                        )
-                    };
-                }
-            }
             *o = self.greedy_action(&idx[l * m..(l + 1) * m]) as u32;
         }
         Ok(())
@@ -431,19 +404,14 @@ impl QFunction {
         out: &mut [f64],
     ) -> Result<(), CmacError> {
         self.check_target_inputs(next_bases, rewards, terminal, discount, out)?;
-        // SAFETY: the checks above establish the kernel's precondition.
-        unsafe {
-            kernels::targets_fast(
-                &self.weights,
-                next_bases.as_slice(),
-                self.n_grids,
-                self.n_actions,
-                self.divisor(),
-                Some((rewards, terminal, discount)),
-                out,
-                self.prefetch_rows(),
-            )
+        let bellman = Bellman {
+            rewards,
+            terminal,
+            discount,
         };
+        let bases = next_bases.as_slice();
+        // SAFETY: the checks above establish the kernel's precondition.
+        unsafe { dispatch::targets(self.reader(), bases, Some(bellman), out) };
         Ok(())
     }
 
@@ -482,22 +450,18 @@ impl QFunction {
         check_len("number of rows of the links", n, links.len())?;
         check_len("n_grids of the links", self.n_grids, links.n_grids)?;
         check_len("n_actions of the links", self.n_actions, links.n_actions)?;
-        // SAFETY: the checks above establish the kernel's precondition.
-        unsafe {
-            kernels::targets_and_values_fast(
-                &self.weights,
-                next_bases.as_slice(),
-                features.as_slice(),
-                &links.links,
-                self.n_grids,
-                self.n_actions,
-                self.divisor(),
-                (rewards, terminal, discount),
-                targets,
-                values,
-                self.prefetch_rows(),
-            )
+        let rows = Linked {
+            bases: next_bases.as_slice(),
+            features: features.as_slice(),
+            links: &links.links,
         };
+        let bellman = Bellman {
+            rewards,
+            terminal,
+            discount,
+        };
+        // SAFETY: the checks above establish the kernel's precondition.
+        unsafe { dispatch::targets_and_values(self.reader(), rows, bellman, targets, values) };
         Ok(())
     }
 
@@ -530,10 +494,6 @@ impl QFunction {
     ) -> Result<(), CmacError> {
         self.check_bases(next_bases)?;
         check_len("length of out", next_bases.n_rows(), out.len())
-    }
-
-    pub(crate) fn divisor_for_reference(&self) -> Option<f64> {
-        self.divisor()
     }
 }
 
@@ -579,7 +539,7 @@ impl RowLinks {
             next_bases.n_rows(),
         )?;
         let mut links = Vec::with_capacity(features.n_rows());
-        kernels::links(
+        fused::links(
             features.as_slice(),
             next_bases.as_slice(),
             m,
@@ -607,33 +567,15 @@ impl RowLinks {
     /// out of range).
     pub fn action(&self, l: usize) -> Option<usize> {
         match self.links.get(l) {
-            Some(&a) if a != kernels::UNLINKED => Some(a as usize),
+            Some(&a) if a != UNLINKED => Some(a as usize),
             _ => None,
         }
     }
 
     /// The number of linked rows.
     pub fn n_linked(&self) -> usize {
-        self.links
-            .iter()
-            .filter(|&&a| a != kernels::UNLINKED)
-            .count()
+        self.links.iter().filter(|&&a| a != UNLINKED).count()
     }
-}
-
-pub(crate) fn check_len(
-    what: &'static str,
-    expected: usize,
-    actual: usize,
-) -> Result<(), CmacError> {
-    if expected != actual {
-        return Err(CmacError::ShapeMismatch {
-            what,
-            expected,
-            actual,
-        });
-    }
-    Ok(())
 }
 
 /// Indices are `u32`, so at most 2³² features.

@@ -1,7 +1,7 @@
 //! Integration tests of fqi-cmac, one module per topic.
 
 use fqi_cmac::{
-    CmacError, FeatureMatrix, FitReport, Learner, LearnerKind, LearnerParams, LmsStep, Order,
+    CmacError, Dims, FeatureMatrix, FitReport, Learner, LearnerKind, LearnerParams, LmsStep, Order,
 };
 
 /// A learner of `kind` with `alpha`, `n_duplicates` and `order`, over `n_features` features read by
@@ -22,7 +22,15 @@ fn learner(
     }
     .check()
     .expect("valid parameters");
-    Learner::new(&params, n_features, m, 1).expect("valid sizes")
+    Learner::new(
+        &params,
+        Dims {
+            n_features,
+            n_grids: m,
+            n_actions: 1,
+        },
+    )
+    .expect("valid sizes")
 }
 
 fn matrix(rows: &[&[u32]]) -> FeatureMatrix {
@@ -95,7 +103,15 @@ mod rules {
         }
         .check()
         .unwrap();
-        let mut l = Learner::new(&params, 4, 2, 1).unwrap();
+        let mut l = Learner::new(
+            &params,
+            Dims {
+                n_features: 4,
+                n_grids: 2,
+                n_actions: 1,
+            },
+        )
+        .unwrap();
         // Step α/m = 0.25: row [0, 1] e = 1 → 0.25 each; row [1, 2] Q̂ = 0.25, e = -0.25 → -0.0625.
         fit(&mut l, &[&[0, 1], &[1, 2]], &[1.0, 0.0]);
         assert_eq!(l.q_function().weights(), &[0.25, 0.1875, -0.0625, 0.0]);
@@ -485,7 +501,15 @@ mod orders {
             }
             .check()
             .unwrap();
-            let mut l = Learner::new(&params, 1, 1, 1).unwrap();
+            let mut l = Learner::new(
+                &params,
+                Dims {
+                    n_features: 1,
+                    n_grids: 1,
+                    n_actions: 1,
+                },
+            )
+            .unwrap();
             (0..4)
                 .map(|_| {
                     fit(&mut l, &rows, &targets);
@@ -520,7 +544,15 @@ mod reset {
         }
         .check()
         .unwrap();
-        Learner::new(&params, 6, 2, 1).unwrap()
+        Learner::new(
+            &params,
+            Dims {
+                n_features: 6,
+                n_grids: 2,
+                n_actions: 1,
+            },
+        )
+        .unwrap()
     }
 
     #[test]
@@ -578,7 +610,7 @@ mod reset {
 
 mod fast {
     use super::*;
-    use fqi_cmac::reference;
+    use fqi_cmac::rules;
     use proptest::prelude::*;
 
     fn kind_strategy() -> impl Strategy<Value = LearnerKind> {
@@ -613,28 +645,25 @@ mod fast {
             let bases: Vec<u32> = (0..n * m).map(|j| (pick(j + 7) % n_cells as u32) * n_actions as u32).collect();
             let inputs = FeatureMatrix::from_vec(features, m).unwrap();
             let next = FeatureMatrix::from_vec(bases, m).unwrap();
-            let mut fast = Learner::new(&params, n_features, m, n_actions).unwrap();
+            let mut fast = Learner::new(&params, Dims { n_features, n_grids: m, n_actions }).unwrap();
             let mut plain = fast.clone();
-            let choices = [fqi_cmac::Prefetch::Auto, fqi_cmac::Prefetch::Always, fqi_cmac::Prefetch::Never];
-            fast.set_prefetch(choices[(seed % 3) as usize]);
-            fast.q_function_mut().set_prefetch(choices[(seed / 3 % 3) as usize]);
             let mut targets: Vec<f64> = rewards[..n].to_vec();
             for _iteration in 0..3 {
                 let rf = fast.fit(&inputs, &targets).unwrap();
-                let rp = reference::fit(&mut plain, &inputs, &targets).unwrap();
+                let rp = rules::fit(&mut plain, &inputs, &targets).unwrap();
                 prop_assert_eq!(rf, rp);
                 let (qf, qp) = (fast.q_function(), plain.q_function());
                 prop_assert_eq!(bits(qf.weights()), bits(qp.weights()));
 
                 let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
                 qf.values(&inputs, &mut a).unwrap();
-                reference::values(qp, &inputs, &mut b).unwrap();
+                rules::values(qp, &inputs, &mut b).unwrap();
                 prop_assert_eq!(bits(&a), bits(&b));
                 for (l, v) in a.iter().enumerate() {
                     prop_assert_eq!(v.to_bits(), qf.value(inputs.row(l)).to_bits());
                 }
                 qf.max_values(&next, &mut a).unwrap();
-                reference::max_values(qp, &next, &mut b).unwrap();
+                rules::max_values(qp, &next, &mut b).unwrap();
                 prop_assert_eq!(bits(&a), bits(&b));
                 let mut per_action = vec![0.0; n_actions];
                 for (l, v) in a.iter().enumerate() {
@@ -654,7 +683,7 @@ mod fast {
                     prop_assert_eq!(g as usize, qf.greedy_action(next.row(l)));
                 }
                 qf.targets(&next, &rewards[..n], &terminal[..n], 0.98, &mut a).unwrap();
-                reference::targets(qp, &next, &rewards[..n], &terminal[..n], 0.98, &mut b).unwrap();
+                rules::targets(qp, &next, &rewards[..n], &terminal[..n], 0.98, &mut b).unwrap();
                 prop_assert_eq!(bits(&a), bits(&b));
                 targets = a;
             }
@@ -664,7 +693,15 @@ mod fast {
     #[test]
     fn greedy_tie_rules() {
         let params = LearnerParams::acmac().check().unwrap();
-        let mut l = Learner::new(&params, 6, 1, 3).unwrap();
+        let mut l = Learner::new(
+            &params,
+            Dims {
+                n_features: 6,
+                n_grids: 1,
+                n_actions: 3,
+            },
+        )
+        .unwrap();
         l.q_function_mut()
             .weights_mut()
             .copy_from_slice(&[1.0, 2.0, 2.0, f64::NAN, 0.0, f64::NAN]);
@@ -694,16 +731,16 @@ mod fast {
 }
 
 /// The averagers' weight-by-weight pass over the transposed index (Sweeps and Consecutive order)
-/// against the plain row-by-row loops of `reference`, bit for bit.
+/// against the rules' pattern-by-pattern loops, bit for bit.
 mod transposed {
     use super::*;
-    use fqi_cmac::reference;
+    use fqi_cmac::rules;
     use fqi_tiles::LayoutParams;
     use proptest::prelude::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// Fits `iterations` times with the fast pass, the portable pass, the row-by-row pass and
+    /// Fits `iterations` times with the fast pass and
     /// the plain loops, from the same start (initial weights `init`, flags fresh), each iteration's
     /// targets drawn from `targets` (which sees the iteration number); asserts the same bits
     /// after every fit. `grow` rows are appended to the matrix before the last fit (a new round).
@@ -732,11 +769,17 @@ mod transposed {
         }
         .check()
         .expect("valid parameters");
-        let mut plain = Learner::new(&params, n_features, m, 1).expect("valid sizes");
+        let mut plain = Learner::new(
+            &params,
+            Dims {
+                n_features,
+                n_grids: m,
+                n_actions: 1,
+            },
+        )
+        .expect("valid sizes");
         plain.q_function_mut().weights_mut().copy_from_slice(init);
         let mut fast = plain.clone();
-        let mut portable = plain.clone();
-        let mut rows_pass = plain.clone();
         let mut inputs = FeatureMatrix::from_vec(rows, m).expect("rectangular");
         let mut updated_somewhere = false;
         for it in 0..iterations {
@@ -744,16 +787,10 @@ mod transposed {
                 inputs.extend_from_slice(grow).expect("whole rows");
             }
             let y = targets(it, inputs.n_rows());
-            let rp = reference::fit(&mut plain, &inputs, &y).expect("valid fit");
+            let rp = rules::fit(&mut plain, &inputs, &y).expect("valid fit");
             let rf = fast.fit(&inputs, &y).expect("valid fit");
-            let rq = portable.fit_portable(&inputs, &y).expect("valid fit");
-            let rr = rows_pass.fit_by_rows(&inputs, &y).expect("valid fit");
             let expected = bits(plain.q_function().weights());
-            for (name, l, r) in [
-                ("fast", &fast, rf),
-                ("portable", &portable, rq),
-                ("rows", &rows_pass, rr),
-            ] {
+            for (name, l, r) in [("fast", &fast, rf)] {
                 assert_eq!(r, rp, "{name}: report of fit {it}");
                 assert_eq!(
                     bits(l.q_function().weights()),
@@ -1105,7 +1142,16 @@ mod validation {
         );
         // Bases need room for every action.
         let params = LearnerParams::acmac().check().unwrap();
-        let q = Learner::new(&params, 6, 1, 3).unwrap().into_q_function();
+        let q = Learner::new(
+            &params,
+            Dims {
+                n_features: 6,
+                n_grids: 1,
+                n_actions: 3,
+            },
+        )
+        .unwrap()
+        .into_q_function();
         let mut out = [0.0];
         assert!(
             q.max_values(&FeatureMatrix::from_vec(vec![3], 1).unwrap(), &mut out)
@@ -1131,14 +1177,28 @@ mod validation {
             Err(CmacError::ShapeMismatch { .. })
         ));
         assert!(matches!(
-            Learner::new(&params, 7, 1, 3),
+            Learner::new(
+                &params,
+                Dims {
+                    n_features: 7,
+                    n_grids: 1,
+                    n_actions: 3
+                }
+            ),
             Err(CmacError::InvalidParameter {
                 field: "n_features",
                 ..
             })
         ));
         assert!(matches!(
-            Learner::new(&params, 6, 0, 3),
+            Learner::new(
+                &params,
+                Dims {
+                    n_features: 6,
+                    n_grids: 0,
+                    n_actions: 3
+                }
+            ),
             Err(CmacError::InvalidParameter {
                 field: "n_grids",
                 ..
@@ -1314,7 +1374,7 @@ mod files {
 
 /// Inputs found by the `qfunction_from_bytes` fuzz target (`fuzz/`, see `docs/reliability.md`).
 mod fuzz_regressions {
-    use fqi_cmac::{CmacError, QFunction, Readout, decode_q_function, encode_q_function};
+    use fqi_cmac::{CmacError, Dims, QFunction, Readout, decode_q_function, encode_q_function};
     use fqi_testing::largest_allocation;
     use fqi_tiles::{DimensionParams, LayoutParams};
 
@@ -1366,7 +1426,15 @@ mod fuzz_regressions {
         let layout = LayoutParams::new(2, vec![DimensionParams::wrapping(-1.0, 1.0, 1)], 1)
             .check()
             .unwrap();
-        let q = QFunction::new(layout.n_features(), 2, 1, Readout::Mean).unwrap();
+        let q = QFunction::new(
+            Dims {
+                n_features: layout.n_features(),
+                n_grids: 2,
+                n_actions: 1,
+            },
+            Readout::Mean,
+        )
+        .unwrap();
         encode_q_function(&layout, &q).unwrap()
     }
 
@@ -1424,7 +1492,7 @@ mod fuzz_regressions {
 /// terminal rows.
 mod fused {
     use super::*;
-    use fqi_cmac::{Prefetch, QFunction, Readout, RowLinks, reference};
+    use fqi_cmac::{Dims, QFunction, Readout, RowLinks, rules};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -1501,7 +1569,7 @@ mod fused {
     }
 
     #[track_caller]
-    fn check(n_actions: usize, m: usize, readout: Readout, prefetch: Prefetch, seed: u64) {
+    fn check(n_actions: usize, m: usize, readout: Readout, seed: u64) {
         let n_cells = 6;
         let e = episodes(n_actions, m, n_cells, seed);
         let n = e.rewards.len();
@@ -1526,8 +1594,7 @@ mod fused {
         let weights: Vec<f64> = (0..n_features)
             .map(|i| rng.random_range(-1.0..1.0) * 10f64.powi((i % 7) as i32 - 3))
             .collect();
-        let mut q = QFunction::from_weights(weights, m, n_actions, readout).unwrap();
-        q.set_prefetch(prefetch);
+        let q = QFunction::from_weights(weights, m, n_actions, readout).unwrap();
         let (_, v) = fused_equals_separate(&q, &e, &links, 0.95);
         // And against the single-input reads, row by row.
         for (l, x) in v.iter().enumerate() {
@@ -1559,7 +1626,7 @@ mod fused {
         )
         .unwrap();
         let (mut y_ref, mut v_ref) = (vec![0.0; n], vec![0.0; n]);
-        reference::targets(
+        rules::targets(
             q,
             &e.next_bases,
             &e.rewards,
@@ -1568,7 +1635,7 @@ mod fused {
             &mut y_ref,
         )
         .unwrap();
-        reference::values(q, &e.features, &mut v_ref).unwrap();
+        rules::values(q, &e.features, &mut v_ref).unwrap();
         assert_eq!(bits(&y), bits(&y_ref), "targets");
         assert_eq!(bits(&v), bits(&v_ref), "values");
         (y, v)
@@ -1580,8 +1647,7 @@ mod fused {
             for n_actions in [1, 2, 3, 4, 5] {
                 for m in [1, 3, 10, 20] {
                     for readout in [Readout::Sum, Readout::Mean] {
-                        let prefetch = [Prefetch::Auto, Prefetch::Always][seed as usize % 2];
-                        check(n_actions, m, readout, prefetch, seed);
+                        check(n_actions, m, readout, seed);
                     }
                 }
             }
@@ -1649,7 +1715,15 @@ mod fused {
                 ..
             })
         ));
-        let q = QFunction::new(16, 2, 2, Readout::Sum).unwrap();
+        let q = QFunction::new(
+            Dims {
+                n_features: 16,
+                n_grids: 2,
+                n_actions: 2,
+            },
+            Readout::Sum,
+        )
+        .unwrap();
         let links = RowLinks::new(&features, &next, 2).unwrap();
         let other = RowLinks::new(&features, &next, 4).unwrap();
         let (r, t) = ([0.0; 2], [false; 2]);

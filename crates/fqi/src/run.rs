@@ -572,12 +572,7 @@ fn run_on<const D: usize, P: Plant<D>>(
     let started = Instant::now();
     let layout = layout_params(&plant.state_box(), plant.n_actions(), config).check()?;
     let params = learner_params(config, run)?;
-    let mut learner = Learner::new(
-        &params,
-        layout.n_features(),
-        layout.n_grids(),
-        layout.n_actions(),
-    )?;
+    let mut learner = Learner::for_layout(&params, &layout)?;
     let starts = evaluation_starts(
         plant,
         config.seed.master,

@@ -109,7 +109,14 @@ pub fn theorem1_check(
         .collect();
     let mut starts = Vec::with_capacity(3);
     for variant in 0..3 {
-        let mut learner = Learner::new(&params, n_features, m, n_actions)?;
+        let mut learner = Learner::new(
+            &params,
+            fqi_cmac::Dims {
+                n_features,
+                n_grids: m,
+                n_actions,
+            },
+        )?;
         let w = learner.q_function_mut().weights_mut();
         for i in 0..n_features {
             w[i] = match (variant, touched[i]) {

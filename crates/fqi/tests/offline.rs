@@ -65,7 +65,7 @@ fn a_file_of_another_plant_is_refused() {
 
 /// The loop's residuals and last Q̂ against a plain loop written here: per iteration the target
 /// pass, the fit and the value pass, each separate (the targets and values from the plain loops
-/// of `fqi_cmac::reference`), over two rounds of a fixed F. The loop computes the values and the
+/// of `fqi_cmac::rules`), over two rounds of a fixed F. The loop computes the values and the
 /// next targets in one fused pass; the bits must be those of the separate passes.
 #[test]
 fn the_loop_equals_separate_passes_bit_for_bit() {
@@ -112,25 +112,19 @@ fn the_loop_equals_separate_passes_bit_for_bit() {
         .check()
         .unwrap();
         let layout = &run.layout;
-        let mut learner = fqi_cmac::Learner::new(
-            &params,
-            layout.n_features(),
-            layout.n_grids(),
-            layout.n_actions(),
-        )
-        .unwrap();
+        let mut learner = fqi_cmac::Learner::for_layout(&params, &layout).unwrap();
         let n = f.len();
         let (mut pred, mut pred_new, mut y) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let mut residuals = Vec::new();
         for _ in 0..rounds {
-            fqi_cmac::reference::values(learner.q_function(), f.features(), &mut pred).unwrap();
+            fqi_cmac::rules::values(learner.q_function(), f.features(), &mut pred).unwrap();
             for _ in 0..iterations {
                 let q = learner.q_function();
                 let (b, r, t) = (f.next_bases(), f.rewards(), f.terminal());
-                fqi_cmac::reference::targets(q, b, r, t, rc.fqi.discount, &mut y).unwrap();
+                fqi_cmac::rules::targets(q, b, r, t, rc.fqi.discount, &mut y).unwrap();
                 assert!(learner.fit(f.features(), &y).unwrap().finite);
                 let q = learner.q_function();
-                fqi_cmac::reference::values(q, f.features(), &mut pred_new).unwrap();
+                fqi_cmac::rules::values(q, f.features(), &mut pred_new).unwrap();
                 let sum: f64 = pred_new
                     .iter()
                     .zip(&pred)
