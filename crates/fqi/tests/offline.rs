@@ -112,7 +112,7 @@ fn the_loop_equals_separate_passes_bit_for_bit() {
         .check()
         .unwrap();
         let layout = &run.layout;
-        let mut learner = fqi_cmac::Learner::for_layout(&params, &layout).unwrap();
+        let mut learner = fqi_cmac::Learner::for_layout(&params, layout).unwrap();
         let n = f.len();
         let (mut pred, mut pred_new, mut y) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let mut residuals = Vec::new();
