@@ -84,12 +84,14 @@
 //!   §9.5.4 (tile coding, asymmetric offsets).
 //! - S. Timmer and M. Riedmiller, "Fitted Q Iteration with CMACs", ADPRL 2007, §III (the layouts).
 
+#![forbid(unsafe_code)]
+
 mod error;
 mod layout;
 mod params;
 
 pub use crate::error::Error;
-pub use crate::layout::{Features, Layout};
+pub use crate::layout::{Features, Layout, splitmix64};
 pub use crate::params::{
     DimensionParams, LayoutParams, MAX_RESOLUTION, Offsets, default_displacement,
 };
