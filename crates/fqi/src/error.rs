@@ -54,6 +54,10 @@ pub enum FqiError {
     /// A transition set or file could not be built, read or written.
     #[error("transitions: {0}")]
     Transitions(#[from] fqi_transitions::Error),
+    /// The caller's cancellation check asked a run to stop
+    /// ([`crate::fitted_q_iteration_cancellable`]).
+    #[error("the run was cancelled")]
+    Cancelled,
 }
 
 impl FqiError {

@@ -98,8 +98,9 @@ pub use crate::evaluate::TestSteps;
 pub use crate::presets::PRESET_NAMES;
 pub use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult, config_hash};
 pub use crate::run::{
-    EncodedTransitions, RunOutcome, evaluation_starts, fitted_q_iteration, fitted_q_iteration_on,
-    fitted_q_iteration_without_replay, run_experiment,
+    EncodedTransitions, RunOutcome, evaluation_starts, fitted_q_iteration,
+    fitted_q_iteration_cancellable, fitted_q_iteration_on, fitted_q_iteration_without_replay,
+    run_experiment,
 };
 pub use crate::theorem1::{Theorem1Report, theorem1_check};
 pub use fqi_cmac::{LearnerKind, LmsStep};

@@ -374,6 +374,7 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
     rng: &mut ChaCha8Rng,
     data: &mut EncodedTransitions,
     replay_budget: usize,
+    cancel: &dyn Fn() -> bool,
 ) -> Result<LoopOutput, FqiError> {
     let s = &config.fqi;
     let (rounds, iterations) = (s.rounds as usize, s.iterations_per_round as usize);
@@ -393,6 +394,9 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
     let mut replay = Replay::<D>::new(replay_budget);
     'rounds: for _ in 0..rounds {
         for _ in 0..s.episodes_per_round {
+            if cancel() {
+                return Err(FqiError::Cancelled);
+            }
             explore_episode(
                 plant,
                 layout,
@@ -428,6 +432,9 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
             &mut pred,
         )?;
         for i in 0..iterations {
+            if cancel() {
+                return Err(FqiError::Cancelled);
+            }
             n += 1;
             // y holds the targets of iteration n, from Q̂_{n−1}.
             let mut finite = y.iter().all(|v| v.is_finite());
@@ -455,6 +462,9 @@ fn fqi_loop<const D: usize, P: Plant<D>>(
             });
             std::mem::swap(&mut pred, &mut pred_new);
             if (n % eval_every == 0 || n == total) && !eval_starts.is_empty() {
+                if cancel() {
+                    return Err(FqiError::Cancelled);
+                }
                 out.evaluations.push(evaluate(
                     plant,
                     step_batch,
@@ -519,7 +529,23 @@ pub fn fitted_q_iteration(
     run: u32,
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
-    fitted_q_iteration_replaying(config, run, experiment, REPLAY_BUDGET_BYTES)
+    fitted_q_iteration_replaying(config, run, experiment, REPLAY_BUDGET_BYTES, &|| false)
+}
+
+/// [`fitted_q_iteration`] that asks `cancel` before every exploration episode, iteration and
+/// evaluation whether to stop, so that a caller can interrupt a long run (the Python bindings
+/// poll for Ctrl-C this way). A run that is not cancelled gives the same result bit for bit.
+///
+/// # Errors
+/// [`FqiError::Cancelled`] as soon as `cancel` returns `true`; otherwise as
+/// [`fitted_q_iteration`].
+pub fn fitted_q_iteration_cancellable(
+    config: &ValidRunConfig,
+    run: u32,
+    experiment: &str,
+    cancel: &dyn Fn() -> bool,
+) -> Result<RunOutcome, FqiError> {
+    fitted_q_iteration_replaying(config, run, experiment, REPLAY_BUDGET_BYTES, cancel)
 }
 
 /// [`fitted_q_iteration`] with every test step taken by the plant (no replay of the previous
@@ -530,7 +556,7 @@ pub fn fitted_q_iteration_without_replay(
     run: u32,
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
-    fitted_q_iteration_replaying(config, run, experiment, 0)
+    fitted_q_iteration_replaying(config, run, experiment, 0, &|| false)
 }
 
 fn fitted_q_iteration_replaying(
@@ -538,6 +564,7 @@ fn fitted_q_iteration_replaying(
     run: u32,
     experiment: &str,
     replay_budget: usize,
+    cancel: &dyn Fn() -> bool,
 ) -> Result<RunOutcome, FqiError> {
     match &config.plant {
         PlantConfig::MountainCar(p) => {
@@ -545,14 +572,30 @@ fn fitted_q_iteration_replaying(
             let batch = |s: &[SVector<f64, 2>], a: &[usize], o: &mut [Step<2>]| {
                 plant.step_batch(s, a, o);
             };
-            run_on(&plant, &batch, config, run, experiment, replay_budget)
+            run_on(
+                &plant,
+                &batch,
+                config,
+                run,
+                experiment,
+                replay_budget,
+                cancel,
+            )
         }
         PlantConfig::Acrobot(p) => {
             let plant = Acrobot::new(*p)?;
             let batch = |s: &[SVector<f64, 4>], a: &[usize], o: &mut [Step<4>]| {
                 step_each(&plant, s, a, o);
             };
-            run_on(&plant, &batch, config, run, experiment, replay_budget)
+            run_on(
+                &plant,
+                &batch,
+                config,
+                run,
+                experiment,
+                replay_budget,
+                cancel,
+            )
         }
         PlantConfig::Custom(c) => Err(FqiError::CustomPlant(c.label.clone())),
     }
@@ -581,7 +624,15 @@ pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>>(
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
     let batch = |s: &[SVector<f64, D>], a: &[usize], o: &mut [Step<D>]| step_each(plant, s, a, o);
-    run_on(plant, &batch, config, run, experiment, REPLAY_BUDGET_BYTES)
+    run_on(
+        plant,
+        &batch,
+        config,
+        run,
+        experiment,
+        REPLAY_BUDGET_BYTES,
+        &|| false,
+    )
 }
 
 fn run_on<const D: usize, P: Plant<D>>(
@@ -591,6 +642,7 @@ fn run_on<const D: usize, P: Plant<D>>(
     run: u32,
     experiment: &str,
     replay_budget: usize,
+    cancel: &dyn Fn() -> bool,
 ) -> Result<RunOutcome, FqiError> {
     let started = Instant::now();
     let layout = layout_params(&plant.state_box(), plant.n_actions(), config).check()?;
@@ -650,6 +702,7 @@ fn run_on<const D: usize, P: Plant<D>>(
         &mut rng,
         &mut data,
         replay_budget,
+        cancel,
     )?;
     let result = RunResult {
         experiment: experiment.to_owned(),
