@@ -78,6 +78,14 @@ class Learner:
     ) -> None:
         if not isinstance(tile_coder, TileCoder):
             raise TypeError(f"tile_coder should be a TileCoder, but is {type(tile_coder).__name__}")
+        if isinstance(n_duplicates, bool) or not isinstance(n_duplicates, (int, np.integer)):
+            raise TypeError(f"n_duplicates should be an integer, but is {n_duplicates!r}")
+        if n_duplicates < 1:
+            raise ValueError(f"n_duplicates should be at least 1, but is {n_duplicates}")
+        if order not in ("sweeps", "consecutive", "shuffled"):
+            raise ValueError(f"order should be sweeps, consecutive or shuffled, but is {order!r}")
+        if lms_step not in ("per-weight", "normalized"):
+            raise ValueError(f"lms_step should be per-weight or normalized, but is {lms_step!r}")
         if order == "shuffled":
             order_value: Any = {"shuffled": {"seed": int(shuffle_seed)}}
         else:
@@ -85,7 +93,7 @@ class Learner:
         params = {
             "kind": self.kind,
             "alpha": float(alpha),
-            "n_duplicates": n_duplicates,
+            "n_duplicates": int(n_duplicates),
             "order": order_value,
             "lms_step": lms_step,
             "weight_reset": bool(weight_reset),

@@ -1,0 +1,26 @@
+"""Shared fixtures: the workspace, and the command line (`xtask`) the bindings are held to."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[3]
+DATA = ROOT / "crates" / "plants" / "tests" / "data"
+
+
+@pytest.fixture(scope="session")
+def xtask() -> Path:
+    """The built xtask binary: $FQI_XTASK, else the workspace's target/debug/xtask (what
+    `cargo test --workspace` builds), else built with `cargo build -p xtask`."""
+    given = os.environ.get("FQI_XTASK")
+    if given:
+        return Path(given)
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    built = target / "debug" / "xtask"
+    if not built.exists():
+        subprocess.run(["cargo", "build", "-p", "xtask"], cwd=ROOT, check=True)
+    return built
