@@ -84,8 +84,9 @@ def test_observation_space_contains_every_step_from_a_non_terminal_state(env_cls
     rng = np.random.default_rng(11)
     n = 20000
     states = rng.uniform(lo, hi, size=(n, len(lo)))
-    corners = np.array(np.meshgrid(*[[a, b] for a, b in zip(lo, hi)])).reshape(len(lo), -1).T
-    states = np.vstack([states, corners, corners * 0.999])
+    # The faces of the box (where the largest velocities start) on a grid of 7 points a side.
+    grid = np.array(np.meshgrid(*[np.linspace(a, b, 7) for a, b in zip(lo, hi)])).reshape(len(lo), -1).T
+    states = np.vstack([states, grid])
     if env_cls is AcrobotEnv:
         states[:, :2] = np.clip(states[:, :2], -np.pi, np.pi - 1e-12)
     for a in range(plant.n_actions):

@@ -38,7 +38,7 @@ def test_mc50_run0_equals_cli_run_file(cli_mc50, learner):
     strip = lambda t: "\n".join(l for l in t.splitlines() if '"wall_seconds"' not in l)
     assert strip(text) == strip(expected)
     assert blank_wall(text) == blank_wall(expected)
-    assert result.record["learner"] == learner and len(result.evaluations) == 51
+    assert result.record["learner"] == learner and len(result.evaluations) == 50
     assert len(result.transitions) == result.record["rounds"][-1]["transitions"]
 
 

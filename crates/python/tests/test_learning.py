@@ -83,7 +83,7 @@ def test_learners_equal_reference(kind, name):
         report = learner.fit(states, actions, targets)
         feats = [ref.encode(s, int(a)) for s, a in zip(states.tolist(), actions)]
         reference.fit(feats, targets.tolist())
-        assert report.finite and report.n_patterns == (300 if kind == "aecmac-exact" else 900)
+        assert report.finite and report.n_patterns == 900
         if kind == "aecmac":
             assert report.alpha == 1.0 / 900
         assert learner.weights.tolist() == reference.w

@@ -93,8 +93,8 @@ class CarOnHillEnv(_PlantEnv):
     in 20 sub-steps, split at x = 0 where the hill's curvature jumps. Start: x uniform in
     [−0.5, 0.5], ẋ = 0. Goal: x ≥ 1; failure: x outside [−2, 2] or |ẋ| > 5. The observation
     space is wider than the constraint box, x ∈ [−4, 4] and ẋ ∈ [−20, 20], since the step into
-    a failure can end past the constraints (the bound holds for every step from a non-terminal
-    state: ``tests/test_envs.py`` checks it).
+    a failure can end past the constraints (from the box's faces one step reaches |x| ≈ 2.5 and
+    |ẋ| ≈ 10.6; ``tests/test_envs.py`` checks the bound).
     """
 
     _low = (-4.0, -20.0)
@@ -116,12 +116,14 @@ class AcrobotEnv(_PlantEnv):
     of these starts are already goal states (the paper's distribution), which ``reset`` reports
     with ``info["status"] == "goal"``. Goal: the tip more than one link above the pivot;
     failure: |θ̇₁| > 4π or |θ̇₂| > 9π (the paper terminates where Gymnasium's Acrobot-v1 clips).
-    The observation space's velocity bounds, 8π and 18π, contain every step from a
-    non-terminal state (``tests/test_envs.py`` checks it).
+    The step into a failure can end far past these bounds (the accelerations grow with the
+    squared velocities: one 0.2 s step from the constraint box's faces reaches |θ̇₁| ≈ 1,070
+    and |θ̇₂| ≈ 7,800), so the observation space's velocity bounds are 10⁴ and 10⁵
+    (``tests/test_envs.py`` steps the box's faces and random states into it).
     """
 
-    _low = (-math.pi, -math.pi, -8 * math.pi, -18 * math.pi)
-    _high = (math.pi, math.pi, 8 * math.pi, 18 * math.pi)
+    _low = (-math.pi, -math.pi, -1e4, -1e5)
+    _high = (math.pi, math.pi, 1e4, 1e5)
 
     def __init__(self, render_mode: str | None = None) -> None:
         self._plant = _core.Acrobot()
@@ -169,7 +171,8 @@ class _PlantVectorEnv(VectorEnv[Obs, npt.NDArray[np.int64], npt.NDArray[Any]]):
     """``num_envs`` copies of a plant stepped together by one batched Rust call.
 
     Autoreset mode ``NEXT_STEP`` (Gymnasium's default): the step that ends a sub-environment's
-    episode returns its final observation with ``terminated`` or ``truncated``; the next step
+    episode returns its final observation with ``terminated`` or ``truncated`` (``truncated``
+    once ``max_episode_steps`` steps are taken, as ``TimeLimit`` sets it); the next step
     ignores that sub-environment's action, resets it and returns its first observation with
     reward 0, ``terminated`` and ``truncated`` false. Sub-environment i draws its starts from its
     own generator, seeded with ``seed + i`` by ``reset(seed=seed)`` (as ``SyncVectorEnv`` does),
@@ -283,9 +286,12 @@ class _PlantVectorEnv(VectorEnv[Obs, npt.NDArray[np.int64], npt.NDArray[Any]]):
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, dtype=np.bool_)
         else:
-            truncated = (self._elapsed >= self.max_episode_steps) & ~terminated & ~resetting
+            # As Gymnasium's TimeLimit: the limit truncates, also on a step that terminates.
+            truncated = (self._elapsed >= self.max_episode_steps) & ~resetting
         self._autoreset = terminated | truncated
         statuses = np.array(STATUS_NAMES, dtype=object)[codes]
+        for i in np.flatnonzero(resetting):
+            statuses[i] = "goal" if self._plant.is_goal(list(self._states[i])) else "continuing"
         return (
             self._states.copy(),
             rewards,
