@@ -1,5 +1,6 @@
 //! Integration tests of the `fqi` crate, one module per topic.
 
+mod cancel;
 mod chain;
 mod common;
 mod config;

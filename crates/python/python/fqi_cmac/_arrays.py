@@ -13,6 +13,8 @@ def states(value: Any, name: str = "states") -> npt.NDArray[np.float64]:
     arr = _numeric(value, name)
     if arr.ndim == 1:
         arr = arr[np.newaxis, :]
+    if arr.ndim != 2:
+        raise ValueError(f"{name} should be a 2-d array (one state a row), but has {arr.ndim} dimensions")
     return np.ascontiguousarray(arr, dtype=np.float64)
 
 
