@@ -5,16 +5,16 @@
 //! encoders, `fqi_cmac::Learner` and `QFunction` with their default settings,
 //! `fqi::fitted_q_iteration`), so that an API change upstream touches few lines:
 //!
-//! - [`plants`]: the generative models `CarOnHill` and `Acrobot`;
-//! - [`tiles`]: `TileCoder` over `fqi_tiles::Layout`;
-//! - [`learners`]: `Learner` (the four CMAC learners) and `QFunction`;
-//! - [`transitions`]: `TransitionSet` and the `.fqt` file;
-//! - [`run`]: fitted Q iteration from a configuration, and offline on a transition set;
-//! - [`bench`]: the in-process Rust timings that the benchmark script compares against.
+//! - `plants`: the generative models `CarOnHill` and `Acrobot`;
+//! - `tiles`: `TileCoder` over `fqi_tiles::Layout`;
+//! - `learners`: `Learner` (the four CMAC learners) and `QFunction`;
+//! - `transitions`: `TransitionSet` and the `.fqt` file;
+//! - `run`: fitted Q iteration from a configuration, and offline on a transition set;
+//! - `bench`: the in-process Rust timings that the benchmark script compares against.
 //!
 //! The Python layer (`python/fqi_cmac/`) converts array-likes to contiguous numpy arrays of the
 //! right dtype; this module checks shapes, ranges and finiteness and names the argument in the
-//! error. Long calls release the GIL; fitted Q iteration polls for Ctrl-C ([`guard`]). Rust
+//! error. Long calls release the GIL; fitted Q iteration polls for Ctrl-C (`guard`). Rust
 //! errors become `ValueError` (or `OSError` for I/O) with the Rust message, and a panic becomes a
 //! `RuntimeError` instead of crossing into Python.
 
