@@ -415,14 +415,10 @@ mod tests {
         let q =
             QFunction::from_weights(pumping_weights(&layout), layout.n_grids(), 2, Readout::Sum)
                 .unwrap();
-        let batch = |s: &[SVector<f64, 2>], a: &[usize], o: &mut [Step<2>]| {
-            plant.step_batch(s, a, o);
-        };
         let max_steps = 300;
         let mut bases = vec![0u32; layout.n_grids()];
         let got = evaluate(
             &plant,
-            &batch,
             &layout,
             &q,
             &starts,
