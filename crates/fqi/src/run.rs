@@ -577,9 +577,14 @@ fn fitted_q_iteration_replaying(
             replay_budget,
             cancel,
         ),
-        PlantConfig::Acrobot(p) => {
-            run_on(&Acrobot::new(*p)?, config, run, experiment, replay_budget, cancel)
-        }
+        PlantConfig::Acrobot(p) => run_on(
+            &Acrobot::new(*p)?,
+            config,
+            run,
+            experiment,
+            replay_budget,
+            cancel,
+        ),
         PlantConfig::Custom(c) => Err(FqiError::CustomPlant(c.label.clone())),
     }
 }
@@ -595,14 +600,9 @@ pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>>(
     run: u32,
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
-    run_on(
-        plant,
-        config,
-        run,
-        experiment,
-        REPLAY_BUDGET_BYTES,
-        &|| false,
-    )
+    run_on(plant, config, run, experiment, REPLAY_BUDGET_BYTES, &|| {
+        false
+    })
 }
 
 fn run_on<const D: usize, P: Plant<D>>(
