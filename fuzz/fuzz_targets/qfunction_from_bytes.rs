@@ -1,5 +1,5 @@
 //! Fuzzes the Q-function file loader, `fqi_cmac::decode_q_function` (the `.fqq` format of
-//! `fqi-cmac`, SPEC §4 and §9 R1).
+//! `fqi-cmac`, model.md §4 and §9 R1).
 //!
 //! Oracles, for every input:
 //! - no panic;

@@ -1,4 +1,4 @@
-//! Fuzzes the CSV import, `TransitionSet::read_csv` (SPEC §2, §9 R1).
+//! Fuzzes the CSV import, `TransitionSet::read_csv` (model.md §2, §9 R1).
 //!
 //! Oracles, for every input:
 //! - no panic;

@@ -1,4 +1,4 @@
-//! Fuzzes the `.fqt` loader, `TransitionSet::from_bytes` (SPEC §9 R1).
+//! Fuzzes the `.fqt` loader, `TransitionSet::from_bytes` (model.md §9 R1).
 //!
 //! Oracles, for every input:
 //! - no panic (a panic aborts the run and is a crash);

@@ -3,7 +3,7 @@
 //! The recorder (`fqi-testing`, shared with the workspace's tests) is the global allocator of
 //! every target that links this crate. It keeps the largest single allocation request since the
 //! last [`largest_allocation`] call, so that a target can assert that a loader "allocates no more
-//! than the file's size allows" (SPEC §9 R1), not only that it does not crash.
+//! than the file's size allows" (model.md §9 R1), not only that it does not crash.
 
 use fqi_transitions::TransitionSet;
 

@@ -1,9 +1,9 @@
-//! `cargo xtask bench [--json] [--quick]`: the performance figures of SPEC §8, measured in one
+//! `cargo xtask bench [--json] [--quick]`: the performance figures of model.md §8, measured in one
 //! process.
 //!
 //! Every figure is the **median** over `--repetitions` repetitions (default 5) of the thread's
 //! CPU time ([`clock`]), each repetition at least 0.3 s long (the operation is repeated to fill
-//! it). The median, not the minimum: on the shared machine the slowdowns that thread CPU time
+//! it). The median, not the minimum: on a machine that runs other work the slowdowns that thread CPU time
 //! still sees (a sibling hyper-thread or another process thrashing the shared cache) are not
 //! rare outliers but the normal state, and the median describes what a run meets, while a
 //! minimum would report the one quiet moment. Figures that are compared (a pass and its plain
@@ -79,7 +79,7 @@ pub(crate) struct BenchArgs {
     repetitions: Option<usize>,
 }
 
-/// Transitions of the acrobot problems (SPEC §8 P3's acrobot size).
+/// Transitions of the acrobot problems (model.md §8 P3's acrobot size).
 const ACROBOT_TRANSITIONS: usize = 240_000;
 /// Transitions of the acrobot problems with `--quick`.
 const ACROBOT_TRANSITIONS_QUICK: usize = 24_000;
@@ -90,14 +90,14 @@ const LANES: usize = 1000;
 /// The discount of the target passes (any value in (0, 1) costs the same).
 const DISCOUNT: f64 = 0.98;
 
-/// The figures, in the order of SPEC §8, and how they were taken.
+/// The figures, in the order of model.md §8, and how they were taken.
 #[derive(Debug, Serialize)]
 struct Figures {
     /// P2: one mc-150 CMAC run (run 0), exploration, 500 iterations and 50 evaluations of 1000
     /// test episodes included, on this thread.
     mc150_cmac_run_seconds: f64,
     /// The same run without its evaluations (`n_eval_episodes` = 0): exploration, target passes,
-    /// fits and Bellman residuals, for comparison with SPEC §8's plain loop (1.1 s).
+    /// fits and Bellman residuals, for comparison with model.md §8's plain loop (1.1 s).
     mc150_cmac_inference_seconds: f64,
     /// The same run of the A-CMAC, whose greedy policy keeps reaching the goal.
     mc150_acmac_run_seconds: f64,
@@ -627,7 +627,7 @@ fn verdict(quick: bool, value: f64, target: Target) -> &'static str {
     }
 }
 
-/// The table of the figures, each with its SPEC §8 target and, in the full bench, its verdict.
+/// The table of the figures, each with its model.md §8 target and, in the full bench, its verdict.
 /// `--quick` prints no verdicts: its reduced sizes and 5 ms repetitions measure the plumbing, and
 /// under load its figures swing widely from run to run, so a pass or a fail would say nothing.
 fn table(f: &Figures) -> String {
@@ -665,14 +665,14 @@ fn table(f: &Figures) -> String {
         f.mc150_cmac_test_steps_at_most,
         "steps",
         Target::None,
-        "(SPEC: about 5 M)",
+        "(model.md §8: about 5 M)",
     );
     row(
         "mc150_acmac_test_steps_at_most",
         f.mc150_acmac_test_steps_at_most,
         "steps",
         Target::None,
-        "(SPEC: about 5 M)",
+        "(model.md §8: about 5 M)",
     );
     row(
         "mc150_cmac_test_steps_stepped",
@@ -792,7 +792,7 @@ fn table(f: &Figures) -> String {
         f.tile_encode_ns_acrobot,
         "ns",
         Target::AtMost(40.0),
-        "<= 40 ns (issue 3)",
+        "<= 40 ns",
     );
     row(
         "tile_encode_ns_mountain_car",
@@ -860,7 +860,7 @@ fn table(f: &Figures) -> String {
         "{:<50} {:>14}  {:<20}{}",
         "figure",
         "measured",
-        "target (SPEC §8)",
+        "target (model.md §8)",
         if quick { "" } else { " verdict" }
     );
     for (name, value, label, verdict) in &rows {

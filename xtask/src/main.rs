@@ -27,7 +27,7 @@ struct Cli {
 /// The tasks.
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Prints an experiment of the paper (SPEC §6) as TOML, the format that `run` reads.
+    /// Prints an experiment of the paper (model.md §6) as TOML, the format that `run` reads.
     Preset(preset::PresetArgs),
     /// Steps a plant open-loop from a state and prints the trajectory as CSV.
     Rollout(rollout::RolloutArgs),
@@ -39,7 +39,7 @@ enum Command {
     Run(reproduce::RunArgs),
     /// Rebuild summaries, figures and REPORT.md from the results present (merging shards).
     Report(report::ReportArgs),
-    /// Measures the performance figures of SPEC §8 (a table, or one JSON object with --json).
+    /// Measures the performance figures of model.md §8 (a table, or one JSON object with --json).
     Bench(bench::BenchArgs),
 }
 

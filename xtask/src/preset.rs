@@ -1,5 +1,5 @@
-//! `cargo xtask preset NAME`: prints an experiment of SPEC §6 as TOML, in exactly the format that
-//! `cargo xtask run --config` reads, so that a user starts from a preset and edits it (SPEC §7).
+//! `cargo xtask preset NAME`: prints an experiment of model.md §6 as TOML, in exactly the format that
+//! `cargo xtask run --config` reads, so that a user starts from a preset and edits it (model.md §7).
 //!
 //! The TOML is commented: a block at the top says how to use the file, each table opens with a
 //! line on what it holds, and every key has a comment above it with its meaning and its allowed
@@ -45,7 +45,7 @@ fn preset_toml(name: &str) -> Result<String, Failure> {
 const TABLES: &[(&str, &str)] = &[
     (
         "seed",
-        "The seeds (SPEC §5): every random stream derives from them.",
+        "The seeds (model.md §5): every random stream derives from them.",
     ),
     (
         "fqi",
@@ -59,7 +59,7 @@ const TABLES: &[(&str, &str)] = &[
     ),
     (
         "tiles",
-        "The tile-coding layout (SPEC §3) over the plant's state box, one cell per action.",
+        "The tile-coding layout (model.md §3) over the plant's state box, one cell per action.",
     ),
     (
         "learners",
@@ -393,7 +393,7 @@ fn commented(name: &str, text: &str) -> String {
     comment_lines(
         &mut out,
         &format!(
-            "The experiment `{name}` of the paper (SPEC §6), as `cargo xtask run --config FILE` reads\n\
+            "The experiment `{name}` of the paper (model.md §6), as `cargo xtask run --config FILE` reads\n\
              it: edit it, then run it. Unknown keys are rejected, and every value is checked against\n\
              the range given in its comment. Optional keys are shown commented out."
         ),

@@ -1,5 +1,5 @@
 //! `cargo xtask rollout`: a plant's trajectory under an open-loop action sequence, as CSV
-//! (SPEC §7).
+//! (model.md §7).
 
 use std::fmt::Write as _;
 

@@ -1,4 +1,4 @@
-//! `cargo xtask transitions inspect|convert`: look into and convert transition files (SPEC §7).
+//! `cargo xtask transitions inspect|convert`: look into and convert transition files (model.md §7).
 //!
 //! The format is chosen by extension: `.fqt` is the binary format, `.csv` the text form. A file
 //! that does not load gives the loader's typed error and exit status 2.

@@ -14,7 +14,7 @@ use crate::reproduce::{
     xml_start_tags,
 };
 
-/// The experiments and their learners (SPEC §6).
+/// The experiments and their learners (model.md §6).
 const EXPERIMENTS: [(&str, &[&str]); 5] = [
     ("mc-50", &["cmac", "acmac", "aecmac", "aecmac-exact"]),
     ("mc-150", &["cmac", "acmac", "aecmac", "aecmac-exact"]),
@@ -40,7 +40,7 @@ type Tree = (
     (&'static str, &'static str),
 );
 
-/// The readings with a tree of their own (the brief's table): name, experiments, learners
+/// The readings with a tree of their own (the table of model.md §6.2): name, experiments, learners
 /// affected, and the field of the run configuration that changes with its new value.
 const TREES: [Tree; 7] = [
     (

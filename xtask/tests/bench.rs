@@ -1,5 +1,5 @@
 //! `cargo xtask bench --json --quick` end to end: the built binary prints one JSON object with
-//! every figure of SPEC §8, each a positive finite number.
+//! every figure of model.md §8, each a positive finite number.
 //! No timing is asserted here: performance targets are met in benchmarks, not in tests.
 
 use std::process::{Command, Output};
@@ -14,7 +14,7 @@ fn bench(args: &[&str]) -> Output {
         .unwrap()
 }
 
-/// The figures SPEC §8 and issue 7 require, plus the extra ones this task reports.
+/// The figures model.md §8 requires, plus the extra ones this task reports.
 const FIGURES: &[&str] = &[
     "mc150_cmac_run_seconds",
     "mc150_cmac_inference_seconds",

@@ -96,7 +96,7 @@ mod flags {
     }
 }
 
-/// The experiments of SPEC §6, their learners, and the quick profile's 2 runs.
+/// The experiments of model.md §6, their learners, and the quick profile's 2 runs.
 const EXPECTED: [(&str, &[&str]); 5] = [
     ("mc-50", &["cmac", "acmac", "aecmac", "aecmac-exact"]),
     ("mc-150", &["cmac", "acmac", "aecmac", "aecmac-exact"]),
@@ -158,7 +158,7 @@ fn result_files(out: &Path) -> BTreeMap<String, Vec<u8>> {
     files
 }
 
-/// A result file's text with the value of `wall_seconds` blanked (SPEC §9 "identical").
+/// A result file's text with the value of `wall_seconds` blanked (model.md §9 "identical").
 pub(crate) fn without_wall_seconds(bytes: &[u8]) -> String {
     let text = std::str::from_utf8(bytes).unwrap();
     let mut seen = 0;
@@ -984,7 +984,7 @@ mod profiles {
         let n_eval = v["config"]["fqi"]["n_eval_episodes"].as_u64().unwrap();
         for ev in v["evaluations"].as_array().unwrap() {
             let goal = ev["goal_starts"].as_u64().unwrap();
-            // About a third of the acrobot's starts are goal states (SPEC §1.4).
+            // About a third of the acrobot's starts are goal states (model.md §1.4).
             assert!(goal > 0 && goal < n_eval, "{ev}");
             let rate = ev["success_rate"].as_f64().unwrap();
             let successes = (rate * n_eval as f64).round() as u64;

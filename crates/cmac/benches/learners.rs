@@ -1,11 +1,11 @@
 //! Criterion benches of the fit pass of each learner and of the target pass, at mountain-car size
 //! (18,600 transitions, 10 grids, 2,420 features) and acrobot size (240,000 transitions, 20 grids,
 //! 726,000 features), for the crate's passes and the plain loops of its rules
-//! (`fqi_cmac::rules`), measured in the same run (SPEC §8 P3).
+//! (`fqi_cmac::rules`), measured in the same run (model.md §8 P3).
 //!
 //! The clock is the benchmark thread's own CPU time (`/proc/thread-self/schedstat`, in ns; wall
-//! time where that file is missing): the reference machine is shared by several engineers
-//! compiling at once, and wall time would count the time the thread waits for a core. The
+//! time where that file is missing): a benchmark machine often runs other work at the same
+//! time, and wall time would count the time the thread waits for a core. The
 //! throughput line reads directly in ns per pattern update (fit) or per target (target pass).
 //!
 //! For the A-CMAC and AE-CMAC, `fast` is the weight-by-weight pass over the inputs' transposed

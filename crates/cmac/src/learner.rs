@@ -21,11 +21,11 @@ pub struct FitReport {
     /// `aecmac-exact` and for an empty training set.
     pub alpha: Option<f64>,
     /// Whether every weight is finite after the fit. `false` means the learner diverged (or was
-    /// given a non-finite target): SPEC §5 stops the run there.
+    /// given a non-finite target): model.md §5 stops the run there.
     pub finite: bool,
 }
 
-/// A CMAC learner of SPEC §4: its Q-function plus the state its rule keeps between fits (the
+/// A CMAC learner of model.md §4: its Q-function plus the state its rule keeps between fits (the
 /// "updated since initialisation" flags of the averagers, the shuffle stream).
 ///
 /// Build it from [`ValidLearnerParams`] and the sizes of a tile-coding layout, then call
@@ -111,7 +111,7 @@ impl Learner {
         &self.q
     }
 
-    /// The current Q-function, to set initial weights (SPEC §6 T1). Setting a weight does not mark
+    /// The current Q-function, to set initial weights (model.md §6 T1). Setting a weight does not mark
     /// it as updated: an averager's first update of it still overwrites it with the target.
     pub fn q_function_mut(&mut self) -> &mut QFunction {
         &mut self.q

@@ -1,5 +1,5 @@
 //! CMAC learners for fitted Q iteration: the LMS CMAC, the averager A-CMAC, the AE-CMAC and an
-//! exact-mean CMAC (SPEC §4).
+//! exact-mean CMAC (model.md §4).
 //!
 //! A tile-coded Q-function ([`QFunction`]) holds one f64 weight per feature, all 0 at first. An
 //! input x = (s, u) activates m = `n_grids` features A(x); the learners differ in how they read
@@ -28,7 +28,7 @@
 //!
 //! The learners see feature indices and targets, never states or plants. The inference loop's
 //! inputs never change between iterations, so fitted Q iteration encodes its transition set once
-//! and every iteration is two passes over flat index arrays (SPEC §4, last points). The passes
+//! and every iteration is two passes over flat index arrays (model.md §4, last points). The passes
 //! run without bounds checks, which is safe because a [`FeatureMatrix`] records its largest index
 //! when it is built and every pass compares it with the number of weights once; sums of active
 //! weights run in four partial sums, which shortens the chain of dependent additions that each
@@ -52,7 +52,7 @@
 //! `Shuffled` order, the LMS CMAC (whose update depends on all active weights) and the exact-mean
 //! CMAC (one pass, the same n·m scattered accesses either way) stay row by row.
 //!
-//! Decisions where SPEC §4 is silent (each stated again where it applies):
+//! Decisions where the paper is silent (each stated again where it applies):
 //! - A sum of active weights is taken in 4 partial sums (lane j adds the terms k ≡ j mod 4 in
 //!   row order, then (lane 0 + lane 1) + (lane 2 + lane 3)): this halves the chain of dependent
 //!   additions that every LMS update waits on. A mean is that sum divided by m.

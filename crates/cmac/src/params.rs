@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::CmacError;
 
-/// Which of the learners of SPEC §4 to use. Serialized as `cmac`, `acmac`, `aecmac` and
+/// Which of the learners of model.md §4 to use. Serialized as `cmac`, `acmac`, `aecmac` and
 /// `aecmac-exact`, the learner names of the command line and the result files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum LearnerKind {
@@ -14,7 +14,7 @@ pub enum LearnerKind {
     /// The averager A-CMAC: Q̂(x) = (1/m) Σ w_i, rule (4) of the paper.
     #[serde(rename = "acmac")]
     ACmac,
-    /// The AE-CMAC: the A-CMAC rule with α = 1/|TF| (the paper's own remark, SPEC §4).
+    /// The AE-CMAC: the A-CMAC rule with α = 1/|TF| (the paper's own remark, model.md §4).
     #[serde(rename = "aecmac")]
     AeCmac,
     /// The exact-mean CMAC (an extension): every weight is the exact mean of the targets of the

@@ -139,7 +139,7 @@ impl QFunction {
         &self.weights
     }
 
-    /// The weights, to set initial values (e.g. to test that two starts meet, SPEC §6 T1).
+    /// The weights, to set initial values (e.g. to test that two starts meet, model.md §6 T1).
     pub fn weights_mut(&mut self) -> &mut [f64] {
         &mut self.weights
     }
@@ -234,7 +234,7 @@ impl QFunction {
     }
 
     /// The greedy action of a state, ties broken towards the lowest action index (the rule of the
-    /// evaluation episodes, SPEC §5). NaN values are never preferred; if every value is NaN the
+    /// evaluation episodes, model.md §5). NaN values are never preferred; if every value is NaN the
     /// result is action 0.
     ///
     /// # Panics
@@ -258,7 +258,7 @@ impl QFunction {
     }
 
     /// The greedy action of a state, ties broken uniformly at random (the rule of exploration,
-    /// SPEC §5). Draws one number from `rng` only when two or more actions tie; NaN values are
+    /// model.md §5). Draws one number from `rng` only when two or more actions tie; NaN values are
     /// never preferred, and if every value is NaN all actions tie.
     ///
     /// # Panics

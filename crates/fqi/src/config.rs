@@ -25,9 +25,9 @@ use crate::error::FqiError;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "name", rename_all = "kebab-case")]
 pub enum PlantConfig {
-    /// The car on the hill (SPEC §1.3), state (x, ẋ).
+    /// The car on the hill (model.md §1.3), state (x, ẋ).
     MountainCar(MountainCarParams),
-    /// The acrobot (SPEC §1.4), state (θ₁, θ₂, θ̇₁, θ̇₂).
+    /// The acrobot (model.md §1.4), state (θ₁, θ₂, θ̇₁, θ̇₂).
     Acrobot(AcrobotParams),
     /// A plant of the caller's, run with [`crate::fitted_q_iteration_on`]; `label` names it in
     /// results.
@@ -95,7 +95,7 @@ pub struct CustomPlantConfig {
     pub label: String,
 }
 
-/// How the grids of a layout are displaced against each other (SPEC §3).
+/// How the grids of a layout are displaced against each other (model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Offsets {
@@ -119,7 +119,7 @@ pub struct TilesConfig {
     pub offsets: Offsets,
 }
 
-/// The order in which the training set TF is presented (SPEC §4).
+/// The order in which the training set TF is presented (model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Order {
@@ -169,7 +169,7 @@ impl LearnerConfig {
     }
 }
 
-/// The seeds of an experiment (SPEC §5).
+/// The seeds of an experiment (model.md §5).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SeedConfig {
@@ -218,7 +218,7 @@ pub struct RunConfig {
     /// Seeds.
     pub seed: SeedConfig,
     /// A transition file whose transitions form F before the first round (offline mode,
-    /// SPEC §7): a `.fqt` file, or a `.csv` file in the format of `transitions convert` (chosen
+    /// model.md §7): a `.fqt` file, or a `.csv` file in the format of `transitions convert` (chosen
     /// by the extension, case-insensitive). With `episodes_per_round = 0` FQI iterates on that
     /// fixed set. [`RunConfig::check`] reads and validates the file; a relative path is resolved
     /// against the folder given to [`RunConfig::check_in`] (the configuration file's folder for
@@ -299,7 +299,7 @@ impl ValidRunConfig {
     }
 }
 
-/// An experiment (SPEC §6): a base configuration, the learners to compare and the number of runs.
+/// An experiment (model.md §6): a base configuration, the learners to compare and the number of runs.
 ///
 /// Printed with [`ExperimentConfig::to_toml`], it parses back with
 /// [`ExperimentConfig::from_toml`] to the same value.

@@ -1,4 +1,4 @@
-//! Evaluation of the greedy policy on the run's fixed test starts (SPEC §5), with the previous
+//! Evaluation of the greedy policy on the run's fixed test starts (model.md §5), with the previous
 //! evaluation's trajectories replayed.
 //!
 //! Every evaluation of a run starts from the same test states, and a plant's step is a pure
@@ -72,7 +72,7 @@ impl<const D: usize> Replay<D> {
 }
 
 /// Runs the greedy policy (ties to the lowest action) from every start with the test step limit,
-/// all episodes together so that the plant can step them in lanes (SPEC §8 P5), replaying the
+/// all episodes together so that the plant can step them in lanes (model.md §8 P5), replaying the
 /// steps of `replay` where the policy agrees with them and storing what it steps.
 ///
 /// `replay` must come from evaluations of the same plant from the same `starts`.
@@ -255,7 +255,7 @@ mod tests {
     use super::*;
 
     /// The record of an evaluation that steps one episode at a time with `Plant::step`, from the
-    /// definition (SPEC §5), sharing no code with [`evaluate`].
+    /// definition (model.md §5), sharing no code with [`evaluate`].
     fn one_at_a_time<const D: usize, P: Plant<D>>(
         plant: &P,
         layout: &Layout,

@@ -7,7 +7,7 @@
 //! - [`ExperimentConfig`] / [`RunConfig`]: serde data (TOML) that rejects unknown fields;
 //!   `check()` turns them into [`Experiment`] / [`ValidRunConfig`], naming any field out of range
 //!   with its allowed range. Only checked configurations run.
-//! - The five experiments of SPEC §6 as presets ([`ExperimentConfig::mc_50`], …,
+//! - The five experiments of model.md §6 as presets ([`ExperimentConfig::mc_50`], …,
 //!   [`ExperimentConfig::preset`]), printable as TOML in the format that is read back.
 //! - [`fitted_q_iteration`] (one run on a built-in plant), [`fitted_q_iteration_on`] (on a plant of
 //!   yours), [`run_experiment`] (every run, in parallel, bit-identical for any thread count).
@@ -26,7 +26,7 @@
 //! the fused one; such runs keep the separate target and value passes (the same bits).
 //! Evaluation steps all test episodes together, so that the mountain car steps them in lanes.
 //!
-//! Decisions where SPEC §5 is silent:
+//! Decisions where the paper is silent:
 //! - The ε coin is drawn at every exploration step (also for ε = 1), and a greedy step draws a
 //!   tie-break number only when actions tie; exploration draws from the run's stream only, so
 //!   with ε = 1 the learners of a run see identical transition sets.

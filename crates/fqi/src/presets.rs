@@ -1,4 +1,4 @@
-//! The five experiments of SPEC §6 as named presets.
+//! The five experiments of model.md §6 as named presets.
 //!
 //! A preset is data: print it with [`ExperimentConfig::to_toml`], edit it, read it back with
 //! [`ExperimentConfig::from_toml`]. Common to all (the paper's §IV): resolution 10 in every state
@@ -14,7 +14,7 @@ use crate::config::{
 };
 use crate::error::FqiError;
 
-/// The ids of the presets, in the order of SPEC §6.
+/// The ids of the presets, in the order of model.md §6.
 pub const PRESET_NAMES: [&str; 5] = [
     "mc-50",
     "mc-150",
@@ -23,7 +23,7 @@ pub const PRESET_NAMES: [&str; 5] = [
     "acrobot-reset",
 ];
 
-/// The master seed of every preset (SPEC §5).
+/// The master seed of every preset (model.md §5).
 const MASTER_SEED: u64 = 2007;
 
 const ALL_FOUR: [LearnerKind; 4] = [

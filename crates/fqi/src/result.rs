@@ -1,4 +1,4 @@
-//! Run results as serde data: the fields of SPEC §7's `run-<k>.json`.
+//! Run results as serde data: the fields of model.md §7's `run-<k>.json`.
 //!
 //! Non-finite numbers (a diverged residual, the mean steps of an evaluation without a success)
 //! are written as `null` and read back as NaN.
@@ -104,7 +104,7 @@ pub struct RunResult {
 /// [`crate::ValidRunConfig::transitions_crc32`]) as 4 little-endian bytes; then the byte `0xff`
 /// and the run index as 4 little-endian bytes.
 ///
-/// The experiment id is not part of it, so that two experiments that share a run (SPEC §6's
+/// The experiment id is not part of it, so that two experiments that share a run (model.md §6's
 /// `acrobot-reset` and `acrobot`) share its result. The file's checksum is, so that a result
 /// never outlives the transitions it was computed on; a configuration without a transition file
 /// hashes exactly as before the checksum existed. [`crate::ValidRunConfig::config_hash`] passes

@@ -1,4 +1,4 @@
-//! The loop of the paper's Fig. 1 (SPEC §5): ε-greedy exploration, targets, fits, the Bellman
+//! The loop of the paper's Fig. 1 (model.md §5): ε-greedy exploration, targets, fits, the Bellman
 //! residual, evaluation on fixed test starts and divergence handling.
 //!
 //! The passes over the weights per iteration N: the fit, then one fused pass (for weights above
@@ -29,7 +29,7 @@ use crate::evaluate::{REPLAY_BUDGET_BYTES, Replay, TestSteps, evaluate, evaluati
 use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult};
 use crate::seeds;
 
-/// A transition set F with its features computed once (SPEC §4, last points): the m active
+/// A transition set F with its features computed once (model.md §4, last points): the m active
 /// features of every training input (s, u) and the m base features of every next state s′, next
 /// to the transitions themselves (an `fqi_transitions::TransitionSet`, in collection order).
 #[derive(Debug, Clone)]
@@ -226,7 +226,7 @@ pub(crate) fn layout_params(
 }
 
 /// The learner parameters of run `run`: the configured learner with the experiment's
-/// duplicates and order (a shuffle's seed from the learner stream of SPEC §5).
+/// duplicates and order (a shuffle's seed from the learner stream of model.md §5).
 pub(crate) fn learner_params(config: &RunConfig, run: u32) -> Result<ValidLearnerParams, FqiError> {
     let order = match config.fqi.order {
         Order::Sweeps => fqi_cmac::Order::Sweeps,
@@ -516,7 +516,7 @@ pub struct RunOutcome {
     pub test_steps: TestSteps,
 }
 
-/// Fitted Q iteration (the paper's Fig. 1 with the evaluation of SPEC §5) on a built-in plant:
+/// Fitted Q iteration (the paper's Fig. 1 with the evaluation of model.md §5) on a built-in plant:
 /// run `run` of `config` in experiment `experiment`.
 ///
 /// Deterministic: the result depends only on the configuration and `run` (bit for bit), never on

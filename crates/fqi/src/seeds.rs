@@ -1,4 +1,4 @@
-//! Random streams (SPEC §5): ChaCha8 generators derived from the master seed, the experiment's
+//! Random streams (model.md §5): ChaCha8 generators derived from the master seed, the experiment's
 //! seed key and the run.
 //!
 //! # Derivation

@@ -1,4 +1,4 @@
-//! The check of Theorem 1 (SPEC §6, T1) on a fixed transition set.
+//! The check of Theorem 1 (model.md §6, T1) on a fixed transition set.
 //!
 //! Theorem 1 says that A-CMAC fitted Q iteration on a fixed F converges to one fixed point. In
 //! weights: a fit maps w to a·w_old + Σ β y(w_old) per feature, with a + Σ β = 1 and targets

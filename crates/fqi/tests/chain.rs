@@ -10,7 +10,7 @@ use nalgebra::SVector;
 use rand::Rng;
 
 /// States 0, 1, …, K − 1 on a line; action 0 moves left (staying at 0), action 1 right; K − 1
-/// is the goal. Reward −1 per step, 0 on reaching the goal (SPEC §1.5's scheme without failures).
+/// is the goal. Reward −1 per step, 0 on reaching the goal (model.md §1.5's scheme without failures).
 struct Chain;
 
 const K: usize = 6;

@@ -1,4 +1,4 @@
-//! Configuration errors (SPEC §9 R2): every field of the experiment configuration, out of range
+//! Configuration errors (model.md §9 R2): every field of the experiment configuration, out of range
 //! or of the wrong type, and an unknown field at every table level, gives an error that names the
 //! field and states what is allowed. The table of rows is checked to cover every key that the
 //! printed presets hold, so a new field without a row fails `every_printed_key_has_a_row`.

@@ -1,4 +1,4 @@
-//! Divergence (SPEC §5, §9 R5): recorded, never a panic; the remaining evaluation points are
+//! Divergence (model.md §5, §9 R5): recorded, never a panic; the remaining evaluation points are
 //! diverged; the result serialises with nulls and parses back; non-finite values in an offline
 //! transition file are a typed error at load.
 
@@ -146,7 +146,7 @@ fn non_finite_values_in_an_offline_file_are_a_typed_error_at_the_check() {
     let bytes = set.to_bytes().unwrap();
     // The checksum helper agrees with the writer's.
     assert_eq!(forge(&bytes, 0, &bytes[..1]), bytes);
-    // The payload (SPEC §2 `.fqt`): n states of dimension 2, n u32 actions, n f64 rewards, n next
+    // The payload (model.md §2 `.fqt`): n states of dimension 2, n u32 actions, n f64 rewards, n next
     // states, ...; it starts after the 28-byte preamble and the header.
     let header = u64::from_le_bytes(bytes[12..20].try_into().unwrap()) as usize;
     let at = 28 + header;

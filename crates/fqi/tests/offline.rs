@@ -1,4 +1,4 @@
-//! Offline mode (SPEC §7): FQI on a fixed transition set read from a file.
+//! Offline mode (model.md §7): FQI on a fixed transition set read from a file.
 
 use fqi::LearnerKind;
 

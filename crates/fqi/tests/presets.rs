@@ -1,4 +1,4 @@
-//! The experiments of SPEC §6 as data, and their TOML round trip.
+//! The experiments of model.md §6 as data, and their TOML round trip.
 
 use fqi::{ExperimentConfig, LearnerKind, PRESET_NAMES};
 

@@ -1,4 +1,4 @@
-//! Run results as JSON: the fields of SPEC §7, non-finite numbers as null.
+//! Run results as JSON: the fields of model.md §7, non-finite numbers as null.
 
 use fqi::{EvaluationRecord, ExperimentConfig, IterationRecord, RoundRecord, RunResult};
 

@@ -1,4 +1,4 @@
-//! The seed derivation of SPEC §5, against hand-computed values.
+//! The seed derivation of model.md §5, against hand-computed values.
 
 use fqi::seeds::{
     SeedPart, evaluation_seed, exploration_seed, learner_seed, rng_from_seed, stream_seed,

@@ -1,4 +1,4 @@
-//! Theorem 1 (SPEC §6, T1) on a fixed mountain-car transition set.
+//! Theorem 1 (model.md §6, T1) on a fixed mountain-car transition set.
 
 use fqi::LearnerKind;
 

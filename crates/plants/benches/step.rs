@@ -1,4 +1,4 @@
-//! Plant steps per second (SPEC §8 P5): acrobot, mountain car one at a time, mountain car batched
+//! Plant steps per second (model.md §8 P5): acrobot, mountain car one at a time, mountain car batched
 //! over 1000 episodes.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function.
 

@@ -9,7 +9,7 @@ use fqi_plants::{Acrobot, Episode, MountainCar, Plant, PlantsError, Status, roll
 use nalgebra::{Vector2, Vector4};
 
 fn main() -> Result<(), PlantsError> {
-    // SPEC §1.3's check value: from x = −0.3 at rest, 5 pushes left then 12 right reach the goal.
+    // model.md §1.3's check value: from x = −0.3 at rest, 5 pushes left then 12 right reach the goal.
     let car = MountainCar::paper();
     let actions = [[0; 5].as_slice(), &[1; 12]].concat();
     let steps = rollout(&car, &Vector2::new(-0.3, 0.0), &actions)?;

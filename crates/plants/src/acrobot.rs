@@ -1,4 +1,4 @@
-//! The acrobot of Sutton & Barto (1998, §11.3) and Sutton (1996), SPEC §1.4.
+//! The acrobot of Sutton & Barto (1998, §11.3) and Sutton (1996), model.md §1.4.
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -14,7 +14,7 @@ use crate::rk4::rk4;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum VelocityLimit {
-    /// The step ends in a failure (the paper's choice, SPEC §1.4).
+    /// The step ends in a failure (the paper's choice, model.md §1.4).
     Terminate,
     /// The velocity is clipped to its bound and the episode goes on (Gymnasium's choice).
     Clip,
@@ -56,12 +56,12 @@ pub struct AcrobotParams {
     /// What happens at the velocity bounds (paper: [`VelocityLimit::Terminate`]).
     pub velocity_limit: VelocityLimit,
     /// Whether start states that are already goal states are drawn again (default false: about a
-    /// third of the paper's starts are goal states, SPEC §1.4).
+    /// third of the paper's starts are goal states, model.md §1.4).
     pub redraw_goal_starts: bool,
 }
 
 impl AcrobotParams {
-    /// The values of SPEC §1.4 (the book's acrobot; termination at the velocity bounds; goal
+    /// The values of model.md §1.4 (the book's acrobot; termination at the velocity bounds; goal
     /// starts kept).
     pub fn paper() -> Self {
         Self {
@@ -134,7 +134,7 @@ pub(crate) fn wrap_angle(theta: f64) -> f64 {
 }
 
 /// The two-link underactuated pendulum: state (θ₁, θ₂, θ̇₁, θ̇₂), torques {−1, 0, +1} at the
-/// second joint (SPEC §1.4).
+/// second joint (model.md §1.4).
 ///
 /// The dynamics are the "book" equations of Sutton & Barto (Gymnasium's default), integrated
 /// with RK4 over 0.2 s in one sub-step by default, so that a step agrees with Gymnasium's to
@@ -154,7 +154,7 @@ pub struct Acrobot {
 }
 
 impl Acrobot {
-    /// The plant of SPEC §1.4 with the paper's values ([`AcrobotParams::paper`]).
+    /// The plant of model.md §1.4 with the paper's values ([`AcrobotParams::paper`]).
     pub fn paper() -> Self {
         Self {
             params: AcrobotParams::paper(),
@@ -175,7 +175,7 @@ impl Acrobot {
         &self.params
     }
 
-    /// The time derivative (θ̇₁, θ̇₂, θ̈₁, θ̈₂) under torque `torque`: the book equations of SPEC
+    /// The time derivative (θ̇₁, θ̇₂, θ̈₁, θ̈₂) under torque `torque`: the book equations of model.md
     /// §1.4, written in Gymnasium's order of operations.
     #[inline(always)]
     pub fn derivative(&self, s: &Vector4<f64>, torque: f64) -> Vector4<f64> {

@@ -1,4 +1,4 @@
-//! A Gymnasium-style episode runner and open-loop rollouts (SPEC §1.5).
+//! A Gymnasium-style episode runner and open-loop rollouts (model.md §1.5).
 
 use nalgebra::SVector;
 use rand::SeedableRng;
@@ -12,7 +12,7 @@ use crate::plant::{Plant, Status, Step};
 pub struct EpisodeStep<const D: usize> {
     /// The state reached.
     pub state: SVector<f64, D>,
-    /// The reward of the transition (SPEC §1.5).
+    /// The reward of the transition (model.md §1.5).
     pub reward: f64,
     /// The status of the state reached.
     pub status: Status,
@@ -27,9 +27,9 @@ pub struct EpisodeStep<const D: usize> {
 /// until `terminated` or `truncated`.
 ///
 /// The plant stays a pure generative model; the runner holds the current state and owns
-/// truncation (`max_steps`), which is not part of the plant (SPEC §1.1).
+/// truncation (`max_steps`), which is not part of the plant (model.md §1.1).
 ///
-/// A start state can already be a goal state (about a third of the acrobot's, SPEC §1.4): such an
+/// A start state can already be a goal state (about a third of the acrobot's, model.md §1.4): such an
 /// episode is over at once, with no transition; [`Episode::is_over`] says so after
 /// [`Episode::reset`].
 #[derive(Debug, Clone)]
@@ -42,7 +42,7 @@ pub struct Episode<P, const D: usize> {
 }
 
 impl<P: Plant<D>, const D: usize> Episode<P, D> {
-    /// A runner on `plant` that truncates after `max_steps` steps (SPEC §1.5: mountain car 300;
+    /// A runner on `plant` that truncates after `max_steps` steps (model.md §1.5: mountain car 300;
     /// acrobot 500 when learning, 1000 when testing).
     ///
     /// # Errors
@@ -163,7 +163,7 @@ fn check_action<P: Plant<D>, const D: usize>(plant: &P, action: usize) -> Result
 }
 
 /// Steps `plant` open-loop from `start` through `actions`, stopping after the step that ends in
-/// a goal or a failure (SPEC §7 `rollout`). The start may be any state, a goal state included:
+/// a goal or a failure (model.md §7 `rollout`). The start may be any state, a goal state included:
 /// the plant is a generative model.
 ///
 /// # Errors
@@ -176,7 +176,7 @@ fn check_action<P: Plant<D>, const D: usize>(plant: &P, action: usize) -> Result
 /// use fqi_plants::{MountainCar, Status, rollout};
 /// use nalgebra::Vector2;
 ///
-/// // SPEC §1.3: from x = −0.3 at rest, 5 × (−4) then 12 × (+4) reaches the goal at step 17.
+/// // model.md §1.3: from x = −0.3 at rest, 5 × (−4) then 12 × (+4) reaches the goal at step 17.
 /// let actions = [[0; 5].as_slice(), &[1; 12]].concat();
 /// let steps = rollout(&MountainCar::paper(), &Vector2::new(-0.3, 0.0), &actions)?;
 /// assert_eq!(steps.len(), 17);

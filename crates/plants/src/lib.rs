@@ -19,7 +19,7 @@
 //! [`Episode`] runner owns truncation; [`rollout`] steps a plant open-loop. [`rk4`] and
 //! [`rk4_step`] are the generic, allocation-free integrator the plants use.
 //!
-//! Rewards are decided by the next state (SPEC §1.5): 0 for a goal, −1000 for a failure, −1
+//! Rewards are decided by the next state (model.md §1.5): 0 for a goal, −1000 for a failure, −1
 //! otherwise; goal and failure states are terminal.
 //!
 //! # Example
@@ -49,7 +49,7 @@
 //! # Ok::<(), fqi_plants::PlantsError>(())
 //! ```
 //!
-//! # Decisions where SPEC.md is silent
+//! # Decisions where the paper is silent
 //! - A non-finite next state is a failure (the bound tests are written so that NaN fails them).
 //! - Angles already in [−π, π) are left untouched by the wrap (as Gymnasium's `wrap` does);
 //!   others are wrapped with `rem_euclid`.
@@ -59,7 +59,7 @@
 //! - Mountain car at x = 0: the branch is chosen by the direction of motion. A sub-step is split
 //!   at most three times (four pieces); the root finder is the Illinois variant of regula falsi.
 //! - Mountain car on the right branch: ẍ is computed as (F/m s⁴ − g s² √s + 15 x ẋ²) / (s⁴ + s)
-//!   with s = 1 + 5x² (SPEC §1.3's formula times s⁴/s⁴): one square root, one division.
+//!   with s = 1 + 5x² (model.md §1.3's formula times s⁴/s⁴): one square root, one division.
 //! - [`MountainCar::step_batch`] runs on AVX2 when the CPU has it (detected at run time) and on
 //!   the baseline instruction set otherwise. On AVX2 it integrates blocks of 32 lanes as eight
 //!   `core::arch` vectors of four (the crate's only `unsafe`: those intrinsics and the call

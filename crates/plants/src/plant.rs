@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 /// How a step ended: the episode goes on, or it ended in a goal or a failure state.
 ///
-/// Goal and failure states are absorbing (SPEC §1.5): the target of a transition that ends in one
+/// Goal and failure states are absorbing (model.md §1.5): the target of a transition that ends in one
 /// is its reward alone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -26,7 +26,7 @@ impl Status {
         !matches!(self, Status::Continuing)
     }
 
-    /// The reward of a transition that ends in this status (SPEC §1.5): 0 for a goal, −1000 for
+    /// The reward of a transition that ends in this status (model.md §1.5): 0 for a goal, −1000 for
     /// a failure, −1 otherwise.
     pub fn reward(self) -> f64 {
         match self {
@@ -51,7 +51,7 @@ impl Status {
 pub struct Step<const D: usize> {
     /// The state reached at the end of the control step.
     pub next_state: SVector<f64, D>,
-    /// The reward of the transition, decided by the next state (SPEC §1.5).
+    /// The reward of the transition, decided by the next state (model.md §1.5).
     pub reward: f64,
     /// Whether the next state is a goal, a failure, or neither.
     pub status: Status,

@@ -1,4 +1,4 @@
-//! Classic fourth-order Runge-Kutta, generic over the state dimension (SPEC §1.2).
+//! Classic fourth-order Runge-Kutta, generic over the state dimension (model.md §1.2).
 
 use nalgebra::SVector;
 

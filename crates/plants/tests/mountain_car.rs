@@ -1,4 +1,4 @@
-//! Mountain car: the check values of SPEC §1.3, the need for the split at x = 0, and the batched
+//! Mountain car: the check values of model.md §1.3, the need for the split at x = 0, and the batched
 //! step.
 
 use fqi_plants::{Integrator, MountainCar, MountainCarParams, Plant, Status, Step, rk4, rollout};
@@ -116,7 +116,7 @@ fn worst_error(n_substeps: usize, split: bool) -> f64 {
 
 #[test]
 fn the_split_at_zero_is_what_meets_1e_6() {
-    // SPEC §1.3: plain RK4 with 10 sub-steps errs by up to 3e-2; with the split, 5.7e-6 (10)
+    // model.md §1.3: plain RK4 with 10 sub-steps errs by up to 3e-2; with the split, 5.7e-6 (10)
     // and 3.8e-7 (20).
     let plain = worst_error(10, false);
     assert!(plain > 1e-3, "plain RK4, 10 sub-steps: {plain:e}");

@@ -160,7 +160,7 @@ macro_rules! plant_methods {
     };
 }
 
-/// The car on the hill (SPEC §1.3) with the paper's parameters.
+/// The car on the hill (model.md §1.3) with the paper's parameters.
 #[pyclass(module = "fqi_cmac._core", frozen)]
 pub(crate) struct CarOnHill {
     pub(crate) plant: MountainCar,
@@ -183,7 +183,7 @@ impl CarOnHill {
 
 plant_methods!(CarOnHill, 2, MountainCar::paper());
 
-/// The acrobot (SPEC §1.4) with the paper's parameters.
+/// The acrobot (model.md §1.4) with the paper's parameters.
 #[pyclass(module = "fqi_cmac._core", frozen)]
 pub(crate) struct Acrobot {
     plant: RustAcrobot,

@@ -169,7 +169,7 @@ impl TransitionSet {
             .map_err(transitions_error)
     }
 
-    /// The set as CSV text (SPEC §2, with its header in `#` lines).
+    /// The set as CSV text (model.md §2, with its header in `#` lines).
     fn to_csv(&self) -> PyResult<String> {
         self.set.to_csv_string().map_err(transitions_error)
     }

@@ -1,4 +1,4 @@
-"""Plain-Python references of the tile coder and the learners, written from SPEC §3 and §4 and
+"""Plain-Python references of the tile coder and the learners, written from model.md §3 and §4 and
 docs/decisions.md (exact offsets, summation in 4 partial sums, the update arithmetic), to check
 the bindings' numbers bit for bit against an implementation that shares no code with them."""
 
@@ -71,7 +71,7 @@ def sum4(w, feats):
 
 
 class RefLearner:
-    """The learners of SPEC §4 in sweeps order, pattern by pattern."""
+    """The learners of model.md §4 in sweeps order, pattern by pattern."""
 
     def __init__(self, kind, n_features, n_grids, alpha=0.01, n_duplicates=10):
         self.kind, self.alpha, self.dup, self.m = kind, alpha, n_duplicates, n_grids

@@ -1,4 +1,4 @@
-"""The tile coder and the learners against plain-Python references of SPEC §3–§4, bit for bit."""
+"""The tile coder and the learners against plain-Python references of model.md §3–§4, bit for bit."""
 
 from __future__ import annotations
 

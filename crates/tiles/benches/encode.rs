@@ -2,7 +2,7 @@
 //!
 //! Every measurement encodes a fixed set of random states drawn from the plant's box (seeded
 //! ChaCha8), so that branch prediction sees realistic inputs; throughput is per state, so
-//! criterion reports the time per state (SPEC §8: `tile_encode_ns_acrobot` ≤ 40 ns).
+//! criterion reports the time per state (model.md §8: `tile_encode_ns_acrobot` ≤ 40 ns).
 
 // `criterion_group!` generates an undocumented public function.
 #![allow(missing_docs)]
@@ -29,7 +29,7 @@ fn states(layout: &Layout, seed: u64) -> Vec<f64> {
         .collect()
 }
 
-/// The straightforward encoder, for the ratio: per grid and dimension, the floor of SPEC §3's
+/// The straightforward encoder, for the ratio: per grid and dimension, the floor of model.md §3's
 /// formula with a division, from the layout's public offsets.
 struct Reference {
     dims: Vec<fqi_tiles::DimensionParams>,

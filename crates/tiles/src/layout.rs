@@ -100,7 +100,7 @@ impl Dim {
     /// ⌊t + m/Q⌋ = q + [m ≥ s], exactly (m and Q are integers).
     #[inline(always)]
     fn split(t: f64, denominator: u32) -> (u32, u32) {
-        // t ≥ 0, so the conversion (truncation) is the floor that SPEC §3 asks for.
+        // t ≥ 0, so the conversion (truncation) is the floor that model.md §3 asks for.
         let q = t as u32;
         let phi = t - f64::from(q);
         let r = ((phi * f64::from(denominator)) as u32).min(denominator - 1);

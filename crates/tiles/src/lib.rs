@@ -1,7 +1,7 @@
 //! Tile coding (CMAC layouts) over continuous state boxes with discrete actions.
 //!
 //! A [`Layout`] lays `n_grids` regular grids over a d-dimensional box, each shifted against the
-//! others, and gives every discrete action its own cell (SPEC §3). An input (state, action)
+//! others, and gives every discrete action its own cell (model.md §3). An input (state, action)
 //! activates exactly one feature per grid: `n_grids` binary features, which is what the CMAC
 //! learners of `fqi-cmac` sum or average.
 //!

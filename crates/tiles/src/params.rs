@@ -52,7 +52,7 @@ impl DimensionParams {
 /// How the grids are shifted against each other.
 ///
 /// Grid k is shifted along dimension j by o_kj = u_kj · w_j with u_kj ∈ [0, 1): the cell index
-/// is then floor((x − lo + o_kj) / w_j) (SPEC §3).
+/// is then floor((x − lo + o_kj) / w_j) (model.md §3).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Offsets {
@@ -115,7 +115,7 @@ impl LayoutParams {
     }
 
     /// The paper's mountain-car layout: 10 grids of resolution 10 over x ∈ [−2, 2],
-    /// ẋ ∈ [−5, 5] (no wrapping; SPEC §1.3), 2 actions: 10 · 11 · 11 · 2 = 2,420 features.
+    /// ẋ ∈ [−5, 5] (no wrapping; model.md §1.3), 2 actions: 10 · 11 · 11 · 2 = 2,420 features.
     ///
     /// The box repeats the plant's (tiles knows nothing of plants); to follow a plant whose box
     /// was changed, build the layout from its box with [`LayoutParams::new`].
@@ -131,7 +131,7 @@ impl LayoutParams {
     }
 
     /// The paper's acrobot layout: 20 grids of resolution 10 over θ₁, θ₂ ∈ [−π, π) (wrapping),
-    /// θ̇₁ ∈ [−4π, 4π], θ̇₂ ∈ [−9π, 9π] (SPEC §1.4), 3 actions:
+    /// θ̇₁ ∈ [−4π, 4π], θ̇₂ ∈ [−9π, 9π] (model.md §1.4), 3 actions:
     /// 20 · 10 · 10 · 11 · 11 · 3 = 726,000 features.
     pub fn acrobot() -> Self {
         use std::f64::consts::PI;
@@ -261,7 +261,7 @@ pub(crate) fn cells(dim: &DimensionParams) -> u32 {
     }
 }
 
-/// The default displacement vector: the first `d` odd integers coprime with `n_grids` (SPEC §3).
+/// The default displacement vector: the first `d` odd integers coprime with `n_grids` (model.md §3).
 ///
 /// (1, 3) for 10 grids and d = 2; (1, 3, 7, 9) for 20 grids and d = 4. An odd δ that shares a
 /// factor g with `n_grids` gives only `n_grids / g` distinct offsets (δ = 5 with 20 grids gives

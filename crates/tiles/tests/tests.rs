@@ -145,7 +145,7 @@ mod cells {
     use super::*;
     use proptest::prelude::*;
 
-    /// The cell of x in grid k along one dimension, straight from SPEC §3; `None` when x is
+    /// The cell of x in grid k along one dimension, straight from model.md §3; `None` when x is
     /// within 1e-9 cell widths of a cell boundary (where rounding may legitimately differ).
     fn reference_cell(
         dim: &DimensionParams,

@@ -1,6 +1,6 @@
 //! The clock of `cargo xtask bench`: the calling thread's CPU time, and the repetition scheme.
 //!
-//! The reference machine is shared by several engineers compiling at once; wall time would count
+//! A benchmark machine often runs other work at the same time; wall time would count
 //! the time this thread waits for a core, so every figure is taken on the thread's own CPU time,
 //! `sum_exec_runtime` of `/proc/thread-self/schedstat` (ns; wall time where that file is missing).
 //!

@@ -3,7 +3,7 @@
 //! `reproduce --ablations`).
 //!
 //! Each reading's tree is loaded and judged by the same loader and claims as the default tree.
-//! Decisions where SPEC.md is silent:
+//! Decisions where the paper is silent:
 //! - An experiment that a reading does not apply to is, for that reading, the default's (the
 //!   reading changes nothing there): so X1 under `mc-plain-rk4` reads `mc-50` from the reading
 //!   and `acrobot` from the default, and C5 under any acrobot reading reads both experiments
@@ -52,7 +52,7 @@ pub(crate) struct Judged {
     pub(crate) reading: Reading,
     /// Its results (the default's for the experiments it does not apply to).
     pub(crate) results: Results,
-    /// Its claims, in SPEC §6's order.
+    /// Its claims, in model.md §6's order.
     pub(crate) claims: Vec<Claim>,
 }
 
@@ -181,7 +181,7 @@ pub(crate) fn section(judged: &[Judged], experiments: &[String]) -> String {
     let _ = writeln!(
         md,
         "Each reading sets one choice that the paper leaves open to its alternative, everything \
-         else at SPEC's default (`cargo xtask reproduce --ablations`). `default` is this report's \
+         else at the default of model.md (`cargo xtask reproduce --ablations`). `default` is this report's \
          own tree; reading r's runs are under `ablations/<r>/results/`, and a run that a reading \
          does not change is the default's, copied and not recomputed. An experiment a reading does \
          not apply to is the default's for that reading. A cell is the claim's verdict for the \

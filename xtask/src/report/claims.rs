@@ -1,9 +1,9 @@
-//! The paper's claims of SPEC §6 (C1–C6, X1, T1), each judged by a function with a fixed criterion.
+//! The paper's claims of model.md §6 (C1–C6, X1, T1), each judged by a function with a fixed criterion.
 //!
 //! The criteria were fixed before any paper-scale result existed and are not tuned to results.
-//! Where SPEC §6 leaves a threshold open, the choice is written in [`Claim::criterion`] and so in
+//! Where the paper leaves a threshold open, the choice is written in [`Claim::criterion`] and so in
 //! `REPORT.md`. Shared definitions (all on the last evaluation point, statistics over runs):
-//! - *diverges* / *converges*: SPEC §5's test (non-finite, or final > both 1 and 100 × smallest)
+//! - *diverges* / *converges*: model.md §5's test (non-finite, or final > both 1 and 100 × smallest)
 //!   applied to the residual averaged over runs; *converges* is its negation.
 //! - *high success rate*: mean success rate ≥ 0.9.
 //! - *A does better than B*: A's mean success rate ≥ B's and A's mean capped steps (failures at
@@ -49,7 +49,7 @@ pub(crate) struct Claim {
     pub(crate) id: &'static str,
     /// The experiments it reads.
     pub(crate) experiments: &'static str,
-    /// The claim, from SPEC §6.
+    /// The claim, from model.md §6.
     pub(crate) statement: &'static str,
     /// The exact criterion.
     pub(crate) criterion: &'static str,
@@ -62,7 +62,7 @@ pub(crate) struct Claim {
     pub(crate) verdict: Verdict,
 }
 
-/// All claims, in SPEC §6's order.
+/// All claims, in model.md §6's order.
 pub(crate) fn judge_all(results: &Results) -> Vec<Claim> {
     vec![
         c1(results),
@@ -236,7 +236,7 @@ pub(crate) fn c1(results: &Results) -> Claim {
         "mc-50",
         "The CMAC's Bellman residual, averaged over the runs as in the paper's figures, diverges; \
          the A-CMAC's and AE-CMAC's converge.",
-        "SPEC §5's divergence test on the residual averaged over runs: CMAC diverges, A-CMAC and \
+        "model.md §5's divergence test on the residual averaged over runs: CMAC diverges, A-CMAC and \
          AE-CMAC do not.",
         (|| {
             let [cmac, acmac, aecmac] = learners(results, "mc-50", ["cmac", "acmac", "aecmac"])?;
@@ -356,7 +356,7 @@ pub(crate) fn c4(results: &Results) -> Claim {
         "acrobot",
         "The CMAC's residual diverges and the averagers' converge; the A-CMAC stabilises on a \
          goal-reaching policy early and so collects the fewest transitions (Table I order).",
-        "SPEC §5's test on the residual averaged over runs: CMAC diverges, A-CMAC and AE-CMAC do \
+        "model.md §5's test on the residual averaged over runs: CMAC diverges, A-CMAC and AE-CMAC do \
          not; the A-CMAC's mean success rate is ≥ 0.9 at every evaluation from one third of the \
          iterations on (N ≥ 200 of 600: the policies that explore rounds 3–6); its mean final \
          transition count is below the CMAC's and the AE-CMAC's.",

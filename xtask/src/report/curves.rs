@@ -1,4 +1,4 @@
-//! Per-learner curves over runs and SPEC §5's divergence test.
+//! Per-learner curves over runs and model.md §5's divergence test.
 
 use super::load::{LearnerRuns, Run};
 use super::stats::{Curve, Stat, curve};
@@ -96,7 +96,7 @@ impl LearnerCurves {
     }
 }
 
-/// SPEC §5: a residual sequence diverges if a value is non-finite, or if its final value exceeds
+/// model.md §5: a residual sequence diverges if a value is non-finite, or if its final value exceeds
 /// both 1 and 100 times its smallest value. An empty sequence does not diverge.
 pub(crate) fn diverges(values: &[f64]) -> bool {
     let Some(&last) = values.last() else {
@@ -109,7 +109,7 @@ pub(crate) fn diverges(values: &[f64]) -> bool {
     last > 1.0 && last > 100.0 * smallest
 }
 
-/// Whether one run's residual diverges (SPEC §5), counting a recorded `diverged_at` as divergence.
+/// Whether one run's residual diverges (model.md §5), counting a recorded `diverged_at` as divergence.
 pub(crate) fn run_diverges(run: &Run) -> bool {
     let values: Vec<f64> = run.residuals.iter().map(|&(_, r)| r).collect();
     run.diverged_at.is_some() || diverges(&values)

@@ -142,7 +142,7 @@ impl Results {
     }
 }
 
-/// The experiments of SPEC §6, in the paper's order.
+/// The experiments of model.md §6, in the paper's order.
 pub(crate) const EXPERIMENTS: [&str; 5] = [
     "mc-50",
     "mc-150",
@@ -151,7 +151,7 @@ pub(crate) const EXPERIMENTS: [&str; 5] = [
     "acrobot-reset",
 ];
 
-/// The learners of SPEC §7, in report order.
+/// The learners of model.md §7, in report order.
 pub(crate) const LEARNERS: [&str; 5] = ["cmac", "cmac-reset", "acmac", "aecmac", "aecmac-exact"];
 
 /// Sort key of an experiment id: the paper's order first, then others by name.
@@ -163,7 +163,7 @@ pub(crate) fn experiment_rank(id: &str) -> (usize, String) {
     (rank, id.to_owned())
 }
 
-/// Sort key of a learner name: SPEC §7's order first, then others by name.
+/// Sort key of a learner name: model.md §7's order first, then others by name.
 pub(crate) fn learner_rank(name: &str) -> (usize, String) {
     let rank = LEARNERS
         .iter()

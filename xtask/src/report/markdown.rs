@@ -31,7 +31,7 @@ const PAPER_TRANSITIONS: [(&str, &str); 3] = [
     ("acrobot-large", "≈242,720"),
 ];
 
-/// The number of runs per experiment in the paper (SPEC §6).
+/// The number of runs per experiment in the paper (model.md §6).
 const PAPER_RUNS: [(&str, usize); 5] = [
     ("mc-50", 20),
     ("mc-150", 20),
@@ -180,7 +180,7 @@ fn write_test_starts(md: &mut String, results: &Results) {
          experiment (from the master seed and the seed key), shared by every learner and run. \
          The means over runs therefore carry that one draw's sampling error on top of the \
          run-to-run spread, and the 95% intervals, which measure the spread only, do not include \
-         it. A test episode that starts in a goal state is a success in 0 steps (SPEC §5; about a \
+         it. A test episode that starts in a goal state is a success in 0 steps (model.md §5; about a \
          third of the acrobot's starts): the table gives how many there are and, at the last \
          evaluation (means over runs), the steps over the starts that are not goal states beside \
          the paper's measure.\n\n\
@@ -241,7 +241,7 @@ fn write_present(md: &mut String, results: &Results) {
     }
     let _ = writeln!(
         md,
-        "| experiment | learner | runs (paper's) | runs whose residual diverges (SPEC §5) |\n|---|---|---|---|"
+        "| experiment | learner | runs (paper's) | runs whose residual diverges (model.md §5) |\n|---|---|---|---|"
     );
     for e in &results.experiments {
         for l in &e.learners {
@@ -289,7 +289,7 @@ fn write_claims(md: &mut String, claims: &[Claim]) {
     let _ = writeln!(
         md,
         "\n### Criteria\n\nAll on the last evaluation point, statistics over runs. *Diverges*: \
-         SPEC §5's test (a non-finite value, or a final value above both 1 and 100 × the smallest) \
+         model.md §5's test (a non-finite value, or a final value above both 1 and 100 × the smallest) \
          on the residual averaged over runs; *converges* is its negation. *High success rate*: \
          mean success rate ≥ 0.9. *A does better than B*: A's mean success rate ≥ B's and A's \
          mean capped steps (failed or truncated episodes counted at the step limit) < B's. *A does \
@@ -545,7 +545,7 @@ fn write_method(md: &mut String) {
            paper's figures, and its deviation and interval are undefined (`nan` in `summary.csv`, \
            n/a here); the median stays finite while fewer than half of the runs diverged. A null \
            step count (no successful episode) is left out of that point's statistics.\n\
-         - A run's residual diverges (SPEC §5) if it became non-finite, or if its final value \
+         - A run's residual diverges (model.md §5) if it became non-finite, or if its final value \
            exceeds both 1 and 100 times its smallest value in the run."
     );
 }

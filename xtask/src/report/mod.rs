@@ -1,4 +1,4 @@
-//! `cargo xtask report`: result files → `summary.csv`, SVG figures and `REPORT.md` (SPEC §7).
+//! `cargo xtask report`: result files → `summary.csv`, SVG figures and `REPORT.md` (model.md §7).
 //!
 //! Pure functions from loaded results to outputs; [`write_report`] is the one entry point, also
 //! called by `reproduce` after its runs.

@@ -1,12 +1,12 @@
 //! `reproduce --ablations`: the readings of the paper's open choices, each a reproduction tree.
 //!
-//! A *reading* sets one choice that the paper leaves open (and SPEC.md fixes) to its
-//! alternative, everything else at SPEC's default. Its names are a contract: the report, the
+//! A *reading* sets one choice that the paper leaves open (and model.md fixes) to its
+//! alternative, everything else at the default of model.md. Its names are a contract: the report, the
 //! docs and the tests use them.
 //!
 //! | reading | what changes | learners affected | experiments |
 //! |---|---|---|---|
-//! | `default` | nothing (SPEC's readings) | – | all five |
+//! | `default` | nothing (the readings of model.md) | – | all five |
 //! | `order-consecutive` | `fqi.order = "consecutive"` | all but `aecmac-exact` (order-free) | all |
 //! | `order-shuffled` | `fqi.order = "shuffled"` | all but `aecmac-exact` | all |
 //! | `offsets-uniform` | `tiles.offsets = "uniform"` | all | all |
@@ -22,7 +22,7 @@
 //! claims judge each tree unchanged. A tree holds every learner of each experiment its reading
 //! applies to; `aecmac-exact-means` has no tree.
 //!
-//! Decisions where SPEC.md is silent:
+//! Decisions where the paper is silent:
 //! - A reading is applied per learner, to the learner's run configuration
 //!   (`Experiment::run_configs()`), not to the experiment: a learner that the reading does not
 //!   affect keeps its default run configuration byte for byte, so its `config_hash` is the
@@ -47,7 +47,7 @@ use crate::Failure;
 /// One reading of the open choices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Reading {
-    /// SPEC's readings: `OUT/` itself.
+    /// the readings of model.md: `OUT/` itself.
     Default,
     /// Each pattern `n_duplicates` times in a row.
     OrderConsecutive,
@@ -107,7 +107,7 @@ impl Reading {
     /// What the reading changes, in a few words, for the report.
     pub(crate) fn what(self) -> &'static str {
         match self {
-            Reading::Default => "SPEC's readings",
+            Reading::Default => "the readings of model.md",
             Reading::OrderConsecutive => "`fqi.order = \"consecutive\"` (all but aecmac-exact)",
             Reading::OrderShuffled => "`fqi.order = \"shuffled\"` (all but aecmac-exact)",
             Reading::OffsetsUniform => "`tiles.offsets = \"uniform\"`",

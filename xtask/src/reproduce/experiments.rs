@@ -1,4 +1,4 @@
-//! The experiments to run, from the `fqi` crate's presets (SPEC §6) or a user's TOML file, and
+//! The experiments to run, from the `fqi` crate's presets (model.md §6) or a user's TOML file, and
 //! the bridge from the scheduler's jobs to `fqi`'s run function.
 //!
 //! `--quick` is [`quick`]: one transformation applied to every preset, so that runs which two

@@ -1,7 +1,7 @@
-//! `cargo xtask reproduce` and `cargo xtask run`: experiments → result files → report (SPEC §7).
+//! `cargo xtask reproduce` and `cargo xtask run`: experiments → result files → report (model.md §7).
 //!
 //! The pipeline, one module per step:
-//! 1. `experiments`: the experiments named on the command line (presets of SPEC §6, or a
+//! 1. `experiments`: the experiments named on the command line (presets of model.md §6, or a
 //!    user's TOML file for `run`), transformed by `--quick`, `--runs`, `--seed` and
 //!    `--learners`, checked by the `fqi` crate.
 //! 2. [`plan`]: experiments × learners × runs → jobs keyed by `config_hash`; a run shared by two
@@ -22,7 +22,7 @@
 //! the whole list as they do over one tree. The layout:
 //!
 //! ```text
-//! OUT/results/<experiment>/<learner>/run-<k>.json        the default reading (SPEC's)
+//! OUT/results/<experiment>/<learner>/run-<k>.json        the default reading (model.md's)
 //! OUT/results/mc-50/theorem1.json
 //! OUT/<experiment>/{summary.csv,*.svg,ablations.svg}     figures (ablations.svg: all readings)
 //! OUT/REPORT.md                                          with a section "Ablations"
@@ -34,7 +34,7 @@
 //! `aecmac-exact-means` has none (the report reads the default tree for it). Ablations are not
 //! part of the default `reproduce`.
 //!
-//! Decisions where SPEC.md is silent:
+//! Decisions where the paper is silent:
 //! - The default output directory is `target/reproduce` (for `reproduce --quick`:
 //!   `target/reproduce-quick`; for `run`: `target/run`, so that neither a smoke run nor a user's
 //!   experiment named like a preset ever mixes with the paper's results) under the
@@ -77,7 +77,7 @@ use crate::Failure;
 /// shares a directory with a paper-scale reproduction unless `--out` says so.
 pub(crate) const QUICK_OUT: &str = "reproduce-quick";
 
-/// The learner names of SPEC §7.
+/// The learner names of model.md §7.
 pub(crate) const LEARNERS: [&str; 5] = ["cmac", "acmac", "aecmac", "aecmac-exact", "cmac-reset"];
 
 /// Run the paper's experiments and write the report.
@@ -161,7 +161,7 @@ pub(crate) fn default_out(sub: &str) -> PathBuf {
     }
 }
 
-/// The `--learners` filter, checked against the names of SPEC §7 (empty: every learner).
+/// The `--learners` filter, checked against the names of model.md §7 (empty: every learner).
 fn learner_filter(names: &[String]) -> Result<Vec<String>, Failure> {
     let mut out: Vec<String> = Vec::new();
     for name in names {
@@ -187,7 +187,7 @@ fn threads(jobs: Option<u32>) -> usize {
     )
 }
 
-/// The experiment ids of SPEC §6, in the paper's order.
+/// The experiment ids of model.md §6, in the paper's order.
 pub(crate) const EXPERIMENTS: [&str; 5] = [
     "mc-50",
     "mc-150",

@@ -1,7 +1,7 @@
 //! Job planning: experiments × learners × runs → jobs, shared runs merged, shards selected.
 //!
 //! A job's identity is the `config_hash` of its run (the hash of the whole run configuration and
-//! the run index). Two experiments that contain the same run (SPEC §6: `acrobot-reset`'s A-CMAC
+//! the run index). Two experiments that contain the same run (model.md §6: `acrobot-reset`'s A-CMAC
 //! runs are `acrobot`'s) plan one job with two targets: it is computed once and its result is
 //! written under both experiments. The same holds across reproduction trees (`--ablations`,
 //! see [`super::ablations`]): a run that a reading leaves unchanged is one job with a target in

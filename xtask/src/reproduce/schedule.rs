@@ -2,7 +2,7 @@
 //! computed on a rayon pool of `--jobs` threads, each result written atomically as it finishes.
 //!
 //! Every job is independent and seeded from its own configuration, so the thread count and the
-//! order of completion change nothing in any result file (SPEC §9, R4). Jobs are taken from a
+//! order of completion change nothing in any result file (model.md §9, R4). Jobs are taken from a
 //! queue in plan order; after the first error no new job starts, the jobs already running finish
 //! and write their results, and the error ends the task (exit status 1). Files already written
 //! are never removed: an interrupted or failed reproduction resumes from them.
@@ -307,7 +307,7 @@ mod tests {
         }
     }
 
-    /// Every result file under `dir`, by path, parsed, with `wall_seconds` set to 0 (SPEC §9:
+    /// Every result file under `dir`, by path, parsed, with `wall_seconds` set to 0 (model.md §9:
     /// identical but for the wall time).
     fn files(dir: &Path) -> Vec<(String, Value)> {
         let mut out = Vec::new();

@@ -1,4 +1,4 @@
-//! The output layout of SPEC §7 and its files: atomic writes and the resume check.
+//! The output layout of model.md §7 and its files: atomic writes and the resume check.
 //!
 //! `OUT/results/<experiment>/<learner>/run-<k>.json` holds one run's result (pretty JSON, the
 //! fields in the result type's order), and with `--save-transitions` its final transition set is

@@ -1,7 +1,7 @@
-//! SPEC §6's T1 measurement: `OUT/results/mc-50/theorem1.json`, from `fqi::theorem1_check` on
+//! model.md §6's T1 measurement: `OUT/results/mc-50/theorem1.json`, from `fqi::theorem1_check` on
 //! the final transition set of the `mc-50` A-CMAC's run 0.
 //!
-//! Decisions where SPEC.md is silent:
+//! Decisions where the paper is silent:
 //! - The check iterates [`ITERATIONS`] times from starts whose random weights are uniform in
 //!   [−[`AMPLITUDE`], 0): the numbers of `fqi`'s own Theorem 1 test (which asserts that the two
 //!   starts meet within 1e-6 on a 2,412-transition set of `mc-50`'s plant; on the paper-scale

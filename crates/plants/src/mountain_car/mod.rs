@@ -1,4 +1,4 @@
-//! The mountain car (car on the hill) of Ernst, Geurts & Wehenkel (2005), SPEC §1.3.
+//! The mountain car (car on the hill) of Ernst, Geurts & Wehenkel (2005), model.md §1.3.
 //!
 //! This module holds the dynamics as the equations read: the parameters, the two branches of the
 //! hill's field, the RK4 sub-step split at x = 0 and [`Plant::step`]. The batched step of
@@ -20,7 +20,7 @@ mod lanes;
 /// The parameters of the [`MountainCar`], unchecked until [`MountainCarParams::check`] (or
 /// [`MountainCar::new`]) accepts them.
 ///
-/// The hill is fixed (SPEC §1.3): H(x) = x² + x for x < 0 and H(x) = x / √(1 + 5x²) for x ≥ 0.
+/// The hill is fixed (model.md §1.3): H(x) = x² + x for x < 0 and H(x) = x / √(1 + 5x²) for x ≥ 0.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MountainCarParams {
@@ -32,7 +32,7 @@ pub struct MountainCarParams {
     pub forces: [f64; 2],
     /// The control step in seconds (paper: 0.1).
     pub dt: f64,
-    /// The number of equal RK4 sub-steps per control step, in 1..=[`MAX_SUBSTEPS`](crate::MAX_SUBSTEPS) (default 20, SPEC §1.3).
+    /// The number of equal RK4 sub-steps per control step, in 1..=[`MAX_SUBSTEPS`](crate::MAX_SUBSTEPS) (default 20, model.md §1.3).
     pub n_substeps: usize,
     /// The position bound: |x| above it is a failure (paper: 2).
     pub x_limit: f64,
@@ -43,7 +43,7 @@ pub struct MountainCarParams {
     /// The interval that start positions are drawn from uniformly, with ẋ = 0 (paper: [−0.5, 0.5]).
     pub start_x: [f64; 2],
     /// How each RK4 sub-step treats the jump of the dynamics at x = 0 (default
-    /// [`Integrator::SplitAtZero`], SPEC §1.3). Left out of serialized parameters when it has its
+    /// [`Integrator::SplitAtZero`], model.md §1.3). Left out of serialized parameters when it has its
     /// default, so configurations written before the field existed keep their bytes (and their
     /// configuration hashes).
     #[serde(default, skip_serializing_if = "Integrator::is_split_at_zero")]
@@ -56,7 +56,7 @@ pub struct MountainCarParams {
 #[serde(rename_all = "kebab-case")]
 pub enum Integrator {
     /// Each sub-step is integrated on one branch's field and split where it crosses x = 0
-    /// (SPEC §1.3: within 1e-6 of a tight-tolerance ODE solver with 20 sub-steps).
+    /// (model.md §1.3: within 1e-6 of a tight-tolerance ODE solver with 20 sub-steps).
     #[default]
     SplitAtZero,
     /// Plain RK4 on the field with the jump: every stage evaluates the branch its own x lies
@@ -73,7 +73,7 @@ impl Integrator {
 }
 
 impl MountainCarParams {
-    /// The values of SPEC §1.3 (the paper's car on the hill, with 20 RK4 sub-steps per 0.1 s).
+    /// The values of model.md §1.3 (the paper's car on the hill, with 20 RK4 sub-steps per 0.1 s).
     pub fn paper() -> Self {
         Self {
             mass: 1.0,
@@ -154,7 +154,7 @@ fn accel(num: f64, den: f64) -> f64 {
 }
 
 /// ẍ on the left branch, extended smoothly to every x, as a numerator and a denominator:
-/// with H′ = 2x + 1 and H″ = 2, ẍ = (F/m − g H′ − ẋ² H′ H″) / (1 + H′²), the three terms of SPEC
+/// with H′ = 2x + 1 and H″ = 2, ẍ = (F/m − g H′ − ẋ² H′ H″) / (1 + H′²), the three terms of model.md
 /// §1.3 over one denominator.
 ///
 /// Both branches return (numerator, denominator) so that the lanes of
@@ -187,7 +187,7 @@ fn accel_right(x: f64, xdot: f64, force_per_mass: f64, gravity: f64) -> (f64, f6
     )
 }
 
-/// The car on the hill: state (x, ẋ), actions F ∈ {−4, +4} (SPEC §1.3).
+/// The car on the hill: state (x, ẋ), actions F ∈ {−4, +4} (model.md §1.3).
 ///
 /// The right-hand side of the dynamics jumps at x = 0 (H″ is 2 on the left, 0 on the right). A
 /// fixed-step RK4 that steps across the jump falls to low order, so each RK4 sub-step is
@@ -214,7 +214,7 @@ pub struct MountainCar {
 const MAX_PIECES: usize = 4;
 
 impl MountainCar {
-    /// The plant of SPEC §1.3 with the paper's values ([`MountainCarParams::paper`]).
+    /// The plant of model.md §1.3 with the paper's values ([`MountainCarParams::paper`]).
     pub fn paper() -> Self {
         Self {
             params: MountainCarParams::paper(),
@@ -321,7 +321,7 @@ impl MountainCar {
         y
     }
 
-    /// The failure-then-goal test of SPEC §1.3 on a state reached by a step.
+    /// The failure-then-goal test of model.md §1.3 on a state reached by a step.
     #[inline(always)]
     pub(crate) fn status_of(&self, x: f64, xdot: f64) -> Status {
         let p = &self.params;

@@ -55,7 +55,7 @@ class QFunction:
 
 
 class Learner:
-    """A CMAC learner over a tile coder's features (SPEC §4), weights starting at 0.
+    """A CMAC learner over a tile coder's features (model.md §4), weights starting at 0.
 
     Use :class:`CMAC`, :class:`ACMAC`, :class:`AECMAC` or :class:`ExactMean`. Fits warm-start
     from the previous weights unless ``weight_reset``. ``order`` is ``"sweeps"`` (the default:

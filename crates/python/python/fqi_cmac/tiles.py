@@ -13,7 +13,7 @@ from . import _arrays, _core
 
 
 class TileCoder:
-    """``n_grids`` regular grids over a box, one cell per discrete action (SPEC §3).
+    """``n_grids`` regular grids over a box, one cell per discrete action (model.md §3).
 
     Args:
         n_grids: the number of grids m; every input activates exactly m features.
