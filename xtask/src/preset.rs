@@ -85,8 +85,9 @@ const KEYS: &[(&str, &str, &str)] = &[
     (
         "",
         "transitions",
-        "Offline mode: a transition file whose transitions form F before the first round (the\n\
-         plant, state dimension and number of actions must match [plant]). With\n\
+        "Offline mode: a transition file (.fqt or .csv; a relative path is read from this file's\n\
+         folder) whose transitions form F before the first round (the plant, state dimension and\n\
+         number of actions must match [plant]; checked before any run starts). With\n\
          `episodes_per_round = 0` FQI iterates on that fixed set; evaluation still runs on the plant.",
     ),
     (
