@@ -359,7 +359,9 @@ mod end_to_end {
         assert_eq!(field(v, "experiment", path), experiment, "{path}");
         assert_eq!(field(v, "learner", path), learner, "{path}");
         assert_eq!(field(v, "run", path), run, "{path}");
-        assert!(field(v, "seed", path).is_u64(), "{path}");
+        // The 64-bit seed as a decimal string, exact in every JSON reader.
+        let seed = field(v, "seed", path).as_str().unwrap_or_default();
+        assert!(seed.parse::<u64>().is_ok(), "{path}: seed {seed:?}");
         let hash = field(v, "config_hash", path).as_str().unwrap();
         assert!(
             hash.len() == 16 && hash.bytes().all(|b| b.is_ascii_hexdigit()),

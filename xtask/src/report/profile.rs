@@ -18,13 +18,12 @@ use crate::Failure;
 /// What produced an experiment's results.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Profile {
-    /// Every run has the configuration of the paper's preset of the same id (any master seed,
-    /// any number of runs, any subset of its learners).
+    /// The experiment has the id of one of the paper's presets (and is not the quick profile).
     Paper,
     /// Every run has the configuration of the preset under `reproduce --quick`.
     Quick,
-    /// Anything else: a configuration of the user's (`cargo xtask run`), which the paper's claims
-    /// do not judge.
+    /// An experiment whose id is not a preset's: the user's own (`cargo xtask run`), which the
+    /// paper's claims do not judge.
     Custom,
 }
 
@@ -35,8 +34,15 @@ pub(crate) const QUICK_NOTICE: &str =
 /// A run configuration without its master seed.
 fn without_master(config: &Map<String, Value>) -> Map<String, Value> {
     let mut config = config.clone();
-    if let Some(Value::Object(seed)) = config.get_mut("seed") {
-        seed.remove("master");
+    match config.get_mut("seed") {
+        Some(Value::Object(seed)) => {
+            seed.remove("master");
+        }
+        // A seed that is a bare value is the seed itself.
+        Some(_) => {
+            config.remove("seed");
+        }
+        None => {}
     }
     config
 }
@@ -75,12 +81,16 @@ pub(crate) fn profile(e: &Experiment) -> Profile {
         // Only a Theorem 1 measurement, which `reproduce` writes for the preset `mc-50` alone.
         return Profile::Paper;
     }
-    for (quick, profile) in [(false, Profile::Paper), (true, Profile::Quick)] {
-        if preset_configs(&e.id, quick).is_some_and(|c| matches(e, &c)) {
-            return profile;
-        }
+    if preset_configs(&e.id, true).is_some_and(|c| matches(e, &c)) {
+        return Profile::Quick;
     }
-    Profile::Custom
+    // The claims are tied to the paper's experiment ids: results under one of them are judged
+    // as the paper's (the Settings table shows any setting that differs from the preset).
+    if fqi::PRESET_NAMES.contains(&e.id.as_str()) {
+        Profile::Paper
+    } else {
+        Profile::Custom
+    }
 }
 
 /// Every experiment's id and profile, in report order.
