@@ -44,16 +44,10 @@ fn sample() -> RunResult {
 /// (preset, learner, run, quick profile, `config_hash` in the files written before the
 /// transition checksum existed).
 const KNOWN_HASHES: &[(&str, &str, u32, bool, &str)] = &[
-    ("mc-50", "cmac", 0, false, "HASH_MC50_CMAC_0"),
-    ("mc-50", "aecmac-exact", 3, false, "HASH_MC50_EXACT_3"),
-    ("acrobot", "acmac", 1, true, "HASH_QUICK_ACROBOT_ACMAC_1"),
-    (
-        "acrobot-reset",
-        "cmac-reset",
-        0,
-        true,
-        "HASH_QUICK_RESET_CMAC_0",
-    ),
+    ("mc-50", "cmac", 0, false, "24b95ea4b2310291"),
+    ("mc-50", "aecmac-exact", 3, false, "a9ac3dfe71308156"),
+    ("acrobot", "acmac", 1, true, "1e085f8125a2c306"),
+    ("acrobot-reset", "cmac-reset", 0, true, "6da69b0aadb2f3d1"),
 ];
 
 #[test]
