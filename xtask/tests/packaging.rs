@@ -9,11 +9,12 @@ use std::process::Command;
 use serde_json::Value;
 
 /// The library crates, in dependency (publishing) order.
-const LIBRARIES: [&str; 5] = [
+const LIBRARIES: [&str; 6] = [
     "fqi-plants",
     "fqi-transitions",
     "fqi-tiles",
     "fqi-cmac",
+    "fqi-trees",
     "fqi",
 ];
 
@@ -101,8 +102,16 @@ fn every_library_crate_has_its_package_metadata() {
             !rust_versions[0].is_empty() && rust_versions.iter().all(|v| *v == rust_versions[0]),
             "{name}: rust-version {rust_versions:?}"
         );
-        // Every dependency on a workspace crate has a version beside its path.
+        // Every dependency on a workspace crate has a version beside its path, except a
+        // dev-dependency on a crate that is never published (`fqi-testing`): `cargo package`
+        // drops such a dev-dependency from the published manifest.
         for dep in p["dependencies"].as_array().unwrap() {
+            let unpublished = packages.iter().any(|q| {
+                q["name"] == dep["name"] && q["publish"].as_array().is_some_and(|r| r.is_empty())
+            });
+            if dep["kind"] == "dev" && unpublished {
+                continue;
+            }
             if dep.get("path").is_some_and(|path| !path.is_null()) {
                 assert_ne!(
                     dep["req"], "*",

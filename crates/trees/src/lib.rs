@@ -77,3 +77,8 @@ mod tree;
 pub use error::TreesError;
 pub use forest::Forest;
 pub use params::{ForestParams, Method, ValidForestParams};
+
+// The README's example, compiled and run with the doctests (never built otherwise).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
