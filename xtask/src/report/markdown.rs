@@ -411,25 +411,12 @@ fn write_transitions(md: &mut String, results: &Results) {
     }
 }
 
-/// Flattens a JSON object into dotted keys with compact JSON values.
+/// [`super::profile::flatten`], with each value cut to at most 80 characters for a table cell.
 fn flatten(prefix: &str, value: &serde_json::Value, out: &mut BTreeMap<String, String>) {
-    match value {
-        serde_json::Value::Object(map) => {
-            for (k, v) in map {
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten(&key, v, out);
-            }
-        }
-        other => {
-            let mut text = other.to_string();
-            if text.chars().count() > 80 {
-                text = text.chars().take(77).collect::<String>() + "...";
-            }
-            out.insert(prefix.to_owned(), text);
+    super::profile::flatten(prefix, value, out);
+    for text in out.values_mut() {
+        if text.chars().count() > 80 {
+            *text = text.chars().take(77).collect::<String>() + "...";
         }
     }
 }

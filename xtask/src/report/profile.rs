@@ -103,7 +103,7 @@ pub(crate) fn profiles(results: &Results) -> Vec<(String, Profile)> {
 }
 
 /// Flattens a JSON object into dotted keys with compact JSON values.
-fn flatten(prefix: &str, value: &Value, out: &mut BTreeMap<String, String>) {
+pub(super) fn flatten(prefix: &str, value: &Value, out: &mut BTreeMap<String, String>) {
     match value {
         Value::Object(map) => {
             for (k, v) in map {
