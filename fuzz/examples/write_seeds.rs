@@ -120,7 +120,9 @@ fn main() -> Result<(), Box<dyn Error>> {
         let bytes = set.to_bytes()?;
         assert_eq!(TransitionSet::from_bytes(&bytes)?, set);
         fs::write(fqt.join(format!("{name}.fqt")), bytes)?;
-        let text = set.to_csv_string()?;
+        // The older one-file layout (the sidecar's lines, then the CSV), so that the seeds
+        // reach the metadata parser too.
+        let text = format!("{}{}", set.csv_meta_string(), set.to_csv_string()?);
         assert_eq!(TransitionSet::parse_csv(&text)?, set);
         fs::write(csv.join(format!("{name}.csv")), text)?;
     }

@@ -4,7 +4,7 @@
 //! - no panic;
 //! - the largest single allocation is at most `16 · len + 65536` bytes (a parsed row costs about
 //!   a hundred bytes in memory for at least 17 characters of text, doubled by vector growth);
-//! - on `Ok`: export and re-import give an equal set, floats bit for bit; the export is a fixed
+//! - on `Ok`: export (the CSV and its sidecar) and re-import give an equal set, floats bit for bit; the export is a fixed
 //!   point (exporting the re-imported set gives the same text); and the binary form round-trips
 //!   too (CSV can express nothing that the `.fqt` format cannot store).
 
@@ -26,12 +26,14 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let text = set.to_csv_string().expect("a read set exports");
-    let back = TransitionSet::parse_csv(&text).expect("exported csv re-imports");
+    let meta = set.csv_meta_string();
+    let back = TransitionSet::parse_csv_with_meta(&text, &meta).expect("exported csv re-imports");
     assert_identical(&set, &back);
     let again = back.to_csv_string().expect("a re-imported set exports");
+    let again_meta = back.csv_meta_string();
     assert!(
-        again == text,
-        "export is not a fixed point:\n{text}\n---\n{again}"
+        again == text && again_meta == meta,
+        "export is not a fixed point:\n{meta}{text}\n---\n{again_meta}{again}"
     );
     let bytes = set.to_bytes().expect("a read set encodes");
     let loaded = TransitionSet::from_bytes(&bytes).expect("its encoding loads");

@@ -169,15 +169,25 @@ impl TransitionSet {
             .map_err(transitions_error)
     }
 
-    /// The set as CSV text (model.md §2, with its header in `#` lines).
+    /// The set as CSV text, the column row first (model.md §2.2).
     fn to_csv(&self) -> PyResult<String> {
         self.set.to_csv_string().map_err(transitions_error)
     }
 
-    /// A set from CSV text.
+    /// The text of the CSV's sidecar file: plant, parameters, number of actions, metadata.
+    fn to_csv_meta(&self) -> String {
+        self.set.csv_meta_string()
+    }
+
+    /// A set from CSV text and, if given, the text of its sidecar.
     #[staticmethod]
-    fn from_csv(text: &str) -> PyResult<Self> {
-        let set = RustSet::read_csv(text.as_bytes()).map_err(transitions_error)?;
+    #[pyo3(signature = (text, meta = None))]
+    fn from_csv(text: &str, meta: Option<&str>) -> PyResult<Self> {
+        let set = match meta {
+            Some(meta) => RustSet::parse_csv_with_meta(text, meta),
+            None => RustSet::parse_csv(text),
+        }
+        .map_err(transitions_error)?;
         Ok(TransitionSet { set })
     }
 

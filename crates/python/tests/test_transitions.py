@@ -34,7 +34,12 @@ def test_columns_round_trip_through_numpy_fqt_and_csv(tmp_path):
     path = tmp_path / "f.fqt"
     s.save(path)
     assert fqi_cmac.TransitionSet.load(path) == s
-    assert fqi_cmac.TransitionSet.from_csv(s.to_csv()) == s
+    text = s.to_csv()
+    assert text.splitlines()[0] == "episode,step,s0,s1,action,reward,ns0,ns1,status"
+    assert fqi_cmac.TransitionSet.from_csv(text, s.to_csv_meta()) == s
+    assert fqi_cmac.TransitionSet.from_csv(s.to_csv_meta() + text) == s  # the older layout
+    bare = fqi_cmac.TransitionSet.from_csv(text)
+    assert len(bare) == len(s) and bare.plant == ""
     assert s.metadata == {"source": "test"}
 
 

@@ -1,9 +1,12 @@
 //! CSV import and export: one transition a row,
 //! `episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status`.
 //!
-//! The fields of the binary header that the columns cannot carry (plant, parameters, number of
-//! actions, metadata, whether the last episode is still open) go in `#` lines before the header
-//! row, one field a line, tab-separated (`⇥` below), with `\\`, `\t`, `\n`, `\r` escaped:
+//! The CSV text starts with its column row, so any plain reader (`pandas.read_csv(path)`,
+//! Python's `csv.DictReader`, the `csv` crate's default reader) gets the columns. The fields of
+//! the binary header that the columns cannot carry (plant, parameters, number of actions,
+//! metadata, whether the last episode is still open) go in a sidecar file next to it, `NAME.meta`
+//! for `NAME` (`transitions.csv.meta` for `transitions.csv`), one field a line, tab-separated
+//! (`⇥` below), with `\\`, `\t`, `\n`, `\r` escaped:
 //!
 //! ```text
 //! # fqi-transitions csv ⇥ 1
@@ -14,15 +17,18 @@
 //! # last_episode ⇥ open
 //! ```
 //!
-//! All of them are optional on import: without them the plant is unknown (empty), the number of
-//! actions is the largest action index plus one, and the last episode is truncated. `#` lines of
-//! other kinds are comments and are ignored. Floats are printed with Rust's `{}`, the shortest
-//! decimal that parses back to the same `f64`, so export and import are bit-exact.
+//! The older layout, with these lines before the column row of the CSV itself, is still read.
+//! All of them are optional on import: without them (no sidecar) the plant is unknown (empty),
+//! the number of actions is the largest action index plus one, and the last episode is truncated.
+//! `#` lines of other kinds are comments and are ignored. Floats are printed with Rust's `{}`, the
+//! shortest decimal that parses back to the same `f64`, so export and import of the pair are
+//! bit-exact.
 
 use std::collections::BTreeMap;
+use std::ffi::OsString;
 use std::fmt::Write as _;
 use std::io::{Read, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::file::write_atomic;
@@ -168,18 +174,19 @@ struct Row {
     status: Status,
 }
 
+/// The sidecar file that holds the metadata of the CSV file `path`: `path` with `.meta` appended
+/// to its file name (`transitions.csv.meta` for `transitions.csv`).
+#[must_use]
+pub fn csv_meta_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(OsString::from).unwrap_or_default();
+    name.push(".meta");
+    path.with_file_name(name)
+}
+
 impl TransitionSet {
-    /// Writes the set as CSV, `#` header lines first (see the crate docs).
-    ///
-    /// # Errors
-    /// [`Error::Csv`] if writing to `writer` fails.
-    pub fn write_csv<W: Write>(&self, writer: W) -> Result<()> {
-        let io_error = |e: std::io::Error| Error::Csv {
-            line: 0,
-            column: "-".to_owned(),
-            message: e.to_string(),
-        };
-        let mut writer = writer;
+    /// The metadata lines of the sidecar file (see the crate docs).
+    #[must_use]
+    pub fn csv_meta_string(&self) -> String {
         let mut pre = String::new();
         // Writing to a String cannot fail.
         let _ = writeln!(pre, "# {FORMAT_LINE}\t1");
@@ -194,7 +201,20 @@ impl TransitionSet {
         if self.has_open_episode() {
             let _ = writeln!(pre, "# last_episode\topen");
         }
-        writer.write_all(pre.as_bytes()).map_err(io_error)?;
+        pre
+    }
+
+    /// Writes the rows of the set as CSV, the column row first (see the crate docs); the fields
+    /// the columns cannot carry are in [`Self::csv_meta_string`].
+    ///
+    /// # Errors
+    /// [`Error::Csv`] if writing to `writer` fails.
+    pub fn write_csv<W: Write>(&self, writer: W) -> Result<()> {
+        let io_error = |e: std::io::Error| Error::Csv {
+            line: 0,
+            column: "-".to_owned(),
+            message: e.to_string(),
+        };
         let mut csv = csv::Writer::from_writer(writer);
         let to_err = |e: csv::Error| csv_error(&e, 0);
         csv.write_record(csv_columns(self.state_dim()))
@@ -224,7 +244,7 @@ impl TransitionSet {
         csv.flush().map_err(io_error)
     }
 
-    /// The set as CSV text.
+    /// The rows of the set as CSV text, the column row first (as [`Self::write_csv`]).
     ///
     /// # Errors
     /// None in practice (writing to memory); the signature matches [`Self::write_csv`].
@@ -236,28 +256,42 @@ impl TransitionSet {
         })
     }
 
-    /// Saves the set as a CSV file, atomically (as [`Self::save`]).
+    /// Saves the set as a CSV file and its sidecar [`csv_meta_path`], each atomically (as
+    /// [`Self::save`]).
     ///
     /// # Errors
     /// [`Error::Io`] with the path concerned.
     pub fn save_csv(&self, path: impl AsRef<Path>) -> Result<()> {
-        write_atomic(path.as_ref(), self.to_csv_string()?.as_bytes())
+        let path = path.as_ref();
+        write_atomic(path, self.to_csv_string()?.as_bytes())?;
+        write_atomic(&csv_meta_path(path), self.csv_meta_string().as_bytes())
     }
 
-    /// Loads and validates a CSV file.
+    /// Loads and validates a CSV file, with its sidecar [`csv_meta_path`] if there is one; a file
+    /// in the older layout carries its metadata lines itself.
     ///
     /// # Errors
-    /// [`Error::Io`] with the path if it cannot be read; otherwise as [`Self::read_csv`].
+    /// [`Error::Io`] with the path if the file, or a sidecar that exists, cannot be read;
+    /// otherwise as [`Self::parse_csv_with_meta`].
     pub fn load_csv(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_owned(),
             source,
         })?;
-        Self::parse_csv(&text)
+        let meta_path = csv_meta_path(path);
+        match std::fs::read_to_string(&meta_path) {
+            Ok(meta) => Self::parse_csv_with_meta(&text, &meta),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Self::parse_csv(&text),
+            Err(source) => Err(Error::Io {
+                path: meta_path,
+                source,
+            }),
+        }
     }
 
-    /// Reads and validates CSV text.
+    /// Reads and validates CSV text, without a sidecar: in the older layout (metadata lines
+    /// before the column row) it is complete, otherwise the defaults of the crate docs apply.
     ///
     /// # Errors
     /// [`Error::Csv`] (line and column) for a malformed field, a bad `#` line, episode and step
@@ -276,151 +310,180 @@ impl TransitionSet {
         Self::parse_csv(&text)
     }
 
+    /// Parses and validates CSV text with the text of its sidecar (as
+    /// [`Self::csv_meta_string`] writes it): the inverse of [`Self::to_csv_string`] and
+    /// [`Self::csv_meta_string`] together.
+    ///
+    /// # Errors
+    /// As [`Self::read_csv`]; an error in the sidecar is an [`Error::Csv`] with the sidecar's
+    /// line and column `metadata`.
+    pub fn parse_csv_with_meta(text: &str, meta: &str) -> Result<Self> {
+        let mut pre = Preamble::default();
+        for (i, line) in meta.lines().enumerate() {
+            let line_no = i as u64 + 1;
+            parse_preamble_line(&mut pre, line.trim_end_matches('\r'), line_no).map_err(
+                |e| match e {
+                    Error::Csv { line, message, .. } => Error::Csv {
+                        line,
+                        column: "metadata".to_owned(),
+                        message,
+                    },
+                    other => other,
+                },
+            )?;
+        }
+        parse_with(pre, text)
+    }
+
     /// Parses and validates CSV text (as [`Self::read_csv`]).
     ///
     /// # Errors
     /// As [`Self::read_csv`].
     pub fn parse_csv(text: &str) -> Result<Self> {
-        let mut pre = Preamble::default();
-        let mut rest = text;
-        let mut comment_lines = 0u64;
-        while rest.starts_with('#') {
-            let (line, tail) = rest.split_once('\n').unwrap_or((rest, ""));
-            comment_lines += 1;
-            parse_preamble_line(&mut pre, line.trim_end_matches('\r'), comment_lines)?;
-            rest = tail;
-        }
-        let mut csv = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .from_reader(rest.as_bytes());
-        let header = csv
-            .headers()
-            .map_err(|e| csv_error(&e, comment_lines))?
-            .clone();
-        let found: Vec<&str> = header.iter().collect();
-        let shape = "episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status";
-        if found.len() < 7 || found.len().is_multiple_of(2) {
-            return Err(Error::CsvHeader {
-                expected: shape.to_owned(),
-                found: found.join(","),
-            });
-        }
-        let d = (found.len() - 5) / 2;
-        let expected = csv_columns(d);
-        if found != expected {
-            return Err(Error::CsvHeader {
-                expected: expected.join(","),
-                found: found.join(","),
-            });
-        }
-        let mut rows = Vec::new();
-        let mut record = csv::StringRecord::new();
-        loop {
-            match csv.read_record(&mut record) {
-                Ok(false) => break,
-                Ok(true) => {}
-                Err(e) => return Err(csv_error(&e, comment_lines)),
-            }
-            let line = record.position().map_or(0, |p| p.line()) + comment_lines;
-            rows.push(parse_row(&record, &expected, d, line)?);
-        }
-        let n_actions = match pre.n_actions {
-            Some(n) => n,
-            None => rows
-                .iter()
-                .map(|r| r.action as usize + 1)
-                .max()
-                .unwrap_or(1),
-        };
-        let mut set = TransitionSet::new(d, n_actions)?;
-        set.set_plant(&pre.plant.unwrap_or_default(), pre.plant_params)?;
-        *set.metadata_mut() = pre.metadata;
-        let mut previous: Option<(u64, u64)> = None;
-        for row in &rows {
-            let bad = |column: &str, message: String| Error::Csv {
-                line: row.line,
-                column: column.to_owned(),
-                message,
-            };
-            match previous {
-                None if row.episode != 0 || row.step != 0 => {
-                    return Err(bad(
-                        "episode",
-                        format!(
-                            "the first row should be episode 0, step 0, but is episode {}, step {}",
-                            row.episode, row.step
-                        ),
-                    ));
-                }
-                None => {}
-                Some((episode, step)) if row.episode == episode => {
-                    if row.step != step + 1 {
-                        return Err(bad(
-                            "step",
-                            format!("step should be {}, but is {}", step + 1, row.step),
-                        ));
-                    }
-                    if !set.has_open_episode() {
-                        return Err(bad(
-                            "episode",
-                            format!("episode {episode} goes on after a terminal status"),
-                        ));
-                    }
-                }
-                Some((episode, _)) if row.episode == episode + 1 => {
-                    if row.step != 0 {
-                        return Err(bad(
-                            "step",
-                            format!(
-                                "a new episode should start at step 0, but starts at {}",
-                                row.step
-                            ),
-                        ));
-                    }
-                    if set.has_open_episode() {
-                        set.end_episode()?;
-                    }
-                }
-                Some((episode, _)) => {
-                    return Err(bad(
-                        "episode",
-                        format!(
-                            "episode should be {episode} or {}, but is {}",
-                            episode + 1,
-                            row.episode
-                        ),
-                    ));
-                }
-            }
-            // The set numbers its transitions; a CSV reader counts lines, as every other error of
-            // this parser does: the set's errors are told by line.
-            set.push(
-                &row.state,
-                row.action,
-                row.reward,
-                &row.next_state,
-                row.status,
-            )
-            .map_err(|e| match e {
-                Error::NonFinite { column, value, .. } => bad(
-                    &column,
-                    format!("every value should be finite, but this one is {value}"),
-                ),
-                Error::ActionOutOfRange {
-                    action, n_actions, ..
-                } => bad(
-                    "action",
-                    format!("action should be in [0, {n_actions}), but is {action}"),
-                ),
-                other => bad("-", other.to_string()),
-            })?;
-            previous = Some((row.episode, row.step));
-        }
-        if set.has_open_episode() && !pre.last_open {
-            set.end_episode()?;
-        }
-        Ok(set)
+        parse_with(Preamble::default(), text)
     }
+}
+
+/// Parses `text`, its own leading `#` lines (the older layout) added to `pre`.
+fn parse_with(mut pre: Preamble, text: &str) -> Result<TransitionSet> {
+    let mut rest = text;
+    let mut comment_lines = 0u64;
+    while rest.starts_with('#') {
+        let (line, tail) = rest.split_once('\n').unwrap_or((rest, ""));
+        comment_lines += 1;
+        parse_preamble_line(&mut pre, line.trim_end_matches('\r'), comment_lines)?;
+        rest = tail;
+    }
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(rest.as_bytes());
+    let header = csv
+        .headers()
+        .map_err(|e| csv_error(&e, comment_lines))?
+        .clone();
+    let found: Vec<&str> = header.iter().collect();
+    let shape = "episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status";
+    if found.len() < 7 || found.len().is_multiple_of(2) {
+        return Err(Error::CsvHeader {
+            expected: shape.to_owned(),
+            found: found.join(","),
+        });
+    }
+    let d = (found.len() - 5) / 2;
+    let expected = csv_columns(d);
+    if found != expected {
+        return Err(Error::CsvHeader {
+            expected: expected.join(","),
+            found: found.join(","),
+        });
+    }
+    let mut rows = Vec::new();
+    let mut record = csv::StringRecord::new();
+    loop {
+        match csv.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(csv_error(&e, comment_lines)),
+        }
+        let line = record.position().map_or(0, |p| p.line()) + comment_lines;
+        rows.push(parse_row(&record, &expected, d, line)?);
+    }
+    let n_actions = match pre.n_actions {
+        Some(n) => n,
+        None => rows
+            .iter()
+            .map(|r| r.action as usize + 1)
+            .max()
+            .unwrap_or(1),
+    };
+    let mut set = TransitionSet::new(d, n_actions)?;
+    set.set_plant(&pre.plant.unwrap_or_default(), pre.plant_params)?;
+    *set.metadata_mut() = pre.metadata;
+    let mut previous: Option<(u64, u64)> = None;
+    for row in &rows {
+        let bad = |column: &str, message: String| Error::Csv {
+            line: row.line,
+            column: column.to_owned(),
+            message,
+        };
+        match previous {
+            None if row.episode != 0 || row.step != 0 => {
+                return Err(bad(
+                    "episode",
+                    format!(
+                        "the first row should be episode 0, step 0, but is episode {}, step {}",
+                        row.episode, row.step
+                    ),
+                ));
+            }
+            None => {}
+            Some((episode, step)) if row.episode == episode => {
+                if row.step != step + 1 {
+                    return Err(bad(
+                        "step",
+                        format!("step should be {}, but is {}", step + 1, row.step),
+                    ));
+                }
+                if !set.has_open_episode() {
+                    return Err(bad(
+                        "episode",
+                        format!("episode {episode} goes on after a terminal status"),
+                    ));
+                }
+            }
+            Some((episode, _)) if row.episode == episode + 1 => {
+                if row.step != 0 {
+                    return Err(bad(
+                        "step",
+                        format!(
+                            "a new episode should start at step 0, but starts at {}",
+                            row.step
+                        ),
+                    ));
+                }
+                if set.has_open_episode() {
+                    set.end_episode()?;
+                }
+            }
+            Some((episode, _)) => {
+                return Err(bad(
+                    "episode",
+                    format!(
+                        "episode should be {episode} or {}, but is {}",
+                        episode + 1,
+                        row.episode
+                    ),
+                ));
+            }
+        }
+        // The set numbers its transitions; a CSV reader counts lines, as every other error of
+        // this parser does: the set's errors are told by line.
+        set.push(
+            &row.state,
+            row.action,
+            row.reward,
+            &row.next_state,
+            row.status,
+        )
+        .map_err(|e| match e {
+            Error::NonFinite { column, value, .. } => bad(
+                &column,
+                format!("every value should be finite, but this one is {value}"),
+            ),
+            Error::ActionOutOfRange {
+                action, n_actions, ..
+            } => bad(
+                "action",
+                format!("action should be in [0, {n_actions}), but is {action}"),
+            ),
+            other => bad("-", other.to_string()),
+        })?;
+        previous = Some((row.episode, row.step));
+    }
+    if set.has_open_episode() && !pre.last_open {
+        set.end_episode()?;
+    }
+    Ok(set)
 }
 
 fn parse_row(record: &csv::StringRecord, names: &[String], d: usize, line: u64) -> Result<Row> {

@@ -21,20 +21,22 @@
 //!
 //! [`TransitionSet::save`] and [`TransitionSet::load`] (or [`TransitionSet::to_bytes`] and
 //! [`TransitionSet::from_bytes`]) use the binary `.fqt` format; [`TransitionSet::save_csv`] and
-//! [`TransitionSet::load_csv`] a CSV text form, one transition a row:
-//! `episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status`, preceded by `#` lines for the
-//! header fields (plant, parameters, number of actions, metadata). Both round-trip bit-exactly.
+//! [`TransitionSet::load_csv`] a CSV text form, one transition a row, that starts with its column
+//! row `episode,step,s0..s{d-1},action,reward,ns0..ns{d-1},status` (so `pandas.read_csv(path)`
+//! and Python's `csv.DictReader` read it as it is), and a sidecar file [`csv_meta_path`]
+//! (`NAME.meta`) for the header fields that the columns cannot carry (plant, parameters, number
+//! of actions, metadata). Both forms round-trip bit-exactly.
 //!
-//! The `#` lines come before the CSV header row, one field a line, tab-separated, with
-//! backslash, tab, newline and carriage return escaped as `\\`, `\t`, `\n`, `\r`:
-//! `# fqi-transitions csv⇥1`, `# plant⇥NAME`, `# plant_param⇥NAME⇥VALUE` (one per parameter),
-//! `# n_actions⇥N`, `# metadata⇥KEY⇥VALUE` (one per entry), and `# last_episode⇥open` when the
-//! last episode is still open (`⇥` is a tab). All are optional on import: without them the
-//! plant is unknown (empty), the number of actions is the largest action index plus one, and
-//! the last episode is truncated; other `#` lines are comments. Episode and step numbers must
-//! count up from 0; an episode ends as terminated exactly when its last status is goal or
-//! failure. Floats are printed with Rust's `{}` (the shortest decimal that parses back to the
-//! same `f64`).
+//! The sidecar holds `#` lines, one field a line, tab-separated, with backslash, tab, newline and
+//! carriage return escaped as `\\`, `\t`, `\n`, `\r`: `# fqi-transitions csv⇥1`, `# plant⇥NAME`,
+//! `# plant_param⇥NAME⇥VALUE` (one per parameter), `# n_actions⇥N`, `# metadata⇥KEY⇥VALUE` (one
+//! per entry), and `# last_episode⇥open` when the last episode is still open (`⇥` is a tab). The
+//! older layout, the same lines before the column row of the CSV itself, is still read. All are
+//! optional on import: without them the plant is unknown (empty), the number of actions is the
+//! largest action index plus one, and the last episode is truncated; other `#` lines are
+//! comments. Episode and step numbers must count up from 0; an episode ends as terminated exactly
+//! when its last status is goal or failure. Floats are printed with Rust's `{}` (the shortest
+//! decimal that parses back to the same `f64`).
 //! Saving is atomic: a temporary file in the same directory, fsync, rename.
 //!
 //! ## The `.fqt` format, version 1
@@ -102,8 +104,10 @@
 //!
 //! let bytes = set.to_bytes()?;
 //! assert_eq!(TransitionSet::from_bytes(&bytes)?, set);
-//! let csv = set.to_csv_string()?;
-//! assert_eq!(TransitionSet::read_csv(csv.as_bytes())?, set);
+//! let csv = set.to_csv_string()?; // starts with the column row
+//! let meta = set.csv_meta_string(); // the sidecar: plant, parameters, metadata
+//! assert!(csv.starts_with("episode,step,s0,s1,action,reward,ns0,ns1,status\n"));
+//! assert_eq!(TransitionSet::parse_csv_with_meta(&csv, &meta)?, set);
 //! # Ok(())
 //! # }
 //! ```
@@ -117,6 +121,7 @@ mod file;
 mod set;
 mod status;
 
+pub use crate::csv_io::csv_meta_path;
 pub use crate::error::{Error, Result};
 pub use crate::file::{FORMAT_VERSION, MAGIC};
 pub use crate::set::{

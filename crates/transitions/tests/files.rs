@@ -49,7 +49,7 @@ fn save_then_load_and_overwrite() {
     assert_identical(&TransitionSet::load_csv(dir.join("set.csv")).unwrap(), &set);
     assert_eq!(
         entries(&dir),
-        ["set.csv", "set.fqt"],
+        ["set.csv", "set.csv.meta", "set.fqt"],
         "no temporary file is left"
     );
 }

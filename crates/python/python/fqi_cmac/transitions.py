@@ -72,13 +72,18 @@ class TransitionSet:
         self._native.save(os.fspath(path))
 
     @classmethod
-    def from_csv(cls, text: str) -> TransitionSet:
-        """A set from the CSV of :meth:`to_csv`."""
-        return cls(_core.TransitionSet.from_csv(text))
+    def from_csv(cls, text: str, meta: str | None = None) -> TransitionSet:
+        """A set from the CSV of :meth:`to_csv` and, if given, the sidecar text of
+        :meth:`to_csv_meta` (without it: no plant, the largest action plus one actions)."""
+        return cls(_core.TransitionSet.from_csv(text, meta))
 
     def to_csv(self) -> str:
-        """The set as CSV, with its header in ``#`` lines."""
+        """The set as CSV, the column row first (``pandas.read_csv`` reads it as it is)."""
         return self._native.to_csv()
+
+    def to_csv_meta(self) -> str:
+        """The CSV's sidecar text (``NAME.meta``): plant, parameters, actions, metadata."""
+        return self._native.to_csv_meta()
 
     def __len__(self) -> int:
         return len(self._native)
