@@ -9,7 +9,7 @@ use super::curves::{LearnerCurves, Metric};
 use super::figures::figure_specs;
 use super::load::{Experiment, Results, learner_rank};
 use super::profile::{Profile, QUICK_NOTICE};
-use super::stats::Stat;
+use super::stats::{Stat, positive_mean_interval};
 
 /// The paper's Table I: (learner, cumulative episodes, transitions).
 const TABLE_I: [(&str, u64, u64); 9] = [
@@ -306,7 +306,9 @@ fn write_claims(md: &mut String, claims: &[Claim]) {
     md.push('\n');
 }
 
-fn grouped_transitions(e: &Experiment, learner: &str) -> BTreeMap<u64, Stat> {
+/// Per cumulative episode count: the transitions' statistics over runs and the 95% interval of
+/// their mean that stays above zero ([`positive_mean_interval`]).
+fn grouped_transitions(e: &Experiment, learner: &str) -> BTreeMap<u64, (Stat, (f64, f64))> {
     let mut by_episodes: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
     if let Some(l) = e.learner(learner) {
         for r in &l.runs {
@@ -320,7 +322,7 @@ fn grouped_transitions(e: &Experiment, learner: &str) -> BTreeMap<u64, Stat> {
     }
     by_episodes
         .into_iter()
-        .map(|(k, v)| (k, Stat::of(&v)))
+        .map(|(k, v)| (k, (Stat::of(&v), positive_mean_interval(&v))))
         .collect()
 }
 
@@ -340,7 +342,7 @@ fn write_transitions(md: &mut String, results: &Results) {
                 "| learner | episodes | transitions, mean over runs (95% interval) | paper | measured / paper |\n|---|---|---|---|---|"
             );
             for learner in e.learners.iter().map(|l| l.learner.as_str()) {
-                for (episodes, s) in grouped_transitions(e, learner) {
+                for (episodes, (s, (lo, hi))) in grouped_transitions(e, learner) {
                     let paper = TABLE_I
                         .iter()
                         .find(|(l, ep, _)| *l == learner && *ep == episodes)
@@ -350,8 +352,8 @@ fn write_transitions(md: &mut String, results: &Results) {
                         "| {} | {episodes} | {} ({} – {}) | {} | {} |",
                         display_name(learner),
                         count(s.mean),
-                        count(s.ci_low),
-                        count(s.ci_high),
+                        count(lo),
+                        count(hi),
                         paper.map_or("—".to_owned(), |p| count(p as f64)),
                         paper.map_or("—".to_owned(), |p| format!("{:.2}", s.mean / p as f64))
                     );
@@ -541,6 +543,10 @@ fn write_method(md: &mut String) {
            successful test episodes, mean steps with failures counted at the step limit), over \
            runs: the mean, the sample standard deviation (n − 1), the 95% Student-t interval mean \
            ± t(0.975, n − 1) · sd / √n, and the median; `summary.csv` holds them all.\n\
+         - Transition counts (Table I) cannot be negative, so their 95% interval is the modified \
+           Cox interval for a log-normal mean: exp(m + s²/2 ± t(0.975, n − 1) · √(s²/n + \
+           s⁴/(2(n − 1)))), with m and s the mean and standard deviation of the logarithms of the \
+           counts over runs; both ends are positive (n/a for one run).\n\
          - A null (non-finite) residual is read as +∞: the mean over runs is then +∞, as in the \
            paper's figures, and its deviation and interval are undefined (`nan` in `summary.csv`, \
            n/a here); the median stays finite while fewer than half of the runs diverged. A null \

@@ -125,6 +125,25 @@ fn log_interval(values: &[f64]) -> (f64, f64) {
     ((m - half).exp(), (m + half).exp())
 }
 
+/// The 95% interval of the arithmetic mean of positive values, such as counts, that never goes
+/// below zero: the modified Cox interval for the mean of a log-normal sample (Olsson 2005),
+/// exp(m + s²/2 ± t_{0.975, n−1} · √(s²/n + s⁴/(2(n − 1)))), with m and s the mean and sample
+/// standard deviation of ln v. exp(m + s²/2) is the log-normal mean, and the square root is the
+/// standard error of m + s²/2. Deterministic (no resampling), and positive at both ends; NaN for
+/// fewer than two values or when a value is not finite and positive.
+pub(crate) fn positive_mean_interval(values: &[f64]) -> (f64, f64) {
+    let n = values.len();
+    if n < 2 || !values.iter().all(|v| v.is_finite() && *v > 0.0) {
+        return (f64::NAN, f64::NAN);
+    }
+    let logs: Vec<f64> = values.iter().map(|v| v.ln()).collect();
+    let m = logs.iter().sum::<f64>() / n as f64;
+    let var = logs.iter().map(|l| (l - m).powi(2)).sum::<f64>() / (n - 1) as f64;
+    let centre = m + var / 2.0;
+    let half = t_975(n - 1) * (var / n as f64 + var * var / (2.0 * (n - 1) as f64)).sqrt();
+    ((centre - half).exp(), (centre + half).exp())
+}
+
 /// The p-quantile of sorted values, interpolating linearly between order statistics.
 fn quantile(sorted: &[f64], p: f64) -> f64 {
     match sorted.len() {
@@ -208,6 +227,51 @@ mod tests {
                 "{values:?}"
             );
         }
+    }
+
+    /// Values whose t-interval of the mean goes below zero (the quick report's Table I saw
+    /// "4,216 (−7,416 – 15,849)"): the count interval stays positive, is the formula worked by
+    /// hand, and holds the sample mean.
+    #[test]
+    fn count_interval_stays_above_zero() {
+        let values = [300.0, 900.0, 11_500.0];
+        let s = Stat::of(&values);
+        assert!(s.ci_low < 0.0, "the t-interval goes below zero: {s:?}");
+        let (lo, hi) = positive_mean_interval(&values);
+        // By hand: ln v = 5.703782, 6.802395, 9.350102; m = 7.285427, s² = 3.498902;
+        // centre m + s²/2 = 9.034877; half = t(0.975, 2) · √(s²/3 + s⁴/4) = 4.302653 · 2.055938,
+        // so the interval is about 1.2079 – 5.8285e7 (wide: three runs, a wide spread).
+        let logs = values.map(f64::ln);
+        let m = logs.iter().sum::<f64>() / 3.0;
+        let var = logs.iter().map(|l| (l - m).powi(2)).sum::<f64>() / 2.0;
+        assert!(
+            (m - 7.285_427).abs() < 1e-5 && (var - 3.498_902).abs() < 1e-5,
+            "{m} {var}"
+        );
+        let half = 4.302_653 * (var / 3.0 + var * var / 4.0).sqrt();
+        assert!((half - 4.302_653 * 2.055_938).abs() < 1e-5, "{half}");
+        assert!(
+            (lo - (m + var / 2.0 - half).exp()).abs() < 1e-5 * lo,
+            "{lo}"
+        );
+        assert!(
+            (hi - (m + var / 2.0 + half).exp()).abs() < 1e-5 * hi,
+            "{hi}"
+        );
+        assert!(
+            (lo - 1.207_91).abs() < 1e-4 && (hi / 5.828_546e7 - 1.0).abs() < 1e-5,
+            "{lo} {hi}"
+        );
+        assert!(
+            lo > 0.0 && lo < s.mean && s.mean < hi,
+            "{lo} {} {hi}",
+            s.mean
+        );
+        // Equal values: a point; a zero or fewer than two values: undefined.
+        let (a, b) = positive_mean_interval(&[4.0, 4.0, 4.0]);
+        assert!((a - 4.0).abs() < 1e-12 && (b - 4.0).abs() < 1e-12);
+        assert!(positive_mean_interval(&[0.0, 5.0]).0.is_nan());
+        assert!(positive_mean_interval(&[5.0]).1.is_nan());
     }
 
     #[test]
