@@ -48,7 +48,7 @@
 //! pass reads a transposed index of the inputs (for each feature, the ascending rows that activate
 //! it), which a [`FeatureMatrix`] builds on the first such fit and keeps until it is extended
 //! (fitted Q iteration reuses it in every iteration of a round), and runs 16 weights side by side
-//! (AVX where the CPU has it): 3–4× faster than the row-by-row pass at acrobot size.
+//! (AVX where the CPU has it); `docs/performance.md` compares it with the row-by-row pass.
 //! `Shuffled` order, the LMS CMAC (whose update depends on all active weights) and the exact-mean
 //! CMAC (one pass, the same n·m scattered accesses either way) stay row by row.
 //!

@@ -64,11 +64,10 @@
 //!   the baseline instruction set otherwise. On AVX2 it integrates blocks of 32 lanes as eight
 //!   `core::arch` vectors of four (the crate's only `unsafe`: those intrinsics and the call
 //!   behind the detection); each batch is first grouped by the branch of the hill the states
-//!   start on, so that most sub-steps of a block evaluate one branch's field only. No operation
-//!   is fused and every lane does the operations of [`Plant::step`] in its order, so every path
-//!   gives the same bits as [`Plant::step`]. An AVX-512 kernel of the same shape measured slower
-//!   than AVX2 on Zen 4 (11 against 14 M steps/s with every state left of the kink) and is not
-//!   kept.
+//!   start on, and the states that may reach the kink within the step share blocks, so that
+//!   most sub-steps of a block evaluate one branch's field only. No operation is fused and every
+//!   lane does the operations of [`Plant::step`] in its order, so every path gives the same bits
+//!   as [`Plant::step`] (`docs/performance.md` has the measurements behind these choices).
 //!
 //! # References
 //! - S. Timmer and M. Riedmiller, "Fitted Q iteration with CMACs", ADPRL 2007.

@@ -2,9 +2,8 @@
 //! `lanes::rk4_lanes` and `lanes::field` in the same order, vector by vector. The compiler does not
 //! vectorise the fully unrolled loops of a short block by itself (it emits scalar code), and
 //! the 32-lane arrays whose loops it does vectorise go through the stack between the stages.
-//! The vector types also keep the trait generic for a wider instruction set: an AVX-512 kernel
-//! of this shape (8 lanes per vector, blocks of 16 to 32 lanes) measured no faster than AVX2
-//! on Zen 4, which runs 512-bit operations in two halves, so it is not kept.
+//! The vector types also keep the trait generic for a wider instruction set (an AVX-512 kernel
+//! of this shape is not kept: `docs/performance.md`).
 
 use std::arch::x86_64::{
     __m256d, _CMP_GT_OQ, _mm256_add_pd, _mm256_blendv_pd, _mm256_cmp_pd, _mm256_div_pd,

@@ -7,9 +7,9 @@ use nalgebra::Vector2;
 use super::{Integrator, MountainCar, accel, accel_left, accel_right};
 use crate::plant::{Plant, Step};
 
-/// The number of episodes a block integrates together (on AVX2, eight vectors of four lanes: the
-/// fastest of 8 to 64 lanes measured, as more independent lanes hide more of the latency of each
-/// RK4 stage's chain of operations).
+/// The number of episodes a block integrates together (on AVX2, eight vectors of four lanes:
+/// more independent lanes hide more of the latency of each RK4 stage's chain of operations;
+/// `docs/performance.md` compares the block sizes).
 pub(super) const LANES: usize = 32;
 
 /// The number of states that are grouped by branch at a time.
@@ -106,18 +106,28 @@ unsafe fn blocks<Kr: Kernel<B>, const B: usize>(
         .zip(next.chunks_mut(CHUNK));
     for ((s, a), out) in chunks {
         let n = s.len();
-        // The order in which the lanes are filled: left-branch starts from the front,
-        // right-branch ones from the back (CHUNK ≤ 2^16).
+        // The order in which the lanes are filled (CHUNK ≤ 2^16): from the front the starts on
+        // the left branch that cannot reach x = 0 within the step, then those that may, then
+        // those on the right branch that may, then the rest. A lane that crosses makes its
+        // block mixed for the rest of the step, so the lanes that may cross share blocks.
+        let mut class = [0u8; CHUNK];
+        let mut counts = [0usize; 4];
+        for (c, (st, &ai)) in class.iter_mut().zip(s.iter().zip(a)) {
+            let near = may_cross(p, st[0], st[1], p.forces[ai] / p.mass);
+            *c = match (st[0] > 0.0, near) {
+                (false, false) => 0,
+                (false, true) => 1,
+                (true, true) => 2,
+                (true, false) => 3,
+            };
+            counts[usize::from(*c)] += 1;
+        }
+        let mut next_slot = [0, counts[0], counts[0] + counts[1], n - counts[3]];
         let mut order = [0u16; CHUNK];
-        let (mut lo, mut hi) = (0, n);
-        for (i, st) in s.iter().enumerate() {
-            if st[0] > 0.0 {
-                hi -= 1;
-                order[hi] = i as u16;
-            } else {
-                order[lo] = i as u16;
-                lo += 1;
-            }
+        for (i, &c) in class[..n].iter().enumerate() {
+            let slot = &mut next_slot[usize::from(c)];
+            order[*slot] = i as u16;
+            *slot += 1;
         }
         for block in order[..n].chunks(B) {
             // A short block is padded with copies of its first lane, whose results are
@@ -144,6 +154,18 @@ unsafe fn blocks<Kr: Kernel<B>, const B: usize>(
             }
         }
     }
+}
+
+/// Whether a car at (x, ẋ) under `fm` (force per mass) may reach x = 0 within one control
+/// step: its distance to x = 0 is at most the step's travel towards it at its velocity plus
+/// half a bound of the acceleration (|F|/m + g + ẋ², the magnitudes of the field's terms)
+/// times dt². Only the grouping of lanes depends on it, never a result.
+#[inline(always)]
+fn may_cross(p: &super::MountainCarParams, x: f64, xdot: f64, fm: f64) -> bool {
+    let towards = if x > 0.0 { -xdot } else { xdot };
+    let dt = p.dt;
+    let reach = towards.max(0.0) * dt + 0.5 * (fm.abs() + p.gravity + xdot * xdot) * dt * dt;
+    x.abs() <= reach
 }
 
 /// All sub-steps of one control step for a block of lanes.
