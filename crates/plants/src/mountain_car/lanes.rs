@@ -1,6 +1,6 @@
 //! The batched mountain car step: blocks of lanes that stay in vector registers, grouped by the
-//! branch of the hill they start on, every lane doing the operations of [`Plant::step`] in its
-//! order (hence the same bits).
+//! branch of the hill they start on and by whether they may reach its kink within the step,
+//! every lane doing the operations of [`Plant::step`] in its order (hence the same bits).
 
 use nalgebra::Vector2;
 
@@ -87,8 +87,9 @@ unsafe fn step_batch_avx2(
     unsafe { blocks::<super::avx2::Avx2, LANES>(car, states, actions, next) };
 }
 
-/// The blocks of `B` lanes: each chunk's states are grouped by branch first, and a block whose
-/// lanes all start a sub-step on one branch evaluates that branch alone.
+/// The blocks of `B` lanes: each chunk's states are grouped by branch and by [`may_cross`]
+/// first, and a block whose lanes all start a sub-step on one branch evaluates that branch
+/// alone.
 ///
 /// # Safety
 /// The CPU must support the instruction set of the kernel `Kr` ([`Arrays`] runs anywhere).
