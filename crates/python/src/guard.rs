@@ -84,6 +84,41 @@ pub(crate) fn interruptible<T: Send>(
     })
 }
 
+/// Runs `f` on a thread of its own with the GIL released, and waits for it while asking the
+/// interpreter for a pending Ctrl-C every 50 ms: for a computation that cannot look for
+/// cancellation itself. `f` owns its data, so on Ctrl-C the wait ends with the handler's
+/// exception at once and `f`'s result, when it comes, is dropped with its thread (which runs to
+/// its end in the background); the caller's objects are untouched.
+pub(crate) fn on_worker<T: Send + 'static>(
+    py: Python<'_>,
+    f: impl FnOnce() -> PyResult<T> + Send + 'static,
+) -> PyResult<T> {
+    let (done, result) = std::sync::mpsc::sync_channel(1);
+    std::thread::Builder::new()
+        .name("fqi_cmac-worker".to_owned())
+        .spawn(move || {
+            // The receiver may be gone (Ctrl-C): then the result has no one to go to.
+            let _ = done.send(no_panic(f));
+        })
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start a worker thread: {e}")))?;
+    py.detach(move || {
+        loop {
+            match result.recv_timeout(SIGNAL_POLL) {
+                Ok(out) => return out,
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                    Python::attach(|py| py.check_signals())?;
+                }
+                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                    return Err(PyRuntimeError::new_err(
+                        "internal error in fqi_cmac (please report it): the worker thread ended \
+                         without a result",
+                    ));
+                }
+            }
+        }
+    })
+}
+
 /// Checks that a 2-d array argument has `cols` columns.
 pub(crate) fn check_cols(name: &str, shape: &[usize], cols: usize) -> PyResult<usize> {
     match shape {

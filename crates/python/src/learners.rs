@@ -7,7 +7,7 @@ use fqi_tiles::Layout;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use crate::guard::{check_finite, no_panic, value_error};
+use crate::guard::{check_finite, no_panic, on_worker, value_error};
 use crate::tiles::{self, TileCoder};
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -61,6 +61,10 @@ fn greedy_array<'py>(
     Ok(actions.into_pyarray(py))
 }
 
+/// Presented patterns (rows × duplicates) from which a fit runs on a worker thread, so that
+/// Ctrl-C interrupts it: about 0.03 s of fitting and more.
+const LONG_FIT_PATTERNS: u64 = 1 << 20;
+
 /// One of the four CMAC learners over a tile coder's features.
 #[pyclass(module = "fqi_cmac._core")]
 pub(crate) struct Learner {
@@ -113,15 +117,28 @@ impl Learner {
             )));
         }
         check_finite("targets", targets, 1)?;
-        let learner = &mut self.learner;
         let m = self.layout.n_grids();
-        py.detach(|| {
-            no_panic(|| {
-                let inputs = FeatureMatrix::from_vec(features, m).map_err(value_error)?;
-                let report = learner.fit(&inputs, targets).map_err(value_error)?;
-                Ok((report.n_patterns, report.alpha, report.finite))
-            })
-        })
+        let inputs = FeatureMatrix::from_vec(features, m).map_err(value_error)?;
+        let presented = n as u64 * u64::from(self.learner.params().n_duplicates());
+        if presented < LONG_FIT_PATTERNS {
+            let learner = &mut self.learner;
+            return py.detach(|| {
+                no_panic(|| {
+                    let report = learner.fit(&inputs, targets).map_err(value_error)?;
+                    Ok((report.n_patterns, report.alpha, report.finite))
+                })
+            });
+        }
+        // A long fit runs on a copy on a worker thread, so that Ctrl-C ends the call at once
+        // and leaves this learner as it was; the copy replaces it when the fit is done.
+        let mut learner = self.learner.clone();
+        let targets = targets.to_vec();
+        let (learner, report) = on_worker(py, move || {
+            let report = learner.fit(&inputs, &targets).map_err(value_error)?;
+            Ok((learner, report))
+        })?;
+        self.learner = learner;
+        Ok((report.n_patterns, report.alpha, report.finite))
     }
 
     /// Q̂(s, a) for every state and action: (n, n_actions).

@@ -97,3 +97,31 @@ def test_long_calls_release_the_gil():
     t.join()
     assert elapsed > 0.05
     assert ticks >= 10, (ticks, elapsed)  # the thread ran during the fit
+
+
+def test_ctrl_c_interrupts_a_long_fit_and_keeps_the_learner():
+    # 40,000 acrobot patterns, each presented 2,000 times: 80 million LMS updates, seconds of
+    # fitting. Ctrl-C ends the call at once and the learner keeps its weights from before.
+    code = textwrap.dedent(
+        """
+        import sys, numpy as np, fqi_cmac
+        rng = np.random.default_rng(0)
+        n = 40_000
+        s = rng.uniform([-3, -3, -12, -28], [3, 3, 12, 28], (n, 4))
+        a, y = rng.integers(0, 3, n), rng.normal(size=n)
+        learner = fqi_cmac.CMAC(fqi_cmac.TileCoder.acrobot(), n_duplicates=2_000)
+        learner.fit(s[:100], a[:100], y[:100])
+        before = learner.weights
+        print("ready", flush=True)
+        try:
+            learner.fit(s, a, y)
+        except KeyboardInterrupt:
+            same = np.array_equal(learner.weights, before)
+            print("interrupted", "unchanged" if same else "changed", flush=True)
+            sys.exit(3)
+        print("finished", flush=True)
+        """
+    )
+    rc, output, waited = interrupt_after(code, 0.5)
+    assert rc == 3 and "interrupted unchanged" in output, output
+    assert waited < 1.0, waited
