@@ -530,7 +530,7 @@ fn write_method(md: &mut String) {
            successful test episodes, mean steps with failures counted at the step limit), over \
            runs: the mean, the sample standard deviation (n − 1), the 95% Student-t interval mean \
            ± t(0.975, n − 1) · sd / √n, and the median; `summary.csv` holds them all.\n\
-         - Transition counts (Table I) cannot be negative, so their 95% interval is the modified \
+         - Transition counts cannot be negative, so their 95% interval is the modified \
            Cox interval for a log-normal mean: exp(m + s²/2 ± t(0.975, n − 1) · √(s²/n + \
            s⁴/(2(n − 1)))), with m and s the mean and standard deviation of the logarithms of the \
            counts over runs; both ends are positive (n/a for one run).\n\
