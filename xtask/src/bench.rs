@@ -49,14 +49,13 @@ use std::time::Duration;
 use clap::Args;
 use fqi::{ExperimentConfig, LearnerKind, ValidRunConfig};
 use fqi_cmac::{Learner, LearnerParams, rules};
+use fqi_paper::PaperError as Failure;
 use fqi_plants::{Acrobot, MountainCar, Plant, Status, Step};
 use fqi_tiles::LayoutParams;
 use nalgebra::{SVector, Vector2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-
-use crate::Failure;
 
 mod clock;
 mod data;

@@ -1,13 +1,15 @@
 //! Project tasks for fqi-cmac, run as `cargo xtask <task>`.
 //!
-//! The experiment logic lives in the library crates; each task here wires configuration, library
-//! calls and files together. With no arguments, the tasks are listed.
+//! The experiment logic lives in the library crates (the paper's experiments and report in
+//! `fqi-paper`); each task here parses its arguments and calls them. With no arguments, the tasks
+//! are listed.
 
 #![forbid(unsafe_code)]
 
 use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
+use fqi_paper::PaperError;
 
 mod bench;
 mod preset;
@@ -43,28 +45,9 @@ enum Command {
     Bench(bench::BenchArgs),
 }
 
-/// An error that ends a task: its message goes to standard error, its code is the exit status.
-#[derive(Debug)]
-pub(crate) struct Failure {
-    /// The exit status (2 for bad input or a damaged file, 1 for anything else).
-    pub(crate) code: u8,
-    /// What went wrong, in one lower-case sentence.
-    pub(crate) message: String,
-}
-
-impl Failure {
-    /// A failure caused by the user's input or a file they named: exit status 2.
-    pub(crate) fn input(message: impl std::fmt::Display) -> Self {
-        Self {
-            code: 2,
-            message: message.to_string(),
-        }
-    }
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: Result<(), Failure> = match cli.command {
+    let result: Result<(), PaperError> = match cli.command {
         None => {
             let mut command = Cli::command();
             let help = command.render_help();
@@ -86,12 +69,17 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(failure) => {
+        Err(e) => {
             #[allow(clippy::print_stderr)]
             {
-                eprintln!("error: {}", failure.message);
+                eprintln!("error: {e}");
             }
-            ExitCode::from(failure.code)
+            // 2 for bad input or a damaged file, 1 for anything else.
+            ExitCode::from(if matches!(e, PaperError::Input(_)) {
+                2
+            } else {
+                1
+            })
         }
     }
 }

@@ -1,13 +1,11 @@
 //! `cargo xtask rollout`: a plant's trajectory under an open-loop action sequence, as CSV
-//! (model.md §7).
-
-use std::fmt::Write as _;
+//! (model.md §7): the arguments, then `fqi_paper::rollout`.
 
 use clap::{Args, ValueEnum};
-use fqi_plants::{Acrobot, MountainCar, Plant, rollout};
+use fqi_paper::PaperError;
+use fqi_paper::rollout::trajectory_csv;
+use fqi_plants::{Acrobot, MountainCar, Plant};
 use nalgebra::SVector;
-
-use crate::Failure;
 
 /// The plants `rollout` knows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -33,7 +31,7 @@ pub(crate) struct RolloutArgs {
 }
 
 /// Runs the task: prints the trajectory as CSV to standard output.
-pub(crate) fn run(args: &RolloutArgs) -> Result<(), Failure> {
+pub(crate) fn run(args: &RolloutArgs) -> Result<(), PaperError> {
     let csv = match args.plant {
         PlantName::MountainCar => trajectory(&MountainCar::paper(), &args.state, &args.actions)?,
         PlantName::Acrobot => trajectory(&Acrobot::paper(), &args.state, &args.actions)?,
@@ -45,15 +43,15 @@ pub(crate) fn run(args: &RolloutArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The CSV text of the rollout: header `step,<state names>,action,reward,status`, row 0 the start.
+/// The CSV text of the rollout, after checking the start's length against the plant.
 fn trajectory<P: Plant<D>, const D: usize>(
     plant: &P,
     state: &str,
     actions: &str,
-) -> Result<String, Failure> {
+) -> Result<String, PaperError> {
     let values = parse_state(state)?;
     if values.len() != D {
-        return Err(Failure::input(format!(
+        return Err(PaperError::input(format!(
             "--state for {} should have {D} values ({}), but has {}",
             plant.name(),
             plant.state_names().join(","),
@@ -62,42 +60,16 @@ fn trajectory<P: Plant<D>, const D: usize>(
     }
     let start = SVector::<f64, D>::from_column_slice(&values);
     let actions = parse_actions(actions, plant.n_actions())?;
-    let steps = rollout(plant, &start, &actions).map_err(Failure::input)?;
-
-    let mut out = String::new();
-    let names = plant.state_names().join(",");
-    // Writing to a String cannot fail.
-    let _ = writeln!(out, "step,{names},action,reward,status");
-    let _ = writeln!(out, "0,{},,,start", join(start.as_slice()));
-    for (k, (step, action)) in steps.iter().zip(&actions).enumerate() {
-        let _ = writeln!(
-            out,
-            "{},{},{action},{},{}",
-            k + 1,
-            join(step.next_state.as_slice()),
-            step.reward,
-            step.status.as_str()
-        );
-    }
-    Ok(out)
+    trajectory_csv(plant, &start, &actions).map_err(PaperError::input)
 }
 
-/// Floats with Rust's `{}`, which prints the shortest text that parses back to the same f64.
-fn join(values: &[f64]) -> String {
-    values
-        .iter()
-        .map(|v| v.to_string())
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
-fn parse_state(text: &str) -> Result<Vec<f64>, Failure> {
+fn parse_state(text: &str) -> Result<Vec<f64>, PaperError> {
     text.split(',')
         .enumerate()
         .map(|(k, word)| {
             let word = word.trim();
             let value: f64 = word.parse().map_err(|_| {
-                Failure::input(format!(
+                PaperError::input(format!(
                     "--state value {} should be a number, but is {word:?}",
                     k + 1
                 ))
@@ -105,7 +77,7 @@ fn parse_state(text: &str) -> Result<Vec<f64>, Failure> {
             if value.is_finite() {
                 Ok(value)
             } else {
-                Err(Failure::input(format!(
+                Err(PaperError::input(format!(
                     "--state value {} should be finite, but is {word}",
                     k + 1
                 )))
@@ -114,7 +86,7 @@ fn parse_state(text: &str) -> Result<Vec<f64>, Failure> {
         .collect()
 }
 
-fn parse_actions(text: &str, n_actions: usize) -> Result<Vec<usize>, Failure> {
+fn parse_actions(text: &str, n_actions: usize) -> Result<Vec<usize>, PaperError> {
     if text.trim().is_empty() {
         return Ok(Vec::new());
     }
@@ -124,7 +96,7 @@ fn parse_actions(text: &str, n_actions: usize) -> Result<Vec<usize>, Failure> {
             let word = word.trim();
             match word.parse::<usize>() {
                 Ok(a) if a < n_actions => Ok(a),
-                _ => Err(Failure::input(format!(
+                _ => Err(PaperError::input(format!(
                     "--actions entry {} should be an action index in 0..{n_actions}, but is {word:?}",
                     k + 1
                 ))),

@@ -1,15 +1,14 @@
-//! `cargo xtask transitions inspect|convert`: look into and convert transition files (model.md §7).
+//! `cargo xtask transitions inspect|convert`: look into and convert transition files (model.md §7),
+//! through `fqi_paper::transitions`.
 //!
 //! The format is chosen by extension: `.fqt` is the binary format, `.csv` the text form. A file
 //! that does not load gives the loader's typed error and exit status 2.
 
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
-use fqi_transitions::{FORMAT_VERSION, TransitionSet};
-
-use crate::Failure;
+use fqi_paper::PaperError;
+use fqi_paper::transitions::{Form, inspect, load, save};
 
 /// Inspect and convert transition files.
 #[derive(Debug, Args)]
@@ -34,36 +33,8 @@ enum TransitionsCommand {
     },
 }
 
-/// The two file forms.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Form {
-    Binary,
-    Csv,
-}
-
-fn form_of(path: &Path) -> Result<Form, Failure> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("fqt") => Ok(Form::Binary),
-        Some("csv") => Ok(Form::Csv),
-        _ => Err(Failure::input(format!(
-            "{}: the extension should be .fqt (binary) or .csv (text)",
-            path.display()
-        ))),
-    }
-}
-
-fn load(path: &Path) -> Result<(TransitionSet, Form), Failure> {
-    let form = form_of(path)?;
-    let set = match form {
-        Form::Binary => TransitionSet::load(path),
-        Form::Csv => TransitionSet::load_csv(path),
-    };
-    set.map(|s| (s, form))
-        .map_err(|e| Failure::input(format!("{}: {e}", path.display())))
-}
-
 /// Runs a `transitions` task.
-pub(crate) fn run(args: TransitionsArgs) -> Result<(), Failure> {
+pub(crate) fn run(args: TransitionsArgs) -> Result<(), PaperError> {
     match args.command {
         TransitionsCommand::Inspect { file } => {
             let (set, form) = load(&file)?;
@@ -75,64 +46,10 @@ pub(crate) fn run(args: TransitionsArgs) -> Result<(), Failure> {
             Ok(())
         }
         TransitionsCommand::Convert { input, output } => {
-            let out_form = form_of(&output)?;
+            // The output's extension is checked before the input is read.
+            Form::of(&output)?;
             let (set, _) = load(&input)?;
-            let saved = match out_form {
-                Form::Binary => set.save(&output),
-                Form::Csv => set.save_csv(&output),
-            };
-            saved.map_err(|e| Failure {
-                code: 1,
-                message: format!("{}: {e}", output.display()),
-            })
+            save(&set, &output)
         }
     }
-}
-
-fn inspect(path: &Path, set: &TransitionSet, form: Form) -> String {
-    let s = set.summary();
-    let mut out = String::new();
-    // Writing to a String cannot fail.
-    let _ = writeln!(out, "file: {}", path.display());
-    let _ = match form {
-        Form::Binary => writeln!(out, "format: fqt version {FORMAT_VERSION}"),
-        Form::Csv => writeln!(out, "format: csv"),
-    };
-    let plant = if set.plant().is_empty() {
-        "(unknown)"
-    } else {
-        set.plant()
-    };
-    let _ = writeln!(out, "plant: {plant}");
-    for (name, value) in set.plant_params() {
-        let _ = writeln!(out, "  {name} = {value}");
-    }
-    let _ = writeln!(out, "state dimension: {}", set.state_dim());
-    let _ = writeln!(out, "actions: {}", set.n_actions());
-    let [continuing, goal, failure] = s.transitions_by_status;
-    let _ = writeln!(
-        out,
-        "transitions: {} (continuing {continuing}, goal {goal}, failure {failure})",
-        set.len()
-    );
-    let _ = writeln!(
-        out,
-        "episodes: {} (goal {}, failure {}, truncated {}, open {})",
-        set.episodes().len(),
-        s.episodes_goal,
-        s.episodes_failure,
-        s.episodes_truncated,
-        s.episodes_open
-    );
-    let _ = match s.reward_range {
-        Some((lo, hi)) => writeln!(out, "reward range: [{lo}, {hi}]"),
-        None => writeln!(out, "reward range: (no transitions)"),
-    };
-    if !set.metadata().is_empty() {
-        let _ = writeln!(out, "metadata:");
-        for (key, value) in set.metadata() {
-            let _ = writeln!(out, "  {key} = {}", value.escape_debug());
-        }
-    }
-    out
 }

@@ -9,13 +9,14 @@ use std::process::Command;
 use serde_json::Value;
 
 /// The library crates, in dependency (publishing) order.
-const LIBRARIES: [&str; 6] = [
+const LIBRARIES: [&str; 7] = [
     "fqi-plants",
     "fqi-transitions",
     "fqi-tiles",
     "fqi-cmac",
     "fqi-trees",
     "fqi",
+    "fqi-paper",
 ];
 
 fn metadata() -> Value {

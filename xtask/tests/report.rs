@@ -50,12 +50,21 @@ fn run_file(
     residuals: &[Option<f64>],
     evaluations: &[(f64, Option<f64>, f64)],
 ) -> Value {
+    // The preset's run configuration of the learner, each run with a master seed of its own.
+    let preset = fqi::ExperimentConfig::preset(experiment).unwrap();
+    let kind = preset
+        .learners
+        .iter()
+        .find(|l| l.name() == learner)
+        .unwrap_or_else(|| panic!("no learner {learner} in {experiment}"));
+    let mut config = serde_json::to_value(preset.run_config(kind.clone())).unwrap();
+    config["seed"]["master"] = json!(2007 + run);
     json!({
         "experiment": experiment,
         "learner": learner,
         "run": run,
         "seed": 2007,
-        "config": {"discount": 0.98, "learner": learner, "seed": 2007 + run},
+        "config": config,
         "config_hash": "0123abcd",
         "iterations": residuals.iter().enumerate()
             .map(|(i, r)| json!({"n": i + 1, "bellman_residual": r})).collect::<Vec<_>>(),
@@ -65,7 +74,6 @@ fn run_file(
         "rounds": [{"episodes": 50, "transitions": 6000 + 100 * run}],
         "diverged_at": null,
         "wall_seconds": 1.25,
-        "a_field_from_a_newer_version": [1, 2, 3],
     })
 }
 

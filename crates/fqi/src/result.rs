@@ -48,6 +48,12 @@ pub struct EvaluationRecord {
     pub mean_steps_capped_non_goal: f64,
 }
 
+/// A field that must be present but may be null (serde reads a missing plain `Option` field as
+/// `None`, but not one with a deserializer of its own).
+fn present_or_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
+    Option::<u32>::deserialize(d)
+}
+
 fn nan() -> f64 {
     f64::NAN
 }
@@ -92,7 +98,9 @@ pub struct RunResult {
     pub evaluations: Vec<EvaluationRecord>,
     /// Cumulative episodes and transitions after each round.
     pub rounds: Vec<RoundRecord>,
-    /// The iteration at which a weight or target became non-finite, if one did.
+    /// The iteration at which a weight or target became non-finite, if one did (`null` if none:
+    /// the field is required, so that a file cut short of it does not read as converged).
+    #[serde(deserialize_with = "present_or_null")]
     pub diverged_at: Option<u32>,
     /// Wall-clock time of the run (a measurement, not a result).
     pub wall_seconds: f64,

@@ -1,4 +1,5 @@
-//! `cargo xtask report`: result files → `summary.csv`, SVG figures and `REPORT.md` (model.md §7).
+//! Result files → `summary.csv`, SVG figures and `REPORT.md` (model.md §7): what `cargo xtask
+//! report` does, through [`write_report`].
 //!
 //! Pure functions from loaded results to outputs; [`write_report`] is the one entry point, also
 //! called by `reproduce` after its runs.
@@ -22,119 +23,61 @@
 //! `max_difference_other_untouched` the same when those features start from different values;
 //! `n_untouched_features` how many such features there are.
 //!
-//! Outputs: `OUT/<experiment>/summary.csv` (see [`summary`]), `OUT/<experiment>/*.svg` (see
-//! [`figures`]) and `OUT/REPORT.md` (see [`markdown`] and, for the claims, [`claims`]). When
+//! Outputs: `OUT/<experiment>/summary.csv` (see `summary`), `OUT/<experiment>/*.svg` (see
+//! `figures`) and `OUT/REPORT.md` (see `markdown` and, for the claims, [`claims`]). When
 //! `OUT/ablations/` exists (`reproduce --ablations`), every reading's tree is judged too:
 //! `REPORT.md` gains a section "Ablations" and each experiment an `ablations.svg` (see
-//! [`ablations`]). Every file
+//! `ablations`). Every file
 //! is written to a temporary name and renamed, so a reader never sees half a file. The outputs
 //! hold no time stamp and no `wall_seconds`: the same result files give the same bytes.
 
 mod ablations;
-mod claims;
-mod curves;
+pub mod claims;
+pub mod curves;
 mod figures;
-mod load;
+pub mod load;
 mod markdown;
-mod profile;
-mod stats;
+pub mod profile;
+pub mod stats;
 mod summary;
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use crate::Failure;
-use profile::Profile;
-pub(crate) use profile::QUICK_NOTICE;
+pub use profile::QUICK_NOTICE;
 
-/// Arguments of `cargo xtask report`.
-#[derive(Debug, clap::Args)]
-pub(crate) struct ReportArgs {
-    /// The output directory of a reproduction: reads DIR/results/, writes DIR/REPORT.md,
-    /// DIR/EXPERIMENT/summary.csv and the figures (default: target/reproduce in the workspace,
-    /// as for `reproduce`, from any directory).
-    #[arg(long, value_name = "DIR")]
-    pub(crate) out: Option<PathBuf>,
-    /// Also copy REPORT.md and every figure into DIR/figures/ (for `docs/`: `--publish docs`),
-    /// so that a recorded reproduction in the documentation is the report's own output.
-    #[arg(long, value_name = "DIR")]
-    pub(crate) publish: Option<PathBuf>,
-}
+use crate::PaperError;
+use crate::experiments::EXPERIMENTS;
+use crate::readings::ABLATIONS_DIR;
+use crate::store;
+use profile::Profile;
 
 /// What [`write_report`] read and concluded.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct ReportSummary {
+pub struct ReportSummary {
     /// The number of run files read.
-    pub(crate) runs: usize,
+    pub runs: usize,
     /// The experiments found, in report order.
-    pub(crate) experiments: Vec<String>,
+    pub experiments: Vec<String>,
     /// Every claim's id and verdict (`pass`, `fail`, `not run`).
-    pub(crate) claims: Vec<(&'static str, &'static str)>,
+    pub claims: Vec<(&'static str, &'static str)>,
     /// The report written.
-    pub(crate) report: PathBuf,
+    pub report: PathBuf,
     /// With readings present (`OUT/ablations/`): each claim's kind over them (`robust`,
     /// `hinges`, `fails`, `passes`, `not run`).
-    pub(crate) ablations: Option<Vec<(&'static str, &'static str)>>,
+    pub ablations: Option<Vec<(&'static str, &'static str)>>,
     /// The experiments computed with the quick smoke profile.
-    pub(crate) quick: Vec<String>,
+    pub quick: Vec<String>,
     /// The experiments that are not a paper preset (not judged by the claims).
-    pub(crate) custom: Vec<String>,
-}
-
-/// Runs `cargo xtask report`: writes the report and prints one line per claim.
-///
-/// # Errors
-/// As [`write_report`].
-pub(crate) fn run(args: &ReportArgs) -> Result<(), Failure> {
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| crate::reproduce::default_out("reproduce"));
-    let summary = write_report(&out)?;
-    if let Some(docs) = &args.publish {
-        publish(&out, &summary, &docs.join("figures"))?;
-    }
-    let verdicts: Vec<String> = summary
-        .claims
-        .iter()
-        .map(|(id, verdict)| format!("{id} {verdict}"))
-        .collect();
-    #[allow(clippy::print_stdout)]
-    {
-        if !summary.quick.is_empty() {
-            println!("{QUICK_NOTICE} ({})", summary.quick.join(", "));
-        }
-        if !summary.custom.is_empty() {
-            println!(
-                "not a paper preset, so no claim judges it: {}",
-                summary.custom.join(", ")
-            );
-        }
-        println!(
-            "read {} run files ({}); wrote {}\nclaims: {}",
-            summary.runs,
-            if summary.experiments.is_empty() {
-                "no experiments".to_owned()
-            } else {
-                summary.experiments.join(", ")
-            },
-            summary.report.display(),
-            verdicts.join(", ")
-        );
-        if let Some(kinds) = &summary.ablations {
-            let kinds: Vec<String> = kinds.iter().map(|(id, k)| format!("{id} {k}")).collect();
-            println!("over the readings (ablations): {}", kinds.join(", "));
-        }
-    }
-    Ok(())
+    pub custom: Vec<String>,
 }
 
 /// Reads `out/results/` and writes every summary, figure and `out/REPORT.md`.
 ///
 /// # Errors
-/// Exit status 2 for a missing `results` directory or a malformed result file (the message names
-/// the path and field); 1 for a file that cannot be written.
-pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
+/// [`PaperError::Input`] for a missing `results` directory or a malformed result file (the
+/// message names the path and field); [`PaperError::Failed`] for a file that cannot be written.
+pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
     let results = load::load_results(&out.join("results"))?;
     profile::check_consistent(&results, &out.join("results"), true)?;
     let profiles = profile::profiles(&results);
@@ -158,15 +101,16 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
             .collect();
         let dir = out.join(&experiment.id);
         fs::create_dir_all(&dir).map_err(|e| write_failure(&dir, &e))?;
-        let csv = summary::summary_csv(&learners).map_err(|e| Failure {
-            code: 1,
-            message: format!("cannot format the summary of {}: {e}", experiment.id),
+        let csv = summary::summary_csv(&learners).map_err(|e| {
+            PaperError::failed(format!(
+                "cannot format the summary of {}: {e}",
+                experiment.id
+            ))
         })?;
         write_atomic(&dir.join("summary.csv"), &csv)?;
         for spec in figures::figure_specs(&experiment.id) {
-            let svg = figures::render(&spec, &experiment.id, &learners).map_err(|e| Failure {
-                code: 1,
-                message: format!("cannot draw {}/{}: {e}", experiment.id, spec.file),
+            let svg = figures::render(&spec, &experiment.id, &learners).map_err(|e| {
+                PaperError::failed(format!("cannot draw {}/{}: {e}", experiment.id, spec.file))
             })?;
             write_atomic(&dir.join(spec.file), &svg)?;
         }
@@ -181,13 +125,10 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
             .collect(),
     };
     let claims = claims::judge_all(&presets);
-    let section = if out
-        .join(crate::reproduce::ablations::ABLATIONS_DIR)
-        .is_dir()
-    {
+    let section = if out.join(ABLATIONS_DIR).is_dir() {
         let judged = ablations::judge_readings(out, &results)?;
         let mut drawn = Vec::new();
-        for id in crate::reproduce::EXPERIMENTS {
+        for id in EXPERIMENTS {
             let run = judged.iter().any(|j| {
                 j.reading.applies_to(id)
                     && j.results
@@ -197,9 +138,8 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
             if !run {
                 continue;
             }
-            let svg = ablations::render(&judged, id).map_err(|e| Failure {
-                code: 1,
-                message: format!("cannot draw {id}/{}: {e}", ablations::FIGURE),
+            let svg = ablations::render(&judged, id).map_err(|e| {
+                PaperError::failed(format!("cannot draw {id}/{}: {e}", ablations::FIGURE))
             })?;
             let dir = out.join(id);
             fs::create_dir_all(&dir).map_err(|e| write_failure(&dir, &e))?;
@@ -232,19 +172,18 @@ pub(crate) fn write_report(out: &Path) -> Result<ReportSummary, Failure> {
     })
 }
 
-/// Copies `out/REPORT.md` and `out/<experiment>/*.svg` into `dest` (`dest/REPORT.md`,
+/// Copies `out/REPORT.md` and `out/<experiment>/*.svg` of a report written by [`write_report`]
+/// (whose `summary` it takes) into `dest` (`dest/REPORT.md`,
 /// `dest/<experiment>/*.svg`). The report's links to the figures are relative, so they hold in
 /// the copy too.
-fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), Failure> {
-    let copy = |from: &Path, to: &Path| -> Result<(), Failure> {
-        let bytes = fs::read(from).map_err(|e| Failure {
-            code: 1,
-            message: format!("cannot read {}: {e}", from.display()),
-        })?;
+pub fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), PaperError> {
+    let copy = |from: &Path, to: &Path| -> Result<(), PaperError> {
+        let bytes = fs::read(from)
+            .map_err(|e| PaperError::failed(format!("cannot read {}: {e}", from.display())))?;
         if let Some(dir) = to.parent() {
             fs::create_dir_all(dir).map_err(|e| write_failure(dir, &e))?;
         }
-        crate::reproduce::write_atomic(to, &bytes).map_err(|message| Failure { code: 1, message })
+        store::write_atomic(to, &bytes).map_err(PaperError::Failed)
     };
     copy(&summary.report, &dest.join("REPORT.md"))?;
     for experiment in &summary.experiments {
@@ -266,15 +205,11 @@ fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), Failu
     Ok(())
 }
 
-fn write_failure(path: &Path, e: &std::io::Error) -> Failure {
-    Failure {
-        code: 1,
-        message: format!("cannot write {}: {e}", path.display()),
-    }
+fn write_failure(path: &Path, e: &std::io::Error) -> PaperError {
+    PaperError::failed(format!("cannot write {}: {e}", path.display()))
 }
 
 /// Writes `text` atomically (the reproduction's own writer: temporary file, fsync, rename).
-fn write_atomic(path: &Path, text: &str) -> Result<(), Failure> {
-    crate::reproduce::write_atomic(path, text.as_bytes())
-        .map_err(|message| Failure { code: 1, message })
+fn write_atomic(path: &Path, text: &str) -> Result<(), PaperError> {
+    store::write_atomic(path, text.as_bytes()).map_err(PaperError::Failed)
 }

@@ -21,7 +21,7 @@ const T_975: [f64; 30] = [
 
 /// t_{0.975, df}: the table for df ≤ 30, else the Cornish–Fisher expansion of Abramowitz & Stegun
 /// 26.7.5 about the normal quantile (error below 1e-6 for df > 30).
-pub(crate) fn t_975(df: usize) -> f64 {
+pub fn t_975(df: usize) -> f64 {
     if df == 0 {
         return f64::NAN;
     }
@@ -42,35 +42,35 @@ pub(crate) fn t_975(df: usize) -> f64 {
 
 /// The statistics of one point over runs; undefined numbers are NaN.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Stat {
+pub struct Stat {
     /// Number of values that entered.
-    pub(crate) runs: usize,
+    pub runs: usize,
     /// Arithmetic mean (`+∞` if any value is non-finite).
-    pub(crate) mean: f64,
+    pub mean: f64,
     /// Sample standard deviation (n − 1 denominator); NaN for one value or a non-finite one.
-    pub(crate) std: f64,
+    pub std: f64,
     /// Lower end of the 95% interval mean ± t_{0.975, n−1} · std / √n.
-    pub(crate) ci_low: f64,
+    pub ci_low: f64,
     /// Upper end of that interval.
-    pub(crate) ci_high: f64,
+    pub ci_high: f64,
     /// Lower end of the 95% interval of the geometric mean, computed on the logarithms:
     /// exp(m ± t_{0.975, n−1} · s / √n) with m and s the mean and sample standard deviation of
     /// ln v. Positive wherever it is defined, so it can be drawn on a log axis; NaN for fewer than
     /// two values or when a value is not finite and positive (the log of 0 or of +∞).
-    pub(crate) log_ci_low: f64,
+    pub log_ci_low: f64,
     /// Upper end of that interval.
-    pub(crate) log_ci_high: f64,
+    pub log_ci_high: f64,
     /// Median (linear interpolation between order statistics).
-    pub(crate) median: f64,
+    pub median: f64,
     /// First quartile (same interpolation: R's type 7).
-    pub(crate) q1: f64,
+    pub q1: f64,
     /// Third quartile.
-    pub(crate) q3: f64,
+    pub q3: f64,
 }
 
 impl Stat {
     /// The statistics of `values` (at least one).
-    pub(crate) fn of(values: &[f64]) -> Self {
+    pub fn of(values: &[f64]) -> Self {
         let n = values.len();
         let mut sorted = values.to_vec();
         // Non-finite values are read as +∞ so that the order is total.
@@ -131,7 +131,7 @@ fn log_interval(values: &[f64]) -> (f64, f64) {
 /// standard deviation of ln v. exp(m + s²/2) is the log-normal mean, and the square root is the
 /// standard error of m + s²/2. Deterministic (no resampling), and positive at both ends; NaN for
 /// fewer than two values or when a value is not finite and positive.
-pub(crate) fn positive_mean_interval(values: &[f64]) -> (f64, f64) {
+pub fn positive_mean_interval(values: &[f64]) -> (f64, f64) {
     let n = values.len();
     if n < 2 || !values.iter().all(|v| v.is_finite() && *v > 0.0) {
         return (f64::NAN, f64::NAN);
@@ -163,10 +163,10 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// A curve over runs: the statistics at each iteration n, in increasing n.
-pub(crate) type Curve = Vec<(u64, Stat)>;
+pub type Curve = Vec<(u64, Stat)>;
 
 /// Builds a curve from per-run `(n, value)` points; `None` values are left out.
-pub(crate) fn curve(points: impl IntoIterator<Item = (u64, Option<f64>)>) -> Curve {
+pub fn curve(points: impl IntoIterator<Item = (u64, Option<f64>)>) -> Curve {
     let mut by_n: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
     for (n, value) in points {
         let entry = by_n.entry(n).or_default();

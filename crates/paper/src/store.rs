@@ -19,7 +19,7 @@ use serde::de::DeserializeOwned;
 
 /// What the scheduler needs to know about a result: the fields it checks on resume, and the one
 /// it rewrites for each experiment that shares a run.
-pub(crate) trait RunRecord: Serialize + DeserializeOwned + Send {
+pub trait RunRecord: Serialize + DeserializeOwned + Send {
     /// The experiment id recorded in the file.
     fn experiment(&self) -> &str;
     /// Records `id` as the experiment.
@@ -34,19 +34,19 @@ pub(crate) trait RunRecord: Serialize + DeserializeOwned + Send {
 
 /// The paths under an output directory.
 #[derive(Debug, Clone)]
-pub(crate) struct Layout {
+pub struct Layout {
     out: PathBuf,
 }
 
 impl Layout {
     /// The layout under `out`.
-    pub(crate) fn new(out: impl Into<PathBuf>) -> Self {
+    pub fn new(out: impl Into<PathBuf>) -> Self {
         Layout { out: out.into() }
     }
 
     /// The layout of the reproduction tree `tree` (a path relative to `OUT/`; empty: `OUT/`
     /// itself), such as `OUT/ablations/order-shuffled`.
-    pub(crate) fn tree(&self, tree: &str) -> Layout {
+    pub fn tree(&self, tree: &str) -> Layout {
         if tree.is_empty() {
             self.clone()
         } else {
@@ -55,30 +55,30 @@ impl Layout {
     }
 
     /// `OUT/results`.
-    pub(crate) fn results(&self) -> PathBuf {
+    pub fn results(&self) -> PathBuf {
         self.out.join("results")
     }
 
     /// `OUT/results/<experiment>/<learner>`.
-    pub(crate) fn learner_dir(&self, experiment: &str, learner: &str) -> PathBuf {
+    pub fn learner_dir(&self, experiment: &str, learner: &str) -> PathBuf {
         self.results().join(experiment).join(learner)
     }
 
     /// `OUT/results/<experiment>/<learner>/run-<k>.json`.
-    pub(crate) fn result_path(&self, experiment: &str, learner: &str, run: u32) -> PathBuf {
+    pub fn result_path(&self, experiment: &str, learner: &str, run: u32) -> PathBuf {
         self.learner_dir(experiment, learner)
             .join(format!("run-{run}.json"))
     }
 
     /// `OUT/results/<experiment>/<learner>/run-<k>.fqt`.
-    pub(crate) fn transitions_path(&self, experiment: &str, learner: &str, run: u32) -> PathBuf {
+    pub fn transitions_path(&self, experiment: &str, learner: &str, run: u32) -> PathBuf {
         self.learner_dir(experiment, learner)
             .join(format!("run-{run}.fqt"))
     }
 }
 
 /// The bytes of a result file: pretty JSON and a final newline.
-pub(crate) fn to_bytes<R: RunRecord>(record: &R) -> Result<Vec<u8>, String> {
+pub fn to_bytes<R: RunRecord>(record: &R) -> Result<Vec<u8>, String> {
     let mut bytes = serde_json::to_vec_pretty(record).map_err(|e| e.to_string())?;
     bytes.push(b'\n');
     Ok(bytes)
@@ -87,7 +87,7 @@ pub(crate) fn to_bytes<R: RunRecord>(record: &R) -> Result<Vec<u8>, String> {
 /// Reads the result at `path` if it is a complete result of this run: it parses, and its
 /// experiment, learner, run and `config_hash` are the expected ones. A missing, partial or
 /// corrupt file, or a result of another configuration, gives `None` (and is recomputed).
-pub(crate) fn load_complete<R: RunRecord>(
+pub fn load_complete<R: RunRecord>(
     path: &Path,
     experiment: &str,
     learner: &str,
@@ -106,7 +106,7 @@ pub(crate) fn load_complete<R: RunRecord>(
 /// The `config_hash` of the result at `path` if it is a complete result of this run (experiment,
 /// learner and run as expected) computed with another configuration: a file that a rerun would
 /// replace by a result of another configuration.
-pub(crate) fn foreign_hash<R: RunRecord>(
+pub fn foreign_hash<R: RunRecord>(
     path: &Path,
     experiment: &str,
     learner: &str,
@@ -125,7 +125,7 @@ pub(crate) fn foreign_hash<R: RunRecord>(
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// A fresh temporary path beside `path`, unique within this process and across processes.
-pub(crate) fn temp_path(path: &Path) -> PathBuf {
+pub fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map_or_else(|| "file".into(), |n| n.to_string_lossy().into_owned());
@@ -138,7 +138,7 @@ pub(crate) fn temp_path(path: &Path) -> PathBuf {
 ///
 /// # Errors
 /// The I/O error of the step that failed, with the path in the message.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     let temp = temp_path(path);
     let result = write_then_rename(&temp, path, bytes);
     if result.is_err() {
@@ -174,7 +174,7 @@ fn sync_dir(dir: &Path) -> io::Result<()> {
 ///
 /// # Errors
 /// A message naming the directory and the I/O error.
-pub(crate) fn ensure_writable(dir: &Path) -> Result<(), String> {
+pub fn ensure_writable(dir: &Path) -> Result<(), String> {
     fs::create_dir_all(dir)
         .map_err(|e| format!("cannot create the output directory {}: {e}", dir.display()))?;
     let probe = temp_path(&dir.join("write-probe"));
@@ -200,7 +200,7 @@ pub(crate) mod tests {
     use fqi::{Experiment, ExperimentConfig, LearnerConfig, LearnerKind, RunResult};
 
     use super::*;
-    use crate::reproduce::experiments;
+    use crate::reproduce::jobs as experiments;
     use crate::reproduce::plan::{Job, plan};
 
     pub(crate) fn scratch(name: &str) -> PathBuf {

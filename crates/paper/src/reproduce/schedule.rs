@@ -17,7 +17,7 @@ use fqi_transitions::TransitionSet;
 use super::plan::Job;
 use super::progress::Progress;
 use super::store::{self, Layout, RunRecord};
-use crate::Failure;
+use crate::PaperError;
 
 /// How to run the jobs.
 #[derive(Debug, Clone, Copy)]
@@ -126,7 +126,7 @@ fn refuse_foreign<C, R: RunRecord>(
     jobs: &[Job<C>],
     layout: &Layout,
     options: &Options,
-) -> Result<(), Failure> {
+) -> Result<(), PaperError> {
     if options.fresh {
         return Ok(());
     }
@@ -145,7 +145,7 @@ fn refuse_foreign<C, R: RunRecord>(
     let Some((path, theirs, ours)) = foreign.first() else {
         return Ok(());
     };
-    Err(Failure::input(format!(
+    Err(PaperError::input(format!(
         "{} complete result{} in {} {} computed with another configuration (e.g. {}: config_hash \
          {theirs}, this run's {ours}); nothing was changed. Pass --fresh to replace {}, or --out \
          DIR to write elsewhere",
@@ -161,8 +161,8 @@ fn refuse_foreign<C, R: RunRecord>(
 /// Runs `jobs`: skips complete ones, copies shared ones, computes the rest with `compute`.
 ///
 /// # Errors
-/// Exit status 2 (before anything is written) when a complete result of another configuration
-/// is in the way and `--fresh` is not given; exit status 1 when the output directory cannot be
+/// [`PaperError::Input`] (before anything is written) when a complete result of another configuration
+/// is in the way and `--fresh` is not given; [`PaperError::Failed`] when the output directory cannot be
 /// written (before anything is computed), a result cannot be written, or `compute` fails or
 /// panics; the message names the path or run.
 pub(crate) fn execute<C, R, F>(
@@ -170,13 +170,13 @@ pub(crate) fn execute<C, R, F>(
     layout: &Layout,
     options: &Options,
     compute: F,
-) -> Result<Outcome, Failure>
+) -> Result<Outcome, PaperError>
 where
     C: Sync,
     R: RunRecord,
     F: Fn(&Job<C>) -> Result<Computed<R>, String> + Sync,
 {
-    let fail = |message: String| Failure { code: 1, message };
+    let fail = |message: String| PaperError::Failed(message);
     refuse_foreign::<C, R>(jobs, layout, options)?;
     // An unwritable output directory is found before any run is computed.
     store::ensure_writable(&layout.results()).map_err(fail)?;
@@ -290,13 +290,13 @@ mod tests {
     use fqi::{RunResult, ValidRunConfig};
     use serde_json::Value;
 
-    use super::super::experiments;
-    use super::super::store::tests::{scratch, shared_jobs};
+    use super::super::jobs;
     use super::*;
+    use crate::store::tests::{scratch, shared_jobs};
 
     /// A real run of the job, through `fqi`.
     fn run(job: &Job<ValidRunConfig>) -> Result<Computed<RunResult>, String> {
-        experiments::compute(job).map(|o| experiments::computed(o, false))
+        jobs::compute(job).map(|o| jobs::computed(o, false))
     }
 
     fn options(threads: usize) -> Options {
@@ -407,15 +407,15 @@ mod tests {
             computed
         })
         .unwrap_err();
-        assert_eq!(refused.code, 2);
+        assert!(matches!(refused, PaperError::Input(_)));
         assert!(
-            refused.message.contains("1 complete result")
-                && refused.message.contains(&foreign.display().to_string())
+            refused.to_string().contains("1 complete result")
+                && refused.to_string().contains(&foreign.display().to_string())
                 && refused
-                    .message
+                    .to_string()
                     .contains("config_hash 0123456789abcdef, this run's"),
             "{}",
-            refused.message
+            refused.to_string()
         );
         assert_eq!(raw(&dir), damaged_tree);
         // Moved away, it is missing like any other.
@@ -476,13 +476,17 @@ mod tests {
             }
         })
         .unwrap_err();
-        assert_eq!(err.code, 1);
+        assert!(matches!(err, PaperError::Failed(_)));
         assert!(
-            err.message.contains("an injected failure"),
+            err.to_string().contains("an injected failure"),
             "{}",
-            err.message
+            err.to_string()
         );
-        assert!(err.message.contains("3 runs finished"), "{}", err.message);
+        assert!(
+            err.to_string().contains("3 runs finished"),
+            "{}",
+            err.to_string()
+        );
         assert_eq!(files(&dir).len(), 3);
         let err = execute(&shared_jobs(), &layout, &options(1), |job| {
             assert!(
@@ -493,9 +497,9 @@ mod tests {
         })
         .unwrap_err();
         assert!(
-            err.message.contains("a acmac run 1 (also b) panicked"),
+            err.to_string().contains("a acmac run 1 (also b) panicked"),
             "{}",
-            err.message
+            err.to_string()
         );
     }
 
@@ -516,9 +520,10 @@ mod tests {
         .unwrap_err();
         assert_eq!(count.into_inner(), 0);
         assert!(
-            err.message.contains("cannot create the output directory"),
+            err.to_string()
+                .contains("cannot create the output directory"),
             "{}",
-            err.message
+            err.to_string()
         );
     }
 }

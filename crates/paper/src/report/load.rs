@@ -10,50 +10,64 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use fqi::{EvaluationRecord, RunResult};
 use serde::{Deserialize, Deserializer};
 
-use crate::Failure;
+use crate::PaperError;
+use crate::experiments::{experiment_rank, learner_rank};
 
-/// One run of one learner, as read from its `run-<k>.json`.
+/// One run of one learner, as the report reads it from its `run-<k>.json` (an
+/// [`fqi::RunResult`]).
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Run {
+pub struct Run {
     /// The run index k.
-    pub(crate) run: u64,
-    /// The whole run configuration (an object).
-    pub(crate) config: serde_json::Map<String, serde_json::Value>,
+    pub run: u64,
+    /// The whole run configuration, as a JSON object.
+    pub config: serde_json::Map<String, serde_json::Value>,
     /// `(n, bellman_residual)` per iteration; a null (non-finite) residual is `+∞`.
-    pub(crate) residuals: Vec<(u64, f64)>,
-    /// The evaluations, in file order.
-    pub(crate) evaluations: Vec<Evaluation>,
+    pub residuals: Vec<(u64, f64)>,
+    /// The evaluations, in file order (a null number is NaN).
+    pub evaluations: Vec<EvaluationRecord>,
     /// Cumulative `(episodes, transitions)` per round.
-    pub(crate) rounds: Vec<(u64, u64)>,
+    pub rounds: Vec<(u64, u64)>,
     /// The iteration at which a weight or target became non-finite, if any.
-    pub(crate) diverged_at: Option<u64>,
+    pub diverged_at: Option<u64>,
 }
 
-/// One evaluation point of a run; `None` stands for a null (non-finite or undefined) number.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
-pub(crate) struct Evaluation {
-    /// The iteration N after which the greedy policy was tested.
-    pub(crate) n: u64,
-    /// Fraction of test episodes that reached the goal.
-    #[serde(deserialize_with = "nullable")]
-    pub(crate) success_rate: Option<f64>,
-    /// Mean steps over the successful test episodes (null when none succeeded).
-    #[serde(deserialize_with = "nullable")]
-    pub(crate) mean_steps_success: Option<f64>,
-    /// Mean steps with failed or truncated episodes counted at the step limit.
-    #[serde(deserialize_with = "nullable")]
-    pub(crate) mean_steps_capped: Option<f64>,
-    /// How many test starts are goal states (absent in files written before it was recorded).
-    #[serde(default)]
-    pub(crate) goal_starts: Option<u64>,
-    /// Mean steps over the successful episodes from starts that are not goal states.
-    #[serde(default)]
-    pub(crate) mean_steps_success_non_goal: Option<f64>,
-    /// Mean steps over the starts that are not goal states, failures counted at the limit.
-    #[serde(default)]
-    pub(crate) mean_steps_capped_non_goal: Option<f64>,
+impl Run {
+    /// The report's view of `result`.
+    pub fn of(result: RunResult) -> Self {
+        let config = match serde_json::to_value(&result.config) {
+            Ok(serde_json::Value::Object(config)) => config,
+            _ => serde_json::Map::new(),
+        };
+        Run {
+            run: u64::from(result.run),
+            config,
+            residuals: result
+                .iterations
+                .iter()
+                .map(|i| (u64::from(i.n), finite_or_inf(i.bellman_residual)))
+                .collect(),
+            evaluations: result.evaluations,
+            rounds: result
+                .rounds
+                .iter()
+                .map(|r| (r.episodes, r.transitions))
+                .collect(),
+            diverged_at: result.diverged_at.map(u64::from),
+        }
+    }
+}
+
+/// A non-finite residual (null in the file, NaN once read) as `+∞`.
+fn finite_or_inf(x: f64) -> f64 {
+    if x.is_nan() { f64::INFINITY } else { x }
+}
+
+/// `Some(x)` for a number, `None` for NaN (a null in the run file: non-finite or undefined).
+pub fn defined(x: f64) -> Option<f64> {
+    (!x.is_nan()).then_some(x)
 }
 
 /// The Theorem 1 measurement of one experiment, read from `results/<experiment>/theorem1.json`.
@@ -63,51 +77,50 @@ pub(crate) struct Evaluation {
 /// measured inputs between the two limits when the features that no training input activates hold
 /// the same value in both starts; `max_difference_other_untouched` the same when they differ.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
-pub(crate) struct Theorem1 {
+pub struct Theorem1 {
     /// The experiment whose transition set was used (required; the directory decides).
-    #[allow(dead_code)]
-    pub(crate) experiment: String,
+    pub experiment: String,
     /// The run whose transition set was used.
-    pub(crate) run: u64,
+    pub run: u64,
     /// Bellman residual per iteration from zero weights (null = non-finite, read as `+∞`).
     #[serde(deserialize_with = "residual_list")]
-    pub(crate) residuals_from_zero: Vec<f64>,
+    pub residuals_from_zero: Vec<f64>,
     /// Bellman residual per iteration from random weights.
     #[serde(deserialize_with = "residual_list")]
-    pub(crate) residuals_from_random: Vec<f64>,
+    pub residuals_from_random: Vec<f64>,
     /// Largest difference of the two limits, untouched features equal in both starts.
     #[serde(deserialize_with = "nullable")]
-    pub(crate) max_difference_same_untouched: Option<f64>,
+    pub max_difference_same_untouched: Option<f64>,
     /// Largest difference of the two limits, untouched features different in the two starts.
     #[serde(deserialize_with = "nullable")]
-    pub(crate) max_difference_other_untouched: Option<f64>,
+    pub max_difference_other_untouched: Option<f64>,
     /// Number of features that no training input activates.
-    pub(crate) n_untouched_features: u64,
+    pub n_untouched_features: u64,
 }
 
 /// All runs of one learner in one experiment, ordered by run index.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct LearnerRuns {
+pub struct LearnerRuns {
     /// The learner's name (`cmac`, `acmac`, ...).
-    pub(crate) learner: String,
+    pub learner: String,
     /// Its runs.
-    pub(crate) runs: Vec<Run>,
+    pub runs: Vec<Run>,
 }
 
 /// Everything read for one experiment.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Experiment {
+pub struct Experiment {
     /// The experiment id (`mc-50`, ...).
-    pub(crate) id: String,
+    pub id: String,
     /// Its learners in report order (see [`learner_rank`]).
-    pub(crate) learners: Vec<LearnerRuns>,
+    pub learners: Vec<LearnerRuns>,
     /// Its Theorem 1 measurement, if present.
-    pub(crate) theorem1: Option<Theorem1>,
+    pub theorem1: Option<Theorem1>,
 }
 
 impl Experiment {
     /// The runs of `learner`, if any were read.
-    pub(crate) fn learner(&self, learner: &str) -> Option<&LearnerRuns> {
+    pub fn learner(&self, learner: &str) -> Option<&LearnerRuns> {
         self.learners
             .iter()
             .find(|l| l.learner == learner && !l.runs.is_empty())
@@ -116,95 +129,30 @@ impl Experiment {
 
 /// Everything read from `OUT/results/`.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub(crate) struct Results {
+pub struct Results {
     /// The experiments in report order (see [`experiment_rank`]).
-    pub(crate) experiments: Vec<Experiment>,
+    pub experiments: Vec<Experiment>,
 }
 
 impl Results {
     /// The experiment `id`, if any of its files were read.
-    pub(crate) fn experiment(&self, id: &str) -> Option<&Experiment> {
+    pub fn experiment(&self, id: &str) -> Option<&Experiment> {
         self.experiments.iter().find(|e| e.id == id)
     }
 
     /// The runs of `learner` in experiment `id`.
-    pub(crate) fn runs(&self, id: &str, learner: &str) -> Option<&LearnerRuns> {
+    pub fn runs(&self, id: &str, learner: &str) -> Option<&LearnerRuns> {
         self.experiment(id)?.learner(learner)
     }
 
     /// The number of run files read.
-    pub(crate) fn n_runs(&self) -> usize {
+    pub fn n_runs(&self) -> usize {
         self.experiments
             .iter()
             .flat_map(|e| &e.learners)
             .map(|l| l.runs.len())
             .sum()
     }
-}
-
-/// The experiments of model.md §6, in the paper's order.
-pub(crate) const EXPERIMENTS: [&str; 5] = [
-    "mc-50",
-    "mc-150",
-    "acrobot",
-    "acrobot-large",
-    "acrobot-reset",
-];
-
-/// The learners of model.md §7, in report order.
-pub(crate) const LEARNERS: [&str; 5] = ["cmac", "cmac-reset", "acmac", "aecmac", "aecmac-exact"];
-
-/// Sort key of an experiment id: the paper's order first, then others by name.
-pub(crate) fn experiment_rank(id: &str) -> (usize, String) {
-    let rank = EXPERIMENTS
-        .iter()
-        .position(|e| *e == id)
-        .unwrap_or(EXPERIMENTS.len());
-    (rank, id.to_owned())
-}
-
-/// Sort key of a learner name: model.md §7's order first, then others by name.
-pub(crate) fn learner_rank(name: &str) -> (usize, String) {
-    let rank = LEARNERS
-        .iter()
-        .position(|l| *l == name)
-        .unwrap_or(LEARNERS.len());
-    (rank, name.to_owned())
-}
-
-/// The raw run file; unknown fields are tolerated, every listed one is required.
-#[derive(Deserialize)]
-struct RunFile {
-    #[allow(dead_code)]
-    experiment: String,
-    learner: String,
-    run: u64,
-    #[allow(dead_code)]
-    seed: serde_json::Value,
-    config: serde_json::Map<String, serde_json::Value>,
-    #[allow(dead_code)]
-    config_hash: String,
-    iterations: Vec<IterationRecord>,
-    evaluations: Vec<Evaluation>,
-    rounds: Vec<RoundRecord>,
-    #[serde(deserialize_with = "nullable")]
-    diverged_at: Option<u64>,
-    #[allow(dead_code)]
-    #[serde(deserialize_with = "nullable")]
-    wall_seconds: Option<f64>,
-}
-
-#[derive(Deserialize)]
-struct IterationRecord {
-    n: u64,
-    #[serde(deserialize_with = "nullable")]
-    bellman_residual: Option<f64>,
-}
-
-#[derive(Deserialize)]
-struct RoundRecord {
-    episodes: u64,
-    transitions: u64,
 }
 
 /// A field that must be present but may be null. (A plain `Option` field would also accept a
@@ -226,9 +174,9 @@ fn residual_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> 
 /// # Errors
 /// A missing or unreadable `results` directory, an unreadable or malformed file (the message names
 /// its path and, from serde, the field), or a file whose `learner` or `run` disagrees with its path.
-pub(crate) fn load_results(results: &Path) -> Result<Results, Failure> {
+pub fn load_results(results: &Path) -> Result<Results, PaperError> {
     if !results.is_dir() {
-        return Err(Failure::input(format!(
+        return Err(PaperError::input(format!(
             "no results directory at {}: run `cargo xtask reproduce` first, or pass the --out of \
              a reproduction",
             results.display()
@@ -248,7 +196,7 @@ pub(crate) fn load_results(results: &Path) -> Result<Results, Failure> {
                 }
                 let run = read_run(&entry, &learner, k)?;
                 if runs.insert(k, run).is_some() {
-                    return Err(Failure::input(format!(
+                    return Err(PaperError::input(format!(
                         "{}: a second file for run {k} of `{learner}` in `{id}`",
                         entry.display()
                     )));
@@ -280,45 +228,30 @@ pub(crate) fn load_results(results: &Path) -> Result<Results, Failure> {
     Ok(Results { experiments })
 }
 
-fn read_run(path: &Path, learner: &str, k: u64) -> Result<Run, Failure> {
-    let file: RunFile = parse_file(path)?;
+fn read_run(path: &Path, learner: &str, k: u64) -> Result<Run, PaperError> {
+    let file: RunResult = parse_file(path)?;
     if file.learner != learner {
-        return Err(Failure::input(format!(
+        return Err(PaperError::input(format!(
             "{}: field `learner` should be \"{learner}\" (its directory), but is \"{}\"",
             path.display(),
             file.learner
         )));
     }
-    if file.run != k {
-        return Err(Failure::input(format!(
+    if u64::from(file.run) != k {
+        return Err(PaperError::input(format!(
             "{}: field `run` should be {k} (its file name), but is {}",
             path.display(),
             file.run
         )));
     }
-    Ok(Run {
-        run: file.run,
-        config: file.config,
-        residuals: file
-            .iterations
-            .iter()
-            .map(|i| (i.n, i.bellman_residual.unwrap_or(f64::INFINITY)))
-            .collect(),
-        evaluations: file.evaluations,
-        rounds: file
-            .rounds
-            .iter()
-            .map(|r| (r.episodes, r.transitions))
-            .collect(),
-        diverged_at: file.diverged_at,
-    })
+    Ok(Run::of(file))
 }
 
-fn parse_file<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, Failure> {
+fn parse_file<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, PaperError> {
     let text = fs::read_to_string(path)
-        .map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?;
+        .map_err(|e| PaperError::input(format!("cannot read {}: {e}", path.display())))?;
     serde_json::from_str(&text)
-        .map_err(|e| Failure::input(format!("malformed result file {}: {e}", path.display())))
+        .map_err(|e| PaperError::input(format!("malformed result file {}: {e}", path.display())))
 }
 
 /// `k` for a file named `run-<k>.json`.
@@ -331,20 +264,21 @@ fn run_index(path: &Path) -> Option<u64> {
     digits.parse().ok()
 }
 
-fn read_dir(dir: &Path) -> Result<Vec<PathBuf>, Failure> {
+fn read_dir(dir: &Path) -> Result<Vec<PathBuf>, PaperError> {
     let entries = fs::read_dir(dir)
-        .map_err(|e| Failure::input(format!("cannot read directory {}: {e}", dir.display())))?;
+        .map_err(|e| PaperError::input(format!("cannot read directory {}: {e}", dir.display())))?;
     let mut paths = Vec::new();
     for entry in entries {
-        let entry = entry
-            .map_err(|e| Failure::input(format!("cannot read directory {}: {e}", dir.display())))?;
+        let entry = entry.map_err(|e| {
+            PaperError::input(format!("cannot read directory {}: {e}", dir.display()))
+        })?;
         paths.push(entry.path());
     }
     paths.sort();
     Ok(paths)
 }
 
-fn sorted_dirs(dir: &Path) -> Result<Vec<PathBuf>, Failure> {
+fn sorted_dirs(dir: &Path) -> Result<Vec<PathBuf>, PaperError> {
     Ok(read_dir(dir)?.into_iter().filter(|p| p.is_dir()).collect())
 }
 
@@ -352,4 +286,19 @@ fn file_name(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default()
+}
+
+/// An evaluation record of `success`, `steps` and `capped` at iteration `n`, the same over the
+/// starts that are not goal states (so that records compare equal): for the report's tests.
+#[cfg(test)]
+pub(crate) fn evaluation(n: u32, success: f64, steps: f64, capped: f64) -> EvaluationRecord {
+    EvaluationRecord {
+        n,
+        success_rate: success,
+        mean_steps_success: steps,
+        mean_steps_capped: capped,
+        goal_starts: None,
+        mean_steps_success_non_goal: steps,
+        mean_steps_capped_non_goal: capped,
+    }
 }

@@ -1,4 +1,4 @@
-//! `reproduce --ablations`: the readings of the paper's open choices, each a reproduction tree.
+//! The readings of the paper's open choices (`reproduce --ablations`), each a reproduction tree.
 //!
 //! A *reading* sets one choice that the paper leaves open (and model.md fixes) to its
 //! alternative, everything else at the default of model.md. Its names are a contract: the report, the
@@ -41,12 +41,11 @@ use fqi::{Experiment, Offsets, Order, PlantConfig, RunConfig, ValidRunConfig};
 use fqi_cmac::{LearnerKind, LmsStep};
 use fqi_plants::Integrator;
 
-use super::plan::PlannedExperiment;
-use crate::Failure;
+use crate::PaperError;
 
 /// One reading of the open choices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Reading {
+pub enum Reading {
     /// the readings of model.md: `OUT/` itself.
     Default,
     /// Each pattern `n_duplicates` times in a row.
@@ -68,7 +67,7 @@ pub(crate) enum Reading {
 }
 
 /// Every reading, `default` first: the rows of the report's tables.
-pub(crate) const READINGS: [Reading; 9] = [
+pub const READINGS: [Reading; 9] = [
     Reading::Default,
     Reading::OrderConsecutive,
     Reading::OrderShuffled,
@@ -81,16 +80,16 @@ pub(crate) const READINGS: [Reading; 9] = [
 ];
 
 /// The directory under `OUT/` that holds the readings' trees.
-pub(crate) const ABLATIONS_DIR: &str = "ablations";
+pub const ABLATIONS_DIR: &str = "ablations";
 
-const ALL: &[&str] = &super::EXPERIMENTS;
+const ALL: &[&str] = &crate::experiments::EXPERIMENTS;
 const MOUNTAIN_CAR: &[&str] = &["mc-50", "mc-150"];
 const ACROBOT: &[&str] = &["acrobot", "acrobot-large", "acrobot-reset"];
 const WITH_AECMAC: &[&str] = &["mc-50", "mc-150", "acrobot"];
 
 impl Reading {
     /// The reading's name (the directory `OUT/ablations/<name>`).
-    pub(crate) fn name(self) -> &'static str {
+    pub fn name(self) -> &'static str {
         match self {
             Reading::Default => "default",
             Reading::OrderConsecutive => "order-consecutive",
@@ -105,7 +104,7 @@ impl Reading {
     }
 
     /// What the reading changes, in a few words, for the report.
-    pub(crate) fn what(self) -> &'static str {
+    pub fn what(self) -> &'static str {
         match self {
             Reading::Default => "the readings of model.md",
             Reading::OrderConsecutive => "`fqi.order = \"consecutive\"` (all but aecmac-exact)",
@@ -122,7 +121,7 @@ impl Reading {
     }
 
     /// The experiments the reading applies to.
-    pub(crate) fn experiments(self) -> &'static [&'static str] {
+    pub fn experiments(self) -> &'static [&'static str] {
         match self {
             Reading::AecmacExactMeans => WITH_AECMAC,
             Reading::RedrawGoalStarts => ACROBOT,
@@ -132,13 +131,13 @@ impl Reading {
     }
 
     /// Whether the reading applies to `experiment`.
-    pub(crate) fn applies_to(self, experiment: &str) -> bool {
+    pub fn applies_to(self, experiment: &str) -> bool {
         self.experiments().contains(&experiment)
     }
 
     /// The reading's tree relative to `OUT/` (`ablations/<name>`); `None` for the default
     /// (`OUT/` itself) and for `aecmac-exact-means` (no runs of its own).
-    pub(crate) fn tree(self) -> Option<String> {
+    pub fn tree(self) -> Option<String> {
         match self {
             Reading::Default | Reading::AecmacExactMeans => None,
             r => Some(format!("{ABLATIONS_DIR}/{}", r.name())),
@@ -147,7 +146,7 @@ impl Reading {
 
     /// The reading's run configuration of `config`, or `None` if the reading does not affect
     /// this learner on this plant (its run configuration stays the default's).
-    pub(crate) fn apply(self, config: &RunConfig) -> Option<RunConfig> {
+    pub fn apply(self, config: &RunConfig) -> Option<RunConfig> {
         let mut c = config.clone();
         let kind = c.learner.kind;
         match self {
@@ -186,11 +185,11 @@ impl Reading {
     /// transformed and checked one where the reading affects the learner, else the default's.
     ///
     /// # Errors
-    /// Exit status 2 if a transformed configuration fails its check (it names the field).
-    pub(crate) fn run_configs(
+    /// [`PaperError::Input`] if a transformed configuration fails its check (it names the field).
+    pub fn run_configs(
         self,
         experiment: &Experiment,
-    ) -> Result<Vec<(String, ValidRunConfig)>, Failure> {
+    ) -> Result<Vec<(String, ValidRunConfig)>, PaperError> {
         experiment
             .run_configs()
             .iter()
@@ -199,7 +198,7 @@ impl Reading {
                 match self.apply(config.config()) {
                     None => Ok((name, config.clone())),
                     Some(changed) => changed.check().map(|c| (name, c)).map_err(|e| {
-                        Failure::input(format!(
+                        PaperError::input(format!(
                             "reading {} of {} {}: {e}",
                             self.name(),
                             experiment.id(),
@@ -210,29 +209,6 @@ impl Reading {
             })
             .collect()
     }
-}
-
-/// The planner's view of the default tree and every reading's tree, for `experiments` (the base
-/// experiments, already transformed by `--quick`, `--runs`, `--seed` and `--learners`).
-///
-/// # Errors
-/// As [`Reading::run_configs`].
-pub(crate) fn planned(
-    experiments: &[Experiment],
-) -> Result<Vec<PlannedExperiment<ValidRunConfig>>, Failure> {
-    let mut out = super::experiments::planned(experiments);
-    for reading in READINGS {
-        let Some(tree) = reading.tree() else { continue };
-        for experiment in experiments.iter().filter(|e| reading.applies_to(e.id())) {
-            out.push(PlannedExperiment {
-                tree: tree.clone(),
-                id: experiment.id().to_owned(),
-                runs: experiment.runs(),
-                learners: reading.run_configs(experiment)?,
-            });
-        }
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
@@ -458,58 +434,5 @@ mod tests {
         assert!(!Reading::RedrawGoalStarts.applies_to("mc-50"));
         assert!(Reading::LmsNormalized.applies_to("acrobot-reset"));
         assert!(!Reading::AecmacExactMeans.applies_to("acrobot-large"));
-    }
-
-    #[test]
-    fn the_plan_shares_unaffected_runs_across_trees() {
-        let experiments = [preset("mc-50"), preset("acrobot-reset")];
-        let planned = planned(&experiments).unwrap();
-        // The default tree, then 6 reading trees of mc-50 (all but redraw-goal-starts) and 6 of
-        // acrobot-reset (all but mc-plain-rk4).
-        assert_eq!(planned.len(), 2 + 6 + 6);
-        let jobs = super::super::plan::plan(&planned, super::super::experiments::hash);
-        let job = |tree: &str, experiment: &str, learner: &str| {
-            jobs.iter()
-                .find(|j| {
-                    j.learner == learner
-                        && j.run == 0
-                        && j.experiments
-                            .iter()
-                            .any(|t| t.tree == tree && t.experiment == experiment)
-                })
-                .unwrap()
-        };
-        let trees = |tree: &str, experiment: &str, learner: &str| -> Vec<String> {
-            job(tree, experiment, learner)
-                .experiments
-                .iter()
-                .map(|t| t.to_string())
-                .collect()
-        };
-        assert_eq!(
-            trees("", "mc-50", "aecmac-exact"),
-            [
-                "mc-50",
-                "order-consecutive/mc-50",
-                "order-shuffled/mc-50",
-                "lms-normalized/mc-50"
-            ]
-        );
-        assert_eq!(
-            trees("", "mc-50", "acmac"),
-            ["mc-50", "lms-normalized/mc-50"]
-        );
-        assert_eq!(
-            trees("ablations/mc-plain-rk4", "mc-50", "acmac"),
-            ["mc-plain-rk4/mc-50"]
-        );
-        assert_eq!(
-            trees("", "acrobot-reset", "acmac"),
-            ["acrobot-reset", "lms-normalized/acrobot-reset"]
-        );
-        // Per experiment, runs: mc-50 4 learners × 20; acrobot-reset 2 × 10. Distinct jobs:
-        // default 100; order ×2: 3×20 + 2×10 each; offsets ×2: 80 + 20 each; rk4: 80;
-        // redraw: 20; lms: 20 + 10.
-        assert_eq!(jobs.len(), 100 + 2 * 80 + 2 * 100 + 80 + 20 + 30);
     }
 }

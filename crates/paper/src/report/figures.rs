@@ -361,7 +361,7 @@ fn series(spec: &FigureSpec, learners: &[LearnerCurves]) -> Vec<Series> {
         .iter()
         .enumerate()
         .map(|(i, l)| Series {
-            name: super::claims::display_name(&l.learner).to_owned(),
+            name: crate::experiments::display_name(&l.learner).to_owned(),
             colour: colour(&l.learner, i),
             points: l
                 .curve(spec.metric)
@@ -664,7 +664,7 @@ mod tests {
     #[test]
     fn every_paper_figure_from_4_to_16_has_a_description() {
         let mut numbers = Vec::new();
-        for experiment in crate::reproduce::EXPERIMENTS {
+        for experiment in crate::experiments::EXPERIMENTS {
             for spec in figure_specs(experiment) {
                 if let Some(paper) = spec.paper_figure {
                     assert!(spec.paper.contains(paper.number), "{}", spec.paper);

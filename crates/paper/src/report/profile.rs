@@ -13,11 +13,11 @@ use fqi::ExperimentConfig;
 use serde_json::{Map, Value};
 
 use super::load::{Experiment, Results};
-use crate::Failure;
+use crate::PaperError;
 
 /// What produced an experiment's results.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Profile {
+pub enum Profile {
     /// The experiment has the id of one of the paper's presets (and is not the quick profile).
     Paper,
     /// Every run has the configuration of the preset under `reproduce --quick`.
@@ -28,7 +28,7 @@ pub(crate) enum Profile {
 }
 
 /// The line that the report and the terminal summary begin with for a quick profile.
-pub(crate) const QUICK_NOTICE: &str =
+pub const QUICK_NOTICE: &str =
     "quick profile: a smoke run, the verdicts are not meaningful at this scale";
 
 /// A run configuration without its master seed.
@@ -52,7 +52,7 @@ fn without_master(config: &Map<String, Value>) -> Map<String, Value> {
 fn preset_configs(id: &str, quick: bool) -> Option<BTreeMap<String, Map<String, Value>>> {
     let mut preset = ExperimentConfig::preset(id).ok()?;
     if quick {
-        crate::reproduce::quick_profile(&mut preset);
+        crate::experiments::quick(&mut preset);
     }
     let mut out = BTreeMap::new();
     for learner in &preset.learners {
@@ -76,7 +76,7 @@ fn matches(e: &Experiment, configs: &BTreeMap<String, Map<String, Value>>) -> bo
 }
 
 /// The profile of `e`'s results.
-pub(crate) fn profile(e: &Experiment) -> Profile {
+pub fn profile(e: &Experiment) -> Profile {
     if e.learners.is_empty() {
         // Only a Theorem 1 measurement, which `reproduce` writes for the preset `mc-50` alone.
         return Profile::Paper;
@@ -94,7 +94,7 @@ pub(crate) fn profile(e: &Experiment) -> Profile {
 }
 
 /// Every experiment's id and profile, in report order.
-pub(crate) fn profiles(results: &Results) -> Vec<(String, Profile)> {
+pub fn profiles(results: &Results) -> Vec<(String, Profile)> {
     results
         .experiments
         .iter()
@@ -103,7 +103,7 @@ pub(crate) fn profiles(results: &Results) -> Vec<(String, Profile)> {
 }
 
 /// Flattens a JSON object into dotted keys with compact JSON values.
-pub(super) fn flatten(prefix: &str, value: &Value, out: &mut BTreeMap<String, String>) {
+pub fn flatten(prefix: &str, value: &Value, out: &mut BTreeMap<String, String>) {
     match value {
         Value::Object(map) => {
             for (k, v) in map {
@@ -142,13 +142,13 @@ fn first_difference(a: &Map<String, Value>, b: &Map<String, Value>) -> String {
 /// learner are compared (a reading of `--ablations` changes some learners only).
 ///
 /// # Errors
-/// Exit status 2, naming the first run file whose configuration differs, the file it was
+/// [`PaperError::Input`], naming the first run file whose configuration differs, the file it was
 /// compared with and the first setting that differs.
-pub(crate) fn check_consistent(
+pub fn check_consistent(
     results: &Results,
     results_dir: &Path,
     across_learners: bool,
-) -> Result<(), Failure> {
+) -> Result<(), PaperError> {
     let path = |id: &str, learner: &str, run: u64| {
         results_dir
             .join(id)
@@ -169,7 +169,7 @@ pub(crate) fn check_consistent(
                 match &reference {
                     None => reference = Some((l.learner.clone(), r.run, config)),
                     Some((learner, run, expected)) if *expected != config => {
-                        return Err(Failure::input(format!(
+                        return Err(PaperError::input(format!(
                             "{} has another configuration than {} ({}): a report never merges \
                              runs of different configurations. Move one of them away, or rerun \
                              into this directory with --fresh",

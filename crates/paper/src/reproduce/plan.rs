@@ -4,7 +4,7 @@
 //! the run index). Two experiments that contain the same run (model.md §6: `acrobot-reset`'s A-CMAC
 //! runs are `acrobot`'s) plan one job with two targets: it is computed once and its result is
 //! written under both experiments. The same holds across reproduction trees (`--ablations`,
-//! see [`super::ablations`]): a run that a reading leaves unchanged is one job with a target in
+//! see [`crate::readings`]): a run that a reading leaves unchanged is one job with a target in
 //! the default tree and one in each reading's tree.
 
 use std::fmt;
@@ -13,11 +13,11 @@ use std::str::FromStr;
 /// Where a run's result is written: a reproduction tree (`""` for `OUT/` itself, else a path
 /// relative to it such as `ablations/order-shuffled`) and an experiment id in it.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
-pub(crate) struct Target {
+pub struct Target {
     /// The tree, relative to `OUT/` (empty: the default tree, `OUT/` itself).
-    pub(crate) tree: String,
+    pub tree: String,
     /// The experiment id (the directory under the tree's `results/`).
-    pub(crate) experiment: String,
+    pub experiment: String,
 }
 
 impl Target {
@@ -46,36 +46,36 @@ impl fmt::Display for Target {
 /// One experiment as the planner sees it: its tree, its id, its runs per learner, and the run
 /// configuration of each learner (by learner name, in the experiment's order).
 #[derive(Debug, Clone)]
-pub(crate) struct PlannedExperiment<C> {
+pub struct PlannedExperiment<C> {
     /// The reproduction tree it is written to (see [`Target::tree`]; empty: `OUT/`).
-    pub(crate) tree: String,
+    pub tree: String,
     /// The experiment's id (the directory under `results/`).
-    pub(crate) id: String,
+    pub id: String,
     /// Runs per learner, at least 1.
-    pub(crate) runs: u32,
+    pub runs: u32,
     /// `(learner name, run configuration)`, in the experiment's order.
-    pub(crate) learners: Vec<(String, C)>,
+    pub learners: Vec<(String, C)>,
 }
 
 /// One run to compute: a run configuration, a run index and every experiment it belongs to.
 #[derive(Debug, Clone)]
-pub(crate) struct Job<C> {
+pub struct Job<C> {
     /// The learner's name (the directory under `results/<experiment>/`).
-    pub(crate) learner: String,
+    pub learner: String,
     /// The run index k.
-    pub(crate) run: u32,
+    pub run: u32,
     /// The hash of the run configuration and run index: the job's identity.
-    pub(crate) config_hash: String,
+    pub config_hash: String,
     /// The run configuration.
-    pub(crate) config: C,
+    pub config: C,
     /// The experiments (in their trees) whose results hold this run, in plan order (at least
     /// one).
-    pub(crate) experiments: Vec<Target>,
+    pub experiments: Vec<Target>,
 }
 
 impl<C> Job<C> {
     /// A short human name: `mc-50 cmac run 3`, with `(also acrobot-reset)` for shared runs.
-    pub(crate) fn name(&self) -> String {
+    pub fn name(&self) -> String {
         let mut name = format!("{} {} run {}", self.experiments[0], self.learner, self.run);
         if self.experiments.len() > 1 {
             let others: Vec<String> = self.experiments[1..]
@@ -90,7 +90,7 @@ impl<C> Job<C> {
 
 /// Expands experiments into jobs, in plan order; runs with the same `(config_hash, learner,
 /// run)` become one job with several targets (experiments, in one tree or several).
-pub(crate) fn plan<C: Clone>(
+pub fn plan<C: Clone>(
     experiments: &[PlannedExperiment<C>],
     hash: impl Fn(&C, u32) -> String,
 ) -> Vec<Job<C>> {
@@ -128,11 +128,11 @@ pub(crate) fn plan<C: Clone>(
 
 /// `--shard K/N`: the K-th of N parts of the jobs, 1 ≤ K ≤ N.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Shard {
+pub struct Shard {
     /// Which part, 1-based.
-    pub(crate) k: u32,
+    pub k: u32,
     /// How many parts.
-    pub(crate) n: u32,
+    pub n: u32,
 }
 
 impl fmt::Display for Shard {
@@ -170,7 +170,7 @@ impl FromStr for Shard {
 /// Sorting by hash makes the split independent of the order in which experiments were named and
 /// mixes cheap and expensive experiments in every shard. Shards of one job list are disjoint
 /// and together hold every job.
-pub(crate) fn select_shard<C>(jobs: Vec<Job<C>>, shard: Option<Shard>) -> Vec<Job<C>> {
+pub fn select_shard<C>(jobs: Vec<Job<C>>, shard: Option<Shard>) -> Vec<Job<C>> {
     let Some(shard) = shard else {
         return jobs;
     };

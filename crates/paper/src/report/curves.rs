@@ -1,11 +1,11 @@
 //! Per-learner curves over runs and model.md §5's divergence test.
 
-use super::load::{LearnerRuns, Run};
+use super::load::{LearnerRuns, Run, defined};
 use super::stats::{Curve, Stat, curve};
 
 /// The quantities recorded per iteration or evaluation point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Metric {
+pub enum Metric {
     /// The Bellman residual BR_N (per iteration).
     Residual,
     /// The test success rate (per evaluation).
@@ -18,7 +18,7 @@ pub(crate) enum Metric {
 
 impl Metric {
     /// All metrics, in `summary.csv` order.
-    pub(crate) const ALL: [Metric; 4] = [
+    pub const ALL: [Metric; 4] = [
         Metric::Residual,
         Metric::SuccessRate,
         Metric::StepsSuccess,
@@ -26,7 +26,7 @@ impl Metric {
     ];
 
     /// The name in `summary.csv` (the run file's field name).
-    pub(crate) fn key(self) -> &'static str {
+    pub fn key(self) -> &'static str {
         match self {
             Metric::Residual => "bellman_residual",
             Metric::SuccessRate => "success_rate",
@@ -42,17 +42,17 @@ impl Metric {
             Metric::SuccessRate => run
                 .evaluations
                 .iter()
-                .map(|e| (e.n, e.success_rate))
+                .map(|e| (u64::from(e.n), defined(e.success_rate)))
                 .collect(),
             Metric::StepsSuccess => run
                 .evaluations
                 .iter()
-                .map(|e| (e.n, e.mean_steps_success))
+                .map(|e| (u64::from(e.n), defined(e.mean_steps_success)))
                 .collect(),
             Metric::StepsCapped => run
                 .evaluations
                 .iter()
-                .map(|e| (e.n, e.mean_steps_capped))
+                .map(|e| (u64::from(e.n), defined(e.mean_steps_capped)))
                 .collect(),
         }
     }
@@ -60,19 +60,19 @@ impl Metric {
 
 /// The curves of one learner over its runs.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct LearnerCurves {
+pub struct LearnerCurves {
     /// The learner's name.
-    pub(crate) learner: String,
+    pub learner: String,
     /// The number of runs.
-    pub(crate) runs: usize,
+    pub runs: usize,
     /// The number of runs whose residual diverges ([`run_diverges`]).
-    pub(crate) diverging_runs: usize,
+    pub diverging_runs: usize,
     curves: [Curve; 4],
 }
 
 impl LearnerCurves {
     /// The curves of `runs`.
-    pub(crate) fn of(runs: &LearnerRuns) -> Self {
+    pub fn of(runs: &LearnerRuns) -> Self {
         let curves = Metric::ALL.map(|m| curve(runs.runs.iter().flat_map(|r| m.points(r))));
         Self {
             learner: runs.learner.clone(),
@@ -83,13 +83,13 @@ impl LearnerCurves {
     }
 
     /// The curve of `metric`.
-    pub(crate) fn curve(&self, metric: Metric) -> &Curve {
+    pub fn curve(&self, metric: Metric) -> &Curve {
         let i = Metric::ALL.iter().position(|m| *m == metric).unwrap_or(0);
         &self.curves[i]
     }
 
     /// The statistics at the last point of `metric` (NaN everywhere if there is none).
-    pub(crate) fn last(&self, metric: Metric) -> Stat {
+    pub fn last(&self, metric: Metric) -> Stat {
         self.curve(metric)
             .last()
             .map_or_else(|| Stat::of(&[]), |(_, s)| *s)
@@ -98,7 +98,7 @@ impl LearnerCurves {
 
 /// model.md §5: a residual sequence diverges if a value is non-finite, or if its final value exceeds
 /// both 1 and 100 times its smallest value. An empty sequence does not diverge.
-pub(crate) fn diverges(values: &[f64]) -> bool {
+pub fn diverges(values: &[f64]) -> bool {
     let Some(&last) = values.last() else {
         return false;
     };
@@ -110,13 +110,13 @@ pub(crate) fn diverges(values: &[f64]) -> bool {
 }
 
 /// Whether one run's residual diverges (model.md §5), counting a recorded `diverged_at` as divergence.
-pub(crate) fn run_diverges(run: &Run) -> bool {
+pub fn run_diverges(run: &Run) -> bool {
     let values: Vec<f64> = run.residuals.iter().map(|&(_, r)| r).collect();
     run.diverged_at.is_some() || diverges(&values)
 }
 
 /// The residual averaged over runs, per iteration (the paper's figures).
-pub(crate) fn mean_residuals(curves: &LearnerCurves) -> Vec<f64> {
+pub fn mean_residuals(curves: &LearnerCurves) -> Vec<f64> {
     curves
         .curve(Metric::Residual)
         .iter()

@@ -4,12 +4,13 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
-use super::claims::{Claim, Verdict, count, display_name, num};
+use super::claims::{Claim, Verdict, count, num};
 use super::curves::{LearnerCurves, Metric};
 use super::figures::figure_specs;
-use super::load::{Experiment, Results, learner_rank};
+use super::load::{Experiment, Results, defined};
 use super::profile::{Profile, QUICK_NOTICE};
 use super::stats::{Stat, positive_mean_interval};
+use crate::experiments::{display_name, learner_rank};
 
 /// The paper's Table I: (learner, cumulative episodes, transitions).
 const TABLE_I: [(&str, u64, u64); 9] = [
@@ -200,14 +201,14 @@ fn write_test_starts(md: &mut String, results: &Results) {
                 .filter_map(|r| r.config.get("fqi")?.get("n_eval_episodes"))
                 .map(ToString::to_string)
                 .collect();
-            let goal: BTreeSet<Option<u64>> = last.iter().map(|v| v.goal_starts).collect();
+            let goal: BTreeSet<Option<u32>> = last.iter().map(|v| v.goal_starts).collect();
             let goal = match goal.iter().collect::<Vec<_>>().as_slice() {
                 [Some(g)] => g.to_string(),
                 [None] => "not recorded".to_owned(),
                 _ => "varies by run".to_owned(),
             };
-            let stat = |f: fn(&super::load::Evaluation) -> Option<f64>| {
-                let values: Vec<f64> = last.iter().filter_map(|v| f(v)).collect();
+            let stat = |f: fn(&fqi::EvaluationRecord) -> f64| {
+                let values: Vec<f64> = last.iter().filter_map(|v| defined(f(v))).collect();
                 if values.is_empty() {
                     "n/a".to_owned()
                 } else {

@@ -1,0 +1,70 @@
+//! The bridge from the scheduler's jobs to `fqi`'s run function.
+
+use fqi::{Experiment, RunOutcome, RunResult, ValidRunConfig};
+
+use super::plan::{Job, PlannedExperiment};
+use super::schedule::Computed;
+use crate::store::RunRecord;
+
+/// The planner's view of checked experiments.
+pub(crate) fn planned(experiments: &[Experiment]) -> Vec<PlannedExperiment<ValidRunConfig>> {
+    experiments
+        .iter()
+        .map(|e| PlannedExperiment {
+            tree: String::new(),
+            id: e.id().to_owned(),
+            runs: e.runs(),
+            learners: e
+                .run_configs()
+                .iter()
+                .map(|c| (c.learner.name(), c.clone()))
+                .collect(),
+        })
+        .collect()
+}
+
+/// A job's identity: `fqi`'s hash of the run configuration and the run index.
+pub(crate) fn hash(config: &ValidRunConfig, run: u32) -> String {
+    config.config_hash(run)
+}
+
+/// Computes one run with `fqi::fitted_q_iteration` under the job's first experiment id (the
+/// scheduler rewrites it for the others).
+///
+/// # Errors
+/// `fqi`'s error, as text naming the run.
+pub(crate) fn compute(job: &Job<ValidRunConfig>) -> Result<RunOutcome, String> {
+    fqi::fitted_q_iteration(&job.config, job.run, &job.experiments[0].experiment)
+        .map_err(|e| format!("the run {} failed: {e}", job.name()))
+}
+
+/// What the scheduler keeps of a run: its result and, when `save_transitions` is set, its final
+/// transition set.
+pub(crate) fn computed(outcome: RunOutcome, save_transitions: bool) -> Computed<RunResult> {
+    Computed {
+        record: outcome.result,
+        transitions: save_transitions.then(|| outcome.transitions.into_transition_set()),
+    }
+}
+
+impl RunRecord for RunResult {
+    fn experiment(&self) -> &str {
+        &self.experiment
+    }
+
+    fn set_experiment(&mut self, id: &str) {
+        id.clone_into(&mut self.experiment);
+    }
+
+    fn learner(&self) -> &str {
+        &self.learner
+    }
+
+    fn run(&self) -> u32 {
+        self.run
+    }
+
+    fn config_hash(&self) -> &str {
+        &self.config_hash
+    }
+}

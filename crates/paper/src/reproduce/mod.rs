@@ -1,0 +1,280 @@
+//! Experiments → result files → report (model.md §7): what `cargo xtask reproduce` and `cargo
+//! xtask run` do, through [`reproduce`].
+//!
+//! The pipeline, one module per step:
+//! 1. [`crate::experiments`]: the experiments named on the command line (presets of model.md §6,
+//!    or a user's TOML file for `run`), transformed by `--quick`, `--runs`, `--seed` and
+//!    `--learners`, checked by the `fqi` crate.
+//! 2. [`plan`]: experiments × learners × runs → jobs keyed by `config_hash`; a run shared by two
+//!    experiments is one job; `--shard K/N` keeps a deterministic part.
+//! 3. `schedule`: complete results are skipped, shared ones copied, the rest computed on a
+//!    rayon pool (`--jobs`) and written atomically ([`crate::store`]) as each finishes, with
+//!    `progress` on standard error.
+//!    Each run is `fqi::fitted_q_iteration` on the job's configuration.
+//! 4. `theorem1`: when `mc-50` is reproduced, T1's measurement (`results/mc-50/theorem1.json`)
+//!    on the transition set of its A-CMAC's run 0.
+//! 5. The report ([`crate::report::write_report`]) over everything present in `OUT/results/`
+//!    (and, after `--ablations`, in each reading's tree).
+//!
+//! `reproduce --ablations` ([`crate::readings`]) plans the default tree and one tree per reading
+//! of the paper's open choices (`OUT/ablations/<reading>/`, the default layout inside) as one job
+//! list: a run that a reading leaves unchanged is one job with a target in each tree, computed
+//! at most once and copied to the others; `--shard`, `--jobs`, `--fresh` and resuming work over
+//! the whole list as they do over one tree. The layout:
+//!
+//! ```text
+//! OUT/results/<experiment>/<learner>/run-<k>.json        the default reading (model.md's)
+//! OUT/results/mc-50/theorem1.json
+//! OUT/<experiment>/{summary.csv,*.svg,ablations.svg}     figures (ablations.svg: all readings)
+//! OUT/REPORT.md                                          with a section "Ablations"
+//! OUT/ablations/<reading>/results/<experiment>/<learner>/run-<k>.json
+//! OUT/ablations/<reading>/results/mc-50/theorem1.json    when the reading applies to mc-50
+//! ```
+//!
+//! A reading's tree holds only the experiments it applies to, with the base experiment ids;
+//! `aecmac-exact-means` has none (the report reads the default tree for it). Ablations are not
+//! part of the default `reproduce`.
+//!
+//! Decisions where the paper is silent:
+//! - `--shard K/N` splits the jobs (after shared runs are merged) sorted by `config_hash`: job i
+//!   of that order is in shard `i mod N + 1`. Shards of the same command line are disjoint and
+//!   together complete; the split does not depend on the order of the experiments named.
+//! - A result file is complete when it parses as a result and its `experiment`, `learner`, `run`
+//!   and `config_hash` are those of the job; anything else (missing, truncated, corrupt) is
+//!   recomputed and replaced atomically. A complete result of another configuration (another
+//!   `config_hash`) is not replaced: the command stops with exit status 2 before writing anything,
+//!   unless `--fresh` is given. With `--save-transitions` a run is complete only if its
+//!   `run-<k>.fqt` exists too.
+//! - A shared run's result is written for each experiment with that experiment's id in its
+//!   `experiment` field; every other byte is the same.
+
+pub(crate) mod jobs;
+pub mod plan;
+mod progress;
+mod schedule;
+mod theorem1;
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use fqi::{Experiment, ValidRunConfig};
+
+pub use plan::Shard;
+
+use crate::PaperError;
+use crate::readings::READINGS;
+use crate::report::ReportSummary;
+use crate::store;
+use plan::PlannedExperiment;
+
+/// How a reproduction runs: where it writes, on how many threads, which part of the runs, and
+/// what it keeps.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Options {
+    /// The output directory `OUT`. A complete result of another configuration in it is never
+    /// replaced unless `fresh` is set.
+    pub out: PathBuf,
+    /// Runs computed at once: the thread pool's size (at least 1).
+    pub threads: usize,
+    /// Compute only this part of the runs (the report merges the parts).
+    pub shard: Option<Shard>,
+    /// Recompute every run, ignoring results already present and replacing results of another
+    /// configuration.
+    pub fresh: bool,
+    /// Store each run's final transition set beside its result (`run-<k>.fqt`).
+    pub save_transitions: bool,
+}
+
+/// Runs `experiments` (checked, as [`crate::experiments::presets`] or
+/// [`crate::experiments::from_file`] give them) into `options.out`, measures T1 in each tree
+/// that holds `mc-50`, and writes the report over every result present. With `ablations`, every
+/// reading of [`crate::readings`] that applies is run too, each in its own tree.
+///
+/// Progress goes to standard error.
+///
+/// # Errors
+/// [`PaperError::Input`] for a reading whose configuration fails its check, or a complete result
+/// of another configuration in `OUT` (without `fresh`); [`PaperError::Failed`] for an output
+/// directory that cannot be written or a run that fails; as [`crate::report::write_report`].
+pub fn reproduce(
+    experiments: &[Experiment],
+    ablations: bool,
+    options: &Options,
+) -> Result<ReportSummary, PaperError> {
+    let planned = if ablations {
+        with_readings(experiments)?
+    } else {
+        jobs::planned(experiments)
+    };
+    run_experiments(experiments, &planned, options)
+}
+
+/// The planner's view of the default tree and every reading's tree, for `experiments` (the base
+/// experiments, already transformed by the quick profile, the run count, the seed and the
+/// learner filter).
+///
+/// # Errors
+/// As [`crate::readings::Reading::run_configs`].
+fn with_readings(
+    experiments: &[Experiment],
+) -> Result<Vec<PlannedExperiment<ValidRunConfig>>, PaperError> {
+    let mut out = jobs::planned(experiments);
+    for reading in READINGS {
+        let Some(tree) = reading.tree() else { continue };
+        for experiment in experiments.iter().filter(|e| reading.applies_to(e.id())) {
+            out.push(PlannedExperiment {
+                tree: tree.clone(),
+                id: experiment.id().to_owned(),
+                runs: experiment.runs(),
+                learners: reading.run_configs(experiment)?,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Plans, shards and executes `planned` (the trees of `experiments`), measures T1 in each tree
+/// that holds `mc-50`, then writes the report.
+///
+/// # Errors
+/// As [`schedule::execute`]; a failed Theorem 1 check or report.
+fn run_experiments(
+    experiments: &[Experiment],
+    planned: &[PlannedExperiment<ValidRunConfig>],
+    options: &Options,
+) -> Result<ReportSummary, PaperError> {
+    let out = &options.out;
+    let all = plan::plan(planned, jobs::hash);
+    let shared = all.iter().filter(|j| j.experiments.len() > 1).count();
+    let n_all = all.len();
+    let jobs = plan::select_shard(all, options.shard);
+    let threads = options.threads;
+    let ids: Vec<&str> = experiments.iter().map(|e| e.id()).collect();
+    let shard = options.shard.map_or_else(String::new, |s| {
+        format!(", shard {s}: {} of them", jobs.len())
+    });
+    let mut trees: Vec<&str> = planned.iter().map(|p| p.tree.as_str()).collect();
+    trees.dedup();
+    let (sharers, trees) = if trees.len() > 1 {
+        (
+            "experiments or trees",
+            format!(" in {} trees (default and readings)", trees.len()),
+        )
+    } else {
+        ("experiments", String::new())
+    };
+    note(&format!(
+        "{}{trees}: {n_all} runs ({shared} shared by two {sharers}){shard}; {threads} threads; output in {}",
+        ids.join(", "),
+        out.display()
+    ));
+    let layout = store::Layout::new(out);
+    let options = schedule::Options {
+        threads,
+        fresh: options.fresh,
+        save_transitions: options.save_transitions,
+    };
+    let t1 = theorem1::Target::find(experiments, &jobs, &layout);
+    let measured: Vec<AtomicBool> = t1.iter().map(|_| AtomicBool::new(false)).collect();
+    let outcome = schedule::execute(&jobs, &layout, &options, |job| {
+        let outcome = jobs::compute(job)?;
+        for (t1, measured) in t1.iter().zip(&measured).filter(|(t, _)| t.is_job(job)) {
+            if options.fresh || !t1.copy_complete()? {
+                t1.measure(&outcome)?;
+            }
+            measured.store(true, Ordering::SeqCst);
+        }
+        Ok(jobs::computed(outcome, options.save_transitions))
+    })?;
+    note(&format!(
+        "{} runs computed, {} already complete, {} copied from a shared run; results in {}",
+        outcome.computed,
+        outcome.reused,
+        outcome.copied,
+        layout.results().display()
+    ));
+    let fail = PaperError::Failed;
+    for (t1, measured) in t1.iter().zip(measured) {
+        if measured.into_inner() || t1.copy_complete().map_err(fail)? {
+            continue;
+        }
+        note(&format!(
+            "computing {} {} run {} again for the Theorem 1 check (T1)",
+            t1.label(),
+            theorem1::LEARNER,
+            theorem1::RUN
+        ));
+        t1.compute_and_measure().map_err(fail)?;
+    }
+    // The report reads every result present, so after the last shard it covers them all.
+    crate::report::write_report(out)
+}
+
+#[allow(clippy::print_stderr)]
+fn note(text: &str) {
+    eprintln!("{text}");
+}
+
+#[cfg(test)]
+mod tests {
+    use fqi::ExperimentConfig;
+
+    use super::*;
+
+    fn preset(name: &str) -> Experiment {
+        ExperimentConfig::preset(name).unwrap().check().unwrap()
+    }
+
+    #[test]
+    fn the_plan_shares_unaffected_runs_across_trees() {
+        let experiments = [preset("mc-50"), preset("acrobot-reset")];
+        let planned = with_readings(&experiments).unwrap();
+        // The default tree, then 6 reading trees of mc-50 (all but redraw-goal-starts) and 6 of
+        // acrobot-reset (all but mc-plain-rk4).
+        assert_eq!(planned.len(), 2 + 6 + 6);
+        let jobs = plan::plan(&planned, jobs::hash);
+        let job = |tree: &str, experiment: &str, learner: &str| {
+            jobs.iter()
+                .find(|j| {
+                    j.learner == learner
+                        && j.run == 0
+                        && j.experiments
+                            .iter()
+                            .any(|t| t.tree == tree && t.experiment == experiment)
+                })
+                .unwrap()
+        };
+        let trees = |tree: &str, experiment: &str, learner: &str| -> Vec<String> {
+            job(tree, experiment, learner)
+                .experiments
+                .iter()
+                .map(|t| t.to_string())
+                .collect()
+        };
+        assert_eq!(
+            trees("", "mc-50", "aecmac-exact"),
+            [
+                "mc-50",
+                "order-consecutive/mc-50",
+                "order-shuffled/mc-50",
+                "lms-normalized/mc-50"
+            ]
+        );
+        assert_eq!(
+            trees("", "mc-50", "acmac"),
+            ["mc-50", "lms-normalized/mc-50"]
+        );
+        assert_eq!(
+            trees("ablations/mc-plain-rk4", "mc-50", "acmac"),
+            ["mc-plain-rk4/mc-50"]
+        );
+        assert_eq!(
+            trees("", "acrobot-reset", "acmac"),
+            ["acrobot-reset", "lms-normalized/acrobot-reset"]
+        );
+        // Per experiment, runs: mc-50 4 learners × 20; acrobot-reset 2 × 10. Distinct jobs:
+        // default 100; order ×2: 3×20 + 2×10 each; offsets ×2: 80 + 20 each; rk4: 80;
+        // redraw: 20; lms: 20 + 10.
+        assert_eq!(jobs.len(), 100 + 2 * 80 + 2 * 100 + 80 + 20 + 30);
+    }
+}
