@@ -18,8 +18,9 @@
 //!   `mc150_acmac_run_seconds` the A-CMAC's run, and `mc150_*_test_steps_at_most` the test steps
 //!   of each run's evaluations (failed episodes counted at the step limit);
 //!   `mc150_cmac_test_steps_stepped` the CMAC run's test steps that the plant took (the others
-//!   replayed from the previous evaluation), and `mc150_cmac_run_seconds_without_replay` the
-//!   CMAC run with every test step stepped (the same result), round-robin with the run.
+//!   replayed from the previous evaluation). What the replay and the other whole-run paths save
+//!   is measured against the previous release: the bench of an earlier commit, run beside this
+//!   one.
 //! - Learners (P3): one fit pass of the LMS CMAC and of the A-CMAC (ns per pattern update:
 //!   transitions × 10 duplicates, sweeps in collection order) and the target pass (ns per
 //!   transition), on warm weights, with the plain loops of the rules (`fqi_cmac::rules`)
@@ -109,9 +110,6 @@ struct Figures {
     /// The CMAC run's test steps that the plant stepped; the others were replayed from the
     /// previous evaluation's trajectories, where the greedy policy chose the same actions.
     mc150_cmac_test_steps_stepped: f64,
-    /// The CMAC run with every test step stepped (no replay; the same result), measured
-    /// round-robin with `mc150_cmac_run_seconds` for the ratio.
-    mc150_cmac_run_seconds_without_replay: f64,
     lms_ns_per_pattern_acrobot: f64,
     acmac_ns_per_pattern_acrobot: f64,
     target_ns_per_transition_acrobot: f64,
@@ -247,18 +245,10 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     let mc150_full = mc150_config(LearnerKind::Cmac, quick, true);
     let inference = mc150_config(LearnerKind::Cmac, quick, false);
     let acmac = mc150_config(LearnerKind::ACmac, quick, true);
-    let [cmac_run, cmac_stepping, cmac_inference, acmac_run]: [RunFigures; 4] = mc150_runs(
-        &clock,
-        plan.repetitions,
-        &[
-            (&mc150_full, fqi::fitted_q_iteration),
-            (&mc150_full, fqi::fitted_q_iteration_without_replay),
-            (&inference, fqi::fitted_q_iteration),
-            (&acmac, fqi::fitted_q_iteration),
-        ],
-    )
-    .try_into()
-    .unwrap_or_else(|_| unreachable!("four jobs give four figures"));
+    let [cmac_run, cmac_inference, acmac_run]: [RunFigures; 3] =
+        mc150_runs(&clock, plan.repetitions, &[&mc150_full, &inference, &acmac])
+            .try_into()
+            .unwrap_or_else(|_| unreachable!("three jobs give three figures"));
 
     progress("learners at acrobot size (random episodes)");
     let ac_fig = learners(&clock, plan, &ac);
@@ -289,7 +279,6 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         mc150_cmac_test_steps_at_most: cmac_run.steps_at_most,
         mc150_acmac_test_steps_at_most: acmac_run.steps_at_most,
         mc150_cmac_test_steps_stepped: cmac_run.steps.stepped as f64,
-        mc150_cmac_run_seconds_without_replay: cmac_stepping.seconds,
         lms_ns_per_pattern_acrobot: ac_fig.lms,
         acmac_ns_per_pattern_acrobot: ac_fig.acmac,
         target_ns_per_transition_acrobot: ac_fig.target,
@@ -341,9 +330,6 @@ fn mc150_config(kind: LearnerKind, quick: bool, evaluate: bool) -> ValidRunConfi
     e.check().expect("the mc-150 preset is valid").run_configs()[0].clone()
 }
 
-/// How a benchmark runs one run: `fqi::fitted_q_iteration` or a variant with the same result.
-type RunFn = fn(&ValidRunConfig, u32, &str) -> Result<fqi::RunOutcome, fqi::FqiError>;
-
 /// One mc-150 run's figures: the median seconds, the test steps at most (see
 /// [`Figures::mc150_cmac_test_steps_at_most`]) and the test steps by how they were taken.
 struct RunFigures {
@@ -352,25 +338,21 @@ struct RunFigures {
     steps: fqi::TestSteps,
 }
 
-/// Run 0 of each `(config, run function)`, `repetitions` times round-robin, each from scratch
+/// Run 0 of each configuration, `repetitions` times round-robin, each from scratch
 /// (no warm-up: a run starts cold, and its first allocation and page faults are part of its
 /// cost).
-fn mc150_runs(
-    clock: &Clock,
-    repetitions: usize,
-    jobs: &[(&ValidRunConfig, RunFn)],
-) -> Vec<RunFigures> {
+fn mc150_runs(clock: &Clock, repetitions: usize, jobs: &[&ValidRunConfig]) -> Vec<RunFigures> {
     let mut times = vec![Vec::new(); jobs.len()];
     let mut outcomes: Vec<Option<fqi::RunOutcome>> = vec![None; jobs.len()];
     for _ in 0..repetitions.max(1) {
-        for (j, &(config, run)) in jobs.iter().enumerate() {
+        for (j, &config) in jobs.iter().enumerate() {
             // The previous outcome is freed before the clock starts.
             drop(outcomes[j].take());
             let slot = &mut outcomes[j];
             times[j].push(
                 clock.time(|| {
                     *slot = Some(black_box(
-                        run(black_box(config), 0, "mc-150")
+                        fqi::fitted_q_iteration(black_box(config), 0, "mc-150")
                             .expect("the mc-150 preset runs on a built-in plant"),
                     ));
                 }) / 1e9,
@@ -380,7 +362,7 @@ fn mc150_runs(
     jobs.iter()
         .zip(times)
         .zip(outcomes)
-        .map(|((&(config, _), times), outcome)| {
+        .map(|((&config, times), outcome)| {
             let n_test = config.config().fqi.n_eval_episodes as f64;
             let outcome = outcome.expect("at least one repetition");
             RunFigures {
@@ -680,13 +662,6 @@ fn table(f: &Figures) -> String {
         "steps",
         Target::None,
         "(the rest replayed)",
-    );
-    row(
-        "mc150_cmac_run_seconds_without_replay",
-        f.mc150_cmac_run_seconds_without_replay,
-        "s",
-        Target::None,
-        "(every test step stepped)",
     );
     row(
         "lms_ns_per_pattern_acrobot",

@@ -80,7 +80,12 @@ impl TryFrom<QFunctionData> for QFunction {
     type Error = CmacError;
 
     fn try_from(d: QFunctionData) -> Result<Self, CmacError> {
-        Self::from_weights(d.weights, d.n_grids, d.n_actions, d.readout)
+        let dims = Dims {
+            n_features: d.weights.len(),
+            n_grids: d.n_grids,
+            n_actions: d.n_actions,
+        };
+        Self::from_weights(d.weights, dims, d.readout)
     }
 }
 
@@ -95,19 +100,25 @@ impl QFunction {
             return Err(invalid_features(dims.n_features));
         }
         let weights = vec![0.0; dims.n_features];
-        Self::from_weights(weights, dims.n_grids, dims.n_actions, readout)
+        Self::from_weights(weights, dims, readout)
     }
 
-    /// A Q-function with the given weights.
+    /// A Q-function with the given weights, one per feature of `dims`.
     ///
     /// # Errors
-    /// As [`new`](Self::new), with `n_features` = `weights.len()`.
+    /// As [`new`](Self::new); [`CmacError::ShapeMismatch`] if `weights.len()` is not
+    /// `dims.n_features`.
     pub fn from_weights(
         weights: Vec<f64>,
-        n_grids: usize,
-        n_actions: usize,
+        dims: Dims,
         readout: Readout,
     ) -> Result<Self, CmacError> {
+        let Dims {
+            n_features,
+            n_grids,
+            n_actions,
+        } = dims;
+        check_len("number of weights (n_features)", n_features, weights.len())?;
         if n_grids == 0 {
             return Err(CmacError::InvalidParameter {
                 field: "n_grids",

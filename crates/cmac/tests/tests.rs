@@ -1204,6 +1204,23 @@ mod validation {
                 ..
             })
         ));
+        // Weights are sized by name: a count that is not `dims.n_features` is refused.
+        let dims = Dims {
+            n_features: 6,
+            n_grids: 2,
+            n_actions: 3,
+        };
+        assert!(matches!(
+            fqi_cmac::QFunction::from_weights(vec![0.5; 5], dims, fqi_cmac::Readout::Sum),
+            Err(CmacError::ShapeMismatch {
+                expected: 6,
+                actual: 5,
+                ..
+            })
+        ));
+        let q =
+            fqi_cmac::QFunction::from_weights(vec![0.5; 6], dims, fqi_cmac::Readout::Mean).unwrap();
+        assert_eq!((q.n_features(), q.n_grids(), q.n_actions()), (6, 2, 3));
         // Extending a matrix keeps its bound up to date.
         let mut grow = FeatureMatrix::from_vec(vec![0, 1], 2).unwrap();
         grow.extend_from_slice(&[3, 9]).unwrap();
@@ -1594,7 +1611,16 @@ mod fused {
         let weights: Vec<f64> = (0..n_features)
             .map(|i| rng.random_range(-1.0..1.0) * 10f64.powi((i % 7) as i32 - 3))
             .collect();
-        let q = QFunction::from_weights(weights, m, n_actions, readout).unwrap();
+        let q = QFunction::from_weights(
+            weights,
+            Dims {
+                n_features,
+                n_grids: m,
+                n_actions,
+            },
+            readout,
+        )
+        .unwrap();
         let (_, v) = fused_equals_separate(&q, &e, &links, 0.95);
         // And against the single-input reads, row by row.
         for (l, x) in v.iter().enumerate() {
@@ -1659,11 +1685,21 @@ mod fused {
         let (n_actions, m) = (3, 10);
         let e = episodes(n_actions, m, 6, 9);
         let links = RowLinks::new(&e.features, &e.next_bases, n_actions).unwrap();
-        let mut weights = vec![0.25; m * 6 * n_actions];
+        let n_features = m * 6 * n_actions;
+        let mut weights = vec![0.25; n_features];
         // One NaN and one infinite weight, each read by some rows.
         weights[e.features.row(2)[4] as usize] = f64::NAN;
         weights[e.next_bases.row(7)[1] as usize + 1] = f64::INFINITY;
-        let q = QFunction::from_weights(weights, m, n_actions, Readout::Mean).unwrap();
+        let q = QFunction::from_weights(
+            weights,
+            Dims {
+                n_features,
+                n_grids: m,
+                n_actions,
+            },
+            Readout::Mean,
+        )
+        .unwrap();
         let (y, v) = fused_equals_separate(&q, &e, &links, 1.0);
         assert!(v[2].is_nan() && y.iter().any(|x| x.is_infinite() || x.is_nan()));
     }

@@ -11,12 +11,12 @@
 //! little from one evaluation to the next, and when it fails, its episodes run to the step limit:
 //! there, replay removes most of an evaluation's plant steps.
 
-use fqi_cmac::QFunction;
 use fqi_plants::{Plant, Status, Step};
-use fqi_tiles::Layout;
 use nalgebra::SVector;
 
+use crate::approximator::ActionValues;
 use crate::result::EvaluationRecord;
+use crate::seeds;
 
 /// Most bytes of stored steps per run (next state and action). A mountain-car evaluation needs
 /// 6 MB at most (1,000 episodes of 300 steps), an acrobot one 36 MB, of which this stores what
@@ -71,20 +71,29 @@ impl<const D: usize> Replay<D> {
     }
 }
 
-/// Runs the greedy policy (ties to the lowest action) from every start with the test step limit,
-/// all episodes together so that the plant can step them in lanes (model.md §8 P5), replaying the
-/// steps of `replay` where the policy agrees with them and storing what it steps.
+/// The experiment's test start states: `n` draws from the plant's start distribution on the
+/// evaluation stream of (master, key), common to every learner and run.
+pub fn evaluation_starts<const D: usize, P: Plant<D>>(
+    plant: &P,
+    master: u64,
+    key: &str,
+    n: usize,
+) -> Vec<SVector<f64, D>> {
+    let mut rng = seeds::rng_from_seed(seeds::evaluation_seed(master, key));
+    (0..n).map(|_| plant.sample_start(&mut rng)).collect()
+}
+
+/// Runs the greedy policy of `q` (ties to the lowest action) from every start with the test step
+/// limit, all episodes together so that the plant can step them in lanes (model.md §8 P5),
+/// replaying the steps of `replay` where the policy agrees with them and storing what it steps.
 ///
 /// `replay` must come from evaluations of the same plant from the same `starts`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn evaluate<const D: usize, P: Plant<D>>(
+pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
     plant: &P,
-    layout: &Layout,
-    q: &QFunction,
+    q: &Q,
     starts: &[SVector<f64, D>],
     max_steps: usize,
     n: u32,
-    bases: &mut [u32],
     replay: &mut Replay<D>,
 ) -> EvaluationRecord {
     let mut successes = 0u64;
@@ -114,6 +123,7 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>>(
     let mut to_step: Vec<usize> = Vec::with_capacity(lanes.len());
     let mut batch_states: Vec<SVector<f64, D>> = Vec::with_capacity(lanes.len());
     let mut batch_actions: Vec<usize> = Vec::with_capacity(lanes.len());
+    let mut actions = vec![0usize; lanes.len()];
     let mut stepped = vec![
         Step {
             next_state: SVector::<f64, D>::zeros(),
@@ -130,9 +140,8 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>>(
         to_step.clear();
         batch_states.clear();
         batch_actions.clear();
-        for (j, (&lane, s)) in lanes.iter().zip(&states).enumerate() {
-            layout.encode_base(s.as_slice(), bases);
-            let action = q.greedy_action(bases);
+        q.greedy_actions(&states, &mut actions[..states.len()]);
+        for (j, ((&lane, s), &action)) in lanes.iter().zip(&states).zip(&actions).enumerate() {
             let trace = &mut replay.traces[lane];
             // Step t is stored at index t − 1.
             if following[lane]
@@ -213,6 +222,31 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>>(
     )
 }
 
+/// The records of the evaluation points from iteration `diverged_at` on, after a divergence
+/// (model.md §5.5): every multiple of `eval_every` and the last iteration `n_iterations`, each
+/// with success 0 (goal starts aside), no mean steps over successes and mean capped steps at the
+/// limit.
+pub(crate) fn records_after_divergence<const D: usize, P: Plant<D>>(
+    plant: &P,
+    starts: &[SVector<f64, D>],
+    max_steps: usize,
+    (diverged_at, eval_every, n_iterations): (u32, u32, u32),
+) -> Vec<EvaluationRecord> {
+    let mut points: Vec<u32> = (diverged_at.div_ceil(eval_every)..=n_iterations / eval_every)
+        .map(|k| k * eval_every)
+        .collect();
+    if n_iterations % eval_every != 0 {
+        points.push(n_iterations);
+    }
+    let k = starts.len();
+    let goal_starts = starts.iter().filter(|s| plant.is_goal(s)).count() as u64;
+    let capped = (k * max_steps) as u64;
+    points
+        .into_iter()
+        .map(|p| evaluation_record(p, k, goal_starts, 0, 0, capped))
+        .collect()
+}
+
 /// An evaluation's record from its counts: `goal_starts` of the `n_episodes` test starts are goal
 /// states (successes in 0 steps, included in `successes`).
 pub(crate) fn evaluation_record(
@@ -246,13 +280,22 @@ pub(crate) fn evaluation_record(
 
 #[cfg(test)]
 mod tests {
-    use fqi_cmac::Readout;
+    use fqi_cmac::{Learner, LearnerParams, QFunction};
     use fqi_plants::{Acrobot, AcrobotParams, MountainCar, MountainCarParams};
-    use fqi_tiles::LayoutParams;
+    use fqi_tiles::{Layout, LayoutParams};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
+    use crate::Cmac;
+
+    /// The LMS CMAC on `layout` with weights `w` (its readout is the sum of the active weights).
+    fn cmac(layout: &Layout, w: &[f64]) -> Cmac {
+        let params = LearnerParams::cmac().check().unwrap();
+        let mut learner = Learner::for_layout(&params, layout).unwrap();
+        learner.q_function_mut().weights_mut().copy_from_slice(w);
+        Cmac::new(layout.clone(), learner).unwrap()
+    }
 
     /// The record of an evaluation that steps one episode at a time with `Plant::step`, from the
     /// definition (model.md §5), sharing no code with [`evaluate`].
@@ -322,16 +365,14 @@ mod tests {
     #[allow(clippy::too_many_arguments)]
     fn check_evaluation<const D: usize, P: Plant<D>>(
         plant: &P,
-        layout: &Layout,
-        q: &QFunction,
+        q: &Cmac,
         starts: &[SVector<f64, D>],
         max_steps: usize,
         n: u32,
         replay: &mut Replay<D>,
     ) {
-        let mut bases = vec![0u32; layout.n_grids()];
-        let got = evaluate(plant, layout, q, starts, max_steps, n, &mut bases, replay);
-        let reference = one_at_a_time(plant, layout, q, starts, max_steps);
+        let got = evaluate(plant, q, starts, max_steps, n, replay);
+        let reference = one_at_a_time(plant, q.layout(), q.q_function(), starts, max_steps);
         assert_same(&got, &expected(n, starts.len(), max_steps, reference));
     }
 
@@ -395,9 +436,8 @@ mod tests {
         let mut counts = Vec::new();
         let mut before = (0, 0);
         for (i, w) in policy_sequence(&layout, &mut rng).into_iter().enumerate() {
-            let q = QFunction::from_weights(w, layout.n_grids(), 2, Readout::Sum).unwrap();
             let n = 10 * (i as u32 + 1);
-            check_evaluation(&plant, &layout, &q, &starts, 300, n, &mut replay);
+            check_evaluation(&plant, &cmac(&layout, &w), &starts, 300, n, &mut replay);
             let now = replay.counts();
             counts.push((now.stepped - before.0, now.replayed - before.1));
             before = (now.stepped, now.replayed);
@@ -412,19 +452,16 @@ mod tests {
         let (plant, layout, mut starts) = mountain_car_setup(60);
         // A second goal start (x ≥ 1), beside the one the setup inserts.
         starts.push(SVector::<f64, 2>::new(1.25, 0.5));
-        let q =
-            QFunction::from_weights(pumping_weights(&layout), layout.n_grids(), 2, Readout::Sum)
-                .unwrap();
+        let approximator = cmac(&layout, &pumping_weights(&layout));
+        let q = approximator.q_function();
         let max_steps = 300;
         let mut bases = vec![0u32; layout.n_grids()];
         let got = evaluate(
             &plant,
-            &layout,
-            &q,
+            &approximator,
             &starts,
             max_steps,
             10,
-            &mut bases,
             &mut Replay::<2>::new(0),
         );
         // Per start that is not a goal state: Some(steps) on success, None otherwise.
@@ -521,8 +558,7 @@ mod tests {
             .collect();
         let mut before = 0;
         for i in 0..4u32 {
-            let q = QFunction::from_weights(w.clone(), layout.n_grids(), 3, Readout::Sum).unwrap();
-            check_evaluation(&plant, &layout, &q, &starts, 400, i, &mut replay);
+            check_evaluation(&plant, &cmac(&layout, &w), &starts, 400, i, &mut replay);
             if i == 1 {
                 assert_eq!(
                     replay.counts().stepped,

@@ -5,26 +5,31 @@
 //! (`fqi-tiles`) and learners (`fqi-cmac`):
 //!
 //! - [`ExperimentConfig`] / [`RunConfig`]: serde data (TOML) that rejects unknown fields;
-//!   `check()` turns them into [`Experiment`] / [`ValidRunConfig`], naming any field out of range
-//!   with its allowed range. Only checked configurations run.
+//!   `check()` turns them into [`Experiment`] / [`ValidRunConfig`] (with typed [`Counts`]),
+//!   naming any field out of range with its allowed range. Only checked configurations run.
 //! - The five experiments of model.md §6 as presets ([`ExperimentConfig::mc_50`], …,
 //!   [`ExperimentConfig::preset`]), printable as TOML in the format that is read back.
-//! - [`fitted_q_iteration`] (one run on a built-in plant), [`fitted_q_iteration_on`] (on a plant of
-//!   yours), [`run_experiment`] (every run, in parallel, bit-identical for any thread count).
+//! - [`fitted_q_iteration`] (one run on a built-in plant with the configured learner),
+//!   [`run_experiment`] (every run, in parallel, bit-identical for any thread count), and
+//!   [`fitted_q_iteration_on`] (any approximator on any plant, yours or a built-in one).
+//! - [`Approximator`] and [`ActionValues`]: what the loop asks of a Q-function approximator
+//!   (targets, fit, greedy actions, the values of the Bellman residual, warm start and reset,
+//!   model.md §5.10). The four CMAC learners implement them through [`Cmac`].
 //! - [`RunResult`]: the fields of a `run-<k>.json` file; [`seeds`]: how every random stream is
 //!   derived; [`theorem1_check`]: the check of the paper's Theorem 1 on a fixed transition set.
 //!
 //! # Design
 //!
-//! A run encodes every transition once, when it enters F ([`EncodedTransitions`]): the active
-//! features of (s, u) and the base features of s′. An iteration is then the learner's fit and
-//! one pass over the weights that gives both the values for the Bellman residual and the next
-//! iteration's targets (`fqi_cmac::QFunction::targets_and_values`: in episode data x_{l+1} =
-//! (s′_l, u_{l+1}), so a value is one of the action sums the target pass computes anyway), all
-//! on flat index arrays; only a round's last iteration runs a value pass alone. Weights of at
-//! most 256 KiB (the mountain car's) sit in cache, where the two passes measured faster than
-//! the fused one; such runs keep the separate target and value passes (the same bits).
-//! Evaluation steps all test episodes together, so that the mountain car steps them in lanes.
+//! The loop (`run.rs`) reads as Fig. 1: explore with the current Q̂ (F grows), then the inference
+//! loop (the targets from Q̂_{N−1}, the fit of Q̂_N, the Bellman residual), then evaluate. It is
+//! generic over the approximator, monomorphised, so an approximator's passes over F run without
+//! dynamic dispatch. An approximator encodes each transition once, when it enters F (its
+//! [`Approximator::Encoding`]; the CMAC's active features of (s, u) and base features of s′), and
+//! every iteration is then passes over that encoding. Q̂_N's values on F and the next targets are
+//! read from the same parameters, so the loop asks for them together, and the CMAC answers with
+//! one fused pass where its weights are large (the same bits as two passes). Evaluation steps all
+//! test episodes together through `Plant::step_batch`, and replays the previous evaluation's
+//! trajectories where the greedy policy has not changed (the same records as stepping them).
 //!
 //! Decisions where the paper is silent:
 //! - The ε coin is drawn at every exploration step (also for ε = 1), and a greedy step draws a
@@ -82,29 +87,39 @@
 
 #![forbid(unsafe_code)]
 
+// Dependencies point one way: error, seeds → config → check → presets, result → transitions →
+// approximator → cmac → explore, evaluate → run → theorem1 (docs/ARCHITECTURE.md).
+mod approximator;
+mod check;
+mod cmac;
 mod config;
 mod error;
 mod evaluate;
+mod explore;
 mod presets;
 mod result;
 mod run;
 pub mod seeds;
 mod theorem1;
+mod transitions;
 
+pub use crate::approximator::{ActionValues, Approximator};
+pub use crate::check::{Counts, Experiment, ValidRunConfig, config_hash};
+pub use crate::cmac::{Cmac, CmacEncoding, EncodedTransitions};
 pub use crate::config::{
-    CustomPlantConfig, Experiment, ExperimentConfig, FqiSettings, LearnerConfig, Offsets, Order,
-    PlantConfig, RunConfig, SeedConfig, TilesConfig, ValidRunConfig,
+    CustomPlantConfig, ExperimentConfig, FqiSettings, LearnerConfig, Offsets, Order, PlantConfig,
+    RunConfig, SeedConfig, TilesConfig,
 };
 pub use crate::error::FqiError;
-pub use crate::evaluate::TestSteps;
+pub use crate::evaluate::{TestSteps, evaluation_starts};
 pub use crate::presets::PRESET_NAMES;
-pub use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult, config_hash};
+pub use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult};
 pub use crate::run::{
-    EncodedTransitions, RunOutcome, evaluation_starts, fitted_q_iteration,
-    fitted_q_iteration_cancellable, fitted_q_iteration_on, fitted_q_iteration_without_replay,
+    Outcome, RunOutcome, fitted_q_iteration, fitted_q_iteration_cancellable, fitted_q_iteration_on,
     run_experiment,
 };
 pub use crate::theorem1::{Theorem1Report, theorem1_check};
+pub use crate::transitions::Transitions;
 pub use fqi_cmac::{LearnerKind, LmsStep};
 
 // The README's example, compiled and run with the doctests (never built otherwise).

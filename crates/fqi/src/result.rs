@@ -6,7 +6,6 @@
 use serde::{Deserialize, Serialize};
 
 use crate::config::RunConfig;
-use crate::seeds::fnv1a64;
 
 /// The Bellman residual of one iteration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -84,7 +83,7 @@ pub struct RunResult {
     /// ([`crate::ValidRunConfig::transitions_crc32`]); absent without a transition file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transitions_crc32: Option<String>,
-    /// [`config_hash`] of `config`, `transitions_crc32` and `run`.
+    /// [`config_hash`](crate::config_hash) of `config`, `transitions_crc32` and `run`.
     pub config_hash: String,
     /// The Bellman residual of every iteration computed.
     pub iterations: Vec<IterationRecord>,
@@ -96,31 +95,6 @@ pub struct RunResult {
     pub diverged_at: Option<u32>,
     /// Wall-clock time of the run (a measurement, not a result).
     pub wall_seconds: f64,
-}
-
-/// A stable hash of a run: FNV-1a (64 bits, as 16 lower-case hex digits) of the canonical JSON
-/// of the run configuration (serde_json, fields in declaration order, no whitespace); in offline
-/// mode followed by the byte `0xfe` and the transition file's CRC-32 (`transitions_crc32`, see
-/// [`crate::ValidRunConfig::transitions_crc32`]) as 4 little-endian bytes; then the byte `0xff`
-/// and the run index as 4 little-endian bytes.
-///
-/// The experiment id is not part of it, so that two experiments that share a run (model.md §6's
-/// `acrobot-reset` and `acrobot`) share its result. The file's checksum is, so that a result
-/// never outlives the transitions it was computed on; a configuration without a transition file
-/// hashes exactly as before the checksum existed. [`crate::ValidRunConfig::config_hash`] passes
-/// the checksum of the file its check read.
-pub fn config_hash(config: &RunConfig, transitions_crc32: Option<u32>, run: u32) -> String {
-    // A RunConfig has only strings, integers, booleans and finite floats: serialising it cannot
-    // fail, and a failure would be a bug worth a distinct hash rather than a panic.
-    let json = serde_json::to_vec(config).unwrap_or_default();
-    let mut h = fnv1a64(&json);
-    if let Some(crc) = transitions_crc32 {
-        h = crate::seeds::fnv1a(h, &[0xfe]);
-        h = crate::seeds::fnv1a(h, &crc.to_le_bytes());
-    }
-    h = crate::seeds::fnv1a(h, &[0xff]);
-    h = crate::seeds::fnv1a(h, &run.to_le_bytes());
-    format!("{h:016x}")
 }
 
 mod u64_as_string {

@@ -1,506 +1,219 @@
-//! The loop of the paper's Fig. 1 (model.md §5): ε-greedy exploration, targets, fits, the Bellman
-//! residual, evaluation on fixed test starts and divergence handling.
+//! The loop of the paper's Fig. 1 (model.md §5): fitted Q iteration with ε-greedy exploration.
 //!
-//! The passes over the weights per iteration N: the fit, then one fused pass (for weights above
-//! [`FUSE_MIN_WEIGHT_BYTES`]; below, the two passes it replaces)
-//! (`QFunction::targets_and_values`) that gives Q̂_N on F (the residual BR_N) and the targets of
-//! iteration N + 1 from Q̂_N's weights, read right after the fit, before the next fit (where a
-//! weight reset happens). A round's last iteration runs the value pass alone: the next round's
-//! targets are on the grown F, and its first fused pass gives them with Q̂ on the grown F. The
-//! numbers, divergence included, are those of separate passes: a non-finite target computed
-//! ahead is found at the start of the iteration that uses it, as before.
+//! *Initialisation*: N = 0; Q̂₀, the approximator as built (for the CMACs, all weights 0); F = ∅,
+//! or the transitions of the configuration's file (offline mode).
+//!
+//! *Main loop*, `rounds` times:
+//! 1. *Exploration*: `episodes_per_round` ε-greedy episodes with the current Q̂_N
+//!    (model.md §5.2); F ← F ∪ F_new, and the approximator encodes the new transitions.
+//! 2. *Inference loop*, `iterations_per_round` times: N ← N + 1; the training set TF of inputs
+//!    x^l = (s^l, u^l) and targets y^l = r^l + γ max_u Q̂_{N−1}(s′^l, u) (y^l = r^l for a terminal
+//!    transition); a fit that induces Q̂_N from TF (after a reset to Q̂₀ with `weight_reset`);
+//!    the Bellman residual BR_N of Q̂_N against Q̂_{N−1} on F; at the evaluation points, the
+//!    evaluation of Q̂_N's greedy policy on the fixed test starts (model.md §5.4).
+//!
+//! A non-finite target or parameter ends the run as diverged (model.md §5.5).
+//!
+//! The loop is generic over the [`Approximator`]. Q̂_N's values on F (for BR_N) and the targets
+//! of iteration N + 1 are both read from Q̂_N, so the loop's one helper, `Inference`, asks the
+//! approximator for them together after each fit (for the CMACs with large weights one fused pass,
+//! the same bits as two); after a round's last fit it takes the values alone, since the next
+//! round's targets are on the grown F.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
 
-use fqi_cmac::{FeatureMatrix, Learner, LearnerParams, QFunction, RowLinks, ValidLearnerParams};
-use fqi_plants::{Acrobot, BoxDimension, MountainCar, Plant, Status};
-use fqi_tiles::{DimensionParams, Layout, LayoutParams};
+use fqi_cmac::QFunction;
+use fqi_plants::{Acrobot, MountainCar, Plant};
+use fqi_tiles::Layout;
 use fqi_transitions::TransitionSet;
 use nalgebra::SVector;
-use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::config::{Experiment, Offsets, Order, PlantConfig, RunConfig, ValidRunConfig};
+use crate::approximator::Approximator;
+use crate::check::{Experiment, ValidRunConfig};
+use crate::cmac::{Cmac, EncodedTransitions, check_fits};
+use crate::config::PlantConfig;
 use crate::error::FqiError;
-use crate::evaluate::{REPLAY_BUDGET_BYTES, Replay, TestSteps, evaluate, evaluation_record};
+use crate::evaluate::{
+    REPLAY_BUDGET_BYTES, Replay, TestSteps, evaluate, evaluation_starts, records_after_divergence,
+};
+use crate::explore::explore_episode;
 use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult};
 use crate::seeds;
+use crate::transitions::Transitions;
 
-/// A transition set F with its features computed once (model.md §4, last points): the m active
-/// features of every training input (s, u) and the m base features of every next state s′, next
-/// to the transitions themselves (an `fqi_transitions::TransitionSet`, in collection order).
-#[derive(Debug, Clone)]
-pub struct EncodedTransitions {
-    set: TransitionSet,
-    n_episodes: usize,
-    features: FeatureMatrix,
-    next_bases: FeatureMatrix,
-    terminal: Vec<bool>,
-    scratch: Vec<u32>,
+/// One run to compute: the configuration, the run index and the experiment's id, with how many
+/// bytes of test steps to replay and the caller's cancellation check.
+struct Job<'a> {
+    config: &'a ValidRunConfig,
+    run: u32,
+    experiment: &'a str,
+    replay_budget: usize,
+    cancel: &'a dyn Fn() -> bool,
+    started: Instant,
 }
 
-/// The status of a plant's step in the transition set's vocabulary.
-fn stored_status(status: Status) -> fqi_transitions::Status {
-    match status {
-        Status::Continuing => fqi_transitions::Status::Continuing,
-        Status::Goal => fqi_transitions::Status::Goal,
-        Status::Failure => fqi_transitions::Status::Failure,
-    }
-}
-
-impl EncodedTransitions {
-    /// An empty set for states of dimension `dim`, `n_actions` actions and a layout of
-    /// `n_grids` grids.
-    ///
-    /// # Errors
-    /// [`FqiError::Transitions`] for a dimension or action count the set does not take,
-    /// [`FqiError::Learner`] if `n_grids` is 0.
-    pub fn new(dim: usize, n_actions: usize, n_grids: usize) -> Result<Self, FqiError> {
-        Ok(EncodedTransitions {
-            set: TransitionSet::new(dim, n_actions)?,
-            n_episodes: 0,
-            features: FeatureMatrix::new(n_grids)?,
-            next_bases: FeatureMatrix::new(n_grids)?,
-            terminal: Vec::new(),
-            scratch: vec![0; n_grids],
-        })
-    }
-
-    /// Encodes every transition of `set` with `layout` (offline mode). An open last episode is
-    /// closed as truncated, so that new episodes start after it.
-    ///
-    /// # Errors
-    /// [`FqiError::TransitionsMismatch`] if the set's state dimension or number of actions is not
-    /// the layout's.
-    pub fn from_set(mut set: TransitionSet, layout: &Layout) -> Result<Self, FqiError> {
-        if set.state_dim() != layout.dim() || set.n_actions() != layout.n_actions() {
-            return Err(FqiError::TransitionsMismatch {
-                reason: format!(
-                    "the set has state dimension {} and {} actions, the plant {} and {}",
-                    set.state_dim(),
-                    set.n_actions(),
-                    layout.dim(),
-                    layout.n_actions()
-                ),
-            });
+impl Job<'_> {
+    fn check_cancel(&self) -> Result<(), FqiError> {
+        if (self.cancel)() {
+            return Err(FqiError::Cancelled);
         }
-        if set.has_open_episode() {
-            set.end_episode()?;
-        }
-        let m = layout.n_grids();
-        let mut out = EncodedTransitions::new(set.state_dim(), set.n_actions(), m)?;
-        let n = set.len();
-        let mut features = vec![0u32; n * m];
-        let mut next_bases = vec![0u32; n * m];
-        for i in 0..n {
-            let row = i * m..(i + 1) * m;
-            layout.encode(
-                set.state(i),
-                set.actions()[i] as usize,
-                &mut features[row.clone()],
-            );
-            layout.encode_base(set.next_state(i), &mut next_bases[row]);
-        }
-        out.features = FeatureMatrix::from_vec(features, m)?;
-        out.next_bases = FeatureMatrix::from_vec(next_bases, m)?;
-        out.terminal = set.terminal_flags().collect();
-        out.n_episodes = set.episodes().len();
-        out.set = set;
-        Ok(out)
-    }
-
-    /// The number of transitions |F|.
-    pub fn len(&self) -> usize {
-        self.terminal.len()
-    }
-
-    /// Whether F is empty.
-    pub fn is_empty(&self) -> bool {
-        self.terminal.is_empty()
-    }
-
-    /// The number of episodes, counting those that started in a goal state and so hold no
-    /// transition (the set itself stores only episodes with transitions).
-    pub fn n_episodes(&self) -> usize {
-        self.n_episodes
-    }
-
-    /// The transitions, in collection order.
-    pub fn transition_set(&self) -> &TransitionSet {
-        &self.set
-    }
-
-    /// Unwraps the transitions.
-    pub fn into_transition_set(self) -> TransitionSet {
-        self.set
-    }
-
-    /// The active features of every training input (s, u).
-    pub fn features(&self) -> &FeatureMatrix {
-        &self.features
-    }
-
-    /// The base features of every next state s′ (action a's are base + a).
-    pub fn next_bases(&self) -> &FeatureMatrix {
-        &self.next_bases
-    }
-
-    /// The reward of every transition.
-    pub fn rewards(&self) -> &[f64] {
-        self.set.rewards()
-    }
-
-    /// Whether each transition is terminal (its target is its reward alone).
-    pub fn terminal(&self) -> &[bool] {
-        &self.terminal
-    }
-
-    /// Counts a new episode (its transitions follow with [`push`](Self::push)).
-    pub fn begin_episode(&mut self) {
-        self.n_episodes += 1;
-    }
-
-    /// Ends the current episode by truncation (a step limit), if it holds transitions and has
-    /// not ended in a terminal state.
-    pub fn truncate_episode(&mut self) {
-        if self.set.has_open_episode() {
-            // Cannot fail: there is an open episode.
-            let _ = self.set.end_episode();
-        }
-    }
-
-    /// Appends one transition and computes its features with `layout`.
-    ///
-    /// # Errors
-    /// [`FqiError::Transitions`] for a non-finite value or a dimension or action out of range
-    /// (nothing is appended).
-    pub fn push(
-        &mut self,
-        layout: &Layout,
-        state: &[f64],
-        action: usize,
-        reward: f64,
-        next_state: &[f64],
-        status: Status,
-    ) -> Result<(), FqiError> {
-        self.set.push(
-            state,
-            action as u32,
-            reward,
-            next_state,
-            stored_status(status),
-        )?;
-        self.terminal.push(status.is_terminal());
-        // The layout's indices are below n_features ≤ u32::MAX (checked when it was built), so
-        // the matrices accept them.
-        layout.encode(state, action, &mut self.scratch);
-        self.features.extend_from_slice(&self.scratch)?;
-        layout.encode_base(next_state, &mut self.scratch);
-        self.next_bases.extend_from_slice(&self.scratch)?;
         Ok(())
     }
 }
 
-/// The layout parameters of a run: the plant's box with the configured resolution and offsets.
-pub(crate) fn layout_params(
-    state_box: &[BoxDimension],
-    n_actions: usize,
-    config: &RunConfig,
-) -> LayoutParams {
-    let resolution = config.tiles.resolution as u32;
-    let dims = state_box
-        .iter()
-        .map(|b| DimensionParams::new(b.lo, b.hi, resolution, b.wraps))
-        .collect();
-    let offsets = match config.tiles.offsets {
-        Offsets::Displacement => fqi_tiles::Offsets::Displacement,
-        Offsets::Uniform => fqi_tiles::Offsets::Uniform,
-        Offsets::Random => fqi_tiles::Offsets::Random {
-            seed: seeds::tiles_seed(config.seed.master, &config.seed.key),
-        },
-    };
-    LayoutParams::new(config.tiles.n_grids as usize, dims, n_actions).with_offsets(offsets)
-}
-
-/// The learner parameters of run `run`: the configured learner with the experiment's
-/// duplicates and order (a shuffle's seed from the learner stream of model.md §5).
-pub(crate) fn learner_params(config: &RunConfig, run: u32) -> Result<ValidLearnerParams, FqiError> {
-    let order = match config.fqi.order {
-        Order::Sweeps => fqi_cmac::Order::Sweeps,
-        Order::Consecutive => fqi_cmac::Order::Consecutive,
-        Order::Shuffled => fqi_cmac::Order::Shuffled {
-            seed: seeds::learner_seed(
-                config.seed.master,
-                &config.seed.key,
-                &config.learner.name(),
-                run,
-            ),
-        },
-    };
-    Ok(LearnerParams {
-        kind: config.learner.kind,
-        alpha: config.learner.alpha,
-        n_duplicates: config.fqi.n_duplicates as u32,
-        order,
-        lms_step: config.learner.lms_step,
-        weight_reset: config.learner.weight_reset,
-    }
-    .check()?)
-}
-
-/// The experiment's test start states: `n` draws from the plant's start distribution on the
-/// evaluation stream of (master, key), common to every learner and run.
-pub fn evaluation_starts<const D: usize, P: Plant<D>>(
-    plant: &P,
-    master: u64,
-    key: &str,
-    n: usize,
-) -> Vec<SVector<f64, D>> {
-    let mut rng = seeds::rng_from_seed(seeds::evaluation_seed(master, key));
-    (0..n).map(|_| plant.sample_start(&mut rng)).collect()
-}
-
-/// Collects one ε-greedy episode into `data`: with probability ε a uniform action, else a greedy
-/// one with ties broken uniformly at random; the coin is drawn at every step, so the stream is
-/// used the same way for every ε.
-#[allow(clippy::too_many_arguments)]
-fn explore_episode<const D: usize, P: Plant<D>>(
-    plant: &P,
-    layout: &Layout,
-    q: &QFunction,
-    epsilon: f64,
-    max_steps: usize,
-    rng: &mut ChaCha8Rng,
-    data: &mut EncodedTransitions,
-    bases: &mut [u32],
-) -> Result<(), FqiError> {
-    let n_actions = plant.n_actions();
-    let mut state: SVector<f64, D> = plant.sample_start(rng);
-    data.begin_episode();
-    if plant.is_goal(&state) {
-        return Ok(());
-    }
-    for _ in 0..max_steps {
-        let action = if rng.random::<f64>() < epsilon {
-            rng.random_range(0..n_actions)
-        } else {
-            layout.encode_base(state.as_slice(), bases);
-            q.greedy_action_random_ties(bases, rng)
-        };
-        let step = plant.step(&state, action);
-        data.push(
-            layout,
-            state.as_slice(),
-            action,
-            step.reward,
-            step.next_state.as_slice(),
-            step.status,
-        )?;
-        if step.status.is_terminal() {
-            return Ok(());
-        }
-        state = step.next_state;
-    }
-    data.truncate_episode();
-    Ok(())
-}
-
-/// Mean squared difference of two prediction vectors (0 for an empty F).
-fn bellman_residual(new: &[f64], old: &[f64]) -> f64 {
-    if new.is_empty() {
-        return 0.0;
-    }
-    let sum: f64 = new.iter().zip(old).map(|(a, b)| (a - b) * (a - b)).sum();
-    sum / new.len() as f64
-}
-
-/// Below this many bytes of weights the loop runs the target and the value pass separately:
-/// the weights then sit in L1/L2, both passes are compute-bound and the fused pass's bookkeeping
-/// costs more than the reads it saves (mountain car, 19 KiB: the fused pass measured 5–18 %
-/// slower than the two passes); above it the passes wait on cache misses and the fused pass saves
-/// most of the value pass (acrobot, several MiB: 0.6–0.8× the two passes). The bits are the same
-/// either way.
-const FUSE_MIN_WEIGHT_BYTES: usize = 256 << 10;
-
-/// The targets of the next iteration into `y` and Q̂ on F into `values`, from the same weights:
-/// in one fused pass, or in the target pass and the value pass (the same bits).
-fn targets_and_values(
-    q: &QFunction,
-    data: &EncodedTransitions,
-    links: &RowLinks,
-    fuse: bool,
+/// The inference loop's readings of Q̂ on F, kept from one fit to the next: the targets of the
+/// coming iteration N (from Q̂_{N−1}) and Q̂_{N−1}'s values on F (the residual's reference).
+struct Inference {
     discount: f64,
-    y: &mut [f64],
-    values: &mut [f64],
-) -> Result<(), FqiError> {
-    let (features, next_bases) = (&data.features, &data.next_bases);
-    let (rewards, terminal) = (data.set.rewards(), data.terminal.as_slice());
-    if fuse {
-        q.targets_and_values(
-            features, next_bases, links, rewards, terminal, discount, y, values,
-        )?;
-    } else {
-        q.targets(next_bases, rewards, terminal, discount, y)?;
-        q.values(features, values)?;
+    targets: Vec<f64>,
+    previous: Vec<f64>,
+    current: Vec<f64>,
+}
+
+impl Inference {
+    /// After a round's exploration: Q̂_{N−1} on the grown F, and the targets of the round's first
+    /// iteration.
+    fn start_round<A: Approximator>(
+        &mut self,
+        q: &A,
+        data: &Transitions<A::Encoding>,
+    ) -> Result<(), FqiError> {
+        let n = data.len();
+        for v in [&mut self.targets, &mut self.previous, &mut self.current] {
+            v.resize(n, 0.0);
+        }
+        q.targets_and_values(data, self.discount, &mut self.targets, &mut self.previous)
     }
-    Ok(())
+
+    /// The targets y^l of iteration N, from Q̂_{N−1}.
+    fn targets(&self) -> &[f64] {
+        &self.targets
+    }
+
+    /// After the fit of Q̂_N: its values on F and BR_N = (1/|F|) Σ_l (Q̂_N(x^l) − Q̂_{N−1}(x^l))²
+    /// (0 for an empty F); if `next` (another iteration of the round follows), also the targets
+    /// of iteration N + 1, from the same parameters.
+    fn after_fit<A: Approximator>(
+        &mut self,
+        q: &A,
+        data: &Transitions<A::Encoding>,
+        next: bool,
+    ) -> Result<f64, FqiError> {
+        if next {
+            q.targets_and_values(data, self.discount, &mut self.targets, &mut self.current)?;
+        } else {
+            q.values(data, &mut self.current)?;
+        }
+        let residual = if self.current.is_empty() {
+            0.0
+        } else {
+            let (new, old) = (&self.current, &self.previous);
+            let sum: f64 = new.iter().zip(old).map(|(a, b)| (a - b) * (a - b)).sum();
+            sum / new.len() as f64
+        };
+        std::mem::swap(&mut self.previous, &mut self.current);
+        Ok(residual)
+    }
 }
 
 /// What the loop produces.
-pub(crate) struct LoopOutput {
-    pub(crate) iterations: Vec<IterationRecord>,
-    pub(crate) evaluations: Vec<EvaluationRecord>,
-    pub(crate) rounds: Vec<RoundRecord>,
-    pub(crate) diverged_at: Option<u32>,
-    pub(crate) test_steps: TestSteps,
+struct LoopOutput {
+    iterations: Vec<IterationRecord>,
+    evaluations: Vec<EvaluationRecord>,
+    rounds: Vec<RoundRecord>,
+    diverged_at: Option<u32>,
+    test_steps: TestSteps,
 }
 
-/// The paper's Fig. 1 on one plant, layout and learner; `data` holds F's initial contents (empty,
-/// or a transition file's in offline mode) and receives the explored transitions.
-#[allow(clippy::too_many_arguments)]
-fn fqi_loop<const D: usize, P: Plant<D>>(
+/// The paper's Fig. 1 on one plant and approximator: `data` holds F's initial contents (empty,
+/// or a transition file's in offline mode) and receives the explored transitions; `rng` is the
+/// run's exploration stream and `starts` the test starts.
+fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
     plant: &P,
-    layout: &Layout,
-    learner: &mut Learner,
-    config: &RunConfig,
-    eval_starts: &[SVector<f64, D>],
+    q: &mut A,
+    data: &mut Transitions<A::Encoding>,
     rng: &mut ChaCha8Rng,
-    data: &mut EncodedTransitions,
-    replay_budget: usize,
-    cancel: &dyn Fn() -> bool,
+    starts: &[SVector<f64, D>],
+    job: &Job<'_>,
 ) -> Result<LoopOutput, FqiError> {
-    let s = &config.fqi;
-    let (rounds, iterations) = (s.rounds as usize, s.iterations_per_round as usize);
-    let eval_every = s.eval_every as usize;
-    let total = rounds * iterations;
-    let mut bases = vec![0u32; layout.n_grids()];
+    let (config, counts) = (job.config.config(), job.config.counts());
+    let (epsilon, weight_reset) = (config.fqi.epsilon, config.learner.weight_reset);
     let mut out = LoopOutput {
-        iterations: Vec::with_capacity(total),
+        iterations: Vec::new(),
         evaluations: Vec::new(),
-        rounds: Vec::with_capacity(rounds),
+        rounds: Vec::new(),
         diverged_at: None,
         test_steps: TestSteps::default(),
     };
-    let (mut pred, mut pred_new, mut y) = (Vec::new(), Vec::new(), Vec::new());
-    let mut n = 0usize;
-    let fuse = layout.n_features() * std::mem::size_of::<f64>() > FUSE_MIN_WEIGHT_BYTES;
-    let mut replay = Replay::<D>::new(replay_budget);
-    'rounds: for _ in 0..rounds {
-        for _ in 0..s.episodes_per_round {
-            if cancel() {
-                return Err(FqiError::Cancelled);
-            }
-            explore_episode(
-                plant,
-                layout,
-                learner.q_function(),
-                s.epsilon,
-                s.max_steps_learn as usize,
-                rng,
-                data,
-                &mut bases,
-            )?;
+    let mut replay = Replay::<D>::new(job.replay_budget);
+    let mut inference = Inference {
+        discount: config.fqi.discount,
+        targets: Vec::new(),
+        previous: Vec::new(),
+        current: Vec::new(),
+    };
+    let mut n = 0u32;
+    'rounds: for _ in 0..counts.rounds.get() {
+        // Exploration with the current Q̂_N: F ← F ∪ F_new.
+        for _ in 0..counts.episodes_per_round {
+            job.check_cancel()?;
+            explore_episode(plant, q, epsilon, counts.max_steps_learn.get(), rng, data)?;
         }
-        out.rounds.push(RoundRecord {
-            episodes: data.n_episodes() as u64,
-            transitions: data.len() as u64,
-        });
-        let len = data.len();
-        pred.resize(len, 0.0);
-        pred_new.resize(len, 0.0);
-        y.resize(len, 0.0);
-        // F grows only here, so the links hold for the whole round. One fused pass gives the
-        // values of the current Q̂ on F (the residual's reference) and the targets of the round's
-        // first iteration; after each fit but the round's last, another gives the fit's values
-        // and the next iteration's targets from the same weights (read before any weight reset,
-        // which happens inside the next fit), with the bits of separate passes.
-        let links = RowLinks::new(&data.features, &data.next_bases, layout.n_actions())?;
-        targets_and_values(
-            learner.q_function(),
-            data,
-            &links,
-            fuse,
-            s.discount,
-            &mut y,
-            &mut pred,
-        )?;
-        for i in 0..iterations {
-            if cancel() {
-                return Err(FqiError::Cancelled);
-            }
+        let (set, encoding) = data.set_and_encoding();
+        q.encode(set, encoding)?;
+        out.rounds.push(data.round_record());
+
+        // The inference loop.
+        inference.start_round(q, data)?;
+        for m in 1..=counts.iterations_per_round.get() {
+            job.check_cancel()?;
             n += 1;
-            // y holds the targets of iteration n, from Q̂_{n−1}.
-            let mut finite = y.iter().all(|v| v.is_finite());
-            if finite {
-                finite = learner.fit(&data.features, &y)?.finite;
-            }
+            // TF: the inputs (s^l, u^l) with the targets of Q̂_{N−1}; from it, Q̂_N.
+            let targets = inference.targets();
+            let finite = targets.iter().all(|y| y.is_finite()) && {
+                if weight_reset {
+                    q.reset();
+                }
+                q.fit(data, targets)?
+            };
             if !finite {
-                out.diverged_at = Some(n as u32);
+                out.diverged_at = Some(n);
                 out.iterations.push(IterationRecord {
-                    n: n as u32,
+                    n,
                     bellman_residual: f64::NAN,
                 });
                 break 'rounds;
             }
-            if i + 1 < iterations {
-                let q = learner.q_function();
-                targets_and_values(q, data, &links, fuse, s.discount, &mut y, &mut pred_new)?;
-            } else {
-                // The next round's targets are on the grown F.
-                learner.q_function().values(&data.features, &mut pred_new)?;
-            }
+            let next = m < counts.iterations_per_round.get();
+            let bellman_residual = inference.after_fit(q, data, next)?;
             out.iterations.push(IterationRecord {
-                n: n as u32,
-                bellman_residual: bellman_residual(&pred_new, &pred),
+                n,
+                bellman_residual,
             });
-            std::mem::swap(&mut pred, &mut pred_new);
-            if (n.is_multiple_of(eval_every) || n == total) && !eval_starts.is_empty() {
-                if cancel() {
-                    return Err(FqiError::Cancelled);
-                }
-                out.evaluations.push(evaluate(
-                    plant,
-                    layout,
-                    learner.q_function(),
-                    eval_starts,
-                    s.max_steps_test as usize,
-                    n as u32,
-                    &mut bases,
-                    &mut replay,
-                ));
+            let point = n.is_multiple_of(counts.eval_every.get()) || n == counts.iterations.get();
+            if point && !starts.is_empty() {
+                job.check_cancel()?;
+                let limit = counts.max_steps_test.get();
+                let record = evaluate(plant, &*q, starts, limit, n, &mut replay);
+                out.evaluations.push(record);
             }
         }
     }
     out.test_steps = replay.counts();
-    if let (Some(at), false) = (out.diverged_at, eval_starts.is_empty()) {
-        let at = at as usize;
-        let limit = s.max_steps_test as usize;
-        let mut points: Vec<usize> = (at.div_ceil(eval_every)..=total / eval_every)
-            .map(|k| k * eval_every)
-            .collect();
-        if total % eval_every != 0 {
-            points.push(total);
-        }
-        let k = eval_starts.len();
-        let goal_starts = eval_starts.iter().filter(|s| plant.is_goal(s)).count() as u64;
-        for p in points {
-            out.evaluations.push(evaluation_record(
-                p as u32,
-                k,
-                goal_starts,
-                0,
-                0,
-                (k * limit) as u64,
-            ));
-        }
+    if let (Some(at), false) = (out.diverged_at, starts.is_empty()) {
+        let schedule = (at, counts.eval_every.get(), counts.iterations.get());
+        let limit = counts.max_steps_test.get();
+        let records = records_after_divergence(plant, starts, limit, schedule);
+        out.evaluations.extend(records);
     }
     Ok(out)
 }
 
-/// One run's result and the transition set it collected.
+/// One run's result and the transition set it collected, for a built-in learner.
 #[derive(Debug, Clone)]
 pub struct RunOutcome {
     /// The result, as written to `run-<k>.json`.
@@ -516,8 +229,21 @@ pub struct RunOutcome {
     pub test_steps: TestSteps,
 }
 
-/// Fitted Q iteration (the paper's Fig. 1 with the evaluation of model.md §5) on a built-in plant:
-/// run `run` of `config` in experiment `experiment`.
+/// One run's result with an approximator of any kind ([`fitted_q_iteration_on`]).
+#[derive(Debug, Clone)]
+pub struct Outcome<A: Approximator> {
+    /// The result, as written to `run-<k>.json`.
+    pub result: RunResult,
+    /// F at the end of the run, with the approximator's encoding.
+    pub transitions: Transitions<A::Encoding>,
+    /// The approximator after the last fit (Q̂_N; the diverged one if the run diverged).
+    pub approximator: A,
+    /// The test steps of the run's evaluations, stepped or replayed.
+    pub test_steps: TestSteps,
+}
+
+/// Fitted Q iteration (the paper's Fig. 1 with the evaluation of model.md §5) on a built-in plant
+/// with the configured CMAC learner: run `run` of `config` in experiment `experiment`.
 ///
 /// Deterministic: the result depends only on the configuration and `run` (bit for bit), never on
 /// the thread it runs on. A run whose weights or targets become non-finite records the iteration
@@ -551,9 +277,9 @@ pub fn fitted_q_iteration_cancellable(
 }
 
 /// [`fitted_q_iteration`] with every test step taken by the plant (no replay of the previous
-/// evaluation's trajectories): the same result, for benchmarks and tests that compare the two.
-#[doc(hidden)]
-pub fn fitted_q_iteration_without_replay(
+/// evaluation's trajectories): the same result, for the tests that compare the two.
+#[cfg(test)]
+pub(crate) fn fitted_q_iteration_without_replay(
     config: &ValidRunConfig,
     run: u32,
     experiment: &str,
@@ -568,108 +294,120 @@ fn fitted_q_iteration_replaying(
     replay_budget: usize,
     cancel: &dyn Fn() -> bool,
 ) -> Result<RunOutcome, FqiError> {
-    match &config.plant {
-        PlantConfig::MountainCar(p) => run_on(
-            &MountainCar::new(*p)?,
-            config,
-            run,
-            experiment,
-            replay_budget,
-            cancel,
-        ),
-        PlantConfig::Acrobot(p) => run_on(
-            &Acrobot::new(*p)?,
-            config,
-            run,
-            experiment,
-            replay_budget,
-            cancel,
-        ),
+    let job = Job {
+        config,
+        run,
+        experiment,
+        replay_budget,
+        cancel,
+        started: Instant::now(),
+    };
+    match &config.config().plant {
+        PlantConfig::MountainCar(p) => run_cmac(&MountainCar::new(*p)?, &job),
+        PlantConfig::Acrobot(p) => run_cmac(&Acrobot::new(*p)?, &job),
         PlantConfig::Custom(c) => Err(FqiError::CustomPlant(c.label.clone())),
     }
 }
 
-/// [`fitted_q_iteration`] on a plant of the caller's (the configuration's `plant` is recorded in
-/// the result as given; use a `custom` plant with a label that names yours).
+/// Fitted Q iteration with any approximator on any plant, a built-in one or the caller's: run
+/// `run` of `config` in experiment `experiment`, from `approximator` as Q̂₀. The built-in learner
+/// on a plant of the caller's is `Cmac::for_run(config, &plant, run)?`; an approximator of the
+/// caller's implements [`Approximator`].
+///
+/// The configuration gives everything but the approximator: the schedule, ε, γ, the seeds, the
+/// plant recorded in the result (use a `custom` plant with a label that names yours) and, from
+/// its `learner` table, the learner's name in the result and `weight_reset` (a reset before every
+/// fit); for an approximator other than [`Cmac`], the table's kind and rate and `tiles` are
+/// recorded but not used. The run is as deterministic as the approximator is.
 ///
 /// # Errors
-/// [`FqiError::Tiles`] if the layout does not fit the plant's state box; errors of the learner.
-pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>>(
+/// [`FqiError::TransitionsMismatch`] if an offline file does not fit the plant; the errors of the
+/// approximator.
+pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>, A: Approximator>(
     plant: &P,
+    approximator: A,
     config: &ValidRunConfig,
     run: u32,
     experiment: &str,
-) -> Result<RunOutcome, FqiError> {
-    run_on(plant, config, run, experiment, REPLAY_BUDGET_BYTES, &|| {
-        false
+) -> Result<Outcome<A>, FqiError> {
+    let job = Job {
+        config,
+        run,
+        experiment,
+        replay_budget: REPLAY_BUDGET_BYTES,
+        cancel: &|| false,
+        started: Instant::now(),
+    };
+    run_with(plant, approximator, &job)
+}
+
+/// A run of the configured CMAC learner.
+fn run_cmac<const D: usize, P: Plant<D>>(plant: &P, job: &Job<'_>) -> Result<RunOutcome, FqiError> {
+    let cmac = Cmac::for_run(job.config, plant, job.run)?;
+    let outcome = run_with(plant, cmac, job)?;
+    let (layout, learner) = outcome.approximator.into_parts();
+    Ok(RunOutcome {
+        result: outcome.result,
+        transitions: outcome.transitions,
+        q_function: learner.into_q_function(),
+        layout,
+        test_steps: outcome.test_steps,
     })
 }
 
-fn run_on<const D: usize, P: Plant<D>>(
+/// F before the first round: empty, or the configuration's transition file (checked against
+/// the plant), with the approximator's empty encoding.
+fn initial_transitions<const D: usize, P: Plant<D>, A: Approximator>(
     plant: &P,
+    q: &A,
     config: &ValidRunConfig,
-    run: u32,
-    experiment: &str,
-    replay_budget: usize,
-    cancel: &dyn Fn() -> bool,
-) -> Result<RunOutcome, FqiError> {
-    let started = Instant::now();
-    let layout = layout_params(&plant.state_box(), plant.n_actions(), config).check()?;
-    let params = learner_params(config, run)?;
-    let mut learner = Learner::for_layout(&params, &layout)?;
-    let starts = evaluation_starts(
-        plant,
-        config.seed.master,
-        &config.seed.key,
-        config.fqi.n_eval_episodes as usize,
-    );
-    let seed = seeds::exploration_seed(config.seed.master, &config.seed.key, run);
-    let mut rng = seeds::rng_from_seed(seed);
-    let mut data = match config.offline_transitions() {
-        None => EncodedTransitions::new(D, layout.n_actions(), layout.n_grids())?,
-        Some(set) => {
-            let path = config.transitions_path().unwrap_or(Path::new(""));
-            if !set.plant().is_empty() && set.plant() != plant.name() {
-                return Err(FqiError::TransitionsMismatch {
-                    reason: format!(
-                        "{} holds transitions of the plant `{}`, not `{}`",
-                        path.display(),
-                        set.plant(),
-                        plant.name()
-                    ),
-                });
-            }
-            EncodedTransitions::from_set(set.clone(), &layout).map_err(|e| match e {
-                FqiError::TransitionsMismatch { reason } => FqiError::TransitionsMismatch {
-                    reason: format!("{}: {reason}", path.display()),
-                },
-                e => e,
-            })?
-        }
+) -> Result<Transitions<A::Encoding>, FqiError> {
+    let Some(set) = config.offline_transitions() else {
+        let mut set = TransitionSet::new(D, plant.n_actions())?;
+        set.set_plant(plant.name(), plant_params(&config.config().plant))?;
+        return Transitions::from_parts(set, q.new_encoding());
     };
-    if config.transitions.is_none() {
-        data.set
-            .set_plant(plant.name(), plant_params(&config.plant))?;
+    let path = config.transitions_path().unwrap_or(Path::new(""));
+    if !set.plant().is_empty() && set.plant() != plant.name() {
+        return Err(FqiError::TransitionsMismatch {
+            reason: format!(
+                "{} holds transitions of the plant `{}`, not `{}`",
+                path.display(),
+                set.plant(),
+                plant.name()
+            ),
+        });
     }
-    let metadata = data.set.metadata_mut();
-    metadata.insert("experiment".into(), experiment.to_owned());
-    metadata.insert("learner".into(), config.learner.name());
+    check_fits(set, D, plant.n_actions()).map_err(|e| match e {
+        FqiError::TransitionsMismatch { reason } => FqiError::TransitionsMismatch {
+            reason: format!("{}: {reason}", path.display()),
+        },
+        e => e,
+    })?;
+    Transitions::from_parts(set.clone(), q.new_encoding())
+}
+
+fn run_with<const D: usize, P: Plant<D>, A: Approximator>(
+    plant: &P,
+    mut q: A,
+    job: &Job<'_>,
+) -> Result<Outcome<A>, FqiError> {
+    let (config, run) = (job.config, job.run);
+    let (master, key) = (config.config().seed.master, &config.config().seed.key);
+    let starts = evaluation_starts(plant, master, key, config.counts().n_eval_episodes);
+    let seed = seeds::exploration_seed(master, key, run);
+    let mut rng = seeds::rng_from_seed(seed);
+    let mut data = initial_transitions(plant, &q, config)?;
+    let learner = config.config().learner.name();
+    let metadata = data.set_mut().metadata_mut();
+    metadata.insert("experiment".into(), job.experiment.to_owned());
+    metadata.insert("learner".into(), learner.clone());
     metadata.insert("run".into(), run.to_string());
     metadata.insert("config_hash".into(), config.config_hash(run));
-    let out = fqi_loop(
-        plant,
-        &layout,
-        &mut learner,
-        config,
-        &starts,
-        &mut rng,
-        &mut data,
-        replay_budget,
-        cancel,
-    )?;
+    let out = fig1(plant, &mut q, &mut data, &mut rng, &starts, job)?;
     let result = RunResult {
-        experiment: experiment.to_owned(),
-        learner: config.learner.name(),
+        experiment: job.experiment.to_owned(),
+        learner,
         run,
         seed,
         config: config.config().clone(),
@@ -679,13 +417,12 @@ fn run_on<const D: usize, P: Plant<D>>(
         evaluations: out.evaluations,
         rounds: out.rounds,
         diverged_at: out.diverged_at,
-        wall_seconds: started.elapsed().as_secs_f64(),
+        wall_seconds: job.started.elapsed().as_secs_f64(),
     };
-    Ok(RunOutcome {
+    Ok(Outcome {
         result,
         transitions: data,
-        q_function: learner.into_q_function(),
-        layout,
+        approximator: q,
         test_steps: out.test_steps,
     })
 }
@@ -735,4 +472,65 @@ pub fn run_experiment(experiment: &Experiment) -> Result<Vec<RunResult>, FqiErro
             fitted_q_iteration(&experiment.run_configs()[l], r, experiment.id()).map(|o| o.result)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ExperimentConfig, LearnerConfig, LearnerKind};
+
+    fn json_without_time(r: &RunResult) -> String {
+        let mut r = r.clone();
+        r.wall_seconds = 0.0;
+        serde_json::to_string(&r).unwrap()
+    }
+
+    /// Replaying the previous evaluation's trajectories changes no bit of a run: every learner on
+    /// the mountain car (batched stepping, policies that change and that settle) and the acrobot.
+    #[test]
+    fn replayed_evaluations_give_the_results_of_stepping_every_test_step() {
+        let mut mc = ExperimentConfig::mc_50();
+        mc.fqi.episodes_per_round = 12;
+        mc.fqi.iterations_per_round = 30;
+        mc.fqi.eval_every = 10;
+        mc.fqi.n_eval_episodes = 40;
+        mc.learners = [LearnerKind::Cmac, LearnerKind::ACmac, LearnerKind::AeCmac]
+            .map(LearnerConfig::paper)
+            .to_vec();
+        let mut configs = mc.check().unwrap().run_configs().to_vec();
+        let mut acrobot = ExperimentConfig::acrobot();
+        acrobot.fqi.rounds = 2;
+        acrobot.fqi.episodes_per_round = 4;
+        acrobot.fqi.iterations_per_round = 12;
+        acrobot.fqi.eval_every = 3;
+        acrobot.fqi.n_eval_episodes = 30;
+        acrobot.fqi.max_steps_test = 300;
+        configs.extend_from_slice(acrobot.check().unwrap().run_configs());
+        let mut replayed_some = 0;
+        for config in &configs {
+            for run in 0..2 {
+                let a = fitted_q_iteration(config, run, "replay").unwrap();
+                let b = fitted_q_iteration_without_replay(config, run, "replay").unwrap();
+                assert_eq!(json_without_time(&a.result), json_without_time(&b.result));
+                assert_eq!(b.test_steps.replayed, 0);
+                let all = a.test_steps.stepped + a.test_steps.replayed;
+                assert_eq!(all, b.test_steps.stepped);
+                // Every test step is counted: the capped means times the episodes bound them.
+                let n = config.counts().n_eval_episodes as f64;
+                let capped: f64 = a
+                    .result
+                    .evaluations
+                    .iter()
+                    .map(|e| e.mean_steps_capped * n)
+                    .sum();
+                assert!(all as f64 <= capped + 0.5, "{all} steps, at most {capped}");
+                replayed_some += usize::from(a.test_steps.replayed > 0);
+            }
+        }
+        assert!(
+            replayed_some >= configs.len(),
+            "{replayed_some} of {} runs replayed",
+            2 * configs.len()
+        );
+    }
 }

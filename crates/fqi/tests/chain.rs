@@ -105,12 +105,14 @@ fn config(kind: LearnerKind, alpha: f64, iterations: i64) -> ValidRunConfig {
 #[track_caller]
 fn check(kind: LearnerKind, alpha: f64, iterations: i64, tolerance: f64) {
     let config = config(kind, alpha, iterations);
-    let out = fqi::fitted_q_iteration_on(&Chain, &config, 0, "chain").unwrap();
-    let mut bases = vec![0u32; out.layout.n_grids()];
+    let cmac = fqi::Cmac::for_run(&config, &Chain, 0).unwrap();
+    let out = fqi::fitted_q_iteration_on(&Chain, cmac, &config, 0, "chain").unwrap();
+    let (layout, q_function) = (out.approximator.layout(), out.approximator.q_function());
+    let mut bases = vec![0u32; layout.n_grids()];
     let mut q = [0.0; 2];
     for s in 0..K - 1 {
-        out.layout.encode_base(&[s as f64], &mut bases);
-        out.q_function.action_values(&bases, &mut q);
+        layout.encode_base(&[s as f64], &mut bases);
+        q_function.action_values(&bases, &mut q);
         for (a, &value) in q.iter().enumerate() {
             assert!(
                 (value - q_star(s, a)).abs() < tolerance,

@@ -90,8 +90,8 @@ fn a_diverging_configuration_from_toml_runs_to_the_end() {
         .check()
         .unwrap();
     let rc = &e.run_configs()[0];
-    assert_eq!(rc.learner.kind, LearnerKind::Cmac);
-    assert_eq!(rc.learner.lms_step, fqi::LmsStep::PerWeight);
+    assert_eq!(rc.config().learner.kind, LearnerKind::Cmac);
+    assert_eq!(rc.config().learner.lms_step, fqi::LmsStep::PerWeight);
     let r = fqi::fitted_q_iteration(rc, 0, e.id()).unwrap().result;
     let at = r
         .diverged_at

@@ -181,9 +181,9 @@ fn the_loop_equals_separate_passes_bit_for_bit() {
         let params = fqi_cmac::LearnerParams {
             kind,
             alpha,
-            n_duplicates: rc.fqi.n_duplicates as u32,
+            n_duplicates: rc.counts().n_duplicates.get(),
             order: fqi_cmac::Order::Sweeps,
-            lms_step: rc.learner.lms_step,
+            lms_step: rc.config().learner.lms_step,
             weight_reset: reset,
         }
         .check()
@@ -198,7 +198,7 @@ fn the_loop_equals_separate_passes_bit_for_bit() {
             for _ in 0..iterations {
                 let q = learner.q_function();
                 let (b, r, t) = (f.next_bases(), f.rewards(), f.terminal());
-                fqi_cmac::rules::targets(q, b, r, t, rc.fqi.discount, &mut y).unwrap();
+                fqi_cmac::rules::targets(q, b, r, t, rc.config().fqi.discount, &mut y).unwrap();
                 assert!(learner.fit(f.features(), &y).unwrap().finite);
                 let q = learner.q_function();
                 fqi_cmac::rules::values(q, f.features(), &mut pred_new).unwrap();

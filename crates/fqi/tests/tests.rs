@@ -11,4 +11,5 @@ mod offline;
 mod presets;
 mod results;
 mod seeds;
+mod tabular;
 mod theorem1;

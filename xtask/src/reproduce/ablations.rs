@@ -195,7 +195,7 @@ impl Reading {
             .run_configs()
             .iter()
             .map(|config| {
-                let name = config.learner.name();
+                let name = config.config().learner.name();
                 match self.apply(config.config()) {
                     None => Ok((name, config.clone())),
                     Some(changed) => changed.check().map(|c| (name, c)).map_err(|e| {
@@ -203,7 +203,7 @@ impl Reading {
                             "reading {} of {} {}: {e}",
                             self.name(),
                             experiment.id(),
-                            config.learner.name()
+                            config.config().learner.name()
                         ))
                     }),
                 }
@@ -303,7 +303,7 @@ mod tests {
             // The hash changes exactly when the configuration does; the seed key never changes.
             let same_hash = base.config_hash(0) == config.config_hash(0);
             assert_eq!(same_hash, want_fields.is_empty(), "{name}");
-            assert_eq!(config.seed, base.seed);
+            assert_eq!(config.config().seed, base.config().seed);
         }
     }
 
@@ -330,9 +330,9 @@ mod tests {
         }
         let e = preset("mc-50");
         let shuffled = Reading::OrderShuffled.run_configs(&e).unwrap();
-        assert_eq!(shuffled[0].1.fqi.order, Order::Shuffled);
+        assert_eq!(shuffled[0].1.config().fqi.order, Order::Shuffled);
         let consecutive = Reading::OrderConsecutive.run_configs(&e).unwrap();
-        assert_eq!(consecutive[1].1.fqi.order, Order::Consecutive);
+        assert_eq!(consecutive[1].1.config().fqi.order, Order::Consecutive);
     }
 
     #[test]
@@ -356,7 +356,7 @@ mod tests {
         }
         let e = preset("mc-50");
         let random = Reading::OffsetsRandom.run_configs(&e).unwrap();
-        assert_eq!(random[3].1.tiles.offsets, Offsets::Random);
+        assert_eq!(random[3].1.config().tiles.offsets, Offsets::Random);
     }
 
     #[test]

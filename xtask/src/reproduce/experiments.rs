@@ -124,7 +124,7 @@ pub(crate) fn planned(experiments: &[Experiment]) -> Vec<PlannedExperiment<Valid
             learners: e
                 .run_configs()
                 .iter()
-                .map(|c| (c.learner.name(), c.clone()))
+                .map(|c| (c.config().learner.name(), c.clone()))
                 .collect(),
         })
         .collect()

@@ -1,0 +1,241 @@
+//! FQI's interface to a Q-function approximator (model.md §5.10): what the loop of the paper's
+//! Fig. 1 asks of "a supervised learning method", and nothing more.
+//!
+//! Two small traits, in the manner of linfa's `Fit`/`Predict`:
+//!
+//! - [`ActionValues`]: read Q̂(s, u) for a state and each of the plant's discrete actions, and
+//!   the greedy actions that exploration and evaluation take. One method is required
+//!   ([`value`](ActionValues::value)); the others follow from it and may be overridden with
+//!   faster versions that give the same numbers.
+//! - [`Approximator`]: fit Q̂_N to the training set TF built from F, compute the targets and the
+//!   values on F that the inference loop and the Bellman residual need, and reset to Q̂₀. The
+//!   associated type [`Encoding`](Approximator::Encoding) holds what the approximator computes
+//!   once per transition (the CMAC's active features) and reuses in every iteration.
+//!
+//! The four CMAC learners implement both through [`Cmac`](crate::Cmac); an approximator of your
+//! own runs with [`fitted_q_iteration_on`](crate::fitted_q_iteration_on).
+
+use nalgebra::SVector;
+use rand::Rng;
+
+use crate::error::FqiError;
+use crate::transitions::Transitions;
+
+/// A Q-function over continuous states (`&[f64]`, of the plant's dimension) and the discrete
+/// actions 0 … `n_actions − 1`.
+///
+/// The contract that fitted Q iteration relies on:
+/// - reads are pure: the same state and action give the same value until the next
+///   [`fit`](Approximator::fit) or [`reset`](Approximator::reset);
+/// - [`greedy_action`](Self::greedy_action) (evaluation) takes the first action of highest value,
+///   ties to the lowest index, never a NaN value unless all are (then action 0);
+/// - [`greedy_action_random_ties`](Self::greedy_action_random_ties) (exploration) draws one
+///   `random_range(0..ties)` from the run's stream only when two or more actions tie at the
+///   highest value (all actions tie if every value is NaN), and picks among them in action order,
+///   so that the run's random stream is used as model.md §5.2 says;
+/// - an overridden method gives the numbers of its provided version.
+pub trait ActionValues {
+    /// The number of discrete actions, at least 1.
+    fn n_actions(&self) -> usize;
+
+    /// Q̂(s, u) for `state` s and `action` u < [`n_actions`](Self::n_actions).
+    fn value(&self, state: &[f64], action: usize) -> f64;
+
+    /// `out[u]` = Q̂(s, u) for every action; `out` has one slot per action.
+    fn action_values(&self, state: &[f64], out: &mut [f64]) {
+        for (u, o) in out.iter_mut().enumerate() {
+            *o = self.value(state, u);
+        }
+    }
+
+    /// max_u Q̂(s, u), a running maximum from −∞ in action order that a NaN value makes NaN (so
+    /// that divergence stays visible in the targets).
+    fn max_value(&self, state: &[f64]) -> f64 {
+        let mut best = f64::NEG_INFINITY;
+        for u in 0..self.n_actions() {
+            let v = self.value(state, u);
+            if v.is_nan() {
+                return v;
+            }
+            if v > best {
+                best = v;
+            }
+        }
+        best
+    }
+
+    /// The greedy action of evaluation: the first action of highest value (ties to the lowest
+    /// index); a NaN value is never preferred, and if every value is NaN the result is action 0.
+    fn greedy_action(&self, state: &[f64]) -> usize {
+        let (mut best, mut best_value) = (0, f64::NEG_INFINITY);
+        for u in 0..self.n_actions() {
+            let v = self.value(state, u);
+            if v > best_value {
+                (best, best_value) = (u, v);
+            }
+        }
+        best
+    }
+
+    /// The greedy action of exploration: ties broken uniformly at random, with one draw from
+    /// `rng` only when two or more actions tie; a NaN value is never preferred, and if every
+    /// value is NaN all actions tie.
+    fn greedy_action_random_ties<R: Rng + ?Sized>(&self, state: &[f64], rng: &mut R) -> usize {
+        let mut best_value = f64::NEG_INFINITY;
+        let (mut first, mut n_ties) = (0, 0usize);
+        for u in 0..self.n_actions() {
+            let v = self.value(state, u);
+            if v > best_value {
+                (best_value, first, n_ties) = (v, u, 1);
+            } else if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
+                n_ties += 1;
+            }
+        }
+        if n_ties <= 1 {
+            return first;
+        }
+        // Reads are pure: the second pass sees the values of the first.
+        let pick = rng.random_range(0..n_ties);
+        let tied = |v: f64| v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY);
+        (0..self.n_actions())
+            .filter(|&u| tied(self.value(state, u)))
+            .nth(pick)
+            .unwrap_or(first)
+    }
+
+    /// `out[j]` = [`greedy_action`](Self::greedy_action) of `states[j]`: the evaluation's test
+    /// episodes, stepped together.
+    fn greedy_actions<const D: usize>(&self, states: &[SVector<f64, D>], out: &mut [usize]) {
+        for (s, o) in states.iter().zip(out) {
+            *o = self.greedy_action(s.as_slice());
+        }
+    }
+}
+
+/// A Q-function approximator that fitted Q iteration can fit: the "supervised learning method"
+/// of the paper's Fig. 1 (model.md §5.10).
+///
+/// Per round, fitted Q iteration explores (reading Q̂ through [`ActionValues`]), appends the new
+/// transitions to F and calls [`encode`](Self::encode); then, per iteration N of the inference
+/// loop, it takes the targets of Q̂_{N−1} on F, calls [`reset`](Self::reset) if the configuration
+/// asks for weight reset, [`fit`](Self::fit)s Q̂_N, and takes Q̂_N's values on F for the Bellman
+/// residual BR_N = (1/|F|) Σ_l (Q̂_N(x_l) − Q̂_{N−1}(x_l))² (squares summed in collection order).
+/// The contract:
+///
+/// - **Targets** ([`targets`](Self::targets)): y_l = r_l if transition l is terminal, else
+///   y_l = r_l + γ max_u Q̂(s′_l, u) ([`ActionValues::max_value`]).
+/// - **Values** ([`values`](Self::values)): Q̂(x_l) at each training input x_l = (s_l, u_l).
+/// - **Fit** ([`fit`](Self::fit)): the approximator learns from TF = {(x_l, y_l)}, one target per
+///   transition of F in collection order (how often and in what order it presents each pattern
+///   is its own business; the CMACs present each `n_duplicates` times). It starts from its
+///   current parameters (**warm start**: nothing is reset between iterations) and reports
+///   whether every parameter is still finite; `false` stops the run as diverged (model.md §5.5).
+/// - **Reset** ([`reset`](Self::reset)): back to Q̂₀, the state the approximator was built in
+///   (for the CMACs: zero weights, no weight updated yet), as if a new approximator were taken.
+/// - **Determinism**: the results depend only on the inputs and the approximator's own seeded
+///   state, never on timing or threads, so that a run is bit-identical for any thread count.
+/// - [`targets_and_values`](Self::targets_and_values) gives the numbers of
+///   [`targets`](Self::targets) and [`values`](Self::values) from the same parameters; an
+///   approximator may override it with a fused pass.
+pub trait Approximator: ActionValues {
+    /// What the approximator computes once per transition of F and keeps (the CMAC's active
+    /// features of (s, u) and base features of s′); `()` if it reads the transitions themselves.
+    type Encoding;
+
+    /// The encoding of an empty F.
+    fn new_encoding(&self) -> Self::Encoding;
+
+    /// Extends `encoding`, which covers the first transitions of `transitions` (F only grows), to
+    /// all of them. The provided version does nothing.
+    ///
+    /// # Errors
+    /// An error of the approximator for transitions it cannot encode.
+    fn encode(
+        &self,
+        transitions: &fqi_transitions::TransitionSet,
+        encoding: &mut Self::Encoding,
+    ) -> Result<(), FqiError> {
+        let _ = (transitions, encoding);
+        Ok(())
+    }
+
+    /// Fits Q̂_N to TF: the training inputs (s_l, u_l) of `data` with `targets[l]` each, starting
+    /// from the current parameters. Returns whether every parameter is finite afterwards.
+    ///
+    /// # Errors
+    /// An error of the approximator (a shape it does not take); the run stops with it.
+    fn fit(
+        &mut self,
+        data: &Transitions<Self::Encoding>,
+        targets: &[f64],
+    ) -> Result<bool, FqiError>;
+
+    /// Back to Q̂₀, the state the approximator was built in.
+    fn reset(&mut self);
+
+    /// `out[l]` = r_l if transition l is terminal, else r_l + `discount` · max_u Q̂(s′_l, u).
+    ///
+    /// # Errors
+    /// An error of the approximator.
+    fn targets(
+        &self,
+        data: &Transitions<Self::Encoding>,
+        discount: f64,
+        out: &mut [f64],
+    ) -> Result<(), FqiError> {
+        let (rewards, terminal) = (data.rewards(), data.terminal());
+        for (l, o) in out.iter_mut().enumerate().take(data.len()) {
+            *o = if terminal[l] {
+                rewards[l]
+            } else {
+                rewards[l] + discount * self.max_value(data.next_state(l))
+            };
+        }
+        Ok(())
+    }
+
+    /// `out[l]` = Q̂(s_l, u_l) for every transition of `data`.
+    ///
+    /// # Errors
+    /// An error of the approximator.
+    fn values(&self, data: &Transitions<Self::Encoding>, out: &mut [f64]) -> Result<(), FqiError> {
+        for (l, o) in out.iter_mut().enumerate().take(data.len()) {
+            *o = self.value(data.state(l), data.action(l));
+        }
+        Ok(())
+    }
+
+    /// [`targets`](Self::targets) into `targets` and [`values`](Self::values) into `values`,
+    /// from the same parameters.
+    ///
+    /// # Errors
+    /// As [`targets`](Self::targets) and [`values`](Self::values).
+    fn targets_and_values(
+        &self,
+        data: &Transitions<Self::Encoding>,
+        discount: f64,
+        targets: &mut [f64],
+        values: &mut [f64],
+    ) -> Result<(), FqiError> {
+        self.targets(data, discount, targets)?;
+        self.values(data, values)
+    }
+}
+
+impl<E> Transitions<E> {
+    /// F holding the transitions of `set`, encoded by `approximator` (an open last episode is
+    /// closed as truncated): the inference loop's input for a set of the caller's.
+    ///
+    /// # Errors
+    /// The approximator's encoding errors; [`FqiError::Transitions`] if the open episode cannot
+    /// be closed.
+    pub fn encoded<A: Approximator<Encoding = E>>(
+        set: fqi_transitions::TransitionSet,
+        approximator: &A,
+    ) -> Result<Self, FqiError> {
+        let mut data = Transitions::from_parts(set, approximator.new_encoding())?;
+        let (set, encoding) = data.set_and_encoding();
+        approximator.encode(set, encoding)?;
+        Ok(data)
+    }
+}
