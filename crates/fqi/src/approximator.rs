@@ -222,6 +222,16 @@ pub trait Approximator: ActionValues {
     }
 }
 
+/// BR_N = (1/|F|) Σ_l (Q̂_N(x_l) − Q̂_{N−1}(x_l))² from the values `new` of Q̂_N and `old` of
+/// Q̂_{N−1} on F, the squares summed in collection order (model.md §5.3); 0 for an empty F.
+pub(crate) fn bellman_residual(new: &[f64], old: &[f64]) -> f64 {
+    if new.is_empty() {
+        return 0.0;
+    }
+    let sum: f64 = new.iter().zip(old).map(|(a, b)| (a - b) * (a - b)).sum();
+    sum / new.len() as f64
+}
+
 impl<E> Transitions<E> {
     /// F holding the transitions of `set`, encoded by `approximator` (an open last episode is
     /// closed as truncated): the inference loop's input for a set of the caller's.

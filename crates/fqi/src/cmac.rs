@@ -17,7 +17,7 @@ use rand::Rng;
 use crate::approximator::{ActionValues, Approximator};
 use crate::check::ValidRunConfig;
 use crate::error::FqiError;
-use crate::transitions::Transitions;
+use crate::transitions::{Transitions, check_fits};
 
 /// A CMAC Q-function approximator: a tile-coding [`Layout`] and an `fqi_cmac` [`Learner`] (the
 /// LMS CMAC, the A-CMAC, the AE-CMAC or the exact-mean CMAC) sized for it.
@@ -212,25 +212,6 @@ impl Transitions<CmacEncoding> {
     pub fn next_bases(&self) -> &FeatureMatrix {
         &self.encoding().next_bases
     }
-}
-
-/// [`FqiError::TransitionsMismatch`] unless `set` has states of dimension `dim` and `n_actions`
-/// actions.
-pub(crate) fn check_fits(
-    set: &fqi_transitions::TransitionSet,
-    dim: usize,
-    n_actions: usize,
-) -> Result<(), FqiError> {
-    if set.state_dim() != dim || set.n_actions() != n_actions {
-        return Err(FqiError::TransitionsMismatch {
-            reason: format!(
-                "the set has state dimension {} and {} actions, the plant {dim} and {n_actions}",
-                set.state_dim(),
-                set.n_actions(),
-            ),
-        });
-    }
-    Ok(())
 }
 
 impl ActionValues for Cmac {

@@ -32,9 +32,9 @@ use nalgebra::SVector;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::approximator::Approximator;
+use crate::approximator::{Approximator, bellman_residual};
 use crate::check::{Experiment, ValidRunConfig};
-use crate::cmac::{Cmac, EncodedTransitions, check_fits};
+use crate::cmac::{Cmac, EncodedTransitions};
 use crate::config::PlantConfig;
 use crate::error::FqiError;
 use crate::evaluate::{
@@ -43,7 +43,7 @@ use crate::evaluate::{
 use crate::explore::explore_episode;
 use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult};
 use crate::seeds;
-use crate::transitions::Transitions;
+use crate::transitions::{Transitions, check_fits};
 
 /// One run to compute: the configuration, the run index and the experiment's id, with how many
 /// bytes of test steps to replay and the caller's cancellation check.
@@ -108,13 +108,7 @@ impl Inference {
         } else {
             q.values(data, &mut self.current)?;
         }
-        let residual = if self.current.is_empty() {
-            0.0
-        } else {
-            let (new, old) = (&self.current, &self.previous);
-            let sum: f64 = new.iter().zip(old).map(|(a, b)| (a - b) * (a - b)).sum();
-            sum / new.len() as f64
-        };
+        let residual = bellman_residual(&self.current, &self.previous);
         std::mem::swap(&mut self.previous, &mut self.current);
         Ok(residual)
     }
@@ -516,14 +510,15 @@ mod tests {
                 let all = a.test_steps.stepped + a.test_steps.replayed;
                 assert_eq!(all, b.test_steps.stepped);
                 // Every test step is counted: the capped means times the episodes bound them.
-                let n = config.counts().n_eval_episodes as f64;
+                let n = f64::from(u32::try_from(config.counts().n_eval_episodes).unwrap());
                 let capped: f64 = a
                     .result
                     .evaluations
                     .iter()
                     .map(|e| e.mean_steps_capped * n)
                     .sum();
-                assert!(all as f64 <= capped + 0.5, "{all} steps, at most {capped}");
+                let at_most = f64::from(u32::try_from(all).unwrap());
+                assert!(at_most <= capped + 0.5, "{all} steps, at most {capped}");
                 replayed_some += usize::from(a.test_steps.replayed > 0);
             }
         }

@@ -170,3 +170,22 @@ impl<E> Transitions<E> {
         }
     }
 }
+
+/// [`FqiError::TransitionsMismatch`] unless `set` has states of dimension `dim` and `n_actions`
+/// actions.
+pub(crate) fn check_fits(
+    set: &fqi_transitions::TransitionSet,
+    dim: usize,
+    n_actions: usize,
+) -> Result<(), FqiError> {
+    if set.state_dim() != dim || set.n_actions() != n_actions {
+        return Err(FqiError::TransitionsMismatch {
+            reason: format!(
+                "the set has state dimension {} and {} actions, the plant {dim} and {n_actions}",
+                set.state_dim(),
+                set.n_actions(),
+            ),
+        });
+    }
+    Ok(())
+}
