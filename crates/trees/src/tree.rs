@@ -116,9 +116,17 @@ pub(crate) struct Scratch {
     attributes: Vec<usize>,
     /// The current node's candidate splits (attribute, cut point).
     candidates: Vec<(usize, f64)>,
-    /// Where each row of the current node goes.
-    positions: Vec<u32>,
 }
+
+/// A node's buffers (columns, outputs, indices) to read, and its children's to write.
+type SourceAndDestination<'a> = (
+    &'a [f64],
+    &'a mut [f64],
+    &'a [f64],
+    &'a mut [f64],
+    &'a [u32],
+    &'a mut [u32],
+);
 
 /// A node still to be processed.
 #[derive(Debug, Clone, Copy)]
@@ -153,6 +161,9 @@ pub(crate) struct GrowParams {
 /// order), each gets a cut point a_c = lo + u (hi − lo) with u uniform in [0, 1) (and a_c = lo if
 /// rounding gives hi), so both sides are non-empty with the test x ≤ a_c; with K′ > 1 the
 /// candidate of the largest variance reduction is kept (the first of equal ones).
+///
+/// Nodes are processed in depth-first preorder, left child first, and every node that is split
+/// draws from `rng` in that order, so a tree is a function of (inputs, targets, rng).
 pub(crate) fn grow(
     p: GrowParams,
     inputs: &[f64],
@@ -170,7 +181,6 @@ pub(crate) fn grow(
         bounds,
         attributes,
         candidates,
-        positions,
     } = scratch;
     for b in 0..2 {
         x[b].clear();
@@ -203,6 +213,7 @@ pub(crate) fn grow(
         is_right: false,
         buffer: 0,
     });
+    let reads_outputs = p.method != Method::TotallyRandomized;
     while let Some(node) = stack.pop() {
         let at = tree.nodes.len() as u32;
         if node.is_right {
@@ -213,22 +224,11 @@ pub(crate) fn grow(
         let [x_a, x_b] = x;
         let [y_a, y_b] = y;
         let [i_a, i_b] = index;
-        let (xs, xd): (&[f64], &mut [f64]) = if node.buffer == 0 {
-            (x_a, x_b)
+        let (xs, xd, ys, yd, is, id): SourceAndDestination<'_> = if node.buffer == 0 {
+            (x_a, x_b, y_a, y_b, i_a, i_b)
         } else {
-            (x_b, x_a)
+            (x_b, x_a, y_b, y_a, i_b, i_a)
         };
-        let (ys, yd): (&[f64], &mut [f64]) = if node.buffer == 0 {
-            (y_a, y_b)
-        } else {
-            (y_b, y_a)
-        };
-        let (is, id): (&[u32], &mut [u32]) = if node.buffer == 0 {
-            (i_a, i_b)
-        } else {
-            (i_b, i_a)
-        };
-        let column = |j: usize| &xs[j * n + start..j * n + end];
         let node_y = &ys[start..end];
 
         // The node's attribute ranges; the non-constant attributes.
@@ -236,7 +236,7 @@ pub(crate) fn grow(
         attributes.clear();
         if split {
             for j in 0..dim {
-                let (lo, hi) = range(column(j));
+                let (lo, hi) = range(&xs[j * n + start..j * n + end]);
                 bounds[j] = lo;
                 bounds[dim + j] = hi;
                 if lo < hi {
@@ -244,11 +244,11 @@ pub(crate) fn grow(
                 }
             }
         }
-        let constant_output = p.method != Method::TotallyRandomized && split && {
+        let constant_output = reads_outputs && split && !attributes.is_empty() && {
             let (lo, hi) = range(node_y);
             lo == hi
         };
-        if !split || attributes.is_empty() || constant_output {
+        if attributes.is_empty() || constant_output {
             let mut sum = 0.0;
             for &v in node_y {
                 sum += v;
@@ -286,52 +286,23 @@ pub(crate) fn grow(
         let (feature, cut) = if k == 1 {
             candidates[0]
         } else {
-            let sum = lane_sum(node_y);
-            let mut best = candidates[0];
-            let mut best_score = f64::NEG_INFINITY;
-            for &(a, cut) in candidates.iter() {
-                let (n_left, sum_left) = left_count_and_sum(column(a), node_y, cut);
-                let sum_right = sum - sum_left;
-                let score =
-                    sum_left * sum_left / n_left + sum_right * sum_right / (size as f64 - n_left);
-                if score > best_score {
-                    best_score = score;
-                    best = (a, cut);
-                }
-            }
-            best
+            best_candidate(candidates, |a| &xs[a * n + start..a * n + end], node_y)
         };
 
-        // Partition into the other buffers: the left side forward from `start`, the right side
-        // backward from `end` (both in a fixed order, so the tree is a function of its inputs).
-        // The destinations are computed once, then every column is moved.
-        let split_column = column(feature);
-        let mut left = start;
-        let mut right = end;
-        positions.clear();
-        for &v in split_column {
-            let goes_left = v <= cut;
-            // `black_box` keeps the compiler from turning the mask back into a branch, which
-            // would be mispredicted for about every other row.
-            let mask = std::hint::black_box(0usize.wrapping_sub(usize::from(goes_left)));
-            positions.push(((left & mask) | ((right - 1) & !mask)) as u32);
-            left += usize::from(goes_left);
-            right -= usize::from(!goes_left);
-        }
-        for j in 0..dim {
-            let src = &xs[j * n + start..j * n + end];
-            let dst = &mut xd[j * n..(j + 1) * n];
-            for (&to, &v) in positions.iter().zip(src) {
-                dst[to as usize] = v;
-            }
-        }
-        for (&to, &v) in positions.iter().zip(node_y) {
-            yd[to as usize] = v;
-        }
-        for (&to, &i) in positions.iter().zip(&is[start..end]) {
-            id[to as usize] = i;
-        }
-        debug_assert!(left == right && left > start && left < end);
+        // Partition into the other buffers in one pass: the left side forward from `start`, the
+        // right side backward from `end` (both in a fixed order, so the tree is a function of
+        // its inputs).
+        let left = partition(
+            n,
+            dim,
+            start,
+            end,
+            &xs[feature * n + start..feature * n + end],
+            cut,
+            (xs, ys, is),
+            (xd, yd, id),
+        );
+        debug_assert!(left > start && left < end);
         tree.nodes.push(Node {
             threshold: cut,
             feature: feature as u32,
@@ -355,6 +326,101 @@ pub(crate) fn grow(
         });
     }
     tree
+}
+
+/// Moves the rows `start..end` of the source buffers (`xs` by column, `ys`, `is`) to the same
+/// positions of the destination buffers, those with `split_column` ≤ `cut` forward from
+/// `start`, the others backward from `end`, and returns where the right side begins.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn partition(
+    n: usize,
+    dim: usize,
+    start: usize,
+    end: usize,
+    split_column: &[f64],
+    cut: f64,
+    (xs, ys, is): (&[f64], &[f64], &[u32]),
+    (xd, yd, id): (&mut [f64], &mut [f64], &mut [u32]),
+) -> usize {
+    let size = end - start;
+    let (ys, is) = (&ys[start..end], &is[start..end]);
+    let (yd, id) = (&mut yd[start..end], &mut id[start..end]);
+    let mut left = 0usize;
+    let mut right = size;
+    if dim == 2 {
+        let (x0, x1) = (&xs[start..end], &xs[n + start..n + end]);
+        let (d0, d1) = xd.split_at_mut(n);
+        let (d0, d1) = (&mut d0[start..end], &mut d1[start..end]);
+        for i in 0..size {
+            let to = destination(split_column[i] <= cut, &mut left, &mut right);
+            d0[to] = x0[i];
+            d1[to] = x1[i];
+            yd[to] = ys[i];
+            id[to] = is[i];
+        }
+    } else {
+        for i in 0..size {
+            let to = destination(split_column[i] <= cut, &mut left, &mut right);
+            for j in 0..dim {
+                xd[j * n + start + to] = xs[j * n + start + i];
+            }
+            yd[to] = ys[i];
+            id[to] = is[i];
+        }
+    }
+    debug_assert_eq!(left, right);
+    start + left
+}
+
+/// The position of the next row, `left` if it goes left (and `left` moves on), else `right − 1`
+/// (and `right` moves back); branch-free, since the side is unpredictable.
+#[inline(always)]
+pub(crate) fn destination(goes_left: bool, left: &mut usize, right: &mut usize) -> usize {
+    // `black_box` keeps the compiler from turning the mask back into a branch, which would be
+    // mispredicted for about every other row.
+    let mask = std::hint::black_box(0usize.wrapping_sub(usize::from(goes_left)));
+    let to = (*left & mask) | ((*right - 1) & !mask);
+    *left += usize::from(goes_left);
+    *right -= usize::from(!goes_left);
+    to
+}
+
+/// The candidate (attribute, cut point) of the largest score (the first of equal ones), the
+/// candidates scored two at a time in one pass over the node's rows.
+fn best_candidate<'a>(
+    candidates: &[(usize, f64)],
+    column: impl Fn(usize) -> &'a [f64],
+    y: &[f64],
+) -> (usize, f64) {
+    let size = y.len() as f64;
+    let mut sum = None;
+    let mut best = candidates[0];
+    let mut best_score = f64::NEG_INFINITY;
+    let mut consider = |(n_left, sum_left): (f64, f64), sum: f64, c: (usize, f64)| {
+        let sum_right = sum - sum_left;
+        let score = sum_left * sum_left / n_left + sum_right * sum_right / (size - n_left);
+        if score > best_score {
+            best_score = score;
+            best = c;
+        }
+    };
+    for pair in candidates.chunks(2) {
+        match *pair {
+            [a, b] => {
+                let (total, sa, sb) = left_count_and_sum_2(column(a.0), a.1, column(b.0), b.1, y);
+                let total = *sum.get_or_insert(total);
+                consider(sa, total, a);
+                consider(sb, total, b);
+            }
+            [a] => {
+                let total = *sum.get_or_insert_with(|| lane_sum(y));
+                consider(left_count_and_sum(column(a.0), y, a.1), total, a);
+            }
+            _ => unreachable!("chunks of 1 or 2"),
+        }
+    }
+    best
 }
 
 /// Lanes of the vectorised passes.
@@ -426,5 +492,47 @@ fn left_count_and_sum(column: &[f64], y: &[f64], cut: f64) -> (f64, f64) {
     (
         (count[0] + count[1]) + (count[2] + count[3]),
         (sum[0] + sum[1]) + (sum[2] + sum[3]),
+    )
+}
+
+/// [`lane_sum`] of `y` and [`left_count_and_sum`] of two candidates, in one pass (the same
+/// lanes, so the same bits).
+fn left_count_and_sum_2(
+    xa: &[f64],
+    cut_a: f64,
+    xb: &[f64],
+    cut_b: f64,
+    y: &[f64],
+) -> (f64, (f64, f64), (f64, f64)) {
+    let mut total = [0.0; W];
+    let (mut count_a, mut sum_a) = ([0.0; W], [0.0; W]);
+    let (mut count_b, mut sum_b) = ([0.0; W], [0.0; W]);
+    let step = |count: &mut f64, sum: &mut f64, x: f64, cut: f64, y: f64| {
+        let mask = 0u64.wrapping_sub(u64::from(x <= cut));
+        *count += f64::from_bits(1f64.to_bits() & mask);
+        *sum += f64::from_bits(y.to_bits() & mask);
+    };
+    let len = y.len();
+    let (xa, xb) = (&xa[..len], &xb[..len]);
+    let whole = len - len % W;
+    for i in (0..whole).step_by(W) {
+        for l in 0..W {
+            let v = y[i + l];
+            total[l] += v;
+            step(&mut count_a[l], &mut sum_a[l], xa[i + l], cut_a, v);
+            step(&mut count_b[l], &mut sum_b[l], xb[i + l], cut_b, v);
+        }
+    }
+    for l in 0..len - whole {
+        let v = y[whole + l];
+        total[l] += v;
+        step(&mut count_a[l], &mut sum_a[l], xa[whole + l], cut_a, v);
+        step(&mut count_b[l], &mut sum_b[l], xb[whole + l], cut_b, v);
+    }
+    let fold = |s: [f64; W]| (s[0] + s[1]) + (s[2] + s[3]);
+    (
+        fold(total),
+        (fold(count_a), fold(sum_a)),
+        (fold(count_b), fold(sum_b)),
     )
 }
