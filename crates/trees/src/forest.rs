@@ -4,6 +4,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use crate::Method;
+use crate::cart::grow_bagged;
 use crate::tree::{GrowParams, Scratch, Tree, grow};
 use crate::{TreesError, ValidForestParams, lookup};
 
@@ -57,7 +59,12 @@ impl Forest {
             .map_init(Scratch::default, |scratch, t| {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
                 rng.set_stream(t);
-                grow(grow_params, inputs, dim, targets, &mut rng, scratch)
+                match grow_params.method {
+                    Method::TreeBagging => {
+                        grow_bagged(grow_params.n_min, inputs, dim, targets, &mut rng)
+                    }
+                    _ => grow(grow_params, inputs, dim, targets, &mut rng, scratch),
+                }
             })
             .collect();
         Ok(Self {
@@ -147,7 +154,8 @@ impl Forest {
 
     /// The prediction at every training input, from the leaves that hold the training samples
     /// (no lookup): the same bits as [`predict`](Self::predict) on the training inputs, since a
-    /// training sample was sent down by the same tests.
+    /// training sample was sent down by the same tests. (A bagged tree's samples out of its
+    /// bootstrap replicate were sent down once, when it was grown.)
     pub fn training_predictions(&self) -> Vec<f64> {
         let mut sums = vec![0.0; self.n_samples];
         for tree in &self.trees {
@@ -156,6 +164,9 @@ impl Forest {
                 for &i in &tree.order[leaf.start as usize..leaf.end as usize] {
                     sums[i as usize] += value;
                 }
+            }
+            for &(i, leaf) in &tree.out_of_bag {
+                sums[i as usize] += tree.values[leaf as usize];
             }
         }
         let m = self.trees.len() as f64;
@@ -196,16 +207,18 @@ impl Forest {
     }
 
     /// Whether two forests have the same trees node for node (tests and thresholds, leaf
-    /// sample sets), whatever their leaf values.
+    /// sample sets, bootstrap weights), whatever their leaf values.
     pub fn same_structure(&self, other: &Self) -> bool {
         self.dim == other.dim
             && self.n_samples == other.n_samples
             && self.trees.len() == other.trees.len()
-            && self
-                .trees
-                .iter()
-                .zip(&other.trees)
-                .all(|(a, b)| a.leaves == b.leaves && a.order == b.order && a.nodes == b.nodes)
+            && self.trees.iter().zip(&other.trees).all(|(a, b)| {
+                a.leaves == b.leaves
+                    && a.order == b.order
+                    && a.weights == b.weights
+                    && a.out_of_bag == b.out_of_bag
+                    && a.nodes == b.nodes
+            })
     }
 }
 

@@ -1,5 +1,6 @@
-//! Tree-ensemble regressors for fitted Q iteration: extremely randomized trees and totally
-//! randomized trees (Ernst, Geurts & Wehenkel 2005; Geurts, Ernst & Wehenkel 2006).
+//! Tree-ensemble regressors for fitted Q iteration: extremely randomized trees, totally
+//! randomized trees and tree bagging (Ernst, Geurts & Wehenkel 2005; Geurts, Ernst & Wehenkel
+//! 2006; Breiman 1996).
 //!
 //! A [`Forest`] is fitted on (inputs, targets), inputs row-major `&[f64]` with a dimension, from
 //! validated parameters ([`ForestParams`] → [`ForestParams::check`] → [`ValidForestParams`]) and
@@ -14,23 +15,27 @@
 //! |---|---|
 //! | `extra-trees` | K attributes drawn among the non-constant ones, one uniform cut point each in S's range, the best by variance reduction; stop also at a constant output |
 //! | `totally-randomized` | one attribute, one uniform cut point; the outputs are never read |
+//! | `tree-bagging` | the best cut over every attribute and every threshold (halfway between consecutive distinct values) by variance reduction (CART); stop also at a constant output |
 //!
-//! Both grow on the whole training set (no bootstrap), split every node of at least n_min
-//! samples, and predict with the mean of the outputs of a leaf; the ensemble predicts with the
-//! mean over its trees.
+//! Extra-Trees and totally randomized trees grow on the whole training set (no bootstrap); tree
+//! bagging grows each tree on its own bootstrap replicate (n draws with replacement, held as
+//! weights). All split every node of at least n_min samples (draws, for tree bagging) and
+//! predict with the mean of the outputs of a leaf; the ensemble predicts with the mean over its
+//! trees.
 //!
 //! # Design
 //!
 //! A tree is a flat array of 16-byte nodes in depth-first preorder (the left child is the next
-//! node, the right child an index), and growing allocates nothing per node: the samples' rows
-//! (inputs and output side by side) are partitioned between two buffers, a node's rows
-//! contiguous in one and its children's in the other, so every pass over a node streams through
-//! memory. The trees are independent, so they are grown in parallel (rayon), each from its own
-//! ChaCha8 stream (the ensemble seed, stream = the tree's index), and collected in index order:
-//! the forest is the same bits whatever the number of threads. Prediction sends 16 inputs down a
-//! tree side by side with a branch-free step (a leaf steps to itself), so that their memory
-//! loads overlap, and sums each input's trees in tree order, the same bits as the plain one-input
-//! lookup ([`Forest::predict_one`]).
+//! node, the right child an index), and growing allocates nothing per node: the samples (one
+//! column per attribute, the outputs and the sample indices) are partitioned between two buffer
+//! sets in one pass per node, a node's rows contiguous in one and its children's in the other,
+//! so every pass over a node streams through memory; the K candidate cuts are scored in one pass.
+//! The trees are independent, so they are grown in parallel (rayon), each from its own ChaCha8
+//! stream (the ensemble seed, stream = the tree's index), and collected in index order: the
+//! forest is the same bits whatever the number of threads. Prediction copies a chunk of inputs by
+//! column and partitions them down each tree the same way (a node reached by a few inputs sends
+//! them on one at a time), and sums each input's trees in tree order, the same bits as the plain
+//! one-input lookup ([`Forest::predict_one`]).
 //!
 //! Decisions where the papers leave a choice (also in `docs/decisions.md`):
 //! - The test is x ≤ a_c and a_c = lo + u (hi − lo), u uniform in [0, 1) (a_c = lo if rounding
@@ -41,7 +46,10 @@
 //!   Geurts et al.'s relative variance reduction does (see the derivation in the source); of
 //!   equal scores the first drawn wins.
 //! - A leaf's value is the sum of its outputs in the order growing left them, divided by their
-//!   count; [`Forest::refit`] sums in the same order.
+//!   count (weighted by the draws, for tree bagging); [`Forest::refit`] sums in the same order.
+//! - Tree bagging draws its replicate with `random_range(0..n)` on `u32`, its only use of the
+//!   random stream; its CART scan sorts a node's samples by each attribute (a stable sort), and
+//!   of equal scores the first attribute and the smallest cut win.
 //!
 //! # Example
 //!
@@ -68,6 +76,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+mod cart;
 mod error;
 mod forest;
 mod lookup;

@@ -19,14 +19,21 @@ pub enum Method {
     /// so that with the structure frozen ([`Forest::refit`](crate::Forest::refit)) the ensemble is
     /// a fixed averager of the targets. `k` is ignored (it is 1).
     TotallyRandomized,
+    /// Tree bagging (Breiman 1996; Ernst, Geurts & Wehenkel 2005, §4.2): each tree is a CART tree
+    /// grown on its own bootstrap replicate of the training set (n draws with replacement), split
+    /// at every node by the best cut over all attributes and all thresholds (halfway between
+    /// consecutive distinct values) by variance reduction. A node whose outputs are all equal is a
+    /// leaf. `k` is ignored (every attribute is tried).
+    TreeBagging,
 }
 
 impl Method {
-    /// The method's name as serialized (`extra-trees`, `totally-randomized`).
+    /// The method's name as serialized (`extra-trees`, `totally-randomized`, `tree-bagging`).
     pub fn name(self) -> &'static str {
         match self {
             Self::ExtraTrees => "extra-trees",
             Self::TotallyRandomized => "totally-randomized",
+            Self::TreeBagging => "tree-bagging",
         }
     }
 }
@@ -50,7 +57,7 @@ pub struct ForestParams {
     pub n_trees: u32,
     /// The number K of attributes tried at each split, at least 1 and at most the input
     /// dimension (checked at fit); Ernst et al. take all inputs (2 for the car on the hill).
-    /// Ignored by [`Method::TotallyRandomized`] (K = 1).
+    /// Ignored by [`Method::TotallyRandomized`] (K = 1) and [`Method::TreeBagging`] (all).
     pub k: u32,
     /// The minimum number of samples n_min of a node that is split, at least 2: a node with
     /// fewer samples is a leaf. 2 in Ernst et al. (trees fully grown).
@@ -73,6 +80,17 @@ impl ForestParams {
     pub fn totally_randomized() -> Self {
         Self {
             method: Method::TotallyRandomized,
+            n_trees: 50,
+            k: 1,
+            n_min: 2,
+        }
+    }
+
+    /// Ernst et al.'s tree bagging: M = 50 CART trees on bootstrap replicates, n_min = 2 (fully
+    /// grown); `k` (ignored) is 1.
+    pub fn tree_bagging() -> Self {
+        Self {
+            method: Method::TreeBagging,
             n_trees: 50,
             k: 1,
             n_min: 2,
@@ -124,12 +142,13 @@ impl ValidForestParams {
         self.0.n_trees as usize
     }
 
-    /// The number of attributes tried at each split: `k` for Extra-Trees, 1 for totally
-    /// randomized trees.
+    /// The number of attributes drawn at each split: `k` for Extra-Trees, 1 for totally
+    /// randomized trees, and 0 for tree bagging, which draws none and tries every attribute.
     pub fn k(&self) -> usize {
         match self.0.method {
             Method::ExtraTrees => self.0.k as usize,
             Method::TotallyRandomized => 1,
+            Method::TreeBagging => 0,
         }
     }
 

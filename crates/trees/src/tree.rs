@@ -4,6 +4,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::Method;
+use crate::cart::weighted_mean;
 
 /// One node of a tree, 16 bytes.
 ///
@@ -54,9 +55,11 @@ pub(crate) struct Leaf {
 
 /// A grown tree.
 ///
-/// `order` is the permutation of the training samples that growing left behind: the samples of
-/// every leaf are `order[start..end]`. A leaf's value is the mean of its samples' targets, summed
-/// in that order, so that [`Tree::refit`] on the same targets gives the same bits as growing.
+/// `order` is the permutation of the training samples that growing left behind (for a bagged
+/// tree, of the samples drawn into its bootstrap replicate): the samples of every leaf are
+/// `order[start..end]`. A leaf's value is the mean of its samples' targets (weighted by
+/// `weights` for a bagged tree), summed in that order, so that [`Tree::refit`] on the same targets
+/// gives the same bits as growing.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Tree {
     pub(crate) nodes: Vec<Node>,
@@ -64,6 +67,11 @@ pub(crate) struct Tree {
     pub(crate) values: Vec<f64>,
     pub(crate) leaves: Vec<Leaf>,
     pub(crate) order: Vec<u32>,
+    /// A bagged tree's weights, aligned with `order`: how many times each sample was drawn
+    /// (empty for the other methods, whose samples all count once).
+    pub(crate) weights: Vec<u32>,
+    /// A bagged tree's samples never drawn, each with the leaf it falls in (empty otherwise).
+    pub(crate) out_of_bag: Vec<(u32, u32)>,
 }
 
 impl Tree {
@@ -87,6 +95,15 @@ impl Tree {
     /// New leaf values from new targets, the structure kept: every leaf becomes the mean of the
     /// targets of its training samples, summed in the order growing summed them.
     pub(crate) fn refit(&mut self, targets: &[f64]) {
+        if !self.weights.is_empty() {
+            for leaf in &self.leaves {
+                let (start, end) = (leaf.start as usize, leaf.end as usize);
+                let samples = self.order[start..end].iter().zip(&self.weights[start..end]);
+                self.values[leaf.node as usize] =
+                    weighted_mean(samples.map(|(&i, &w)| (w, targets[i as usize])));
+            }
+            return;
+        }
         for leaf in &self.leaves {
             let samples = &self.order[leaf.start as usize..leaf.end as usize];
             let mut sum = 0.0;
@@ -205,6 +222,8 @@ pub(crate) fn grow(
         values: Vec::with_capacity(2 * n),
         leaves: Vec::with_capacity(n),
         order: vec![0; n],
+        weights: Vec::new(),
+        out_of_bag: Vec::new(),
     };
     stack.push(Pending {
         start: 0,

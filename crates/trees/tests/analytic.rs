@@ -123,7 +123,11 @@ fn fast_and_plain_lookups_agree_bit_for_bit() {
         .collect();
     let mut queries = uniform_inputs(1037, 3, 7);
     queries.extend_from_slice(&inputs[..300]);
-    for method in [Method::ExtraTrees, Method::TotallyRandomized] {
+    for method in [
+        Method::ExtraTrees,
+        Method::TotallyRandomized,
+        Method::TreeBagging,
+    ] {
         let mut p = ForestParams::extra_trees(3);
         p.method = method;
         p.n_trees = 20;
@@ -163,7 +167,7 @@ proptest! {
     fn predictions_lie_between_the_smallest_and_largest_target(
         seed in 0u64..1000,
         n in 1usize..200,
-        totally in any::<bool>(),
+        method in 0usize..3,
         n_min in 2u32..6,
         duplicates in any::<bool>(),
     ) {
@@ -177,7 +181,7 @@ proptest! {
             }
         }
         let targets: Vec<f64> = (0..n).map(|_| rng.random_range(-10.0..10.0)).collect();
-        let mut p = if totally { ForestParams::totally_randomized() } else { ForestParams::extra_trees(2) };
+        let mut p = [ForestParams::extra_trees(2), ForestParams::totally_randomized(), ForestParams::tree_bagging()][method];
         p.n_trees = 7;
         p.n_min = n_min;
         let forest = Forest::fit(&p.check().unwrap(), &inputs, 2, &targets, seed).unwrap();

@@ -20,7 +20,11 @@ fn forests_and_predictions_are_identical_on_one_two_and_four_threads() {
         .map(|x| (x[0] * 7.0).cos() * x[1])
         .collect();
     let queries = uniform_inputs(20_000, 2, 31);
-    for method in [Method::ExtraTrees, Method::TotallyRandomized] {
+    for method in [
+        Method::ExtraTrees,
+        Method::TotallyRandomized,
+        Method::TreeBagging,
+    ] {
         let mut p = ForestParams::extra_trees(2);
         p.method = method;
         p.n_trees = 16;

@@ -6,6 +6,7 @@
 mod ernst_car;
 
 mod analytic;
+mod bagging;
 mod data_protocol;
 mod determinism;
 mod params;

@@ -1,0 +1,150 @@
+//! Tree bagging (Breiman 1996; Ernst, Geurts & Wehenkel 2005, §4.2): a CART tree fully grown on a
+//! bootstrap replicate of the training set.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::tree::{Leaf, Node, Tree};
+
+/// Grows one CART tree on a bootstrap replicate of (`inputs`, n × `dim` row-major; `targets`, n).
+///
+/// The replicate is n draws with replacement (`random_range(0..n)` on `u32`, the tree's whole use
+/// of `rng`); it is held as weights, the number of times each distinct sample was drawn. A node
+/// is a leaf if it holds fewer than `n_min` draws (weights summed), if every attribute or the
+/// output is constant in it; otherwise it is split by the best test x_j ≤ c over every attribute
+/// j and every cut c halfway between two consecutive distinct values of x_j in the node, the best
+/// by the weighted variance reduction, scored as (Σ_l w y)²/Σ_l w + (Σ_r w y)²/Σ_r w (which orders
+/// cuts as the reduction does; the derivation is in `tree.rs`, with weights). Of equal scores the
+/// first attribute and the smallest cut win. A leaf's value is Σ w y / Σ w over its samples, in
+/// the order growing left them.
+///
+/// The samples never drawn (out of bag) are sent down the grown tree and their leaves recorded,
+/// so that the predictions at every training input come without a lookup.
+pub(crate) fn grow_bagged(
+    n_min: usize,
+    inputs: &[f64],
+    dim: usize,
+    targets: &[f64],
+    rng: &mut ChaCha8Rng,
+) -> Tree {
+    let n = targets.len();
+    let mut counts = vec![0u32; n];
+    for _ in 0..n {
+        counts[rng.random_range(0..n as u32) as usize] += 1;
+    }
+    let mut order: Vec<u32> = (0..n as u32).filter(|&i| counts[i as usize] > 0).collect();
+    let m = order.len();
+    let x = |i: u32, j: usize| inputs[i as usize * dim + j];
+    let w = |i: u32| f64::from(counts[i as usize]);
+    let mut tree = Tree {
+        nodes: Vec::with_capacity(2 * m),
+        values: Vec::with_capacity(2 * m),
+        leaves: Vec::with_capacity(m),
+        order: Vec::new(),
+        weights: Vec::new(),
+        out_of_bag: Vec::new(),
+    };
+    // (start, end, parent, is_right), in depth-first preorder, left child first.
+    let mut stack = vec![(0usize, m, u32::MAX, false)];
+    let mut sorted: Vec<u32> = Vec::with_capacity(m);
+    while let Some((start, end, parent, is_right)) = stack.pop() {
+        let at = tree.nodes.len() as u32;
+        if is_right {
+            tree.nodes[parent as usize].right = at;
+        }
+        let samples = &order[start..end];
+        let mut weight = 0.0;
+        let mut weighted_sum = 0.0;
+        let (mut y_lo, mut y_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &i in samples {
+            let y = targets[i as usize];
+            weight += w(i);
+            weighted_sum += w(i) * y;
+            y_lo = y_lo.min(y);
+            y_hi = y_hi.max(y);
+        }
+        // The best (score, attribute, cut).
+        let mut best: Option<(f64, usize, f64)> = None;
+        if weight >= n_min as f64 && y_lo < y_hi {
+            for j in 0..dim {
+                sorted.clear();
+                sorted.extend_from_slice(samples);
+                // Stable, so equal values keep the node's order: the scan is a function of it.
+                sorted.sort_by(|&a, &b| x(a, j).total_cmp(&x(b, j)));
+                let (mut w_left, mut sum_left) = (0.0, 0.0);
+                for pair in sorted.windows(2) {
+                    let (i, next) = (pair[0], pair[1]);
+                    w_left += w(i);
+                    sum_left += w(i) * targets[i as usize];
+                    let (lo, hi) = (x(i, j), x(next, j));
+                    if lo < hi {
+                        let sum_right = weighted_sum - sum_left;
+                        let score = sum_left * sum_left / w_left
+                            + sum_right * sum_right / (weight - w_left);
+                        if best.is_none_or(|(s, _, _)| score > s) {
+                            let mut cut = lo + 0.5 * (hi - lo);
+                            if cut >= hi {
+                                cut = lo;
+                            }
+                            best = Some((score, j, cut));
+                        }
+                    }
+                }
+            }
+        }
+        let Some((_, feature, cut)) = best else {
+            tree.nodes.push(Node {
+                threshold: f64::NAN,
+                feature: 0,
+                right: at,
+            });
+            tree.values.push(weighted_mean(
+                samples
+                    .iter()
+                    .map(|&i| (counts[i as usize], targets[i as usize])),
+            ));
+            tree.leaves.push(Leaf {
+                node: at,
+                start: start as u32,
+                end: end as u32,
+            });
+            continue;
+        };
+        // A stable partition: the left side, then the right side, each in the node's order.
+        sorted.clear();
+        sorted.extend(samples.iter().filter(|&&i| x(i, feature) <= cut));
+        let middle = start + sorted.len();
+        sorted.extend(samples.iter().filter(|&&i| x(i, feature) > cut));
+        order[start..end].copy_from_slice(&sorted);
+        debug_assert!(middle > start && middle < end);
+        tree.nodes.push(Node {
+            threshold: cut,
+            feature: feature as u32,
+            right: 0,
+        });
+        tree.values.push(0.0);
+        stack.push((middle, end, at, true));
+        stack.push((start, middle, at, false));
+    }
+    tree.weights = order.iter().map(|&i| counts[i as usize]).collect();
+    tree.out_of_bag = (0..n as u32)
+        .filter(|&i| counts[i as usize] == 0)
+        .map(|i| {
+            let row = &inputs[i as usize * dim..(i as usize + 1) * dim];
+            (i, tree.leaf_of(row))
+        })
+        .collect();
+    tree.order = order;
+    tree
+}
+
+/// Σ w y / Σ w over (w, y) pairs, summed in their order.
+pub(crate) fn weighted_mean(samples: impl Iterator<Item = (u32, f64)>) -> f64 {
+    let (mut weight, mut sum) = (0.0, 0.0);
+    for (w, y) in samples {
+        let w = f64::from(w);
+        weight += w;
+        sum += w * y;
+    }
+    sum / weight
+}
