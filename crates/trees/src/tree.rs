@@ -515,7 +515,8 @@ fn left_count_and_sum(column: &[f64], y: &[f64], cut: f64) -> (f64, f64) {
 }
 
 /// [`lane_sum`] of `y` and [`left_count_and_sum`] of two candidates, in one pass (the same
-/// lanes, so the same bits).
+/// lanes, so the same bits: a count is an integer, exact in any order, and a masked-out output
+/// adds ±0.0, which leaves a sum started at +0.0 unchanged, as the +0.0 of the mask does).
 fn left_count_and_sum_2(
     xa: &[f64],
     cut_a: f64,
@@ -524,34 +525,34 @@ fn left_count_and_sum_2(
     y: &[f64],
 ) -> (f64, (f64, f64), (f64, f64)) {
     let mut total = [0.0; W];
-    let (mut count_a, mut sum_a) = ([0.0; W], [0.0; W]);
-    let (mut count_b, mut sum_b) = ([0.0; W], [0.0; W]);
-    let step = |count: &mut f64, sum: &mut f64, x: f64, cut: f64, y: f64| {
-        let mask = 0u64.wrapping_sub(u64::from(x <= cut));
-        *count += f64::from_bits(1f64.to_bits() & mask);
-        *sum += f64::from_bits(y.to_bits() & mask);
-    };
+    let (mut sum_a, mut sum_b) = ([0.0; W], [0.0; W]);
+    let (mut count_a, mut count_b) = (0usize, 0usize);
     let len = y.len();
     let (xa, xb) = (&xa[..len], &xb[..len]);
-    let whole = len - len % W;
-    for i in (0..whole).step_by(W) {
+    let (yc, ac, bc) = (y.chunks_exact(W), xa.chunks_exact(W), xb.chunks_exact(W));
+    let (yr, ar, br) = (yc.remainder(), ac.remainder(), bc.remainder());
+    for ((y, a), b) in yc.zip(ac).zip(bc) {
         for l in 0..W {
-            let v = y[i + l];
-            total[l] += v;
-            step(&mut count_a[l], &mut sum_a[l], xa[i + l], cut_a, v);
-            step(&mut count_b[l], &mut sum_b[l], xb[i + l], cut_b, v);
+            total[l] += y[l];
+            let (left_a, left_b) = (a[l] <= cut_a, b[l] <= cut_b);
+            count_a += usize::from(left_a);
+            count_b += usize::from(left_b);
+            sum_a[l] += if left_a { y[l] } else { 0.0 };
+            sum_b[l] += if left_b { y[l] } else { 0.0 };
         }
     }
-    for l in 0..len - whole {
-        let v = y[whole + l];
-        total[l] += v;
-        step(&mut count_a[l], &mut sum_a[l], xa[whole + l], cut_a, v);
-        step(&mut count_b[l], &mut sum_b[l], xb[whole + l], cut_b, v);
+    for l in 0..yr.len() {
+        total[l] += yr[l];
+        let (left_a, left_b) = (ar[l] <= cut_a, br[l] <= cut_b);
+        count_a += usize::from(left_a);
+        count_b += usize::from(left_b);
+        sum_a[l] += if left_a { yr[l] } else { 0.0 };
+        sum_b[l] += if left_b { yr[l] } else { 0.0 };
     }
     let fold = |s: [f64; W]| (s[0] + s[1]) + (s[2] + s[3]);
     (
         fold(total),
-        (fold(count_a), fold(sum_a)),
-        (fold(count_b), fold(sum_b)),
+        (count_a as f64, fold(sum_a)),
+        (count_b as f64, fold(sum_b)),
     )
 }
