@@ -371,12 +371,21 @@ fn partition(
         let (x0, x1) = (&xs[start..end], &xs[n + start..n + end]);
         let (d0, d1) = xd.split_at_mut(n);
         let (d0, d1) = (&mut d0[start..end], &mut d1[start..end]);
+        // Each row is written at both ends and only one end moves on: a write at the end that
+        // stays is overwritten by the next row to go there, or is the same row.
         for i in 0..size {
-            let to = destination(split_column[i] <= cut, &mut left, &mut right);
-            d0[to] = x0[i];
-            d1[to] = x1[i];
-            yd[to] = ys[i];
-            id[to] = is[i];
+            let goes_left = split_column[i] <= cut;
+            let (a, b) = (left, right - 1);
+            d0[a] = x0[i];
+            d0[b] = x0[i];
+            d1[a] = x1[i];
+            d1[b] = x1[i];
+            yd[a] = ys[i];
+            yd[b] = ys[i];
+            id[a] = is[i];
+            id[b] = is[i];
+            left += usize::from(goes_left);
+            right -= usize::from(!goes_left);
         }
     } else {
         for i in 0..size {
