@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use crate::Method;
 use crate::cart::grow_bagged;
-use crate::tree::{GrowParams, Scratch, Tree, grow};
+use crate::tree::{GrowParams, Samples, Scratch, Tree, grow};
 use crate::{TreesError, ValidForestParams, lookup};
 
 /// An ensemble of regression trees fitted on (inputs, targets); its prediction is the mean of
@@ -54,16 +54,18 @@ impl Forest {
             k: params.k(),
             n_min: params.n_min(),
         };
+        let samples = match grow_params.method {
+            Method::TreeBagging => None,
+            _ => Some(Samples::new(inputs, dim, targets)),
+        };
         let trees = (0..params.n_trees() as u64)
             .into_par_iter()
             .map_init(Scratch::default, |scratch, t| {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
                 rng.set_stream(t);
-                match grow_params.method {
-                    Method::TreeBagging => {
-                        grow_bagged(grow_params.n_min, inputs, dim, targets, &mut rng)
-                    }
-                    _ => grow(grow_params, inputs, dim, targets, &mut rng, scratch),
+                match &samples {
+                    Some(samples) => grow(grow_params, samples, &mut rng, scratch),
+                    None => grow_bagged(grow_params.n_min, inputs, dim, targets, &mut rng),
                 }
             })
             .collect();

@@ -115,12 +115,46 @@ impl Tree {
     }
 }
 
+/// The training samples by column, built once per forest and shared by its trees: attribute j
+/// of sample i is `x[j * n + i]`, its output `y[i]`, and `index[i]` = i. The root of every tree
+/// reads them; the nodes below read and write the [`Scratch`] sets.
+#[derive(Debug)]
+pub(crate) struct Samples {
+    dim: usize,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    index: Vec<u32>,
+}
+
+impl Samples {
+    /// `inputs` (n × `dim`, row-major) and `targets` (n) by column.
+    pub(crate) fn new(inputs: &[f64], dim: usize, targets: &[f64]) -> Self {
+        let n = targets.len();
+        let mut x = vec![0.0; n * dim];
+        for (i, row) in inputs.chunks_exact(dim).enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                x[j * n + i] = v;
+            }
+        }
+        Self {
+            dim,
+            x,
+            y: targets.to_vec(),
+            index: (0..n as u32).collect(),
+        }
+    }
+}
+
+/// The buffer set of a tree's root: the shared [`Samples`].
+const ROOT: u8 = 2;
+
 /// Buffers reused from tree to tree (one set per worker thread), so that growing allocates
 /// nothing per node.
 ///
-/// The samples are stored by column: attribute j of the sample in row r is `x[b][j * n + r]`,
-/// its output `y[b][r]`, its index `index[b][r]`. There are two sets (b = 0, 1): a node's rows
-/// lie in one, its children's in the other, at the same positions.
+/// The samples are stored by column, as in [`Samples`]: attribute j of the sample in row r is
+/// `x[b][j * n + r]`, its output `y[b][r]`, its index `index[b][r]`. There are two sets
+/// (b = 0, 1): a node's rows lie in one (or in the [`Samples`], for the root), its children's in
+/// the other, at the same positions.
 #[derive(Debug, Default)]
 pub(crate) struct Scratch {
     x: [Vec<f64>; 2],
@@ -155,7 +189,7 @@ struct Pending {
     /// Whether this is its parent's right child (the left child needs no link: it is the next
     /// node).
     is_right: bool,
-    /// Which of the two buffer sets holds the node's rows.
+    /// Which buffer set holds the node's rows: 0 or 1 of the scratch sets, or [`ROOT`].
     buffer: u8,
 }
 
@@ -167,7 +201,7 @@ pub(crate) struct GrowParams {
     pub(crate) n_min: usize,
 }
 
-/// Grows one tree on `inputs` (n × `dim`, row-major) and `targets` (n), following Geurts, Ernst &
+/// Grows one tree on the `samples`, following Geurts, Ernst &
 /// Wehenkel's (2006) "Build an extra tree ensemble", Table 1, with a branch for totally
 /// randomized trees.
 ///
@@ -183,13 +217,11 @@ pub(crate) struct GrowParams {
 /// draws from `rng` in that order, so a tree is a function of (inputs, targets, rng).
 pub(crate) fn grow(
     p: GrowParams,
-    inputs: &[f64],
-    dim: usize,
-    targets: &[f64],
+    samples: &Samples,
     rng: &mut ChaCha8Rng,
     scratch: &mut Scratch,
 ) -> Tree {
-    let n = targets.len();
+    let (n, dim) = (samples.y.len(), samples.dim);
     let Scratch {
         x,
         y,
@@ -199,21 +231,17 @@ pub(crate) fn grow(
         attributes,
         candidates,
     } = scratch;
+    // Every position a node reads was written by its parent's partition, so the buffers are
+    // only sized, never cleared.
     for b in 0..2 {
-        x[b].clear();
-        x[b].resize(n * dim, 0.0);
-        y[b].clear();
-        y[b].resize(n, 0.0);
-        index[b].clear();
-        index[b].resize(n, 0);
-    }
-    for (i, row) in inputs.chunks_exact(dim).enumerate() {
-        for (j, &v) in row.iter().enumerate() {
-            x[0][j * n + i] = v;
+        if x[b].len() < n * dim {
+            x[b].resize(n * dim, 0.0);
         }
-        index[0][i] = i as u32;
+        if y[b].len() < n {
+            y[b].resize(n, 0.0);
+            index[b].resize(n, 0);
+        }
     }
-    y[0].copy_from_slice(targets);
     bounds.clear();
     bounds.resize(2 * dim, 0.0);
     stack.clear();
@@ -221,7 +249,9 @@ pub(crate) fn grow(
         nodes: Vec::with_capacity(2 * n),
         values: Vec::with_capacity(2 * n),
         leaves: Vec::with_capacity(n),
-        order: vec![0; n],
+        // Leaves come in depth-first preorder, left first, so their sample ranges come in
+        // order: each leaf appends its own.
+        order: Vec::with_capacity(n),
         weights: Vec::new(),
         out_of_bag: Vec::new(),
     };
@@ -230,7 +260,7 @@ pub(crate) fn grow(
         end: n as u32,
         parent: u32::MAX,
         is_right: false,
-        buffer: 0,
+        buffer: ROOT,
     });
     let reads_outputs = p.method != Method::TotallyRandomized;
     while let Some(node) = stack.pop() {
@@ -243,12 +273,24 @@ pub(crate) fn grow(
         let [x_a, x_b] = x;
         let [y_a, y_b] = y;
         let [i_a, i_b] = index;
-        let (xs, xd, ys, yd, is, id): SourceAndDestination<'_> = if node.buffer == 0 {
-            (x_a, x_b, y_a, y_b, i_a, i_b)
-        } else {
-            (x_b, x_a, y_b, y_a, i_b, i_a)
+        let (xs, xd, ys, yd, is, id): SourceAndDestination<'_> = match node.buffer {
+            ROOT => (&samples.x, x_a, &samples.y, y_a, &samples.index, i_a),
+            0 => (x_a, x_b, y_a, y_b, i_a, i_b),
+            _ => (x_b, x_a, y_b, y_a, i_b, i_a),
         };
         let node_y = &ys[start..end];
+        if dim == 2 && size <= SMALL {
+            let mut rows = [Row::default(); SMALL];
+            for (r, row) in rows[..size].iter_mut().enumerate() {
+                *row = Row {
+                    x: [xs[start + r], xs[n + start + r]],
+                    y: node_y[r],
+                    index: is[start + r],
+                };
+            }
+            grow_small(p, reads_outputs, &rows[..size], node.start, rng, &mut tree);
+            continue;
+        }
 
         // The node's attribute ranges; the non-constant attributes.
         let split = size >= p.n_min;
@@ -283,7 +325,8 @@ pub(crate) fn grow(
                 start: node.start,
                 end: node.end,
             });
-            tree.order[start..end].copy_from_slice(&is[start..end]);
+            debug_assert_eq!(tree.order.len(), start);
+            tree.order.extend_from_slice(&is[start..end]);
             continue;
         }
 
@@ -328,7 +371,7 @@ pub(crate) fn grow(
             right: 0,
         });
         tree.values.push(0.0);
-        let buffer = 1 - node.buffer;
+        let buffer = u8::from(node.buffer == 0);
         stack.push(Pending {
             start: left as u32,
             end: node.end,
@@ -345,6 +388,154 @@ pub(crate) fn grow(
         });
     }
     tree
+}
+
+/// The largest node of two attributes whose subtree [`grow_small`] grows.
+const SMALL: usize = 16;
+
+/// One sample of a small node of two attributes.
+#[derive(Debug, Clone, Copy, Default)]
+struct Row {
+    x: [f64; 2],
+    y: f64,
+    index: u32,
+}
+
+/// Grows the subtree of a node of at most [`SMALL`] samples of two attributes, `rows` in the
+/// node's order, its first row at position `start` of the tree's sample order: the same
+/// algorithm, draws, arithmetic (the same lanes in the score sums) and row order as [`grow`]'s
+/// loop, on samples held in registers and on the stack, recursively in depth-first preorder.
+fn grow_small(
+    p: GrowParams,
+    reads_outputs: bool,
+    rows: &[Row],
+    start: u32,
+    rng: &mut ChaCha8Rng,
+    tree: &mut Tree,
+) {
+    let at = tree.nodes.len() as u32;
+    let size = rows.len();
+    let mut attributes = [0usize; 2];
+    let mut n_attributes = 0;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    let mut leaf = size < p.n_min;
+    if !leaf {
+        for r in rows {
+            for j in 0..2 {
+                lo[j] = if r.x[j] < lo[j] { r.x[j] } else { lo[j] };
+                hi[j] = if r.x[j] > hi[j] { r.x[j] } else { hi[j] };
+            }
+        }
+        for j in 0..2 {
+            if lo[j] < hi[j] {
+                attributes[n_attributes] = j;
+                n_attributes += 1;
+            }
+        }
+        leaf = n_attributes == 0
+            || (reads_outputs && {
+                let first = rows[0].y;
+                rows.iter().all(|r| r.y == first)
+            });
+    }
+    if leaf {
+        let mut sum = 0.0;
+        for r in rows {
+            sum += r.y;
+        }
+        tree.nodes.push(Node {
+            threshold: f64::NAN,
+            feature: 0,
+            right: at,
+        });
+        tree.values.push(sum / size as f64);
+        tree.leaves.push(Leaf {
+            node: at,
+            start,
+            end: start + size as u32,
+        });
+        debug_assert_eq!(tree.order.len(), start as usize);
+        tree.order.extend(rows.iter().map(|r| r.index));
+        return;
+    }
+    let k = p.k.min(n_attributes);
+    let mut candidates = [(0usize, 0.0f64); 2];
+    for j in 0..k {
+        let r = rng.random_range(j..n_attributes);
+        attributes.swap(j, r);
+        let a = attributes[j];
+        let u: f64 = rng.random();
+        let mut cut = lo[a] + u * (hi[a] - lo[a]);
+        if cut >= hi[a] {
+            cut = lo[a];
+        }
+        candidates[j] = (a, cut);
+    }
+    let (feature, cut) = if k == 1 {
+        candidates[0]
+    } else {
+        // As `left_count_and_sum_2`: row r in lane r mod W, the lanes folded pairwise.
+        let [(a, cut_a), (b, cut_b)] = candidates;
+        let mut total = [0.0; W];
+        let (mut sum_a, mut sum_b) = ([0.0; W], [0.0; W]);
+        let (mut count_a, mut count_b) = (0usize, 0usize);
+        for (i, r) in rows.iter().enumerate() {
+            let l = i % W;
+            total[l] += r.y;
+            let (left_a, left_b) = (r.x[a] <= cut_a, r.x[b] <= cut_b);
+            count_a += usize::from(left_a);
+            count_b += usize::from(left_b);
+            sum_a[l] += if left_a { r.y } else { 0.0 };
+            sum_b[l] += if left_b { r.y } else { 0.0 };
+        }
+        let fold = |s: [f64; W]| (s[0] + s[1]) + (s[2] + s[3]);
+        let total = fold(total);
+        let score = |count: usize, sum_left: f64| {
+            let (n_left, sum_right) = (count as f64, total - sum_left);
+            sum_left * sum_left / n_left + sum_right * sum_right / (size as f64 - n_left)
+        };
+        let score_a = score(count_a, fold(sum_a));
+        let score_b = score(count_b, fold(sum_b));
+        // The first of equal scores wins, and a NaN score never does (as in `best_candidate`).
+        if score_a > f64::NEG_INFINITY {
+            if score_b > score_a {
+                candidates[1]
+            } else {
+                candidates[0]
+            }
+        } else if score_b > f64::NEG_INFINITY {
+            candidates[1]
+        } else {
+            candidates[0]
+        }
+    };
+    let mut parted = [Row::default(); SMALL];
+    let (mut left, mut right) = (0usize, size);
+    for r in rows {
+        if r.x[feature] <= cut {
+            parted[left] = *r;
+            left += 1;
+        } else {
+            right -= 1;
+            parted[right] = *r;
+        }
+    }
+    tree.nodes.push(Node {
+        threshold: cut,
+        feature: feature as u32,
+        right: 0,
+    });
+    tree.values.push(0.0);
+    grow_small(p, reads_outputs, &parted[..left], start, rng, tree);
+    tree.nodes[at as usize].right = tree.nodes.len() as u32;
+    grow_small(
+        p,
+        reads_outputs,
+        &parted[left..size],
+        start + left as u32,
+        rng,
+        tree,
+    );
 }
 
 /// Moves the rows `start..end` of the source buffers (`xs` by column, `ys`, `is`) to the same
