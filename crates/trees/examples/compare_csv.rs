@@ -5,6 +5,7 @@
 //! - `train_<case>.csv` and `test_<case>.csv` (columns `x0,x1,y`) for each case;
 //! - `ours_<case>.csv` (column `prediction`), the test predictions of Extra-Trees (M = 50,
 //!   K = 2, n_min = 2) fitted on the training set with seed 1;
+//! - `ours_bagging_<case>.csv`, the same for tree bagging (M = 50, n_min = 2);
 //! - `car_train.csv` (`p,s,action,reward,next_p,next_s,terminal`): the 1,000 car episodes,
 //!   for the timing of one fitted Q iteration.
 //!
@@ -58,6 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = Path::new(&dir);
     std::fs::create_dir_all(dir)?;
     let params = ForestParams::extra_trees(2).check()?;
+    let bagging = ForestParams::tree_bagging().check()?;
 
     let mut rng = ChaCha8Rng::seed_from_u64(17);
     let (x_train, y_train) = friedman(2000, &mut rng);
@@ -86,6 +88,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         write_predictions(
             &dir.join(format!("ours_{name}.csv")),
             &forest.predict(x_test)?,
+        )?;
+        let bagged = Forest::fit(&bagging, x_train, 2, y_train, 1)?;
+        write_predictions(
+            &dir.join(format!("ours_bagging_{name}.csv")),
+            &bagged.predict(x_test)?,
         )?;
     }
 

@@ -16,10 +16,10 @@ use crate::tree::Tree;
 
 /// Rows per parallel work item (fixed, so the split among threads does not change the result;
 /// it would not anyway, since every row is summed on its own).
-pub(crate) const CHUNK: usize = 8192;
+pub(crate) const CHUNK: usize = 16384;
 
 /// A node reached by at most this many inputs sends them down one at a time.
-const FEW: usize = 4;
+const FEW: usize = 8;
 
 /// A node still to be visited, with the inputs that reached it.
 #[derive(Debug, Clone, Copy)]
