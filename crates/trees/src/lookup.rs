@@ -6,10 +6,10 @@
 //! copied by column, and each tree is walked depth first once for the whole chunk: at a node, the
 //! indices of the inputs that reached it are moved to the other of two buffers, those that go
 //! left forward from the start and the others backward from the end (branch-free: each index is
-//! written at both ends and only one end moves on), so every node is read once per chunk and every step is a few
-//! independent loads. An input that reaches a leaf adds the leaf's value to its sum; a node
-//! reached by few inputs sends them on one at a time, with the plain step. Each row's sum runs
-//! over the trees in tree order, exactly as the plain lookup's
+//! written at both ends and only one end moves on), so every node is read once per chunk and
+//! every step is a few independent loads. An input that reaches a leaf adds the leaf's value to
+//! its sum; a node reached by few inputs sends them on one at a time, with the plain step. Each
+//! row's sum runs over the trees in tree order, exactly as the plain lookup's
 //! ([`Forest::predict_one`](crate::Forest::predict_one)) does, so the bits are the same.
 
 use crate::tree::Tree;

@@ -181,7 +181,11 @@ proptest! {
             }
         }
         let targets: Vec<f64> = (0..n).map(|_| rng.random_range(-10.0..10.0)).collect();
-        let mut p = [ForestParams::extra_trees(2), ForestParams::totally_randomized(), ForestParams::tree_bagging()][method];
+        let mut p = [
+            ForestParams::extra_trees(2),
+            ForestParams::totally_randomized(),
+            ForestParams::tree_bagging(),
+        ][method];
         p.n_trees = 7;
         p.n_min = n_min;
         let forest = Forest::fit(&p.check().unwrap(), &inputs, 2, &targets, seed).unwrap();
