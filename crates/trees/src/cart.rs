@@ -15,8 +15,9 @@ use crate::tree::{Leaf, Node, Tree};
 /// j and every cut c halfway between two consecutive distinct values of x_j in the node, the best
 /// by the weighted variance reduction, scored as (Σ_l w y)²/Σ_l w + (Σ_r w y)²/Σ_r w (which orders
 /// cuts as the reduction does; the derivation is in `tree.rs`, with weights). Of equal scores the
-/// first attribute and the smallest cut win. A leaf's value is Σ w y / Σ w over its samples, in
-/// the order growing left them.
+/// first attribute and the smallest cut win. The samples are sorted by each attribute once per
+/// tree, and every split partitions the sorted lists stably. A leaf's value is Σ w y / Σ w over
+/// its samples, in the order growing left them.
 ///
 /// The samples never drawn (out of bag) are sent down the grown tree and their leaves recorded,
 /// so that the predictions at every training input come without a lookup.
@@ -44,6 +45,18 @@ pub(crate) fn grow_bagged(
         weights: Vec::new(),
         out_of_bag: Vec::new(),
     };
+    // The node's samples sorted by each attribute: attribute j's list is
+    // `by_attribute[j * m..(j + 1) * m]`, a node's samples at its positions `start..end`. They are
+    // sorted once, stably from the index order (so equal values keep the index order), and each
+    // split partitions every list stably, so every node's list is its samples sorted by x_j,
+    // equal values in index order (a node's `order` is always in index order: the partitions of
+    // it are stable too).
+    let mut by_attribute: Vec<u32> = Vec::with_capacity(dim * m);
+    for j in 0..dim {
+        let start = by_attribute.len();
+        by_attribute.extend_from_slice(&order);
+        by_attribute[start..].sort_by(|&a, &b| x(a, j).total_cmp(&x(b, j)));
+    }
     // (start, end, parent, is_right), in depth-first preorder, left child first.
     let mut stack = vec![(0usize, m, u32::MAX, false)];
     let mut sorted: Vec<u32> = Vec::with_capacity(m);
@@ -67,10 +80,7 @@ pub(crate) fn grow_bagged(
         let mut best: Option<(f64, usize, f64)> = None;
         if weight >= n_min as f64 && y_lo < y_hi {
             for j in 0..dim {
-                sorted.clear();
-                sorted.extend_from_slice(samples);
-                // Stable, so equal values keep the node's order: the scan is a function of it.
-                sorted.sort_by(|&a, &b| x(a, j).total_cmp(&x(b, j)));
+                let sorted = &by_attribute[j * m + start..j * m + end];
                 let (mut w_left, mut sum_left) = (0.0, 0.0);
                 for pair in sorted.windows(2) {
                     let (i, next) = (pair[0], pair[1]);
@@ -110,12 +120,20 @@ pub(crate) fn grow_bagged(
             });
             continue;
         };
-        // A stable partition: the left side, then the right side, each in the node's order.
+        // Stable partitions: the left side, then the right side, each in its list's order.
+        let goes_left = |i: u32| x(i, feature) <= cut;
         sorted.clear();
-        sorted.extend(samples.iter().filter(|&&i| x(i, feature) <= cut));
+        sorted.extend(samples.iter().filter(|&&i| goes_left(i)));
         let middle = start + sorted.len();
-        sorted.extend(samples.iter().filter(|&&i| x(i, feature) > cut));
+        sorted.extend(samples.iter().filter(|&&i| !goes_left(i)));
         order[start..end].copy_from_slice(&sorted);
+        for j in 0..dim {
+            let list = &mut by_attribute[j * m + start..j * m + end];
+            sorted.clear();
+            sorted.extend(list.iter().filter(|&&i| goes_left(i)));
+            sorted.extend(list.iter().filter(|&&i| !goes_left(i)));
+            list.copy_from_slice(&sorted);
+        }
         debug_assert!(middle > start && middle < end);
         tree.nodes.push(Node {
             threshold: cut,

@@ -48,7 +48,8 @@
 //! - A leaf's value is the sum of its outputs in the order growing left them, divided by their
 //!   count (weighted by the draws, for tree bagging); [`Forest::refit`] sums in the same order.
 //! - Tree bagging draws its replicate with `random_range(0..n)` on `u32`, its only use of the
-//!   random stream; its CART scan sorts a node's samples by each attribute (a stable sort), and
+//!   random stream; its CART scan reads the node's samples sorted by each attribute (sorted once
+//!   per tree, equal values in index order, the lists partitioned stably at every split), and
 //!   of equal scores the first attribute and the smallest cut win.
 //!
 //! # Example
