@@ -1,51 +1,126 @@
-//! The fast batched lookup: many inputs go down one tree side by side.
+//! The fast batched lookup: a batch of inputs goes down each tree together, partitioned at every
+//! node the way growing partitions the training samples.
 //!
-//! A lookup is a chain of dependent loads (a node, then the child it names), so one input at a
-//! time waits on memory at every level. Here `LANES` inputs advance one level per round, each
-//! step branch-free (a leaf steps to itself, [`Node`](crate::tree::Node)), so their loads overlap;
-//! the rounds end when no lane moved. Each row's sum runs over the trees in tree order, exactly as
-//! the plain lookup's ([`Forest::predict_one`](crate::Forest::predict_one)) does, so the bits are
-//! the same.
+//! A lookup one input at a time is a chain of dependent loads (a node, then the child it names),
+//! with a test, a select and a bounds check at every level. Here the inputs of a chunk are
+//! copied by column, and each tree is walked depth first once for the whole chunk: at a node, the
+//! indices of the inputs that reached it are moved to the other of two buffers, those that go
+//! left forward from the start and the others backward from the end (branch-free: each index is
+//! written at both ends and only one end moves on), so every node is read once per chunk and
+//! every step is a few independent loads. An input that reaches a leaf adds the leaf's value to
+//! its sum; a node reached by few inputs sends them on one at a time, with the plain step. Each
+//! row's sum runs over the trees in tree order, exactly as the plain lookup's
+//! ([`Forest::predict_one`](crate::Forest::predict_one)) does, so the bits are the same.
 
 use crate::tree::Tree;
 
-/// Inputs that advance side by side through one tree.
-const LANES: usize = 16;
-
 /// Rows per parallel work item (fixed, so the split among threads does not change the result;
 /// it would not anyway, since every row is summed on its own).
-pub(crate) const CHUNK: usize = 8192;
+pub(crate) const CHUNK: usize = 16384;
+
+/// A node reached by at most this many inputs sends them down one at a time.
+const FEW: usize = 8;
+
+/// A node still to be visited, with the inputs that reached it.
+#[derive(Debug, Clone, Copy)]
+struct Visit {
+    node: u32,
+    start: u32,
+    end: u32,
+    /// Which of the two index buffers holds the inputs (positions `start..end`).
+    buffer: u8,
+}
 
 /// The forest's prediction at every row of `inputs` (`out.len()` rows of `dim` values).
 pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mut [f64]) {
     let n = out.len();
     out.fill(0.0);
+    // Attribute j of row i is `x[j * n + i]`.
+    let mut x = vec![0.0; n * dim];
+    for (i, row) in inputs.chunks_exact(dim).enumerate() {
+        for (j, &v) in row.iter().enumerate() {
+            x[j * n + i] = v;
+        }
+    }
+    let mut index = [(0..n as u32).collect::<Vec<u32>>(), vec![0; n]];
+    let mut stack = Vec::new();
     for tree in trees {
-        let nodes = &tree.nodes;
-        let values = &tree.values;
-        for start in (0..n).step_by(LANES) {
-            let lanes = LANES.min(n - start);
-            // A short last block repeats its last row in the spare lanes.
-            let mut rows = [0usize; LANES];
-            for (l, r) in rows.iter_mut().enumerate() {
-                *r = (start + l.min(lanes - 1)) * dim;
-            }
-            let mut at = [0u32; LANES];
-            loop {
-                let mut moved = false;
-                for l in 0..LANES {
-                    let node = &nodes[at[l] as usize];
-                    let v = inputs[rows[l] + node.feature as usize];
-                    let next = select(v <= node.threshold, at[l] + 1, node.right);
-                    moved |= next != at[l];
-                    at[l] = next;
+        let (nodes, values) = (&tree.nodes, &tree.values);
+        // Every tree starts from the rows in order in buffer 0; the root's children are in 1.
+        for (r, i) in index[0].iter_mut().enumerate() {
+            *i = r as u32;
+        }
+        stack.push(Visit {
+            node: 0,
+            start: 0,
+            end: n as u32,
+            buffer: 0,
+        });
+        while let Some(visit) = stack.pop() {
+            let (start, end) = (visit.start as usize, visit.end as usize);
+            let [i_a, i_b] = &mut index;
+            let (is, id): (&[u32], &mut [u32]) = if visit.buffer == 0 {
+                (i_a, i_b)
+            } else {
+                (i_b, i_a)
+            };
+            let is = &is[start..end];
+            let node = nodes[visit.node as usize];
+            if node.is_leaf() {
+                let value = values[visit.node as usize];
+                for &i in is {
+                    out[i as usize] += value;
                 }
-                if !moved {
-                    break;
-                }
+                continue;
             }
-            for l in 0..lanes {
-                out[start + l] += values[at[l] as usize];
+            if is.len() <= FEW {
+                for &i in is {
+                    let mut at = visit.node;
+                    loop {
+                        let node = &nodes[at as usize];
+                        if node.is_leaf() {
+                            break;
+                        }
+                        let v = x[node.feature as usize * n + i as usize];
+                        at = if v <= node.threshold {
+                            at + 1
+                        } else {
+                            node.right
+                        };
+                    }
+                    out[i as usize] += values[at as usize];
+                }
+                continue;
+            }
+            let column = &x[node.feature as usize * n..(node.feature as usize + 1) * n];
+            let id = &mut id[start..end];
+            let (mut left, mut right) = (0usize, is.len());
+            // Each index is written at both ends and only one end moves on: a write at the end
+            // that stays is overwritten by the next index to go there, or is the same index.
+            for &i in is {
+                let goes_left = column[i as usize] <= node.threshold;
+                id[left] = i;
+                id[right - 1] = i;
+                left += usize::from(goes_left);
+                right -= usize::from(!goes_left);
+            }
+            let middle = (start + left) as u32;
+            let buffer = 1 - visit.buffer;
+            if middle < visit.end {
+                stack.push(Visit {
+                    node: node.right,
+                    start: middle,
+                    end: visit.end,
+                    buffer,
+                });
+            }
+            if middle > visit.start {
+                stack.push(Visit {
+                    node: visit.node + 1,
+                    start: visit.start,
+                    end: middle,
+                    buffer,
+                });
             }
         }
     }
@@ -53,13 +128,4 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
     for o in out {
         *o /= m;
     }
-}
-
-/// `if c { a } else { b }` without a branch, which would be mispredicted at about every other
-/// level: the compiler turns a plain `if`, a mask select or an index into a pair back into a
-/// branch here, and `black_box` on the mask keeps it from seeing through the arithmetic.
-#[inline(always)]
-fn select(c: bool, a: u32, b: u32) -> u32 {
-    let mask = std::hint::black_box(0u32.wrapping_sub(u32::from(c)));
-    (a & mask) | (b & !mask)
 }

@@ -4,6 +4,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::Method;
+use crate::cart::weighted_mean;
 
 /// One node of a tree, 16 bytes.
 ///
@@ -54,9 +55,11 @@ pub(crate) struct Leaf {
 
 /// A grown tree.
 ///
-/// `order` is the permutation of the training samples that growing left behind: the samples of
-/// every leaf are `order[start..end]`. A leaf's value is the mean of its samples' targets, summed
-/// in that order, so that [`Tree::refit`] on the same targets gives the same bits as growing.
+/// `order` is the permutation of the training samples that growing left behind (for a bagged
+/// tree, of the samples drawn into its bootstrap replicate): the samples of every leaf are
+/// `order[start..end]`. A leaf's value is the mean of its samples' targets (weighted by
+/// `weights` for a bagged tree), summed in that order, so that [`Tree::refit`] on the same targets
+/// gives the same bits as growing.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Tree {
     pub(crate) nodes: Vec<Node>,
@@ -64,6 +67,11 @@ pub(crate) struct Tree {
     pub(crate) values: Vec<f64>,
     pub(crate) leaves: Vec<Leaf>,
     pub(crate) order: Vec<u32>,
+    /// A bagged tree's weights, aligned with `order`: how many times each sample was drawn
+    /// (empty for the other methods, whose samples all count once).
+    pub(crate) weights: Vec<u32>,
+    /// A bagged tree's samples never drawn, each with the leaf it falls in (empty otherwise).
+    pub(crate) out_of_bag: Vec<(u32, u32)>,
 }
 
 impl Tree {
@@ -87,6 +95,15 @@ impl Tree {
     /// New leaf values from new targets, the structure kept: every leaf becomes the mean of the
     /// targets of its training samples, summed in the order growing summed them.
     pub(crate) fn refit(&mut self, targets: &[f64]) {
+        if !self.weights.is_empty() {
+            for leaf in &self.leaves {
+                let (start, end) = (leaf.start as usize, leaf.end as usize);
+                let samples = self.order[start..end].iter().zip(&self.weights[start..end]);
+                self.values[leaf.node as usize] =
+                    weighted_mean(samples.map(|(&i, &w)| (w, targets[i as usize])));
+            }
+            return;
+        }
         for leaf in &self.leaves {
             let samples = &self.order[leaf.start as usize..leaf.end as usize];
             let mut sum = 0.0;
@@ -98,12 +115,46 @@ impl Tree {
     }
 }
 
+/// The training samples by column, built once per forest and shared by its trees: attribute j
+/// of sample i is `x[j * n + i]`, its output `y[i]`, and `index[i]` = i. The root of every tree
+/// reads them; the nodes below read and write the [`Scratch`] sets.
+#[derive(Debug)]
+pub(crate) struct Samples {
+    dim: usize,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    index: Vec<u32>,
+}
+
+impl Samples {
+    /// `inputs` (n × `dim`, row-major) and `targets` (n) by column.
+    pub(crate) fn new(inputs: &[f64], dim: usize, targets: &[f64]) -> Self {
+        let n = targets.len();
+        let mut x = vec![0.0; n * dim];
+        for (i, row) in inputs.chunks_exact(dim).enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                x[j * n + i] = v;
+            }
+        }
+        Self {
+            dim,
+            x,
+            y: targets.to_vec(),
+            index: (0..n as u32).collect(),
+        }
+    }
+}
+
+/// The buffer set of a tree's root: the shared [`Samples`].
+const ROOT: u8 = 2;
+
 /// Buffers reused from tree to tree (one set per worker thread), so that growing allocates
 /// nothing per node.
 ///
-/// The samples are stored by column: attribute j of the sample in row r is `x[b][j * n + r]`,
-/// its output `y[b][r]`, its index `index[b][r]`. There are two sets (b = 0, 1): a node's rows
-/// lie in one, its children's in the other, at the same positions.
+/// The samples are stored by column, as in [`Samples`]: attribute j of the sample in row r is
+/// `x[b][j * n + r]`, its output `y[b][r]`, its index `index[b][r]`. There are two sets
+/// (b = 0, 1): a node's rows lie in one (or in the [`Samples`], for the root), its children's in
+/// the other, at the same positions.
 #[derive(Debug, Default)]
 pub(crate) struct Scratch {
     x: [Vec<f64>; 2],
@@ -116,9 +167,17 @@ pub(crate) struct Scratch {
     attributes: Vec<usize>,
     /// The current node's candidate splits (attribute, cut point).
     candidates: Vec<(usize, f64)>,
-    /// Where each row of the current node goes.
-    positions: Vec<u32>,
 }
+
+/// A node's buffers (columns, outputs, indices) to read, and its children's to write.
+type SourceAndDestination<'a> = (
+    &'a [f64],
+    &'a mut [f64],
+    &'a [f64],
+    &'a mut [f64],
+    &'a [u32],
+    &'a mut [u32],
+);
 
 /// A node still to be processed.
 #[derive(Debug, Clone, Copy)]
@@ -130,7 +189,7 @@ struct Pending {
     /// Whether this is its parent's right child (the left child needs no link: it is the next
     /// node).
     is_right: bool,
-    /// Which of the two buffer sets holds the node's rows.
+    /// Which buffer set holds the node's rows: 0 or 1 of the scratch sets, or [`ROOT`].
     buffer: u8,
 }
 
@@ -142,7 +201,7 @@ pub(crate) struct GrowParams {
     pub(crate) n_min: usize,
 }
 
-/// Grows one tree on `inputs` (n × `dim`, row-major) and `targets` (n), following Geurts, Ernst &
+/// Grows one tree on the `samples`, following Geurts, Ernst &
 /// Wehenkel's (2006) "Build an extra tree ensemble", Table 1, with a branch for totally
 /// randomized trees.
 ///
@@ -153,15 +212,16 @@ pub(crate) struct GrowParams {
 /// order), each gets a cut point a_c = lo + u (hi − lo) with u uniform in [0, 1) (and a_c = lo if
 /// rounding gives hi), so both sides are non-empty with the test x ≤ a_c; with K′ > 1 the
 /// candidate of the largest variance reduction is kept (the first of equal ones).
+///
+/// Nodes are processed in depth-first preorder, left child first, and every node that is split
+/// draws from `rng` in that order, so a tree is a function of (inputs, targets, rng).
 pub(crate) fn grow(
     p: GrowParams,
-    inputs: &[f64],
-    dim: usize,
-    targets: &[f64],
+    samples: &Samples,
     rng: &mut ChaCha8Rng,
     scratch: &mut Scratch,
 ) -> Tree {
-    let n = targets.len();
+    let (n, dim) = (samples.y.len(), samples.dim);
     let Scratch {
         x,
         y,
@@ -170,23 +230,18 @@ pub(crate) fn grow(
         bounds,
         attributes,
         candidates,
-        positions,
     } = scratch;
+    // Every position a node reads was written by its parent's partition, so the buffers are
+    // only sized, never cleared.
     for b in 0..2 {
-        x[b].clear();
-        x[b].resize(n * dim, 0.0);
-        y[b].clear();
-        y[b].resize(n, 0.0);
-        index[b].clear();
-        index[b].resize(n, 0);
-    }
-    for (i, row) in inputs.chunks_exact(dim).enumerate() {
-        for (j, &v) in row.iter().enumerate() {
-            x[0][j * n + i] = v;
+        if x[b].len() < n * dim {
+            x[b].resize(n * dim, 0.0);
         }
-        index[0][i] = i as u32;
+        if y[b].len() < n {
+            y[b].resize(n, 0.0);
+            index[b].resize(n, 0);
+        }
     }
-    y[0].copy_from_slice(targets);
     bounds.clear();
     bounds.resize(2 * dim, 0.0);
     stack.clear();
@@ -194,15 +249,20 @@ pub(crate) fn grow(
         nodes: Vec::with_capacity(2 * n),
         values: Vec::with_capacity(2 * n),
         leaves: Vec::with_capacity(n),
-        order: vec![0; n],
+        // Leaves come in depth-first preorder, left first, so their sample ranges come in
+        // order: each leaf appends its own.
+        order: Vec::with_capacity(n),
+        weights: Vec::new(),
+        out_of_bag: Vec::new(),
     };
     stack.push(Pending {
         start: 0,
         end: n as u32,
         parent: u32::MAX,
         is_right: false,
-        buffer: 0,
+        buffer: ROOT,
     });
+    let reads_outputs = p.method != Method::TotallyRandomized;
     while let Some(node) = stack.pop() {
         let at = tree.nodes.len() as u32;
         if node.is_right {
@@ -213,30 +273,31 @@ pub(crate) fn grow(
         let [x_a, x_b] = x;
         let [y_a, y_b] = y;
         let [i_a, i_b] = index;
-        let (xs, xd): (&[f64], &mut [f64]) = if node.buffer == 0 {
-            (x_a, x_b)
-        } else {
-            (x_b, x_a)
+        let (xs, xd, ys, yd, is, id): SourceAndDestination<'_> = match node.buffer {
+            ROOT => (&samples.x, x_a, &samples.y, y_a, &samples.index, i_a),
+            0 => (x_a, x_b, y_a, y_b, i_a, i_b),
+            _ => (x_b, x_a, y_b, y_a, i_b, i_a),
         };
-        let (ys, yd): (&[f64], &mut [f64]) = if node.buffer == 0 {
-            (y_a, y_b)
-        } else {
-            (y_b, y_a)
-        };
-        let (is, id): (&[u32], &mut [u32]) = if node.buffer == 0 {
-            (i_a, i_b)
-        } else {
-            (i_b, i_a)
-        };
-        let column = |j: usize| &xs[j * n + start..j * n + end];
         let node_y = &ys[start..end];
+        if dim == 2 && size <= SMALL {
+            let mut rows = [Row::default(); SMALL];
+            for (r, row) in rows[..size].iter_mut().enumerate() {
+                *row = Row {
+                    x: [xs[start + r], xs[n + start + r]],
+                    y: node_y[r],
+                    index: is[start + r],
+                };
+            }
+            grow_small(p, reads_outputs, &rows[..size], node.start, rng, &mut tree);
+            continue;
+        }
 
         // The node's attribute ranges; the non-constant attributes.
         let split = size >= p.n_min;
         attributes.clear();
         if split {
             for j in 0..dim {
-                let (lo, hi) = range(column(j));
+                let (lo, hi) = range(&xs[j * n + start..j * n + end]);
                 bounds[j] = lo;
                 bounds[dim + j] = hi;
                 if lo < hi {
@@ -244,11 +305,11 @@ pub(crate) fn grow(
                 }
             }
         }
-        let constant_output = p.method != Method::TotallyRandomized && split && {
+        let constant_output = reads_outputs && split && !attributes.is_empty() && {
             let (lo, hi) = range(node_y);
             lo == hi
         };
-        if !split || attributes.is_empty() || constant_output {
+        if attributes.is_empty() || constant_output {
             let mut sum = 0.0;
             for &v in node_y {
                 sum += v;
@@ -264,7 +325,8 @@ pub(crate) fn grow(
                 start: node.start,
                 end: node.end,
             });
-            tree.order[start..end].copy_from_slice(&is[start..end]);
+            debug_assert_eq!(tree.order.len(), start);
+            tree.order.extend_from_slice(&is[start..end]);
             continue;
         }
 
@@ -286,59 +348,30 @@ pub(crate) fn grow(
         let (feature, cut) = if k == 1 {
             candidates[0]
         } else {
-            let sum = lane_sum(node_y);
-            let mut best = candidates[0];
-            let mut best_score = f64::NEG_INFINITY;
-            for &(a, cut) in candidates.iter() {
-                let (n_left, sum_left) = left_count_and_sum(column(a), node_y, cut);
-                let sum_right = sum - sum_left;
-                let score =
-                    sum_left * sum_left / n_left + sum_right * sum_right / (size as f64 - n_left);
-                if score > best_score {
-                    best_score = score;
-                    best = (a, cut);
-                }
-            }
-            best
+            best_candidate(candidates, |a| &xs[a * n + start..a * n + end], node_y)
         };
 
-        // Partition into the other buffers: the left side forward from `start`, the right side
-        // backward from `end` (both in a fixed order, so the tree is a function of its inputs).
-        // The destinations are computed once, then every column is moved.
-        let split_column = column(feature);
-        let mut left = start;
-        let mut right = end;
-        positions.clear();
-        for &v in split_column {
-            let goes_left = v <= cut;
-            // `black_box` keeps the compiler from turning the mask back into a branch, which
-            // would be mispredicted for about every other row.
-            let mask = std::hint::black_box(0usize.wrapping_sub(usize::from(goes_left)));
-            positions.push(((left & mask) | ((right - 1) & !mask)) as u32);
-            left += usize::from(goes_left);
-            right -= usize::from(!goes_left);
-        }
-        for j in 0..dim {
-            let src = &xs[j * n + start..j * n + end];
-            let dst = &mut xd[j * n..(j + 1) * n];
-            for (&to, &v) in positions.iter().zip(src) {
-                dst[to as usize] = v;
-            }
-        }
-        for (&to, &v) in positions.iter().zip(node_y) {
-            yd[to as usize] = v;
-        }
-        for (&to, &i) in positions.iter().zip(&is[start..end]) {
-            id[to as usize] = i;
-        }
-        debug_assert!(left == right && left > start && left < end);
+        // Partition into the other buffers in one pass: the left side forward from `start`, the
+        // right side backward from `end` (both in a fixed order, so the tree is a function of
+        // its inputs).
+        let left = partition(
+            n,
+            dim,
+            start,
+            end,
+            &xs[feature * n + start..feature * n + end],
+            cut,
+            (xs, ys, is),
+            (xd, yd, id),
+        );
+        debug_assert!(left > start && left < end);
         tree.nodes.push(Node {
             threshold: cut,
             feature: feature as u32,
             right: 0,
         });
         tree.values.push(0.0);
-        let buffer = 1 - node.buffer;
+        let buffer = u8::from(node.buffer == 0);
         stack.push(Pending {
             start: left as u32,
             end: node.end,
@@ -355,6 +388,258 @@ pub(crate) fn grow(
         });
     }
     tree
+}
+
+/// The largest node of two attributes whose subtree [`grow_small`] grows.
+const SMALL: usize = 16;
+
+/// One sample of a small node of two attributes.
+#[derive(Debug, Clone, Copy, Default)]
+struct Row {
+    x: [f64; 2],
+    y: f64,
+    index: u32,
+}
+
+/// Grows the subtree of a node of at most [`SMALL`] samples of two attributes, `rows` in the
+/// node's order, its first row at position `start` of the tree's sample order: the same
+/// algorithm, draws, arithmetic (the same lanes in the score sums) and row order as [`grow`]'s
+/// loop, on samples held in registers and on the stack, recursively in depth-first preorder.
+fn grow_small(
+    p: GrowParams,
+    reads_outputs: bool,
+    rows: &[Row],
+    start: u32,
+    rng: &mut ChaCha8Rng,
+    tree: &mut Tree,
+) {
+    let at = tree.nodes.len() as u32;
+    let size = rows.len();
+    let mut attributes = [0usize; 2];
+    let mut n_attributes = 0;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    let mut leaf = size < p.n_min;
+    if !leaf {
+        for r in rows {
+            for j in 0..2 {
+                lo[j] = if r.x[j] < lo[j] { r.x[j] } else { lo[j] };
+                hi[j] = if r.x[j] > hi[j] { r.x[j] } else { hi[j] };
+            }
+        }
+        for j in 0..2 {
+            if lo[j] < hi[j] {
+                attributes[n_attributes] = j;
+                n_attributes += 1;
+            }
+        }
+        leaf = n_attributes == 0
+            || (reads_outputs && {
+                let first = rows[0].y;
+                rows.iter().all(|r| r.y == first)
+            });
+    }
+    if leaf {
+        let mut sum = 0.0;
+        for r in rows {
+            sum += r.y;
+        }
+        tree.nodes.push(Node {
+            threshold: f64::NAN,
+            feature: 0,
+            right: at,
+        });
+        tree.values.push(sum / size as f64);
+        tree.leaves.push(Leaf {
+            node: at,
+            start,
+            end: start + size as u32,
+        });
+        debug_assert_eq!(tree.order.len(), start as usize);
+        tree.order.extend(rows.iter().map(|r| r.index));
+        return;
+    }
+    let k = p.k.min(n_attributes);
+    let mut candidates = [(0usize, 0.0f64); 2];
+    for j in 0..k {
+        let r = rng.random_range(j..n_attributes);
+        attributes.swap(j, r);
+        let a = attributes[j];
+        let u: f64 = rng.random();
+        let mut cut = lo[a] + u * (hi[a] - lo[a]);
+        if cut >= hi[a] {
+            cut = lo[a];
+        }
+        candidates[j] = (a, cut);
+    }
+    let (feature, cut) = if k == 1 {
+        candidates[0]
+    } else {
+        // As `left_count_and_sum_2`: row r in lane r mod W, the lanes folded pairwise.
+        let [(a, cut_a), (b, cut_b)] = candidates;
+        let mut total = [0.0; W];
+        let (mut sum_a, mut sum_b) = ([0.0; W], [0.0; W]);
+        let (mut count_a, mut count_b) = (0usize, 0usize);
+        for (i, r) in rows.iter().enumerate() {
+            let l = i % W;
+            total[l] += r.y;
+            let (left_a, left_b) = (r.x[a] <= cut_a, r.x[b] <= cut_b);
+            count_a += usize::from(left_a);
+            count_b += usize::from(left_b);
+            sum_a[l] += if left_a { r.y } else { 0.0 };
+            sum_b[l] += if left_b { r.y } else { 0.0 };
+        }
+        let fold = |s: [f64; W]| (s[0] + s[1]) + (s[2] + s[3]);
+        let total = fold(total);
+        let score = |count: usize, sum_left: f64| {
+            let (n_left, sum_right) = (count as f64, total - sum_left);
+            sum_left * sum_left / n_left + sum_right * sum_right / (size as f64 - n_left)
+        };
+        let score_a = score(count_a, fold(sum_a));
+        let score_b = score(count_b, fold(sum_b));
+        // The first of equal scores wins, and a NaN score never does (as in `best_candidate`).
+        if score_a > f64::NEG_INFINITY {
+            if score_b > score_a {
+                candidates[1]
+            } else {
+                candidates[0]
+            }
+        } else if score_b > f64::NEG_INFINITY {
+            candidates[1]
+        } else {
+            candidates[0]
+        }
+    };
+    let mut parted = [Row::default(); SMALL];
+    let (mut left, mut right) = (0usize, size);
+    for r in rows {
+        if r.x[feature] <= cut {
+            parted[left] = *r;
+            left += 1;
+        } else {
+            right -= 1;
+            parted[right] = *r;
+        }
+    }
+    tree.nodes.push(Node {
+        threshold: cut,
+        feature: feature as u32,
+        right: 0,
+    });
+    tree.values.push(0.0);
+    grow_small(p, reads_outputs, &parted[..left], start, rng, tree);
+    tree.nodes[at as usize].right = tree.nodes.len() as u32;
+    grow_small(
+        p,
+        reads_outputs,
+        &parted[left..size],
+        start + left as u32,
+        rng,
+        tree,
+    );
+}
+
+/// Moves the rows `start..end` of the source buffers (`xs` by column, `ys`, `is`) to the same
+/// positions of the destination buffers, those with `split_column` ≤ `cut` forward from
+/// `start`, the others backward from `end`, and returns where the right side begins.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn partition(
+    n: usize,
+    dim: usize,
+    start: usize,
+    end: usize,
+    split_column: &[f64],
+    cut: f64,
+    (xs, ys, is): (&[f64], &[f64], &[u32]),
+    (xd, yd, id): (&mut [f64], &mut [f64], &mut [u32]),
+) -> usize {
+    let size = end - start;
+    let (ys, is) = (&ys[start..end], &is[start..end]);
+    let (yd, id) = (&mut yd[start..end], &mut id[start..end]);
+    let mut left = 0usize;
+    let mut right = size;
+    if dim == 2 {
+        let (x0, x1) = (&xs[start..end], &xs[n + start..n + end]);
+        let (d0, d1) = xd.split_at_mut(n);
+        let (d0, d1) = (&mut d0[start..end], &mut d1[start..end]);
+        // Each row is written at both ends and only one end moves on: a write at the end that
+        // stays is overwritten by the next row to go there, or is the same row.
+        for i in 0..size {
+            let goes_left = split_column[i] <= cut;
+            let (a, b) = (left, right - 1);
+            d0[a] = x0[i];
+            d0[b] = x0[i];
+            d1[a] = x1[i];
+            d1[b] = x1[i];
+            yd[a] = ys[i];
+            yd[b] = ys[i];
+            id[a] = is[i];
+            id[b] = is[i];
+            left += usize::from(goes_left);
+            right -= usize::from(!goes_left);
+        }
+    } else {
+        for i in 0..size {
+            let to = destination(split_column[i] <= cut, &mut left, &mut right);
+            for j in 0..dim {
+                xd[j * n + start + to] = xs[j * n + start + i];
+            }
+            yd[to] = ys[i];
+            id[to] = is[i];
+        }
+    }
+    debug_assert_eq!(left, right);
+    start + left
+}
+
+/// The position of the next row, `left` if it goes left (and `left` moves on), else `right − 1`
+/// (and `right` moves back); branch-free, since the side is unpredictable.
+#[inline(always)]
+pub(crate) fn destination(goes_left: bool, left: &mut usize, right: &mut usize) -> usize {
+    // `black_box` keeps the compiler from turning the mask back into a branch, which would be
+    // mispredicted for about every other row.
+    let mask = std::hint::black_box(0usize.wrapping_sub(usize::from(goes_left)));
+    let to = (*left & mask) | ((*right - 1) & !mask);
+    *left += usize::from(goes_left);
+    *right -= usize::from(!goes_left);
+    to
+}
+
+/// The candidate (attribute, cut point) of the largest score (the first of equal ones), the
+/// candidates scored two at a time in one pass over the node's rows.
+fn best_candidate<'a>(
+    candidates: &[(usize, f64)],
+    column: impl Fn(usize) -> &'a [f64],
+    y: &[f64],
+) -> (usize, f64) {
+    let size = y.len() as f64;
+    let mut sum = None;
+    let mut best = candidates[0];
+    let mut best_score = f64::NEG_INFINITY;
+    let mut consider = |(n_left, sum_left): (f64, f64), sum: f64, c: (usize, f64)| {
+        let sum_right = sum - sum_left;
+        let score = sum_left * sum_left / n_left + sum_right * sum_right / (size - n_left);
+        if score > best_score {
+            best_score = score;
+            best = c;
+        }
+    };
+    for pair in candidates.chunks(2) {
+        match *pair {
+            [a, b] => {
+                let (total, sa, sb) = left_count_and_sum_2(column(a.0), a.1, column(b.0), b.1, y);
+                let total = *sum.get_or_insert(total);
+                consider(sa, total, a);
+                consider(sb, total, b);
+            }
+            [a] => {
+                let total = *sum.get_or_insert_with(|| lane_sum(y));
+                consider(left_count_and_sum(column(a.0), y, a.1), total, a);
+            }
+            _ => unreachable!("chunks of 1 or 2"),
+        }
+    }
+    best
 }
 
 /// Lanes of the vectorised passes.
@@ -426,5 +711,48 @@ fn left_count_and_sum(column: &[f64], y: &[f64], cut: f64) -> (f64, f64) {
     (
         (count[0] + count[1]) + (count[2] + count[3]),
         (sum[0] + sum[1]) + (sum[2] + sum[3]),
+    )
+}
+
+/// [`lane_sum`] of `y` and [`left_count_and_sum`] of two candidates, in one pass (the same
+/// lanes, so the same bits: a count is an integer, exact in any order, and a masked-out output
+/// adds ±0.0, which leaves a sum started at +0.0 unchanged, as the +0.0 of the mask does).
+fn left_count_and_sum_2(
+    xa: &[f64],
+    cut_a: f64,
+    xb: &[f64],
+    cut_b: f64,
+    y: &[f64],
+) -> (f64, (f64, f64), (f64, f64)) {
+    let mut total = [0.0; W];
+    let (mut sum_a, mut sum_b) = ([0.0; W], [0.0; W]);
+    let (mut count_a, mut count_b) = (0usize, 0usize);
+    let len = y.len();
+    let (xa, xb) = (&xa[..len], &xb[..len]);
+    let (yc, ac, bc) = (y.chunks_exact(W), xa.chunks_exact(W), xb.chunks_exact(W));
+    let (yr, ar, br) = (yc.remainder(), ac.remainder(), bc.remainder());
+    for ((y, a), b) in yc.zip(ac).zip(bc) {
+        for l in 0..W {
+            total[l] += y[l];
+            let (left_a, left_b) = (a[l] <= cut_a, b[l] <= cut_b);
+            count_a += usize::from(left_a);
+            count_b += usize::from(left_b);
+            sum_a[l] += if left_a { y[l] } else { 0.0 };
+            sum_b[l] += if left_b { y[l] } else { 0.0 };
+        }
+    }
+    for l in 0..yr.len() {
+        total[l] += yr[l];
+        let (left_a, left_b) = (ar[l] <= cut_a, br[l] <= cut_b);
+        count_a += usize::from(left_a);
+        count_b += usize::from(left_b);
+        sum_a[l] += if left_a { yr[l] } else { 0.0 };
+        sum_b[l] += if left_b { yr[l] } else { 0.0 };
+    }
+    let fold = |s: [f64; W]| (s[0] + s[1]) + (s[2] + s[3]);
+    (
+        fold(total),
+        (count_a as f64, fold(sum_a)),
+        (count_b as f64, fold(sum_b)),
     )
 }
