@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 from pathlib import Path
@@ -12,10 +13,8 @@ ROOT = Path(__file__).resolve().parents[3]
 DATA = ROOT / "crates" / "plants" / "tests" / "data"
 
 
-@pytest.fixture(scope="session")
-def xtask() -> Path:
-    """The built xtask binary: $FQI_XTASK, else the workspace's target/debug/xtask (what
-    `cargo test --workspace` builds), else built with `cargo build -p xtask`."""
+@functools.cache
+def _xtask() -> Path:
     given = os.environ.get("FQI_XTASK")
     if given:
         return Path(given)
@@ -24,3 +23,11 @@ def xtask() -> Path:
     if not built.exists():
         subprocess.run(["cargo", "build", "-p", "xtask"], cwd=ROOT, check=True)
     return built
+
+
+@pytest.fixture
+def xtask() -> Path:
+    """The built xtask binary: $FQI_XTASK, else the workspace's target/debug/xtask (what
+    `cargo test --workspace` builds), else built with `cargo build -p xtask`; looked up once
+    per test process."""
+    return _xtask()
