@@ -25,7 +25,7 @@ def _xtask() -> Path:
     return built
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
 def xtask() -> Path:
     """The built xtask binary: $FQI_XTASK, else the workspace's target/debug/xtask (what
     `cargo test --workspace` builds), else built with `cargo build -p xtask`; looked up once
