@@ -1,13 +1,15 @@
 //! Shared oracles of the fuzz targets: an allocation recorder and bit-exact comparisons.
 //!
-//! The recorder (`fqi-testing`, shared with the workspace's tests) is the global allocator of
-//! every target that links this crate. It keeps the largest single allocation request since the
+//! The recorder (`fqi-testing`, shared with the workspace's tests) is installed here as the
+//! global allocator of every target that links this crate. It keeps the largest single allocation request since the
 //! last [`largest_allocation`] call, so that a target can assert that a loader "allocates no more
 //! than the file's size allows" (model.md §9 R1), not only that it does not crash.
 
 use fqi_transitions::TransitionSet;
 
-/// The recording allocator of the workspace's tests, installed by linking `fqi-testing`.
+fqi_testing::record_allocations!();
+
+/// The largest allocation request of a call, from the recording allocator installed here.
 pub use fqi_testing::largest_allocation;
 
 /// Every stored number of a set as bits (`==` on `f64` equates `0.0` and `-0.0`).

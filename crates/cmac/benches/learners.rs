@@ -19,94 +19,13 @@
 // `criterion_group!` generates an undocumented public function.
 #![allow(missing_docs)]
 
-use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use fqi_cmac::{Dims, FeatureMatrix, Learner, LearnerKind, LearnerParams, Order, RowLinks, rules};
 use fqi_plants::{Acrobot, MountainCar, Plant};
+use fqi_testing::ThreadCpuTime;
 use fqi_tiles::LayoutParams;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-/// CPU time of the calling thread in ns, or wall time since `origin` if schedstat is missing.
-struct ThreadCpuTime {
-    schedstat: bool,
-    origin: std::time::Instant,
-}
-
-impl ThreadCpuTime {
-    fn new() -> Self {
-        let mut m = Self {
-            schedstat: true,
-            origin: std::time::Instant::now(),
-        };
-        m.schedstat = m.read_schedstat().is_some();
-        m
-    }
-
-    fn read_schedstat(&self) -> Option<u64> {
-        let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-        s.split_whitespace().next()?.parse().ok()
-    }
-
-    fn now(&self) -> u64 {
-        if self.schedstat {
-            self.read_schedstat().unwrap_or(0)
-        } else {
-            self.origin.elapsed().as_nanos() as u64
-        }
-    }
-}
-
-impl Measurement for ThreadCpuTime {
-    type Intermediate = u64;
-    type Value = u64;
-    fn start(&self) -> u64 {
-        self.now()
-    }
-    fn end(&self, start: u64) -> u64 {
-        self.now().saturating_sub(start)
-    }
-    fn add(&self, a: &u64, b: &u64) -> u64 {
-        a + b
-    }
-    fn zero(&self) -> u64 {
-        0
-    }
-    fn to_f64(&self, v: &u64) -> f64 {
-        *v as f64
-    }
-    fn formatter(&self) -> &dyn ValueFormatter {
-        &NsFormatter
-    }
-}
-
-/// Times in ms; throughputs as ns per element.
-struct NsFormatter;
-
-impl ValueFormatter for NsFormatter {
-    fn scale_values(&self, _typical: f64, values: &mut [f64]) -> &'static str {
-        values.iter_mut().for_each(|v| *v /= 1e6);
-        "ms (cpu)"
-    }
-    fn scale_throughputs(
-        &self,
-        _typical: f64,
-        throughput: &Throughput,
-        values: &mut [f64],
-    ) -> &'static str {
-        let n = match *throughput {
-            Throughput::Elements(n) | Throughput::Bytes(n) | Throughput::BytesDecimal(n) => {
-                n as f64
-            }
-        };
-        // `values` are times per iteration in ns; one iteration handles n elements.
-        values.iter_mut().for_each(|v| *v /= n);
-        "ns/elem"
-    }
-    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
-        "ns"
-    }
-}
 
 /// One benchmark problem: training inputs, next-state bases, rewards, terminal flags.
 struct Problem {

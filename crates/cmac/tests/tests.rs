@@ -1,5 +1,7 @@
 //! Integration tests of fqi-cmac, one module per topic.
 
+fqi_testing::record_allocations!();
+
 use fqi_cmac::{
     CmacError, Dims, FeatureMatrix, FitReport, Learner, LearnerKind, LearnerParams, LmsStep, Order,
 };

@@ -1,15 +1,18 @@
-//! Test support shared by the workspace's test suites and fuzz targets: an allocator that
-//! records the largest single allocation request, so that a test can assert that a loader
-//! "allocates no more than the file's size allows", not only that it does not crash.
+//! Test support shared by the workspace's test suites, benches and fuzz targets.
 //!
-//! Linking this crate installs [`Recording`] as the global allocator of the test binary (a
-//! binary has one global allocator, so the crate declares it once for every user). It forwards
-//! every call unchanged to [`System`] and keeps, per thread, the largest request since the last
-//! [`largest_allocation`] on that thread, so tests that run in parallel do not see each other's
-//! allocations.
+//! - An allocator that records the largest single allocation request, so that a test can assert
+//!   that a loader "allocates no more than the file's size allows", not only that it does not
+//!   crash. [`record_allocations!`] installs [`Recording`] as the global allocator of the test
+//!   binary that invokes it. It forwards every call unchanged to [`System`] and keeps, per thread,
+//!   the largest request since the last [`largest_allocation`] on that thread, so tests that run
+//!   in parallel do not see each other's allocations.
+//! - With the `criterion` feature, [`ThreadCpuTime`]: a criterion measurement that reads the
+//!   benchmark thread's own CPU time.
 //!
 //! # Example
-//! ```
+//! ```standalone_crate
+//! fqi_testing::record_allocations!();
+//!
 //! let (v, largest) = fqi_testing::largest_allocation(|| vec![1u8; 5000]);
 //! assert_eq!(v.len(), 5000);
 //! assert!(largest >= 5000);
@@ -61,12 +64,39 @@ unsafe impl GlobalAlloc for Recording {
     }
 }
 
-#[global_allocator]
-static ALLOCATOR: Recording = Recording;
+#[cfg(feature = "criterion")]
+mod clock;
+#[cfg(feature = "criterion")]
+pub use clock::ThreadCpuTime;
+
+/// Installs [`Recording`] as the global allocator of the binary: invoke it once, at the top of
+/// a test crate (a binary has one global allocator).
+#[macro_export]
+macro_rules! record_allocations {
+    () => {
+        #[global_allocator]
+        static RECORDING_ALLOCATOR: $crate::Recording = $crate::Recording;
+    };
+}
 
 /// Runs `f` and returns its result with the largest single allocation request it made on this
 /// thread (0 if it made none).
+///
+/// # Panics
+/// If [`Recording`] is not the global allocator (see [`record_allocations!`]): without it every
+/// bound would hold trivially.
+///
+/// ```should_panic,standalone_crate
+/// // No `record_allocations!()` in this binary.
+/// let _ = fqi_testing::largest_allocation(|| vec![1u8; 5000]);
+/// ```
 pub fn largest_allocation<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    LARGEST.with(|c| c.set(0));
+    drop(std::hint::black_box(Vec::<u8>::with_capacity(1)));
+    assert!(
+        LARGEST.with(Cell::get) > 0,
+        "fqi_testing::Recording is not the global allocator: invoke fqi_testing::record_allocations!()"
+    );
     LARGEST.with(|c| c.set(0));
     let out = f();
     (out, LARGEST.with(Cell::get))

@@ -1,5 +1,7 @@
 //! Integration tests of `fqi-transitions`, one module per topic.
 
+fqi_testing::record_allocations!();
+
 use std::collections::BTreeMap;
 
 use fqi_testing::largest_allocation;

@@ -17,88 +17,10 @@
 #[path = "support/ernst_car.rs"]
 mod ernst_car;
 
-use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{Criterion, criterion_group, criterion_main};
 use ernst_car::{ByAction, NextValues, ernst_car_transitions, fqi_iteration, targets_after};
+use fqi_testing::ThreadCpuTime;
 use fqi_trees::{Forest, ForestParams};
-
-/// CPU time of the calling thread in ns, or wall time since `origin` if schedstat is missing.
-struct ThreadCpuTime {
-    schedstat: bool,
-    origin: std::time::Instant,
-}
-
-impl ThreadCpuTime {
-    fn new() -> Self {
-        let mut m = Self {
-            schedstat: true,
-            origin: std::time::Instant::now(),
-        };
-        m.schedstat = m.read_schedstat().is_some();
-        m
-    }
-
-    fn read_schedstat(&self) -> Option<u64> {
-        let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-        s.split_whitespace().next()?.parse().ok()
-    }
-
-    fn now(&self) -> u64 {
-        if self.schedstat {
-            self.read_schedstat().unwrap_or(0)
-        } else {
-            self.origin.elapsed().as_nanos() as u64
-        }
-    }
-}
-
-struct NsFormatter;
-
-impl ValueFormatter for NsFormatter {
-    fn scale_values(&self, _typical: f64, values: &mut [f64]) -> &'static str {
-        for v in values.iter_mut() {
-            *v /= 1e6;
-        }
-        "ms"
-    }
-    fn scale_throughputs(
-        &self,
-        _typical: f64,
-        _throughput: &criterion::Throughput,
-        values: &mut [f64],
-    ) -> &'static str {
-        for v in values.iter_mut() {
-            *v /= 1e6;
-        }
-        "ms"
-    }
-    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
-        "ns"
-    }
-}
-
-impl Measurement for ThreadCpuTime {
-    type Intermediate = u64;
-    type Value = u64;
-    fn start(&self) -> u64 {
-        self.now()
-    }
-    fn end(&self, start: u64) -> u64 {
-        self.now().saturating_sub(start)
-    }
-    fn add(&self, a: &u64, b: &u64) -> u64 {
-        a + b
-    }
-    fn zero(&self) -> u64 {
-        0
-    }
-    fn to_f64(&self, v: &u64) -> f64 {
-        *v as f64
-    }
-    fn formatter(&self) -> &dyn ValueFormatter {
-        &NsFormatter
-    }
-}
 
 fn fqi_iteration_bench(c: &mut Criterion<ThreadCpuTime>) {
     // A pool of one thread whose worker is this thread, so that the trees are grown here and the
