@@ -82,6 +82,7 @@ mod error;
 mod forest;
 mod lookup;
 mod params;
+mod split;
 mod tree;
 
 pub use error::TreesError;
