@@ -134,7 +134,7 @@ pub(crate) fn wrap_angle(theta: f64) -> f64 {
 }
 
 /// The two-link underactuated pendulum: state (θ₁, θ₂, θ̇₁, θ̇₂), torques {−1, 0, +1} at the
-/// second joint (model.md §1.4).
+/// second joint (model.md §1.7).
 ///
 /// The dynamics are the "book" equations of Sutton & Barto (Gymnasium's default), integrated
 /// with RK4 over 0.2 s in one sub-step by default, so that a step agrees with Gymnasium's to

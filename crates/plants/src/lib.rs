@@ -88,8 +88,8 @@ mod rk4;
 pub use crate::acrobot::{Acrobot, AcrobotParams, VelocityLimit};
 pub use crate::episode::{Episode, EpisodeStep, rollout};
 pub use crate::error::{MAX_SUBSTEPS, PlantsError};
-pub use crate::mountain_car::{Integrator, MountainCar, MountainCarParams};
-pub use crate::plant::{BoxDimension, Plant, Status, Step};
+pub use crate::mountain_car::{Integrator, MountainCar, MountainCarParams, RightEdge};
+pub use crate::plant::{BoxDimension, Plant, Rewards, Status, Step};
 pub use crate::rk4::{rk4, rk4_step};
 
 // The README's example, compiled and run with the doctests (never built otherwise).

@@ -26,14 +26,10 @@ impl Status {
         !matches!(self, Status::Continuing)
     }
 
-    /// The reward of a transition that ends in this status (model.md §1.5): 0 for a goal, −1000 for
-    /// a failure, −1 otherwise.
+    /// The paper's reward of a transition that ends in this status (model.md §1.5): 0 for a
+    /// goal, −1000 for a failure, −1 otherwise ([`Rewards::PAPER`]).
     pub fn reward(self) -> f64 {
-        match self {
-            Status::Continuing => -1.0,
-            Status::Goal => 0.0,
-            Status::Failure => -1000.0,
-        }
+        Rewards::PAPER.of(self)
     }
 
     /// The lower-case name used in CSV files and on the command line.
@@ -43,6 +39,54 @@ impl Status {
             Status::Goal => "goal",
             Status::Failure => "failure",
         }
+    }
+}
+
+/// The reward of a transition by the status of its next state (model.md §1.5).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rewards {
+    /// The reward of a transition whose next state is neither a goal nor a failure.
+    pub continuing: f64,
+    /// The reward of a transition into a goal state.
+    pub goal: f64,
+    /// The reward of a transition into a failure state.
+    pub failure: f64,
+}
+
+impl Rewards {
+    /// The paper's: −1 a step, 0 for the goal, −1000 for a failure.
+    pub const PAPER: Rewards = Rewards {
+        continuing: -1.0,
+        goal: 0.0,
+        failure: -1000.0,
+    };
+
+    /// Ernst et al.'s car on the hill (model.md §1.7): 0 a step, +1 for the goal, −1 for a failure.
+    pub const ERNST: Rewards = Rewards {
+        continuing: 0.0,
+        goal: 1.0,
+        failure: -1.0,
+    };
+
+    /// The reward of a transition that ends in `status`.
+    pub fn of(&self, status: Status) -> f64 {
+        match status {
+            Status::Continuing => self.continuing,
+            Status::Goal => self.goal,
+            Status::Failure => self.failure,
+        }
+    }
+
+    /// Whether these are the paper's rewards.
+    pub fn is_paper(&self) -> bool {
+        *self == Rewards::PAPER
+    }
+}
+
+impl Default for Rewards {
+    fn default() -> Self {
+        Rewards::PAPER
     }
 }
 

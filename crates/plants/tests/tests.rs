@@ -3,6 +3,7 @@
 mod common;
 mod convergence;
 mod episode;
+mod ernst;
 mod mountain_car;
 mod params;
 mod properties;

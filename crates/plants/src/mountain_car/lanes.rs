@@ -149,7 +149,7 @@ unsafe fn blocks<Kr: Kernel<B>, const B: usize>(
                 let status = car.status_of(x[j], v[j]);
                 out[i as usize] = Step {
                     next_state: Vector2::new(x[j], v[j]),
-                    reward: status.reward(),
+                    reward: p.rewards.of(status),
                     status,
                 };
             }

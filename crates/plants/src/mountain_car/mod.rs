@@ -10,7 +10,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{PlantsError, finite, non_negative, positive, substeps};
-use crate::plant::{BoxDimension, Plant, Status, Step};
+use crate::plant::{BoxDimension, Plant, Rewards, Status, Step};
 use crate::rk4::rk4_step;
 
 #[cfg(target_arch = "x86_64")]
@@ -48,6 +48,33 @@ pub struct MountainCarParams {
     /// configuration hashes).
     #[serde(default, skip_serializing_if = "Integrator::is_split_at_zero")]
     pub integrator: Integrator,
+    /// What a position beyond `x_limit` on the right is: a failure (the paper's bounds, the
+    /// default) or the goal (Ernst et al.'s car leaves its box through the right edge). Left out
+    /// of serialized parameters when it has its default, as `integrator`.
+    #[serde(default, skip_serializing_if = "RightEdge::is_failure")]
+    pub right_edge: RightEdge,
+    /// The reward of a transition by the status of its next state (default: the paper's,
+    /// [`Rewards::PAPER`]). Left out of serialized parameters when it has its default.
+    #[serde(default, skip_serializing_if = "Rewards::is_paper")]
+    pub rewards: Rewards,
+}
+
+/// What a position beyond the position bound on the right ends an episode in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RightEdge {
+    /// A failure, as on the left (the paper's box, model.md §1.3).
+    #[default]
+    Failure,
+    /// The goal (Ernst et al.'s, model.md §1.7): x > `x_limit` with |ẋ| within its bound is a
+    /// goal state, as is x ≥ `goal_x`.
+    Goal,
+}
+
+impl RightEdge {
+    fn is_failure(&self) -> bool {
+        *self == RightEdge::Failure
+    }
 }
 
 /// How the mountain car's RK4 sub-steps treat the jump of ẍ at x = 0 (H″ is 2 on the left
@@ -86,13 +113,30 @@ impl MountainCarParams {
             goal_x: 1.0,
             start_x: [-0.5, 0.5],
             integrator: Integrator::SplitAtZero,
+            right_edge: RightEdge::Failure,
+            rewards: Rewards::PAPER,
+        }
+    }
+
+    /// Ernst, Geurts & Wehenkel's (2005) car on the hill (model.md §1.7): the paper's dynamics in
+    /// the box |x| ≤ 1, |ẋ| ≤ 3 that the car leaves through its right edge to reach the goal;
+    /// every episode starts at (−0.5, 0); rewards 0 a step, +1 for the goal and −1 for a failure.
+    pub fn ernst() -> Self {
+        Self {
+            x_limit: 1.0,
+            velocity_limit: 3.0,
+            goal_x: 1.0,
+            start_x: [-0.5, -0.5],
+            right_edge: RightEdge::Goal,
+            rewards: Rewards::ERNST,
+            ..Self::paper()
         }
     }
 
     /// Validates the parameters.
     ///
     /// # Errors
-    /// [`PlantsError::NonFinite`] for a NaN or infinite value, [`PlantsError::NonPositive`] for a
+    /// [`PlantsError::NonFinite`] for a NaN or infinite value (a reward included), [`PlantsError::NonPositive`] for a
     /// mass, control step or bound that is not positive, [`PlantsError::Zero`] for zero
     /// sub-steps, [`PlantsError::OutOfRange`] for more than [`MAX_SUBSTEPS`](crate::MAX_SUBSTEPS)
     /// sub-steps, a negative gravity, a goal or a start interval outside the position
@@ -107,6 +151,9 @@ impl MountainCarParams {
         positive("x_limit", self.x_limit)?;
         positive("velocity_limit", self.velocity_limit)?;
         finite("goal_x", self.goal_x)?;
+        finite("rewards.continuing", self.rewards.continuing)?;
+        finite("rewards.goal", self.rewards.goal)?;
+        finite("rewards.failure", self.rewards.failure)?;
         let bounds = format!("(-{0}, {0}]", self.x_limit);
         if !(self.goal_x > -self.x_limit && self.goal_x <= self.x_limit) {
             return Err(PlantsError::OutOfRange {
@@ -325,8 +372,10 @@ impl MountainCar {
     #[inline(always)]
     pub(crate) fn status_of(&self, x: f64, xdot: f64) -> Status {
         let p = &self.params;
-        // Written with negations so that NaN counts as a failure.
-        if !(x >= -p.x_limit && x <= p.x_limit && xdot.abs() <= p.velocity_limit) {
+        // Written with negations so that NaN counts as a failure. Beyond the right edge lies the
+        // goal when `right_edge` says so, and goal_x ≤ x_limit: x ≥ goal_x below holds there.
+        let right_ok = x <= p.x_limit || p.right_edge == RightEdge::Goal;
+        if !(x >= -p.x_limit && right_ok && xdot.abs() <= p.velocity_limit) {
             Status::Failure
         } else if x >= p.goal_x {
             Status::Goal
@@ -425,7 +474,7 @@ impl Plant<2> for MountainCar {
         let status = self.status_of(s[0], s[1]);
         Step {
             next_state: s,
-            reward: status.reward(),
+            reward: self.params.rewards.of(status),
             status,
         }
     }

@@ -4,15 +4,13 @@
 //!
 //! The protocol: episodes from (p, s) = (−0.5, 0), each action (u = −4 or +4) drawn uniformly
 //! at random, each running until it ends: r = −1 and the end if p < −1 or |s| > 3, r = +1 and
-//! the end if p > 1 and |s| ≤ 3, else r = 0. The plant is `MountainCar::paper()` (the same
-//! dynamics: m = 1, g = 9.81, u = ±4, dt = 0.1 s); Ernst et al.'s bounds lie inside the plant's
-//! own (|p| ≤ 2, |s| ≤ 5), so they are checked here after each plant step, and the plant's own
-//! status matters only for a non-finite state (a failure). Ernst et al. report 58,090
-//! transitions for 1,000 episodes, 18 of them with r = +1.
+//! the end if p > 1 and |s| ≤ 3, else r = 0: the plant `MountainCarParams::ernst()`, the
+//! paper's dynamics (m = 1, g = 9.81, u = ±4, dt = 0.1 s) with these bounds and rewards. Ernst
+//! et al. report 58,090 transitions for 1,000 episodes, 18 of them with r = +1.
 
 #![allow(dead_code, unreachable_pub)]
 
-use fqi_plants::{MountainCar, Plant, Status};
+use fqi_plants::{MountainCar, MountainCarParams, Plant};
 use fqi_trees::{Forest, TreesError, ValidForestParams};
 use nalgebra::Vector2;
 use rand::{Rng, SeedableRng};
@@ -55,22 +53,10 @@ impl CarTransitions {
     }
 }
 
-/// Ernst et al.'s reward and end of episode for a next state reached with the plant's `status`.
-pub fn ernst_outcome(next: &Vector2<f64>, status: Status) -> (f64, bool) {
-    let (p, s) = (next[0], next[1]);
-    if status == Status::Failure || !(p.is_finite() && s.is_finite()) || p < -1.0 || s.abs() > 3.0 {
-        (-1.0, true)
-    } else if p > 1.0 {
-        (1.0, true)
-    } else {
-        (0.0, false)
-    }
-}
-
 /// `n_episodes` episodes of Ernst et al.'s protocol, actions drawn from ChaCha8 seeded with
 /// `seed` (`seed_from_u64`), one `random_range(0..2)` per step.
 pub fn ernst_car_transitions(n_episodes: usize, seed: u64) -> CarTransitions {
-    let car = MountainCar::paper();
+    let car = MountainCar::new(MountainCarParams::ernst()).expect("Ernst et al.'s car is valid");
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut t = CarTransitions {
         n_episodes,
@@ -81,7 +67,7 @@ pub fn ernst_car_transitions(n_episodes: usize, seed: u64) -> CarTransitions {
         loop {
             let action = rng.random_range(0..2);
             let step = car.step(&state, action);
-            let (reward, end) = ernst_outcome(&step.next_state, step.status);
+            let (reward, end) = (step.reward, step.status.is_terminal());
             t.states.extend_from_slice(state.as_slice());
             t.actions.push(action);
             t.rewards.push(reward);
