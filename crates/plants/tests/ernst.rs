@@ -9,11 +9,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Ernst et al.'s rule, written from their definition: r = −1 and the end if p < −1 or |s| > 3,
-/// r = +1 and the end if p ≥ 1 (their p > 1; equality has measure zero) and |s| ≤ 3, else 0.
+/// r = +1 and the end if p > 1 and |s| ≤ 3, else 0.
 fn ernst_rule(p: f64, s: f64) -> (Status, f64) {
-    if !(p >= -1.0 && s.abs() <= 3.0) {
+    if p < -1.0 || s.abs() > 3.0 || p.is_nan() || s.is_nan() {
         (Status::Failure, -1.0)
-    } else if p >= 1.0 {
+    } else if p > 1.0 {
         (Status::Goal, 1.0)
     } else {
         (Status::Continuing, 0.0)
@@ -82,6 +82,30 @@ fn the_right_edge_decides_what_lies_beyond_the_position_bound() {
     .unwrap();
     let step = failure_edge.step(&from, 1);
     assert_eq!((step.status, step.reward), (Status::Failure, -1.0));
+}
+
+#[test]
+fn the_box_s_edges_are_inside_it() {
+    // The 17 × 17 grid of Ernst et al.'s score has states on every edge of the box: none of them
+    // is terminal (p = 1 is not beyond the goal edge, p = −1 and |s| = 3 are not failures).
+    let car = MountainCar::new(MountainCarParams::ernst()).unwrap();
+    for (p, s) in [(1.0, 0.0), (1.0, -3.0), (-1.0, 3.0), (0.0, -3.0)] {
+        assert!(!car.is_goal(&Vector2::new(p, s)), "({p}, {s})");
+    }
+    assert!(car.is_goal(&Vector2::new(1.0 + 1e-12, 0.0)));
+}
+
+#[test]
+fn the_goal_edge_needs_the_goal_at_the_edge() {
+    let params = MountainCarParams {
+        goal_x: 0.5,
+        ..MountainCarParams::ernst()
+    };
+    let error = MountainCar::new(params).unwrap_err();
+    assert_eq!(
+        error.to_string(),
+        "goal_x should be in [1, 1] (x_limit, with right_edge = \"goal\"), but is 0.5"
+    );
 }
 
 #[test]

@@ -49,8 +49,9 @@ pub struct MountainCarParams {
     #[serde(default, skip_serializing_if = "Integrator::is_split_at_zero")]
     pub integrator: Integrator,
     /// What a position beyond `x_limit` on the right is: a failure (the paper's bounds, the
-    /// default) or the goal (Ernst et al.'s car leaves its box through the right edge). Left out
-    /// of serialized parameters when it has its default, as `integrator`.
+    /// default) or the goal (Ernst et al.'s car leaves its box through the right edge; `goal_x`
+    /// must then equal `x_limit`). Left out of serialized parameters when it has its default, as
+    /// `integrator`.
     #[serde(default, skip_serializing_if = "RightEdge::is_failure")]
     pub right_edge: RightEdge,
     /// The reward of a transition by the status of its next state (default: the paper's,
@@ -66,8 +67,8 @@ pub enum RightEdge {
     /// A failure, as on the left (the paper's box, model.md §1.3).
     #[default]
     Failure,
-    /// The goal (Ernst et al.'s, model.md §1.7): x > `x_limit` with |ẋ| within its bound is a
-    /// goal state, as is x ≥ `goal_x`.
+    /// The goal (Ernst et al.'s, model.md §1.7): a goal state is one with x > `x_limit` and |ẋ|
+    /// within its bound (strictly beyond: x = `x_limit` is inside the box).
     Goal,
 }
 
@@ -159,6 +160,16 @@ impl MountainCarParams {
             return Err(PlantsError::OutOfRange {
                 field: "goal_x",
                 range: bounds,
+                value: self.goal_x,
+            });
+        }
+        if self.right_edge == RightEdge::Goal && self.goal_x != self.x_limit {
+            return Err(PlantsError::OutOfRange {
+                field: "goal_x",
+                range: format!(
+                    "[{0}, {0}] (x_limit, with right_edge = \"goal\")",
+                    self.x_limit
+                ),
                 value: self.goal_x,
             });
         }
@@ -368,19 +379,28 @@ impl MountainCar {
         y
     }
 
-    /// The failure-then-goal test of model.md §1.3 on a state reached by a step.
+    /// The failure-then-goal test of model.md §1.3 (§1.7 with the goal edge) on a state reached
+    /// by a step.
     #[inline(always)]
     pub(crate) fn status_of(&self, x: f64, xdot: f64) -> Status {
         let p = &self.params;
-        // Written with negations so that NaN counts as a failure. Beyond the right edge lies the
-        // goal when `right_edge` says so, and goal_x ≤ x_limit: x ≥ goal_x below holds there.
+        // Written with negations so that NaN counts as a failure.
         let right_ok = x <= p.x_limit || p.right_edge == RightEdge::Goal;
         if !(x >= -p.x_limit && right_ok && xdot.abs() <= p.velocity_limit) {
             Status::Failure
-        } else if x >= p.goal_x {
+        } else if self.is_goal_x(x) {
             Status::Goal
         } else {
             Status::Continuing
+        }
+    }
+
+    /// Whether position `x` is a goal: x ≥ `goal_x`, or x > `x_limit` with the goal edge.
+    #[inline(always)]
+    fn is_goal_x(&self, x: f64) -> bool {
+        match self.params.right_edge {
+            RightEdge::Failure => x >= self.params.goal_x,
+            RightEdge::Goal => x > self.params.x_limit,
         }
     }
 }
@@ -509,7 +529,7 @@ impl Plant<2> for MountainCar {
     }
 
     fn is_goal(&self, state: &SVector<f64, 2>) -> bool {
-        state[0] >= self.params.goal_x
+        self.is_goal_x(state[0])
     }
 
     fn state_box(&self) -> [BoxDimension; 2] {
