@@ -141,7 +141,7 @@ impl<P: Plant<D>, const D: usize> Episode<P, D> {
     }
 }
 
-fn check_state<const D: usize>(state: &SVector<f64, D>) -> Result<(), PlantsError> {
+pub(crate) fn check_state<const D: usize>(state: &SVector<f64, D>) -> Result<(), PlantsError> {
     match state.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(PlantsError::NonFiniteState {
             index,

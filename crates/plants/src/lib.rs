@@ -84,6 +84,7 @@ mod error;
 mod mountain_car;
 mod plant;
 mod rk4;
+mod search;
 
 pub use crate::acrobot::{Acrobot, AcrobotParams, VelocityLimit};
 pub use crate::episode::{Episode, EpisodeStep, rollout};
@@ -91,6 +92,7 @@ pub use crate::error::{MAX_SUBSTEPS, PlantsError};
 pub use crate::mountain_car::{Integrator, MountainCar, MountainCarParams, RightEdge};
 pub use crate::plant::{BoxDimension, Plant, Rewards, Status, Step};
 pub use crate::rk4::{rk4, rk4_step};
+pub use crate::search::{Reach, fewest_steps};
 
 // The README's example, compiled and run with the doctests (never built otherwise).
 #[cfg(doctest)]

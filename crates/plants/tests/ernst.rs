@@ -2,7 +2,8 @@
 //! with Ernst et al.'s box, goal edge, start and rewards.
 
 use fqi_plants::{
-    MountainCar, MountainCarParams, Plant, PlantsError, Rewards, RightEdge, Status, Step,
+    MountainCar, MountainCarParams, Plant, PlantsError, Reach, Rewards, RightEdge, Status, Step,
+    fewest_steps, rollout,
 };
 use nalgebra::Vector2;
 use rand::{Rng, SeedableRng};
@@ -160,4 +161,76 @@ fn a_reward_that_is_not_finite_is_refused_by_name() {
         ),
         "{error:?}"
     );
+}
+
+/// The best of every action sequence of `len` steps, enumerated as bit patterns and stepped
+/// with `rollout`: the earliest goal, else the latest failure if every sequence fails.
+fn brute_force(car: &MountainCar, start: Vector2<f64>, len: usize) -> Reach {
+    let (mut goal, mut failure, mut open) = (None::<usize>, 0, false);
+    for bits in 0..1u32 << len {
+        let actions: Vec<usize> = (0..len).map(|k| (bits >> k & 1) as usize).collect();
+        let steps = rollout(car, &start, &actions).unwrap();
+        let last = steps.last().unwrap();
+        match last.status {
+            Status::Goal => goal = Some(goal.map_or(steps.len(), |g| g.min(steps.len()))),
+            Status::Failure => failure = failure.max(steps.len()),
+            Status::Continuing => open = true,
+        }
+    }
+    match goal {
+        Some(t) => Reach::Goal(t),
+        None if open => Reach::Open,
+        None => Reach::Failure(failure),
+    }
+}
+
+#[test]
+fn the_search_finds_what_enumerating_every_sequence_finds() {
+    let car = MountainCar::new(MountainCarParams::ernst()).unwrap();
+    let mut kinds = [0; 3];
+    // Grid states of Ernst et al.'s score whose answer lies within 12 steps.
+    for (p, s) in [
+        (0.875, 1.5),
+        (0.5, 0.75),
+        (0.25, 1.875),
+        (-0.25, 2.25),
+        (-1.0, -3.0),
+        (0.75, -3.0),
+        (-0.875, -1.5),
+        (0.0, 0.0),
+    ] {
+        let start = Vector2::new(p, s);
+        let found = fewest_steps(&car, &start, 12).unwrap();
+        assert_eq!(found, brute_force(&car, start, 12), "from ({p}, {s})");
+        kinds[match found {
+            Reach::Goal(_) => 0,
+            Reach::Failure(_) => 1,
+            Reach::Open => 2,
+        }] += 1;
+    }
+    assert!(kinds.iter().all(|&k| k > 0), "{kinds:?}");
+}
+
+#[test]
+fn the_search_finds_the_paper_s_17_step_optimum() {
+    // model.md §1.3: from (−0.3, 0) the paper's car needs 17 steps, and no 16-step sequence
+    // reaches the goal.
+    let car = MountainCar::paper();
+    let start = Vector2::new(-0.3, 0.0);
+    assert_eq!(fewest_steps(&car, &start, 16).unwrap(), Reach::Open);
+    assert_eq!(fewest_steps(&car, &start, 20).unwrap(), Reach::Goal(17));
+    assert_eq!(
+        fewest_steps(&car, &Vector2::new(1.5, 0.0), 5).unwrap(),
+        Reach::Goal(0)
+    );
+    assert!(fewest_steps(&car, &Vector2::new(f64::NAN, 0.0), 5).is_err());
+}
+
+#[test]
+fn a_reach_s_return_is_discounted_from_the_terminal_step() {
+    assert_eq!(Reach::Goal(1).discounted_return(0.95, 1.0, -1.0), 1.0);
+    assert!((Reach::Goal(3).discounted_return(0.95, 1.0, -1.0) - 0.9025).abs() < 1e-15);
+    assert_eq!(Reach::Failure(1).discounted_return(0.95, 1.0, -1.0), -1.0);
+    assert_eq!(Reach::Goal(0).discounted_return(0.95, 1.0, -1.0), 0.0);
+    assert_eq!(Reach::Open.discounted_return(0.95, 1.0, -1.0), 0.0);
 }
