@@ -227,7 +227,8 @@ fn warmed(p: &Problem, params: &LearnerParams) -> (Learner, Vec<f64>) {
 
 fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
     let shuffled = LearnerParams {
-        order: Order::Shuffled { seed: 2007 },
+        order: Order::Shuffled,
+        shuffle_seed: 2007,
         ..LearnerParams::cmac()
     };
     for p in problems() {

@@ -65,7 +65,7 @@ pub(crate) unsafe fn fit(p: Presentation<'_>, mut update: Update<'_>, w: &mut [f
         let repeat = match p.order {
             Order::Sweeps => Some(Repeat::Sweeps(p.d)),
             Order::Consecutive => Some(Repeat::Consecutive(p.d)),
-            Order::Shuffled { .. } => None,
+            Order::Shuffled => None,
         };
         if let Some(repeat) = repeat {
             let isa = if path == Path::Fast {
@@ -81,7 +81,7 @@ pub(crate) unsafe fn fit(p: Presentation<'_>, mut update: Update<'_>, w: &mut [f
     let seq = match p.order {
         Order::Sweeps => Sequence::Sweeps(p.d),
         Order::Consecutive => Sequence::Consecutive(p.d),
-        Order::Shuffled { .. } => Sequence::Rows(p.shuffled),
+        Order::Shuffled => Sequence::Rows(p.shuffled),
     };
     match update {
         Update::Lms { scale } => run(&mut Lms { scale }, w, idx, m, targets, seq, path),
@@ -158,10 +158,11 @@ mod tests {
             let order = match order_pick {
                 0 => Order::Sweeps,
                 1 => Order::Consecutive,
-                _ => Order::Shuffled { seed },
+                _ => Order::Shuffled,
             };
             let params = LearnerParams {
-                alpha, n_duplicates: d, order, weight_reset, ..LearnerParams::paper(kind)
+                alpha, n_duplicates: d, order, shuffle_seed: seed, weight_reset,
+                ..LearnerParams::paper(kind)
             }.check().unwrap();
             let n_features = n_cells * n_actions;
             let idx: Vec<u32> = (0..n * m)

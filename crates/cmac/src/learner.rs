@@ -71,10 +71,8 @@ impl Learner {
             } else {
                 Vec::new()
             },
-            rng: match params.order() {
-                Order::Shuffled { seed } if shuffled => Some(ChaCha8Rng::seed_from_u64(seed)),
-                _ => None,
-            },
+            rng: (params.order() == Order::Shuffled && shuffled)
+                .then(|| ChaCha8Rng::seed_from_u64(params.shuffle_seed())),
             order: Vec::new(),
             sums: if exact {
                 vec![0.0; n_features]

@@ -49,8 +49,9 @@ impl std::fmt::Display for LearnerKind {
 
 /// The order in which the training set TF (the transitions duplicated `n_duplicates` times) is
 /// presented to an order-dependent learner (CMAC, A-CMAC, AE-CMAC; the exact-mean CMAC ignores it).
+/// Serialized as `sweeps`, `consecutive` and `shuffled`, as in `fqi.order` of a run configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(rename_all = "kebab-case")]
 pub enum Order {
     /// `n_duplicates` passes over the transitions in collection order (the paper's "presented in
     /// ascending order"; memory access stays local). The default.
@@ -58,13 +59,10 @@ pub enum Order {
     Sweeps,
     /// Each transition `n_duplicates` times in a row, transitions in collection order.
     Consecutive,
-    /// One shuffle of TF per fit, drawn from a ChaCha8 stream seeded with `seed` when the learner
-    /// is built; successive fits draw successive shuffles from that stream (weight reset does not
-    /// rewind it).
-    Shuffled {
-        /// Seed of the learner's ChaCha8 stream (derive it from the run's seeds).
-        seed: u64,
-    },
+    /// One shuffle of TF per fit, drawn from a ChaCha8 stream seeded with
+    /// [`LearnerParams::shuffle_seed`] when the learner is built; successive fits draw successive
+    /// shuffles from that stream (weight reset does not rewind it).
+    Shuffled,
 }
 
 /// How far each active weight of the LMS CMAC moves per pattern.
@@ -96,6 +94,10 @@ pub struct LearnerParams {
     /// Presentation order of the training set (default: sweeps).
     #[serde(default)]
     pub order: Order,
+    /// Seed of the shuffle stream of [`Order::Shuffled`] (derive it from the run's seeds); unused
+    /// in the other orders. Default 0.
+    #[serde(default)]
+    pub shuffle_seed: u64,
     /// Step of the LMS CMAC (default: per weight, rule (2)); ignored by the averagers.
     #[serde(default)]
     pub lms_step: LmsStep,
@@ -113,6 +115,7 @@ impl LearnerParams {
             alpha: 0.01,
             n_duplicates: 10,
             order: Order::Sweeps,
+            shuffle_seed: 0,
             lms_step: LmsStep::PerWeight,
             weight_reset: false,
         }
@@ -190,6 +193,11 @@ impl ValidLearnerParams {
     /// The presentation order.
     pub fn order(&self) -> Order {
         self.0.order
+    }
+
+    /// The seed of the shuffle stream of [`Order::Shuffled`].
+    pub fn shuffle_seed(&self) -> u64 {
+        self.0.shuffle_seed
     }
 
     /// The LMS step.

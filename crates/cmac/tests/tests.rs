@@ -14,10 +14,23 @@ fn learner(
     n_features: usize,
     m: usize,
 ) -> Learner {
+    seeded_learner(kind, alpha, d, (order, 0), n_features, m)
+}
+
+/// [`learner`] with the seed of its shuffle stream.
+fn seeded_learner(
+    kind: LearnerKind,
+    alpha: f64,
+    d: u32,
+    (order, shuffle_seed): (Order, u64),
+    n_features: usize,
+    m: usize,
+) -> Learner {
     let params = LearnerParams {
         alpha,
         n_duplicates: d,
         order,
+        shuffle_seed,
         ..LearnerParams::paper(kind)
     }
     .check()
@@ -219,11 +232,11 @@ mod averager {
     use super::*;
     use proptest::prelude::*;
 
-    fn order_strategy() -> impl Strategy<Value = Order> {
+    fn order_strategy() -> impl Strategy<Value = (Order, u64)> {
         prop_oneof![
-            Just(Order::Sweeps),
-            Just(Order::Consecutive),
-            any::<u64>().prop_map(|seed| Order::Shuffled { seed }),
+            Just((Order::Sweeps, 0)),
+            Just((Order::Consecutive, 0)),
+            any::<u64>().prop_map(|seed| (Order::Shuffled, seed)),
         ]
     }
 
@@ -245,13 +258,13 @@ mod averager {
         kind: LearnerKind,
         alpha: f64,
         d: u32,
-        order: Order,
+        order: (Order, u64),
         n_features: usize,
         m: usize,
         rows: &[Vec<u32>],
         targets: &[f64],
     ) -> Learner {
-        let mut l = learner(kind, alpha, d, order, n_features, m);
+        let mut l = seeded_learner(kind, alpha, d, order, n_features, m);
         let inputs = FeatureMatrix::from_vec(rows.concat(), m).unwrap();
         l.fit(&inputs, targets).unwrap();
         l
@@ -361,8 +374,8 @@ mod exact {
             let targets: Vec<f64> = raw.iter().map(|(_, y)| *y).collect();
             let inputs = FeatureMatrix::from_vec(rows.concat(), m).unwrap();
             let mut weights = Vec::new();
-            for order in [Order::Sweeps, Order::Consecutive, Order::Shuffled { seed }] {
-                let mut l = learner(LearnerKind::AeCmacExact, 0.5, d, order, n_features, m);
+            for order in [Order::Sweeps, Order::Consecutive, Order::Shuffled] {
+                let mut l = seeded_learner(LearnerKind::AeCmacExact, 0.5, d, (order, seed), n_features, m);
                 l.q_function_mut().weights_mut().fill(-7.0);
                 l.fit(&inputs, &targets).unwrap();
                 weights.push(l.q_function().weights().to_vec());
@@ -385,8 +398,8 @@ mod exact {
             sets in proptest::collection::vec(proptest::collection::vec((0u32..1000, -10.0f64..10.0), 1..30), 1..4),
         ) {
             // Successive fits on growing sets (warm start), as in fitted Q iteration.
-            let order = Order::Shuffled { seed };
-            let mut ae = learner(LearnerKind::AeCmac, 0.01, d, order, n_features, 1);
+            let order = (Order::Shuffled, seed);
+            let mut ae = seeded_learner(LearnerKind::AeCmac, 0.01, d, order, n_features, 1);
             let mut all: Vec<(u32, f64)> = Vec::new();
             let mut fits = Vec::new();
             for (k, set) in sets.iter().enumerate() {
@@ -398,7 +411,7 @@ mod exact {
                 if k == 0 {
                     // The first fit: the crate's own A-CMAC with α = 1/|TF| gives the same bits.
                     let alpha = 1.0 / (all.len() as f64 * f64::from(d));
-                    let mut a = learner(LearnerKind::ACmac, alpha, d, order, n_features, 1);
+                    let mut a = seeded_learner(LearnerKind::ACmac, alpha, d, order, n_features, 1);
                     a.fit(&inputs, &targets).unwrap();
                     prop_assert_eq!(bits(ae.q_function().weights()), bits(a.q_function().weights()));
                 }
@@ -465,7 +478,7 @@ mod orders {
         let targets = [1.0, 16.0, 256.0, 4096.0];
         let rows: [&[u32]; 4] = [&[0], &[0], &[0], &[0]];
         for seed in [0, 1, 2007, u64::MAX] {
-            let mut l = learner(LearnerKind::ACmac, 0.5, 3, Order::Shuffled { seed }, 1, 1);
+            let mut l = seeded_learner(LearnerKind::ACmac, 0.5, 3, (Order::Shuffled, seed), 1, 1);
             for _fit in 0..3 {
                 fit(&mut l, &rows, &targets);
             }
@@ -495,7 +508,8 @@ mod orders {
             let params = LearnerParams {
                 alpha: 0.5,
                 n_duplicates: 3,
-                order: Order::Shuffled { seed },
+                order: Order::Shuffled,
+                shuffle_seed: seed,
                 weight_reset: true,
                 ..LearnerParams::acmac()
             }
@@ -634,9 +648,9 @@ mod fast {
             rewards in proptest::collection::vec(-5.0f64..5.0, 60), terminal in proptest::collection::vec(any::<bool>(), 60),
         ) {
             let n_features = n_cells * n_actions;
-            let order = match order_pick { 0 => Order::Sweeps, 1 => Order::Consecutive, _ => Order::Shuffled { seed } };
+            let order = match order_pick { 0 => Order::Sweeps, 1 => Order::Consecutive, _ => Order::Shuffled };
             let params = LearnerParams {
-                alpha, n_duplicates: d, order,
+                alpha, n_duplicates: d, order, shuffle_seed: seed,
                 lms_step: if normalized { LmsStep::Normalized } else { LmsStep::PerWeight },
                 ..LearnerParams::paper(kind)
             }.check().unwrap();
@@ -1079,10 +1093,10 @@ mod validation {
                 .unwrap();
         assert_eq!(p, LearnerParams::aecmac_exact());
         let p: LearnerParams = serde_json::from_str(
-            r#"{"kind": "cmac", "alpha": 0.5, "n_duplicates": 2, "order": {"shuffled": {"seed": 7}}, "lms_step": "normalized", "weight_reset": true}"#,
+            r#"{"kind": "cmac", "alpha": 0.5, "n_duplicates": 2, "order": "shuffled", "shuffle_seed": 7, "lms_step": "normalized", "weight_reset": true}"#,
         )
         .unwrap();
-        assert_eq!(p.order, Order::Shuffled { seed: 7 });
+        assert_eq!((p.order, p.shuffle_seed), (Order::Shuffled, 7));
         assert_eq!(
             serde_json::from_str::<LearnerParams>(&serde_json::to_string(&p).unwrap()).unwrap(),
             p

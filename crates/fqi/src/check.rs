@@ -13,8 +13,7 @@ use fqi_tiles::{DimensionParams, LayoutParams};
 use fqi_transitions::TransitionSet;
 
 use crate::config::{
-    ExperimentConfig, FqiSettings, LearnerConfig, Offsets, Order, PlantConfig, RunConfig,
-    TilesConfig,
+    ExperimentConfig, FqiSettings, LearnerConfig, Offsets, PlantConfig, RunConfig, TilesConfig,
 };
 use crate::error::FqiError;
 use crate::seeds;
@@ -154,23 +153,17 @@ fn learner_params(
     run: u32,
     weight_reset: bool,
 ) -> Result<ValidLearnerParams, FqiError> {
-    let order = match config.fqi.order {
-        Order::Sweeps => fqi_cmac::Order::Sweeps,
-        Order::Consecutive => fqi_cmac::Order::Consecutive,
-        Order::Shuffled => fqi_cmac::Order::Shuffled {
-            seed: seeds::learner_seed(
-                config.seed.master,
-                &config.seed.key,
-                &config.learner.name(),
-                run,
-            ),
-        },
-    };
     Ok(LearnerParams {
         kind: config.learner.kind,
         alpha: config.learner.alpha,
         n_duplicates: counts.n_duplicates.get(),
-        order,
+        order: config.fqi.order,
+        shuffle_seed: seeds::learner_seed(
+            config.seed.master,
+            &config.seed.key,
+            &config.learner.name(),
+            run,
+        ),
         lms_step: config.learner.lms_step,
         weight_reset,
     }

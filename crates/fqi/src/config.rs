@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use fqi_cmac::{LearnerKind, LmsStep};
+use fqi_cmac::{LearnerKind, LmsStep, Order};
 use fqi_plants::{AcrobotParams, MountainCarParams};
 
 use crate::error::FqiError;
@@ -113,18 +113,6 @@ pub struct TilesConfig {
     pub resolution: i64,
     /// Grid displacement.
     pub offsets: Offsets,
-}
-
-/// The order in which the training set TF is presented (model.md §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Order {
-    /// `n_duplicates` passes over the transitions in collection order (the paper's).
-    Sweeps,
-    /// Each pattern `n_duplicates` times in a row.
-    Consecutive,
-    /// One seeded shuffle of TF per iteration.
-    Shuffled,
 }
 
 /// One learner of an experiment.

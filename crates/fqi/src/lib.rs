@@ -107,7 +107,7 @@ pub use crate::approximator::{ActionValues, Approximator};
 pub use crate::check::{Counts, Experiment, ValidRunConfig, config_hash};
 pub use crate::cmac::{Cmac, CmacEncoding, EncodedTransitions};
 pub use crate::config::{
-    CustomPlantConfig, ExperimentConfig, FqiSettings, LearnerConfig, Offsets, Order, PlantConfig,
+    CustomPlantConfig, ExperimentConfig, FqiSettings, LearnerConfig, Offsets, PlantConfig,
     RunConfig, SeedConfig, TilesConfig,
 };
 pub use crate::error::FqiError;
@@ -120,7 +120,7 @@ pub use crate::run::{
 };
 pub use crate::theorem1::{Theorem1Report, theorem1_check};
 pub use crate::transitions::Transitions;
-pub use fqi_cmac::{LearnerKind, LmsStep};
+pub use fqi_cmac::{LearnerKind, LmsStep, Order};
 
 // The README's example, compiled and run with the doctests (never built otherwise).
 #[cfg(doctest)]

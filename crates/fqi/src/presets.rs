@@ -5,12 +5,11 @@
 //! dimension, one cell per action, γ = 0.98, α = 0.01, 10 duplicates, sweeps in collection order,
 //! warm start, evaluation every 10 iterations (25 in `acrobot-large`) on 1000 test episodes.
 
-use fqi_cmac::LearnerKind;
+use fqi_cmac::{LearnerKind, Order};
 use fqi_plants::{AcrobotParams, MountainCarParams};
 
 use crate::config::{
-    ExperimentConfig, FqiSettings, LearnerConfig, Offsets, Order, PlantConfig, SeedConfig,
-    TilesConfig,
+    ExperimentConfig, FqiSettings, LearnerConfig, Offsets, PlantConfig, SeedConfig, TilesConfig,
 };
 use crate::error::FqiError;
 

@@ -75,6 +75,7 @@ pub fn theorem1_check(
         alpha,
         n_duplicates,
         order: Order::Sweeps,
+        shuffle_seed: 0,
         lms_step: fqi_cmac::LmsStep::PerWeight,
         weight_reset: false,
     }

@@ -183,6 +183,7 @@ fn the_loop_equals_separate_passes_bit_for_bit() {
             alpha,
             n_duplicates: rc.counts().n_duplicates.get(),
             order: fqi_cmac::Order::Sweeps,
+            shuffle_seed: 0,
             lms_step: rc.config().learner.lms_step,
             weight_reset: reset,
         }

@@ -86,15 +86,12 @@ class Learner:
             raise ValueError(f"order should be sweeps, consecutive or shuffled, but is {order!r}")
         if lms_step not in ("per-weight", "normalized"):
             raise ValueError(f"lms_step should be per-weight or normalized, but is {lms_step!r}")
-        if order == "shuffled":
-            order_value: Any = {"shuffled": {"seed": int(shuffle_seed)}}
-        else:
-            order_value = order
         params = {
             "kind": self.kind,
             "alpha": float(alpha),
             "n_duplicates": int(n_duplicates),
-            "order": order_value,
+            "order": order,
+            "shuffle_seed": int(shuffle_seed) if order == "shuffled" else 0,
             "lms_step": lms_step,
             "weight_reset": bool(weight_reset),
         }
@@ -102,8 +99,13 @@ class Learner:
 
     @property
     def params(self) -> dict[str, Any]:
-        """The parameters, as ``fqi_cmac::LearnerParams`` serialises them."""
-        return json.loads(self._native.params_json())
+        """The parameters: ``kind``, ``alpha``, ``n_duplicates``, ``order`` (a shuffled order as
+        ``{"shuffled": {"seed": shuffle_seed}}``), ``lms_step`` and ``weight_reset``."""
+        params = json.loads(self._native.params_json())
+        seed = params.pop("shuffle_seed")
+        if params["order"] == "shuffled":
+            params["order"] = {"shuffled": {"seed": seed}}
+        return params
 
     @property
     def tile_coder(self) -> TileCoder:
