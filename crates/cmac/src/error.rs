@@ -88,6 +88,18 @@ pub enum CmacError {
     InvalidFile(String),
 }
 
+/// [`CmacError::InvalidParameter`] if the size `field` is 0.
+pub(crate) fn at_least_one(field: &'static str, value: usize) -> Result<(), CmacError> {
+    if value == 0 {
+        return Err(CmacError::InvalidParameter {
+            field,
+            expected: "at least 1",
+            value: "0".into(),
+        });
+    }
+    Ok(())
+}
+
 /// [`CmacError::ShapeMismatch`] unless `actual == expected`.
 pub(crate) fn check_len(
     what: &'static str,

@@ -3,6 +3,7 @@
 use std::sync::OnceLock;
 
 use crate::CmacError;
+use crate::error::at_least_one;
 use crate::transposed::Transposed;
 
 /// A row-major `n_rows × n_grids` matrix of `u32` feature indices: one row per transition, holding
@@ -72,13 +73,7 @@ impl FeatureMatrix {
     /// [`CmacError::InvalidParameter`] if `n_grids` is 0; [`CmacError::ShapeMismatch`] if the
     /// length is not a multiple of `n_grids`.
     pub fn from_vec(indices: Vec<u32>, n_grids: usize) -> Result<Self, CmacError> {
-        if n_grids == 0 {
-            return Err(CmacError::InvalidParameter {
-                field: "n_grids",
-                expected: "at least 1",
-                value: "0".into(),
-            });
-        }
+        at_least_one("n_grids", n_grids)?;
         check_rows(indices.len(), n_grids)?;
         let max_index = indices.iter().copied().max();
         Ok(Self {

@@ -1,43 +1,28 @@
-//! The Q-function file (`.fqq`): a learned Q-function with its tile-coding layout, versioned and
-//! checksummed. bincode (2, with serde) is used in this module and nowhere else.
-//!
-//! Layout of the file, all integers little-endian:
-//!
-//! | bytes | content |
-//! |---|---|
-//! | 0..8 | magic `FQICMACQ` |
-//! | 8..12 | format version (`u32`, currently 1) |
-//! | 12..20 | payload length in bytes (`u64`) |
-//! | 20..28 | number of weights (`u64`) |
-//! | 28..32 | CRC32 (IEEE, `crc32fast`) of bytes 8..28 followed by the payload |
-//! | 32.. | payload: bincode (little-endian, fixed-width integers) of (layout, Q-function) |
+//! The Q-function file (`.fqq`, model.md §4.10): a learned Q-function with its tile-coding
+//! layout, versioned and checksummed. bincode (2, with serde) is used in this module and nowhere
+//! else.
 //!
 //! Loading checks, in this order: the magic, the version, that the file holds exactly the
 //! announced payload, that the payload can hold the announced weights, the checksum, then decodes
 //! the layout's parameters and the Q-function, checks that the layout's grids fit the weights
-//! present, builds the layout, and checks that layout and Q-function agree (features, grids,
-//! actions). Every failure is a typed [`CmacError`]; nothing panics. The loader reads the file
-//! once (so it allocates what the file holds) and decoding allocates only for data actually
-//! present (serde caps every preallocation, and the weights are checked against the payload's size
-//! first). Building a layout allocates tables of `n_grids` × d entries, and `n_grids` is a number
-//! in the file: it is checked first against the weights present (every grid has at least one
-//! feature), so that a forged `n_grids` of 2³¹ in a 200-byte file is an error, not an allocation
-//! of gigabytes (found by the `qfunction_from_bytes` fuzz target, see `docs/reliability.md`).
+//! present, builds the layout, and checks that layout and Q-function agree. Every failure is a
+//! typed [`CmacError`]; nothing panics. Decoding allocates only for data actually present (serde
+//! caps every preallocation, and the weights are checked against the payload's size first), and
+//! `n_grids`, which sizes the layout's tables, is checked against the weights present (every grid
+//! has at least one feature) before the layout is built, so that a forged `n_grids` of 2³¹ in a
+//! 200-byte file is an error, not an allocation of gigabytes (`docs/reliability.md`).
 
 use std::io::Write;
 use std::path::Path;
-
-use serde::Serialize;
-use serde::de::DeserializeOwned;
 
 use fqi_tiles::{Layout, LayoutParams};
 
 use crate::{CmacError, QFunction};
 
 /// The magic bytes of a Q-function file.
-pub(crate) const MAGIC: [u8; 8] = *b"FQICMACQ";
+const MAGIC: [u8; 8] = *b"FQICMACQ";
 /// The format version this build writes and the newest it reads.
-pub(crate) const VERSION: u32 = 1;
+const VERSION: u32 = 1;
 const HEADER: usize = 32;
 
 fn config() -> impl bincode::config::Config {
@@ -47,7 +32,7 @@ fn config() -> impl bincode::config::Config {
 }
 
 /// Serializes `(layout, q)` into the file format.
-pub(crate) fn encode<L: Serialize>(layout: &L, q: &QFunction) -> Result<Vec<u8>, CmacError> {
+fn encode(layout: &Layout, q: &QFunction) -> Result<Vec<u8>, CmacError> {
     let payload = bincode::serde::encode_to_vec((layout, q), config())
         .map_err(|e| CmacError::InvalidFile(format!("cannot encode: {e}")))?;
     let mut bytes = Vec::with_capacity(HEADER + payload.len());
@@ -80,11 +65,8 @@ fn le_u32(b: &[u8]) -> u32 {
     u32::from_le_bytes(a)
 }
 
-/// Parses the file format; `consistent` checks that layout and Q-function agree.
-pub(crate) fn decode<L: DeserializeOwned>(
-    bytes: &[u8],
-    consistent: impl FnOnce(&L, &QFunction) -> Result<(), String>,
-) -> Result<(L, QFunction), CmacError> {
+/// Parses the file format, up to the layout's parameters and the Q-function.
+fn decode(bytes: &[u8]) -> Result<(LayoutParams, QFunction), CmacError> {
     if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
         return Err(CmacError::BadMagic {
             expected: MAGIC,
@@ -125,7 +107,7 @@ pub(crate) fn decode<L: DeserializeOwned>(
             actual: computed,
         });
     }
-    let ((layout, q), used): ((L, QFunction), usize) =
+    let ((layout, q), used): ((LayoutParams, QFunction), usize) =
         bincode::serde::decode_from_slice(payload, config())
             .map_err(|e| CmacError::InvalidFile(format!("cannot decode the payload: {e}")))?;
     if used != payload.len() {
@@ -140,12 +122,11 @@ pub(crate) fn decode<L: DeserializeOwned>(
             q.n_features()
         )));
     }
-    consistent(&layout, &q).map_err(CmacError::InvalidFile)?;
     Ok((layout, q))
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, synced, then renamed.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CmacError> {
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CmacError> {
     let io = |source| CmacError::Io {
         path: path.to_path_buf(),
         source,
@@ -165,30 +146,6 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CmacError> {
     result.map_err(io)
 }
 
-/// Reads a whole file.
-pub(crate) fn read(path: &Path) -> Result<Vec<u8>, CmacError> {
-    std::fs::read(path).map_err(|source| CmacError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-fn layout_agrees(layout: &Layout, q: &QFunction) -> Result<(), String> {
-    let pairs = [
-        ("n_features", layout.n_features(), q.n_features()),
-        ("n_grids", layout.n_grids(), q.n_grids()),
-        ("n_actions", layout.n_actions(), q.n_actions()),
-    ];
-    for (what, l, f) in pairs {
-        if l != f {
-            return Err(format!(
-                "the layout has {what} = {l}, but the q-function has {f}"
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// Encodes a Q-function and its layout in the Q-function file format (see
 /// [`save_q_function`]).
 ///
@@ -196,24 +153,7 @@ fn layout_agrees(layout: &Layout, q: &QFunction) -> Result<(), String> {
 /// [`CmacError::ShapeMismatch`] if the layout and the Q-function disagree on the number of
 /// features, grids or actions.
 pub fn encode_q_function(layout: &Layout, q: &QFunction) -> Result<Vec<u8>, CmacError> {
-    let pairs = [
-        (
-            "n_features of the layout",
-            q.n_features(),
-            layout.n_features(),
-        ),
-        ("n_grids of the layout", q.n_grids(), layout.n_grids()),
-        ("n_actions of the layout", q.n_actions(), layout.n_actions()),
-    ];
-    for (what, expected, actual) in pairs {
-        if expected != actual {
-            return Err(CmacError::ShapeMismatch {
-                what,
-                expected,
-                actual,
-            });
-        }
-    }
+    q.check_layout(layout)?;
     encode(layout, q)
 }
 
@@ -222,27 +162,22 @@ pub fn encode_q_function(layout: &Layout, q: &QFunction) -> Result<Vec<u8>, Cmac
 /// # Errors
 /// As [`load_q_function`], without the I/O error.
 pub fn decode_q_function(bytes: &[u8]) -> Result<(Layout, QFunction), CmacError> {
-    // `Layout` deserializes from `LayoutParams` (same bytes); decoding the parameters first lets
-    // `grids_fit` bound `n_grids` before the layout's per-grid tables are allocated.
-    let (params, q) = decode::<LayoutParams>(bytes, grids_fit)?;
-    let layout = params
-        .check()
-        .map_err(|e| CmacError::InvalidFile(format!("the layout is invalid: {e}")))?;
-    layout_agrees(&layout, &q).map_err(CmacError::InvalidFile)?;
-    Ok((layout, q))
-}
-
-/// Every grid of a valid layout has at least one feature, and the file holds one weight per
-/// feature: more grids than weights is a damaged file, caught before building the layout.
-fn grids_fit(params: &LayoutParams, q: &QFunction) -> Result<(), String> {
+    // `Layout` deserializes from `LayoutParams` (same bytes); decoding the parameters first
+    // bounds `n_grids` before the layout's per-grid tables are allocated: every grid of a valid
+    // layout has at least one feature, and the file holds one weight per feature.
+    let (params, q) = decode(bytes)?;
     if params.n_grids > q.n_features() {
-        return Err(format!(
+        return Err(CmacError::InvalidFile(format!(
             "the layout has n_grids = {}, but the file holds only {} weights (at least one per grid)",
             params.n_grids,
             q.n_features()
-        ));
+        )));
     }
-    Ok(())
+    let invalid = |e: String| CmacError::InvalidFile(format!("the layout is invalid: {e}"));
+    let layout = params.check().map_err(|e| invalid(e.to_string()))?;
+    q.check_layout(&layout)
+        .map_err(|e| invalid(e.to_string()))?;
+    Ok((layout, q))
 }
 
 /// Saves a learned Q-function with its tile-coding layout, atomically (a temporary file beside
@@ -268,5 +203,10 @@ pub fn save_q_function(
 /// or [`CmacError::InvalidFile`] if it is not an intact Q-function file of a version this build
 /// reads. Never panics, whatever the file holds.
 pub fn load_q_function(path: impl AsRef<Path>) -> Result<(Layout, QFunction), CmacError> {
-    decode_q_function(&read(path.as_ref())?)
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|source| CmacError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    decode_q_function(&bytes)
 }

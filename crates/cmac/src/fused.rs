@@ -5,9 +5,10 @@
 //! takes Q̂(x_l) from action a's sum of row l − 1's bases, which the target pass computes in the
 //! same lanes and order as [`crate::rules::sum`] would (hence the same bits). The other rows
 //! (episode starts) sum their own features. A terminal row whose successor is linked still sums
-//! its bases (for the successor), although its target is its reward alone.
+//! its bases (for the successor), although its target is its reward alone. The pass is
+//! specialised for 2 to 4 actions; other action counts take the target pass and the value pass.
 
-use crate::rows::{action_sum, action_sums, sum_row};
+use crate::rows::{self, action_sums, sum_row};
 use crate::rules::eq::{Bellman, Weights, max_update};
 
 /// The mark of a row that is not linked to the row before it.
@@ -74,7 +75,11 @@ pub(crate) unsafe fn targets_and_values(
             2 => fused_n::<2>(q, rows, bellman, targets, values),
             3 => fused_n::<3>(q, rows, bellman, targets, values),
             4 => fused_n::<4>(q, rows, bellman, targets, values),
-            _ => fused_general(q, rows, bellman, targets, values),
+            // Other action counts take the two passes, which give the same bits.
+            _ => {
+                rows::targets(q, rows.bases, Some(bellman), targets);
+                rows::values(q, rows.features, values);
+            }
         }
     }
 }
@@ -132,43 +137,6 @@ unsafe fn fused_n<const A: usize>(
                 let mut best = f64::NEG_INFINITY;
                 for s in prev {
                     best = max_update(best, s);
-                }
-                target(q, r, t, b.discount, best)
-            } else {
-                r
-            };
-        }
-    }
-}
-
-unsafe fn fused_general(
-    q: Weights<'_>,
-    rows: Linked<'_>,
-    b: Bellman<'_>,
-    targets: &mut [f64],
-    values: &mut [f64],
-) {
-    let n = targets.len();
-    let (wp, m) = (q.w.as_ptr(), q.m);
-    let (bp, fp) = (rows.bases.as_ptr(), rows.features.as_ptr());
-    let mut prev = vec![0.0f64; q.n_actions];
-    for l in 0..n {
-        // SAFETY (the whole body): as in `fused_n`, with n_actions for A.
-        unsafe {
-            let link = *rows.links.get_unchecked(l);
-            let v = if link == UNLINKED {
-                sum_row(wp, fp.add(l * m), m)
-            } else {
-                prev[link as usize]
-            };
-            *values.get_unchecked_mut(l) = q.read(v);
-            let t = *b.terminal.get_unchecked(l);
-            let r = *b.rewards.get_unchecked(l);
-            *targets.get_unchecked_mut(l) = if needs_sums(b.terminal, rows.links, l, n) {
-                let mut best = f64::NEG_INFINITY;
-                for (a, p) in prev.iter_mut().enumerate() {
-                    *p = action_sum(wp, bp.add(l * m), m, a);
-                    best = max_update(best, *p);
                 }
                 target(q, r, t, b.discount, best)
             } else {

@@ -28,56 +28,15 @@
 //!
 //! The learners see feature indices and targets, never states or plants. The inference loop's
 //! inputs never change between iterations, so fitted Q iteration encodes its transition set once
-//! and every iteration is two passes over flat index arrays (model.md §4, last points). The passes
-//! run without bounds checks, which is safe because a [`FeatureMatrix`] records its largest index
-//! when it is built and every pass compares it with the number of weights once; sums of active
-//! weights run in four partial sums, which shortens the chain of dependent additions that each
-//! LMS update waits on; the target pass reads the actions of a (grid, cell) from adjacent memory
-//! with one vectorisable add per cell. Shuffled fits prefetch the weights a few patterns ahead;
-//! fits and passes in collection order do not (consecutive transitions share most cells, and the
-//! hardware already holds their weights). One private dispatch point chooses these paths; no
-//! speed switch is part of the API. The rules of [`rules`] do the same arithmetic in the same
-//! order in plain loops, so the results are bit-identical (tested) and the benchmarks report the
-//! ratio.
-//!
-//! The averagers (A-CMAC, AE-CMAC) in `Sweeps` and `Consecutive` order fit weight by weight
-//! instead of pattern by pattern. An averager update of a weight reads only that weight, its
-//! "updated" flag and the pattern's target, so each final weight depends only on the targets of
-//! the patterns that activate it, in presentation order; running those sequences weight by
-//! weight performs, per weight, the same operations in the same order, hence the same bits. The
-//! pass reads a transposed index of the inputs (for each feature, the ascending rows that activate
-//! it), which a [`FeatureMatrix`] builds on the first such fit and keeps until it is extended
-//! (fitted Q iteration reuses it in every iteration of a round), and runs 16 weights side by side
-//! (AVX where the CPU has it); `docs/performance.md` compares it with the row-by-row pass.
-//! `Shuffled` order, the LMS CMAC (whose update depends on all active weights) and the exact-mean
-//! CMAC (one pass, the same n·m scattered accesses either way) stay row by row.
-//!
-//! Decisions where the paper is silent (each stated again where it applies):
-//! - A sum of active weights is taken in 4 partial sums (lane j adds the terms k ≡ j mod 4 in
-//!   row order, then (lane 0 + lane 1) + (lane 2 + lane 3)): this halves the chain of dependent
-//!   additions that every LMS update waits on. A mean is that sum divided by m.
-//! - The normalized LMS step is (α/m)·e with α/m computed once per fit; the averager update is
-//!   (1 − α)·w + (α·y) with both factors computed once per pattern.
-//! - The exact-mean CMAC sums the targets of distinct transitions in collection order (duplicates
-//!   do not change a mean), so it is order-free bit for bit; it ignores `order` and `alpha`.
-//! - `Shuffled` draws a fresh Fisher–Yates shuffle of TF per fit from one ChaCha8 stream seeded at
-//!   construction; weight reset does not rewind the stream.
-//! - A max over actions propagates NaN (divergence stays visible in targets); a greedy action
-//!   never prefers a NaN value.
-//! - The transposed index orders the features by the length of their row list (ties by first row,
-//!   then feature index) so that the weights run side by side have lists of about the same
-//!   length and share targets in cache; a weight whose list has ended steps as `1 · w + (−0)`,
-//!   which returns every w exactly. The index costs 4 bytes per matrix entry plus 12 per distinct
-//!   feature (about 20 MB at acrobot size).
-//! - The fused pass [`QFunction::targets_and_values`] takes Q̂(x_l) of a linked row (its m
-//!   features are row l − 1's next-state bases + a, so x_l = (s′_{l−1}, a)) from action a's sum of
-//!   row l − 1's bases, which the target pass computes in the same lanes and order as a value
-//!   pass would (hence the same bits). The links are found from the indices ([`RowLinks::new`],
-//!   grid by grid, a < n_actions), never assumed from episode boundaries; a terminal row whose
-//!   successor is linked still sums its bases (its target stays its reward). A link array built
-//!   for other matrices of the same shape gives wrong values but never an out-of-bounds read.
-//! - A fit reports whether every weight is still finite ([`FitReport::finite`]): one pass over the
-//!   weights, well under 1 % of a fit.
+//! and every iteration is two passes over flat index arrays. The passes run without bounds
+//! checks, which is safe because a [`FeatureMatrix`] records its largest index when it is built
+//! and every pass compares it with the number of weights once. One private dispatch point
+//! chooses the fast paths (row by row, with prefetch in shuffled fits only; the averagers in
+//! `Sweeps` and `Consecutive` order weight by weight over a transposed index that the matrix
+//! keeps; the targets and values fused over the [`RowLinks`] of episode data); no speed switch
+//! is part of the API. Every fast path does the arithmetic of model.md §4.9 in the order of the
+//! rules of [`rules`], so the results are bit-identical (tested), and a fit reports whether
+//! every weight is still finite ([`FitReport::finite`]).
 //!
 //! # Example
 //!

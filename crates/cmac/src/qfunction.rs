@@ -4,7 +4,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::dispatch;
-use crate::error::check_len;
+use crate::error::{at_least_one, check_len};
 use crate::fused::{self, Linked, UNLINKED};
 use crate::rules::eq::{Bellman, Weights, sum_offset};
 use crate::{CmacError, FeatureMatrix};
@@ -119,20 +119,8 @@ impl QFunction {
             n_actions,
         } = dims;
         check_len("number of weights (n_features)", n_features, weights.len())?;
-        if n_grids == 0 {
-            return Err(CmacError::InvalidParameter {
-                field: "n_grids",
-                expected: "at least 1",
-                value: "0".into(),
-            });
-        }
-        if n_actions == 0 {
-            return Err(CmacError::InvalidParameter {
-                field: "n_actions",
-                expected: "at least 1",
-                value: "0".into(),
-            });
-        }
+        at_least_one("n_grids", n_grids)?;
+        at_least_one("n_actions", n_actions)?;
         let n = weights.len();
         if n == 0 || n as u64 > MAX_FEATURES || !n.is_multiple_of(n_actions) {
             return Err(invalid_features(n));
@@ -173,6 +161,25 @@ impl QFunction {
     /// How inputs read the weights.
     pub fn readout(&self) -> Readout {
         self.readout
+    }
+
+    /// Checks that a tile-coding layout's features are this Q-function's.
+    ///
+    /// # Errors
+    /// [`CmacError::ShapeMismatch`] if the layout has another number of features, grids or
+    /// actions.
+    pub fn check_layout(&self, layout: &fqi_tiles::Layout) -> Result<(), CmacError> {
+        check_len(
+            "n_features of the layout",
+            self.n_features(),
+            layout.n_features(),
+        )?;
+        check_len("n_grids of the layout", self.n_grids, layout.n_grids())?;
+        check_len(
+            "n_actions of the layout",
+            self.n_actions,
+            layout.n_actions(),
+        )
     }
 
     /// Whether every weight is finite. A learner that diverged has an infinite or NaN weight.
@@ -229,15 +236,16 @@ impl QFunction {
     /// If `bases.len() != n_grids`, `out.len() != n_actions` or a base + a is not below
     /// `n_features`.
     pub fn action_values(&self, bases: &[u32], out: &mut [f64]) {
-        assert_eq!(
-            bases.len(),
-            self.n_grids,
-            "a state has n_grids base indices"
-        );
+        self.assert_bases(bases);
         assert_eq!(out.len(), self.n_actions, "one value per action");
         for (a, o) in out.iter_mut().enumerate() {
             *o = self.action_value(bases, a);
         }
+    }
+
+    fn assert_bases(&self, bases: &[u32]) {
+        let m = self.n_grids;
+        assert_eq!(bases.len(), m, "a state has n_grids base indices");
     }
 
     fn action_value(&self, bases: &[u32], a: usize) -> f64 {
@@ -251,18 +259,12 @@ impl QFunction {
     /// # Panics
     /// As [`action_values`](Self::action_values).
     pub fn greedy_action(&self, bases: &[u32]) -> usize {
-        assert_eq!(
-            bases.len(),
-            self.n_grids,
-            "a state has n_grids base indices"
-        );
-        let mut best = 0;
-        let mut best_value = f64::NEG_INFINITY;
+        self.assert_bases(bases);
+        let (mut best, mut best_value) = (0, f64::NEG_INFINITY);
         for a in 0..self.n_actions {
             let v = self.action_value(bases, a);
             if v > best_value {
-                best = a;
-                best_value = v;
+                (best, best_value) = (a, v);
             }
         }
         best
@@ -275,20 +277,12 @@ impl QFunction {
     /// # Panics
     /// As [`action_values`](Self::action_values).
     pub fn greedy_action_random_ties<R: Rng + ?Sized>(&self, bases: &[u32], rng: &mut R) -> usize {
-        assert_eq!(
-            bases.len(),
-            self.n_grids,
-            "a state has n_grids base indices"
-        );
-        let mut best_value = f64::NEG_INFINITY;
-        let mut n_ties = 0usize;
-        let mut first = 0;
+        self.assert_bases(bases);
+        let (mut best_value, mut first, mut n_ties) = (f64::NEG_INFINITY, 0, 0usize);
         for a in 0..self.n_actions {
             let v = self.action_value(bases, a);
             if v > best_value {
-                best_value = v;
-                n_ties = 1;
-                first = a;
+                (best_value, first, n_ties) = (v, a, 1);
             } else if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
                 n_ties += 1;
             }
@@ -297,17 +291,11 @@ impl QFunction {
             return first;
         }
         let pick = rng.random_range(0..n_ties);
-        let mut seen = 0;
-        for a in 0..self.n_actions {
-            let v = self.action_value(bases, a);
-            if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
-                if seen == pick {
-                    return a;
-                }
-                seen += 1;
-            }
-        }
-        first
+        let tied = |v: f64| v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY);
+        (0..self.n_actions)
+            .filter(|&a| tied(self.action_value(bases, a)))
+            .nth(pick)
+            .unwrap_or(first)
     }
 
     fn check_features(&self, m: &FeatureMatrix, what: &'static str) -> Result<(), CmacError> {
@@ -361,8 +349,7 @@ impl QFunction {
     /// [`CmacError::ShapeMismatch`] if `features.n_grids() != n_grids` or `out` has not one slot
     /// per row; [`CmacError::FeatureOutOfRange`] if an index is not below `n_features`.
     pub fn values(&self, features: &FeatureMatrix, out: &mut [f64]) -> Result<(), CmacError> {
-        self.check_inputs(features)?;
-        check_len("length of out", features.n_rows(), out.len())?;
+        self.check_value_inputs(features, out)?;
         // SAFETY: the checks above establish the kernel's precondition.
         unsafe { dispatch::values(self.reader(), features.as_slice(), out) };
         Ok(())
@@ -376,8 +363,7 @@ impl QFunction {
     /// slot per row; [`CmacError::FeatureOutOfRange`] if a base + n_actions − 1 is not below
     /// `n_features`.
     pub fn max_values(&self, next_bases: &FeatureMatrix, out: &mut [f64]) -> Result<(), CmacError> {
-        self.check_bases(next_bases)?;
-        check_len("length of out", next_bases.n_rows(), out.len())?;
+        self.check_base_inputs(next_bases, out)?;
         // SAFETY: the checks above establish the kernel's precondition.
         unsafe { dispatch::targets(self.reader(), next_bases.as_slice(), None, out) };
         Ok(())
@@ -414,12 +400,7 @@ impl QFunction {
         discount: f64,
         out: &mut [f64],
     ) -> Result<(), CmacError> {
-        self.check_target_inputs(next_bases, rewards, terminal, discount, out)?;
-        let bellman = Bellman {
-            rewards,
-            terminal,
-            discount,
-        };
+        let bellman = self.check_target_inputs(next_bases, rewards, terminal, discount, out)?;
         let bases = next_bases.as_slice();
         // SAFETY: the checks above establish the kernel's precondition.
         unsafe { dispatch::targets(self.reader(), bases, Some(bellman), out) };
@@ -453,7 +434,7 @@ impl QFunction {
         targets: &mut [f64],
         values: &mut [f64],
     ) -> Result<(), CmacError> {
-        self.check_target_inputs(next_bases, rewards, terminal, discount, targets)?;
+        let bellman = self.check_target_inputs(next_bases, rewards, terminal, discount, targets)?;
         self.check_inputs(features)?;
         let n = next_bases.n_rows();
         check_len("number of feature rows", n, features.n_rows())?;
@@ -466,24 +447,20 @@ impl QFunction {
             features: features.as_slice(),
             links: &links.links,
         };
-        let bellman = Bellman {
-            rewards,
-            terminal,
-            discount,
-        };
         // SAFETY: the checks above establish the kernel's precondition.
         unsafe { dispatch::targets_and_values(self.reader(), rows, bellman, targets, values) };
         Ok(())
     }
 
-    pub(crate) fn check_target_inputs(
+    /// The checks of a target pass; its Bellman inputs.
+    pub(crate) fn check_target_inputs<'a>(
         &self,
         next_bases: &FeatureMatrix,
-        rewards: &[f64],
-        terminal: &[bool],
+        rewards: &'a [f64],
+        terminal: &'a [bool],
         discount: f64,
         out: &[f64],
-    ) -> Result<(), CmacError> {
+    ) -> Result<Bellman<'a>, CmacError> {
         if !(0.0..=1.0).contains(&discount) {
             return Err(CmacError::InvalidParameter {
                 field: "discount",
@@ -495,7 +472,21 @@ impl QFunction {
         let n = next_bases.n_rows();
         check_len("number of rewards", n, rewards.len())?;
         check_len("number of terminal flags", n, terminal.len())?;
-        check_len("length of out", n, out.len())
+        check_len("length of out", n, out.len())?;
+        Ok(Bellman {
+            rewards,
+            terminal,
+            discount,
+        })
+    }
+
+    pub(crate) fn check_value_inputs(
+        &self,
+        features: &FeatureMatrix,
+        out: &[f64],
+    ) -> Result<(), CmacError> {
+        self.check_inputs(features)?;
+        check_len("length of out", features.n_rows(), out.len())
     }
 
     pub(crate) fn check_base_inputs(
@@ -535,13 +526,7 @@ impl RowLinks {
         next_bases: &FeatureMatrix,
         n_actions: usize,
     ) -> Result<Self, CmacError> {
-        if n_actions == 0 {
-            return Err(CmacError::InvalidParameter {
-                field: "n_actions",
-                expected: "at least 1",
-                value: "0".into(),
-            });
-        }
+        at_least_one("n_actions", n_actions)?;
         let m = features.n_grids();
         check_len("n_grids of the base matrix", m, next_bases.n_grids())?;
         check_len(

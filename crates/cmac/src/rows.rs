@@ -256,7 +256,7 @@ pub(crate) unsafe fn action_sums<const A: usize>(
 /// # Safety
 /// `row..row + m` readable, every base + a below the length of `w`'s allocation.
 #[inline(always)]
-pub(crate) unsafe fn action_sum(w: *const f64, row: *const u32, m: usize, a: usize) -> f64 {
+unsafe fn action_sum(w: *const f64, row: *const u32, m: usize, a: usize) -> f64 {
     let mut l = [0.0; LANES];
     for k in 0..m {
         // SAFETY: forwarded precondition.

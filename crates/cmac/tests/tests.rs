@@ -1513,7 +1513,7 @@ mod fuzz_regressions {
         // A grid count equal to the weights is not caught early, and the layout check names it.
         check(
             &with_n_grids(1),
-            "the layout has n_features = 1, but the q-function has 2",
+            "the layout is invalid: n_features of the layout should be 2, but is 1",
         );
     }
 }

@@ -1,19 +1,18 @@
 //! The checks of the configurations: [`ValidRunConfig`] and [`Experiment`], which only `check()`
 //! makes and only they can be run, with their counts typed ([`Counts`]) and, in offline mode, the
-//! transition file read; the parameters of the lower crates (the layout, the learner) that a
-//! checked configuration gives; and the run's [`config_hash`].
+//! transition file read; and the run's [`config_hash`].
 
 use std::num::{NonZeroU32, NonZeroUsize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use fqi_cmac::{LearnerParams, ValidLearnerParams};
-use fqi_plants::{BoxDimension, Plant};
+use fqi_plants::{Acrobot, BoxDimension, MountainCar, Plant};
 use fqi_tiles::{DimensionParams, LayoutParams};
 use fqi_transitions::TransitionSet;
 
 use crate::config::{
-    ExperimentConfig, FqiSettings, LearnerConfig, Offsets, PlantConfig, RunConfig, TilesConfig,
+    ExperimentConfig, FqiSettings, LearnerConfig, Offsets, PlantConfig, RunConfig,
 };
 use crate::error::FqiError;
 use crate::seeds;
@@ -23,7 +22,6 @@ use crate::seeds;
 struct OfflineTransitions {
     /// The path the file was read from (resolved against the configuration's folder).
     path: PathBuf,
-    /// The transitions, as read.
     set: TransitionSet,
     /// The CRC-32 of the set's `.fqt` encoding: for a `.fqt` file the checksum its last four bytes
     /// hold (the loader accepts only canonical files, which encode back to the same bytes).
@@ -115,72 +113,48 @@ impl ValidRunConfig {
         state_box: &[BoxDimension],
         n_actions: usize,
     ) -> LayoutParams {
-        layout_params(&self.config, &self.counts, state_box, n_actions)
+        let (config, resolution) = (&self.config, self.counts.resolution.get());
+        let dims = state_box
+            .iter()
+            .map(|b| DimensionParams::new(b.lo, b.hi, resolution, b.wraps))
+            .collect();
+        let offsets = match config.tiles.offsets {
+            Offsets::Displacement => fqi_tiles::Offsets::Displacement,
+            Offsets::Uniform => fqi_tiles::Offsets::Uniform,
+            Offsets::Random => fqi_tiles::Offsets::Random {
+                seed: seeds::tiles_seed(config.seed.master, &config.seed.key),
+            },
+        };
+        LayoutParams::new(self.counts.n_grids.get(), dims, n_actions).with_offsets(offsets)
     }
 
     /// The learner parameters of run `run`: the configured learner with the experiment's
     /// duplicates and order (a shuffle's seed from the learner stream of model.md §5.6), and
     /// `weight_reset` off: fitted Q iteration resets the approximator itself before each fit.
     pub(crate) fn learner_params(&self, run: u32) -> Result<ValidLearnerParams, FqiError> {
-        learner_params(&self.config, &self.counts, run, false)
+        let (config, seed) = (&self.config, &self.config.seed);
+        Ok(LearnerParams {
+            kind: config.learner.kind,
+            alpha: config.learner.alpha,
+            n_duplicates: self.counts.n_duplicates.get(),
+            order: config.fqi.order,
+            shuffle_seed: seeds::learner_seed(seed.master, &seed.key, &config.learner.name(), run),
+            lms_step: config.learner.lms_step,
+            weight_reset: false,
+        }
+        .check()?)
     }
-}
-
-fn layout_params(
-    config: &RunConfig,
-    counts: &Counts,
-    state_box: &[BoxDimension],
-    n_actions: usize,
-) -> LayoutParams {
-    let resolution = counts.resolution.get();
-    let dims = state_box
-        .iter()
-        .map(|b| DimensionParams::new(b.lo, b.hi, resolution, b.wraps))
-        .collect();
-    let offsets = match config.tiles.offsets {
-        Offsets::Displacement => fqi_tiles::Offsets::Displacement,
-        Offsets::Uniform => fqi_tiles::Offsets::Uniform,
-        Offsets::Random => fqi_tiles::Offsets::Random {
-            seed: seeds::tiles_seed(config.seed.master, &config.seed.key),
-        },
-    };
-    LayoutParams::new(counts.n_grids.get(), dims, n_actions).with_offsets(offsets)
-}
-
-fn learner_params(
-    config: &RunConfig,
-    counts: &Counts,
-    run: u32,
-    weight_reset: bool,
-) -> Result<ValidLearnerParams, FqiError> {
-    Ok(LearnerParams {
-        kind: config.learner.kind,
-        alpha: config.learner.alpha,
-        n_duplicates: counts.n_duplicates.get(),
-        order: config.fqi.order,
-        shuffle_seed: seeds::learner_seed(
-            config.seed.master,
-            &config.seed.key,
-            &config.learner.name(),
-            run,
-        ),
-        lms_step: config.learner.lms_step,
-        weight_reset,
-    }
-    .check()?)
 }
 
 /// A stable hash of a run: FNV-1a (64 bits, as 16 lower-case hex digits) of the canonical JSON
 /// of the run configuration (serde_json, fields in declaration order, no whitespace); in offline
 /// mode followed by the byte `0xfe` and the transition file's CRC-32 (`transitions_crc32`, see
 /// [`ValidRunConfig::transitions_crc32`]) as 4 little-endian bytes; then the byte `0xff` and the
-/// run index as 4 little-endian bytes.
+/// run index as 4 little-endian bytes (model.md §5.8).
 ///
 /// The experiment id is not part of it, so that two experiments that share a run (model.md §6's
 /// `acrobot-reset` and `acrobot`) share its result. The file's checksum is, so that a result
-/// never outlives the transitions it was computed on; a configuration without a transition file
-/// hashes exactly as before the checksum existed. [`ValidRunConfig::config_hash`] passes the
-/// checksum of the file its check read.
+/// never outlives the transitions it was computed on.
 pub fn config_hash(config: &RunConfig, transitions_crc32: Option<u32>, run: u32) -> String {
     // A RunConfig has only strings, integers, booleans and finite floats: serialising it cannot
     // fail, and a failure would be a bug worth a distinct hash rather than a panic.
@@ -225,13 +199,6 @@ impl Experiment {
     }
 }
 
-fn at_least(field: &str, value: i64, min: i64) -> Result<(), FqiError> {
-    if value < min {
-        return Err(FqiError::range(field, format!("at least {min}"), value));
-    }
-    Ok(())
-}
-
 fn in_range(field: &str, value: f64, ok: bool, expected: &str) -> Result<(), FqiError> {
     if !ok || !value.is_finite() {
         return Err(FqiError::range(field, expected, value));
@@ -239,81 +206,66 @@ fn in_range(field: &str, value: f64, ok: bool, expected: &str) -> Result<(), Fqi
     Ok(())
 }
 
-// The largest count a field may take: u32, so that counts fit every index type used below.
-const MAX_COUNT: i64 = u32::MAX as i64;
+/// The most test episodes of one evaluation: 1000 times the paper's 1000 (the test start states
+/// are drawn and held at once, so a typo must not ask for gigabytes before the first step).
+const MAX_EVAL_EPISODES: u32 = 1_000_000;
 
-/// The most test episodes of one evaluation: 1000 times the paper's 1000.
-const MAX_EVAL_EPISODES: i64 = 1_000_000;
-
-/// A count in [min, `MAX_COUNT`].
+/// A count in [min, `u32::MAX`] (so that counts fit every index type of a run).
 fn count(field: &str, value: i64, min: i64) -> Result<u32, FqiError> {
-    at_least(field, value, min)?;
-    u32::try_from(value).map_err(|_| FqiError::range(field, format!("at most {MAX_COUNT}"), value))
+    if value < min {
+        return Err(FqiError::range(field, format!("at least {min}"), value));
+    }
+    u32::try_from(value).map_err(|_| FqiError::range(field, format!("at most {}", u32::MAX), value))
 }
 
-/// A count in [1, `MAX_COUNT`].
+/// A count in [1, `u32::MAX`].
 fn positive(field: &str, value: i64) -> Result<NonZeroU32, FqiError> {
     NonZeroU32::new(count(field, value, 1)?)
         .ok_or_else(|| FqiError::range(field, "at least 1", value))
 }
 
-/// A count in [1, `MAX_COUNT`], as a size.
+/// A count in [1, `u32::MAX`], as a size.
 fn positive_size(field: &str, value: i64) -> Result<NonZeroUsize, FqiError> {
     NonZeroUsize::try_from(positive(field, value)?)
         .map_err(|_| FqiError::range(field, format!("at most {}", usize::MAX), value))
 }
 
 impl FqiSettings {
-    /// The counts of these settings and of `tiles`, checked (these first).
-    fn check(&self, offline: bool, tiles: &TilesConfig) -> Result<Counts, FqiError> {
+    /// The counts of these settings and of the layout's `n_grids` and `resolution`, checked
+    /// (these last).
+    fn check(&self, offline: bool, n_grids: i64, resolution: i64) -> Result<Counts, FqiError> {
         let rounds = positive("fqi.rounds", self.rounds)?;
         let episodes_per_round = count("fqi.episodes_per_round", self.episodes_per_round, 0)?;
         if !offline && episodes_per_round == 0 {
-            return Err(FqiError::range(
-                "fqi.episodes_per_round",
-                "at least 1 without a transition file",
-                0,
-            ));
+            let expected = "at least 1 without a transition file";
+            return Err(FqiError::range("fqi.episodes_per_round", expected, 0));
         }
         let iterations_per_round = positive("fqi.iterations_per_round", self.iterations_per_round)?;
         let iterations = rounds.checked_mul(iterations_per_round).ok_or_else(|| {
+            let expected = "iterations in all (rounds × iterations_per_round)";
+            let expected = format!("at most {} {expected}", u32::MAX);
             FqiError::range(
                 "fqi.iterations_per_round",
-                format!("at most {MAX_COUNT} iterations in all (rounds × iterations_per_round)"),
+                expected,
                 self.iterations_per_round,
             )
         })?;
-        in_range(
-            "fqi.epsilon",
-            self.epsilon,
-            (0.0..=1.0).contains(&self.epsilon),
-            "in [0, 1]",
-        )?;
-        in_range(
-            "fqi.discount",
-            self.discount,
-            (0.0..1.0).contains(&self.discount),
-            "in [0, 1)",
-        )?;
+        let epsilon_ok = (0.0..=1.0).contains(&self.epsilon);
+        in_range("fqi.epsilon", self.epsilon, epsilon_ok, "in [0, 1]")?;
+        let discount_ok = (0.0..1.0).contains(&self.discount);
+        in_range("fqi.discount", self.discount, discount_ok, "in [0, 1)")?;
         let n_duplicates = positive("fqi.n_duplicates", self.n_duplicates)?;
         let eval_every = positive("fqi.eval_every", self.eval_every)?;
         let n_eval_episodes = count("fqi.n_eval_episodes", self.n_eval_episodes, 0)?;
-        // The test start states are drawn and held at once: bound them, so that a typo cannot
-        // ask for an allocation of many gigabytes before the first step.
-        if self.n_eval_episodes > MAX_EVAL_EPISODES {
+        if n_eval_episodes > MAX_EVAL_EPISODES {
+            let expected =
+                format!("at most {MAX_EVAL_EPISODES} (the test start states are held in memory)");
             return Err(FqiError::range(
                 "fqi.n_eval_episodes",
-                format!("at most {MAX_EVAL_EPISODES} (the test start states are held in memory)"),
-                self.n_eval_episodes,
+                expected,
+                n_eval_episodes,
             ));
         }
-        let n_eval_episodes = usize::try_from(n_eval_episodes).map_err(|_| {
-            FqiError::range(
-                "fqi.n_eval_episodes",
-                format!("at most {}", usize::MAX),
-                self.n_eval_episodes,
-            )
-        })?;
         Ok(Counts {
             rounds,
             episodes_per_round,
@@ -321,110 +273,109 @@ impl FqiSettings {
             iterations,
             n_duplicates,
             eval_every,
-            n_eval_episodes,
+            // At most 10⁶, which every `usize` of 32 bits or more holds.
+            n_eval_episodes: n_eval_episodes as usize,
             max_steps_learn: positive_size("fqi.max_steps_learn", self.max_steps_learn)?,
             max_steps_test: positive_size("fqi.max_steps_test", self.max_steps_test)?,
-            n_grids: positive_size("tiles.n_grids", tiles.n_grids)?,
-            resolution: positive("tiles.resolution", tiles.resolution)?,
+            n_grids: positive_size("tiles.n_grids", n_grids)?,
+            resolution: positive("tiles.resolution", resolution)?,
         })
     }
 }
 
+/// What the checks need of a built-in plant: its name, state box and number of actions.
+struct Shape {
+    name: &'static str,
+    state_box: Vec<BoxDimension>,
+    n_actions: usize,
+}
+
 impl PlantConfig {
-    fn check(&self) -> Result<(), FqiError> {
-        match self {
-            PlantConfig::MountainCar(p) => p.check()?,
-            PlantConfig::Acrobot(p) => p.check()?,
-            PlantConfig::Custom(c) => {
-                if c.label.is_empty() {
-                    return Err(FqiError::range("plant.label", "a non-empty name", "\"\""));
-                }
-            }
+    /// Checks the plant's parameters (a custom plant's label); the shape of a built-in plant.
+    fn check(&self) -> Result<Option<Shape>, FqiError> {
+        fn shape<const D: usize>(plant: &impl Plant<D>) -> Option<Shape> {
+            let (name, n_actions) = (plant.name(), plant.n_actions());
+            let state_box = plant.state_box().to_vec();
+            Some(Shape {
+                name,
+                state_box,
+                n_actions,
+            })
         }
-        Ok(())
+        Ok(match self {
+            PlantConfig::MountainCar(p) => shape(&MountainCar::new(*p)?),
+            PlantConfig::Acrobot(p) => shape(&Acrobot::new(*p)?),
+            PlantConfig::Custom(c) if c.label.is_empty() => {
+                return Err(FqiError::range("plant.label", "a non-empty name", "\"\""));
+            }
+            PlantConfig::Custom(_) => None,
+        })
     }
 }
 
 impl LearnerConfig {
     fn check(&self, field: &str) -> Result<(), FqiError> {
-        in_range(
-            &format!("{field}.alpha"),
-            self.alpha,
-            self.alpha > 0.0 && self.alpha <= 1.0,
-            "in (0, 1]",
-        )
+        let ok = self.alpha > 0.0 && self.alpha <= 1.0;
+        in_range(&format!("{field}.alpha"), self.alpha, ok, "in (0, 1]")
     }
 }
 
+/// [`FqiError::TransitionsMismatch`] naming `path` unless `set` holds transitions of the plant
+/// `name` (or of an unnamed plant) with states of `state_dim` values and `n_actions` actions.
+pub(crate) fn check_plant_fits(
+    set: &TransitionSet,
+    path: &Path,
+    name: &str,
+    state_dim: usize,
+    n_actions: usize,
+) -> Result<(), FqiError> {
+    let reason = if !set.plant().is_empty() && set.plant() != name {
+        format!(
+            "the file holds transitions of the plant `{}`, not `{name}`",
+            set.plant()
+        )
+    } else if set.state_dim() != state_dim {
+        let seen = set.state_dim();
+        format!("the states should have {state_dim} values (the plant `{name}`), but have {seen}")
+    } else if set.n_actions() != n_actions {
+        let seen = set.n_actions();
+        format!("the file should have {n_actions} actions (the plant `{name}`), but has {seen}")
+    } else {
+        return Ok(());
+    };
+    let reason = format!("{}: {reason}", path.display());
+    Err(FqiError::TransitionsMismatch { reason })
+}
+
 /// Reads the transition file `path` of an offline configuration (a relative path against
-/// `base`) and checks it against the plant: the plant's name (when the file names one), the state
-/// dimension and the number of actions.
+/// `base`) and checks it against a built-in plant.
 fn load_offline(
     path: &Path,
     base: &Path,
-    plant: &PlantConfig,
+    shape: Option<&Shape>,
 ) -> Result<Arc<OfflineTransitions>, FqiError> {
-    let resolved = if path.is_relative() {
-        base.join(path)
-    } else {
-        path.to_owned()
-    };
+    let path = base.join(path);
     let file_error = |source| FqiError::TransitionFile {
-        path: resolved.clone(),
+        path: path.clone(),
         source,
     };
-    let is_csv = resolved
+    let is_csv = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     let set = if is_csv {
-        TransitionSet::load_csv(&resolved)
+        TransitionSet::load_csv(&path)
     } else {
-        TransitionSet::load(&resolved)
+        TransitionSet::load(&path)
     }
     .map_err(file_error)?;
-    let built_in = match plant {
-        PlantConfig::MountainCar(p) => {
-            let plant = fqi_plants::MountainCar::new(*p)?;
-            Some((plant.name(), plant.state_box().len(), plant.n_actions()))
-        }
-        PlantConfig::Acrobot(p) => {
-            let plant = fqi_plants::Acrobot::new(*p)?;
-            Some((plant.name(), plant.state_box().len(), plant.n_actions()))
-        }
-        PlantConfig::Custom(_) => None,
-    };
-    if let Some((name, state_dim, n_actions)) = built_in {
-        let mismatch = |what: String| FqiError::TransitionsMismatch {
-            reason: format!("{}: {what}", resolved.display()),
-        };
-        if !set.plant().is_empty() && set.plant() != name {
-            return Err(mismatch(format!(
-                "the file holds transitions of the plant `{}`, not `{name}`",
-                set.plant()
-            )));
-        }
-        if set.state_dim() != state_dim {
-            return Err(mismatch(format!(
-                "the states should have {state_dim} values (the plant `{name}`), but have {}",
-                set.state_dim()
-            )));
-        }
-        if set.n_actions() != n_actions {
-            return Err(mismatch(format!(
-                "the file should have {n_actions} actions (the plant `{name}`), but has {}",
-                set.n_actions()
-            )));
-        }
+    if let Some(s) = shape {
+        check_plant_fits(&set, &path, s.name, s.state_box.len(), s.n_actions)?;
     }
     let bytes = set.to_bytes().map_err(file_error)?;
     let crc32 = bytes
         .last_chunk::<4>()
         .map_or(0, |tail| u32::from_le_bytes(*tail));
-    Ok(Arc::new(OfflineTransitions {
-        path: resolved,
-        set,
-        crc32,
-    }))
+    Ok(Arc::new(OfflineTransitions { path, set, crc32 }))
 }
 
 impl RunConfig {
@@ -446,42 +397,33 @@ impl RunConfig {
     /// # Errors
     /// As [`RunConfig::check`].
     pub fn check_in(self, base: &Path) -> Result<ValidRunConfig, FqiError> {
-        let counts = self.check_fields()?;
-        let offline = match &self.transitions {
-            Some(path) => Some(load_offline(path, base, &self.plant)?),
-            None => None,
-        };
-        Ok(ValidRunConfig {
-            config: self,
-            counts,
-            offline,
-        })
+        let (mut valid, shape) = self.check_fields()?;
+        if let Some(path) = &valid.config.transitions {
+            valid.offline = Some(load_offline(path, base, shape.as_ref())?);
+        }
+        Ok(valid)
     }
 
-    fn check_fields(&self) -> Result<Counts, FqiError> {
+    /// The checks of every field and of the layout and learner they make, without the file.
+    fn check_fields(self) -> Result<(ValidRunConfig, Option<Shape>), FqiError> {
         if self.seed.key.is_empty() {
             return Err(FqiError::range("seed.key", "a non-empty name", "\"\""));
         }
-        let counts = self.fqi.check(self.transitions.is_some(), &self.tiles)?;
-        self.plant.check()?;
+        let (offline, tiles) = (self.transitions.is_some(), &self.tiles);
+        let counts = self.fqi.check(offline, tiles.n_grids, tiles.resolution)?;
+        let shape = self.plant.check()?;
         self.learner.check("learner")?;
-        // The combination: the layout over the plant's box, and the learner's own checks.
-        let built_in = match &self.plant {
-            PlantConfig::MountainCar(p) => {
-                let plant = fqi_plants::MountainCar::new(*p)?;
-                Some((plant.state_box().to_vec(), plant.n_actions()))
-            }
-            PlantConfig::Acrobot(p) => {
-                let plant = fqi_plants::Acrobot::new(*p)?;
-                Some((plant.state_box().to_vec(), plant.n_actions()))
-            }
-            PlantConfig::Custom(_) => None,
+        let valid = ValidRunConfig {
+            config: self,
+            counts,
+            offline: None,
         };
-        if let Some((state_box, n_actions)) = built_in {
-            layout_params(self, &counts, &state_box, n_actions).check()?;
+        // The combination: the layout over the plant's box, and the learner's own checks.
+        if let Some(s) = &shape {
+            valid.layout_params(&s.state_box, s.n_actions).check()?;
         }
-        learner_params(self, &counts, 0, self.learner.weight_reset)?;
-        Ok(counts)
+        valid.learner_params(0)?;
+        Ok((valid, shape))
     }
 }
 
@@ -518,14 +460,10 @@ impl ExperimentConfig {
             ));
         }
         if self.learners.is_empty() {
-            return Err(FqiError::range(
-                "learners",
-                "a list of at least one learner",
-                "[]",
-            ));
+            let expected = "a list of at least one learner";
+            return Err(FqiError::range("learners", expected, "[]"));
         }
-        let mut run_configs = Vec::with_capacity(self.learners.len());
-        let mut offline = None;
+        let mut run_configs: Vec<ValidRunConfig> = Vec::with_capacity(self.learners.len());
         for (i, learner) in self.learners.iter().enumerate() {
             learner.check(&format!("learners[{i}]"))?;
             if self.learners[..i]
@@ -538,17 +476,14 @@ impl ExperimentConfig {
                     learner.name(),
                 ));
             }
-            let config = self.run_config(learner.clone());
-            let counts = config.check_fields()?;
+            let (mut valid, shape) = self.run_config(learner.clone()).check_fields()?;
             // Read the file once, after the fields passed, and share it between the learners.
-            if let (None, Some(path)) = (&offline, &config.transitions) {
-                offline = Some(load_offline(path, base, &config.plant)?);
-            }
-            run_configs.push(ValidRunConfig {
-                config,
-                counts,
-                offline: offline.clone(),
-            });
+            valid.offline = match (run_configs.first(), &valid.config.transitions) {
+                (Some(first), _) => first.offline.clone(),
+                (None, Some(path)) => Some(load_offline(path, base, shape.as_ref())?),
+                (None, None) => None,
+            };
+            run_configs.push(valid);
         }
         Ok(Experiment {
             config: self,

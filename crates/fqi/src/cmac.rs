@@ -8,7 +8,7 @@
 //! pass (`QFunction::targets_and_values` over the [`RowLinks`] of F); smaller ones, which sit in
 //! cache, take the two passes. The numbers are the same either way.
 
-use fqi_cmac::{Dims, FeatureMatrix, Learner, QFunction, RowLinks};
+use fqi_cmac::{FeatureMatrix, Learner, QFunction, RowLinks};
 use fqi_plants::Plant;
 use fqi_tiles::Layout;
 use nalgebra::SVector;
@@ -76,34 +76,7 @@ impl Cmac {
     /// [`FqiError::Learner`] if the learner is not sized for the layout (features, grids,
     /// actions).
     pub fn new(layout: Layout, learner: Learner) -> Result<Self, FqiError> {
-        let (q, want) = (learner.q_function(), Dims::of(&layout));
-        let sizes = [
-            (
-                "n_features of the learner (the layout's)",
-                want.n_features,
-                q.n_features(),
-            ),
-            (
-                "n_grids of the learner (the layout's)",
-                want.n_grids,
-                q.n_grids(),
-            ),
-            (
-                "n_actions of the learner (the layout's)",
-                want.n_actions,
-                q.n_actions(),
-            ),
-        ];
-        for (what, expected, actual) in sizes {
-            if expected != actual {
-                let e = fqi_cmac::CmacError::ShapeMismatch {
-                    what,
-                    expected,
-                    actual,
-                };
-                return Err(FqiError::Learner(e));
-            }
-        }
+        learner.q_function().check_layout(&layout)?;
         Ok(Cmac { layout, learner })
     }
 

@@ -31,29 +31,10 @@
 //! test episodes together through `Plant::step_batch`, and replays the previous evaluation's
 //! trajectories where the greedy policy has not changed (the same records as stepping them).
 //!
-//! Decisions where the paper is silent:
-//! - The ε coin is drawn at every exploration step (also for ε = 1), and a greedy step draws a
-//!   tie-break number only when actions tie; exploration draws from the run's stream only, so
-//!   with ε = 1 the learners of a run see identical transition sets.
-//! - An episode cut by `max_steps_learn` ends truncated: its last transition is `continuing` and
-//!   bootstraps. An episode that starts in a goal state counts as an episode with no transition.
-//! - BR_N is over the distinct transitions of F at iteration N, Q̂_{N−1} included: after a
-//!   round's exploration, Q̂_{N−1} is evaluated on the grown F. It is 0 for an empty F.
-//! - Divergence is detected when a target or a weight becomes non-finite (the learner reports
-//!   the weights after each fit). The run then stops: the iteration is recorded with a null
-//!   residual, no further rounds are explored, and every remaining evaluation point (every
-//!   `eval_every`-th iteration and the last) is reported with success 0, mean steps over
-//!   successes null and mean capped steps at the limit.
-//! - Evaluation points are the multiples of `eval_every` and the last iteration.
-//! - The AE-CMAC and the exact-mean CMAC do not use α, but it is checked for every learner, so
-//!   that a configuration is valid whatever its learners.
-//! - Offline mode: a transition file's transitions form F before the first round; each round
-//!   then explores `episodes_per_round` new episodes (0: pure batch). Without a file
-//!   `episodes_per_round` must be at least 1. The file must hold transitions of the configured
-//!   plant (its header's name) with its state dimension and action count.
-//! - `config_hash` covers the run configuration and the run index, not the experiment id, so
-//!   that identical runs of two experiments (`acrobot-reset`'s A-CMAC) share results.
-//! - Learner names are the kind's name, with `-reset` for weight reset (`cmac-reset`).
+//! Where the paper is silent (the ε coin drawn at every exploration step, truncated episodes
+//! that bootstrap, BR_N over the distinct transitions of F, divergence as a result, α checked
+//! for every learner, offline mode, what `config_hash` covers, the learner names), the crate
+//! does what model.md §5 specifies.
 //!
 //! # Example
 //!

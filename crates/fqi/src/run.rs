@@ -33,7 +33,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::approximator::{Approximator, bellman_residual};
-use crate::check::{Experiment, ValidRunConfig};
+use crate::check::{Experiment, ValidRunConfig, check_plant_fits};
 use crate::cmac::{Cmac, EncodedTransitions};
 use crate::config::PlantConfig;
 use crate::error::FqiError;
@@ -43,7 +43,7 @@ use crate::evaluate::{
 use crate::explore::explore_episode;
 use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult};
 use crate::seeds;
-use crate::transitions::{Transitions, check_fits};
+use crate::transitions::Transitions;
 
 /// One run to compute: the configuration, the run index and the experiment's id, with how many
 /// bytes of test steps to replay and the caller's cancellation check.
@@ -270,17 +270,6 @@ pub fn fitted_q_iteration_cancellable(
     fitted_q_iteration_replaying(config, run, experiment, REPLAY_BUDGET_BYTES, cancel)
 }
 
-/// [`fitted_q_iteration`] with every test step taken by the plant (no replay of the previous
-/// evaluation's trajectories): the same result, for the tests that compare the two.
-#[cfg(test)]
-pub(crate) fn fitted_q_iteration_without_replay(
-    config: &ValidRunConfig,
-    run: u32,
-    experiment: &str,
-) -> Result<RunOutcome, FqiError> {
-    fitted_q_iteration_replaying(config, run, experiment, 0, &|| false)
-}
-
 fn fitted_q_iteration_replaying(
     config: &ValidRunConfig,
     run: u32,
@@ -362,22 +351,7 @@ fn initial_transitions<const D: usize, P: Plant<D>, A: Approximator>(
         return Transitions::from_parts(set, q.new_encoding());
     };
     let path = config.transitions_path().unwrap_or(Path::new(""));
-    if !set.plant().is_empty() && set.plant() != plant.name() {
-        return Err(FqiError::TransitionsMismatch {
-            reason: format!(
-                "{} holds transitions of the plant `{}`, not `{}`",
-                path.display(),
-                set.plant(),
-                plant.name()
-            ),
-        });
-    }
-    check_fits(set, D, plant.n_actions()).map_err(|e| match e {
-        FqiError::TransitionsMismatch { reason } => FqiError::TransitionsMismatch {
-            reason: format!("{}: {reason}", path.display()),
-        },
-        e => e,
-    })?;
+    check_plant_fits(set, path, plant.name(), D, plant.n_actions())?;
     Transitions::from_parts(set.clone(), q.new_encoding())
 }
 
@@ -504,7 +478,8 @@ mod tests {
         for config in &configs {
             for run in 0..2 {
                 let a = fitted_q_iteration(config, run, "replay").unwrap();
-                let b = fitted_q_iteration_without_replay(config, run, "replay").unwrap();
+                // Every test step taken by the plant: no bytes to replay from.
+                let b = fitted_q_iteration_replaying(config, run, "replay", 0, &|| false).unwrap();
                 assert_eq!(json_without_time(&a.result), json_without_time(&b.result));
                 assert_eq!(b.test_steps.replayed, 0);
                 let all = a.test_steps.stepped + a.test_steps.replayed;

@@ -32,12 +32,10 @@
 //! [`Order`]: crate::Order
 
 use crate::dispatch::Path;
-use crate::error::check_len;
 use crate::{CmacError, FeatureMatrix, FitReport, Learner, QFunction};
 
 pub(crate) mod eq;
 
-use eq::Bellman;
 pub use eq::sum;
 
 /// [`Learner::fit`] by the rules, pattern by pattern.
@@ -57,8 +55,7 @@ pub fn fit(
 /// # Errors
 /// As [`QFunction::values`].
 pub fn values(q: &QFunction, features: &FeatureMatrix, out: &mut [f64]) -> Result<(), CmacError> {
-    q.check_inputs(features)?;
-    check_len("length of out", features.n_rows(), out.len())?;
+    q.check_value_inputs(features, out)?;
     eq::values(q.reader(), features.as_slice(), out);
     Ok(())
 }
@@ -89,12 +86,7 @@ pub fn targets(
     discount: f64,
     out: &mut [f64],
 ) -> Result<(), CmacError> {
-    q.check_target_inputs(next_bases, rewards, terminal, discount, out)?;
-    let bellman = Bellman {
-        rewards,
-        terminal,
-        discount,
-    };
+    let bellman = q.check_target_inputs(next_bases, rewards, terminal, discount, out)?;
     eq::targets(q.reader(), next_bases.as_slice(), Some(bellman), out);
     Ok(())
 }
