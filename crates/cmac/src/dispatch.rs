@@ -16,7 +16,7 @@
 //! machine).
 
 use crate::rows::{self, UncheckedRule};
-use crate::rules::eq::{self, Averager, Bellman, Lms, Rule, Sequence, Weights};
+use crate::rules::eq::{self, Averager, Lms, Rule, Sequence};
 use crate::transposed::{Isa, Repeat, average_transposed};
 use crate::{FeatureMatrix, Order};
 
@@ -108,30 +108,9 @@ pub(crate) unsafe fn fit(p: Presentation<'_>, mut update: Update<'_>, w: &mut [f
     }
 }
 
-/// The value pass: `out[l]` = Q̂(x_l) of every row of `idx`.
-///
-/// # Safety
-/// `idx.len() == out.len() * m`, every entry of `idx` below `q.w.len()`.
-pub(crate) unsafe fn values(q: Weights<'_>, idx: &[u32], out: &mut [f64]) {
-    // SAFETY: forwarded precondition.
-    unsafe { rows::values(q, idx, out) }
-}
-
-/// The target pass (or, without Bellman inputs, the max pass).
-///
-/// # Safety
-/// As [`rows::targets`].
-pub(crate) unsafe fn targets(
-    q: Weights<'_>,
-    bases: &[u32],
-    bellman: Option<Bellman<'_>>,
-    out: &mut [f64],
-) {
-    // SAFETY: forwarded precondition.
-    unsafe { rows::targets(q, bases, bellman, out) }
-}
-
+// The value, max and target passes run row by row, the fused pass over linked rows.
 pub(crate) use crate::fused::targets_and_values;
+pub(crate) use crate::rows::{targets, values};
 
 #[cfg(test)]
 mod tests {

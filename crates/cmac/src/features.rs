@@ -12,14 +12,10 @@ use crate::transposed::Transposed;
 ///
 /// The matrix records its largest entry when it is built or extended, so that every pass over it
 /// checks its bounds against a Q-function in O(1) and then runs without per-access bounds checks.
-/// The fitted Q iteration loop builds its matrices once per transition set and reuses them in
-/// every iteration.
 ///
-/// An A-CMAC or AE-CMAC fit in [`Order::Sweeps`](crate::Order::Sweeps) or
-/// [`Order::Consecutive`](crate::Order::Consecutive) order also needs the transposed index (for
-/// each feature, the rows that activate it): the matrix builds it on that fit's first use and keeps
-/// it, so the later fits of the same rows reuse it. It takes 4 bytes per entry plus 12 per
-/// distinct feature (about 20 MB for 240,000 rows of 20 grids);
+/// An A-CMAC or AE-CMAC fit in `Sweeps` or `Consecutive` order also needs the transposed index
+/// (for each feature, the rows that activate it, 4 bytes per entry plus 12 per distinct feature):
+/// the matrix builds it on that fit's first use and keeps it for the later fits;
 /// [`extend_from_slice`](Self::extend_from_slice) drops it, a clone starts without it, and it
 /// takes no part in equality.
 pub struct FeatureMatrix {

@@ -55,35 +55,25 @@ impl Learner {
     /// a multiple of `n_actions`.
     pub fn new(params: &ValidLearnerParams, dims: Dims) -> Result<Self, CmacError> {
         let n_features = dims.n_features;
-        let readout = if params.kind().is_averager() {
+        let readout = if params.kind.is_averager() {
             Readout::Mean
         } else {
             Readout::Sum
         };
         let q = QFunction::new(dims, readout)?;
-        let averager = matches!(params.kind(), LearnerKind::ACmac | LearnerKind::AeCmac);
-        let exact = params.kind() == LearnerKind::AeCmacExact;
-        let shuffled = !exact;
+        let averager = matches!(params.kind, LearnerKind::ACmac | LearnerKind::AeCmac);
+        let exact = params.kind == LearnerKind::AeCmacExact;
+        // The per-weight state of the rule: flag words of the averagers, scratch of the exact mean.
+        let n_flags = if averager { n_features.div_ceil(64) } else { 0 };
+        let n_scratch = if exact { n_features } else { 0 };
         Ok(Self {
             params: *params,
-            updated: if averager {
-                vec![0; n_features.div_ceil(64)]
-            } else {
-                Vec::new()
-            },
-            rng: (params.order() == Order::Shuffled && shuffled)
-                .then(|| ChaCha8Rng::seed_from_u64(params.shuffle_seed())),
+            updated: vec![0; n_flags],
+            rng: (params.order == Order::Shuffled && !exact)
+                .then(|| ChaCha8Rng::seed_from_u64(params.shuffle_seed)),
             order: Vec::new(),
-            sums: if exact {
-                vec![0.0; n_features]
-            } else {
-                Vec::new()
-            },
-            counts: if exact {
-                vec![0; n_features]
-            } else {
-                Vec::new()
-            },
+            sums: vec![0.0; n_scratch],
+            counts: vec![0; n_scratch],
             q,
         })
     }
@@ -145,12 +135,9 @@ impl Learner {
     /// the parameters' order. Starts from the current weights (warm start) unless the parameters
     /// ask for weight reset.
     ///
-    /// The pass runs without bounds checks, proved safe by the O(1) check of the matrix's
-    /// recorded maximum index, and prefetches the weights of the patterns ahead in `Shuffled`
-    /// order; its numbers are bit-identical to the rules of [`rules::fit`](crate::rules::fit).
-    /// The A-CMAC and AE-CMAC in `Sweeps` and `Consecutive` order run weight by weight instead,
-    /// over the transposed index that `inputs` builds on first use and keeps (see
-    /// [`FeatureMatrix`]), with the same bits.
+    /// The numbers are bit-identical to [`rules::fit`](crate::rules::fit)'s; the A-CMAC and
+    /// AE-CMAC in `Sweeps` and `Consecutive` order use the transposed index that `inputs` builds
+    /// on first use and keeps (see [`FeatureMatrix`]).
     ///
     /// # Errors
     /// [`CmacError::ShapeMismatch`] if `inputs.n_grids() != n_grids`, if `targets` has not one
@@ -176,15 +163,15 @@ impl Learner {
                 actual: n,
             });
         }
-        if self.params.weight_reset() {
+        if self.params.weight_reset {
             self.reset();
         }
-        let d = self.params.n_duplicates() as usize;
+        let d = self.params.n_duplicates as usize;
         let n_patterns = n as u64 * d as u64;
         let m = self.q.n_grids();
         let idx = inputs.as_slice();
 
-        let alpha = match self.params.kind() {
+        let alpha = match self.params.kind {
             LearnerKind::AeCmacExact => {
                 let w = self.q.weights_vec_mut();
                 exact_mean(w, idx, m, targets, &mut self.sums, &mut self.counts);
@@ -196,7 +183,7 @@ impl Learner {
                 } else {
                     let alpha = match kind {
                         LearnerKind::AeCmac => 1.0 / n_patterns as f64,
-                        _ => self.params.alpha(),
+                        _ => self.params.alpha,
                     };
                     self.present(kind, alpha, inputs, targets, path);
                     Some(alpha)
@@ -218,13 +205,13 @@ impl Learner {
         targets: &[f64],
         path: Path,
     ) {
-        let d = self.params.n_duplicates() as usize;
+        let d = self.params.n_duplicates as usize;
         if let Some(rng) = self.rng.as_mut() {
             shuffle_patterns(&mut self.order, targets.len(), d, rng);
         }
         let update = match kind {
             LearnerKind::Cmac => Update::Lms {
-                scale: match self.params.lms_step() {
+                scale: match self.params.lms_step {
                     LmsStep::PerWeight => alpha,
                     LmsStep::Normalized => alpha / self.q.n_grids() as f64,
                 },
@@ -237,7 +224,7 @@ impl Learner {
         let presentation = Presentation {
             inputs,
             targets,
-            order: self.params.order(),
+            order: self.params.order,
             d,
             shuffled: &self.order,
         };

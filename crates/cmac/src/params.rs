@@ -165,7 +165,8 @@ impl LearnerParams {
     }
 }
 
-/// Validated learner parameters: the only way to build a [`Learner`](crate::Learner).
+/// Validated learner parameters: the only way to build a [`Learner`](crate::Learner). They read
+/// as the [`LearnerParams`] they were checked from (`params.alpha`, …).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ValidLearnerParams(LearnerParams);
 
@@ -174,39 +175,12 @@ impl ValidLearnerParams {
     pub fn params(&self) -> &LearnerParams {
         &self.0
     }
+}
 
-    /// The learner.
-    pub fn kind(&self) -> LearnerKind {
-        self.0.kind
-    }
+impl std::ops::Deref for ValidLearnerParams {
+    type Target = LearnerParams;
 
-    /// The learning rate α, in (0, 1].
-    pub fn alpha(&self) -> f64 {
-        self.0.alpha
-    }
-
-    /// The number of duplicates, at least 1.
-    pub fn n_duplicates(&self) -> u32 {
-        self.0.n_duplicates
-    }
-
-    /// The presentation order.
-    pub fn order(&self) -> Order {
-        self.0.order
-    }
-
-    /// The seed of the shuffle stream of [`Order::Shuffled`].
-    pub fn shuffle_seed(&self) -> u64 {
-        self.0.shuffle_seed
-    }
-
-    /// The LMS step.
-    pub fn lms_step(&self) -> LmsStep {
-        self.0.lms_step
-    }
-
-    /// Whether every fit starts from fresh weights.
-    pub fn weight_reset(&self) -> bool {
-        self.0.weight_reset
+    fn deref(&self) -> &LearnerParams {
+        &self.0
     }
 }

@@ -1,19 +1,7 @@
-//! FQI's interface to a Q-function approximator (model.md §5.10): what the loop of the paper's
-//! Fig. 1 asks of "a supervised learning method", and nothing more.
-//!
-//! Two small traits, in the manner of linfa's `Fit`/`Predict`:
-//!
-//! - [`ActionValues`]: read Q̂(s, u) for a state and each of the plant's discrete actions, and
-//!   the greedy actions that exploration and evaluation take. One method is required
-//!   ([`value`](ActionValues::value)); the others follow from it and may be overridden with
-//!   faster versions that give the same numbers.
-//! - [`Approximator`]: fit Q̂_N to the training set TF built from F, compute the targets and the
-//!   values on F that the inference loop and the Bellman residual need, and reset to Q̂₀. The
-//!   associated type [`Encoding`](Approximator::Encoding) holds what the approximator computes
-//!   once per transition (the CMAC's active features) and reuses in every iteration.
-//!
-//! The four CMAC learners implement both through [`Cmac`](crate::Cmac); an approximator of your
-//! own runs with [`fitted_q_iteration_on`](crate::fitted_q_iteration_on).
+//! FQI's interface to a Q-function approximator (model.md §5.10), the "supervised learning
+//! method" of the paper's Fig. 1: [`ActionValues`] reads Q̂, [`Approximator`] fits it (two small
+//! traits, in the manner of linfa's `Fit`/`Predict`). The four CMAC learners implement both
+//! through [`Cmac`](crate::Cmac).
 
 use nalgebra::SVector;
 use rand::Rng;
@@ -24,16 +12,10 @@ use crate::transitions::Transitions;
 /// A Q-function over continuous states (`&[f64]`, of the plant's dimension) and the discrete
 /// actions 0 … `n_actions − 1`.
 ///
-/// The contract that fitted Q iteration relies on:
-/// - reads are pure: the same state and action give the same value until the next
-///   [`fit`](Approximator::fit) or [`reset`](Approximator::reset);
-/// - [`greedy_action`](Self::greedy_action) (evaluation) takes the first action of highest value,
-///   ties to the lowest index, never a NaN value unless all are (then action 0);
-/// - [`greedy_action_random_ties`](Self::greedy_action_random_ties) (exploration) draws one
-///   `random_range(0..ties)` from the run's stream only when two or more actions tie at the
-///   highest value (all actions tie if every value is NaN), and picks among them in action order,
-///   so that the run's random stream is used as model.md §5.2 says;
-/// - an overridden method gives the numbers of its provided version.
+/// The contract that fitted Q iteration relies on (model.md §5.10): reads are pure (the same
+/// value until the next [`fit`](Approximator::fit) or [`reset`](Approximator::reset)); the greedy
+/// actions follow the rules of their methods, so that the run's random stream is used as
+/// model.md §5.2 says; an overridden method gives the numbers of its provided version.
 pub trait ActionValues {
     /// The number of discrete actions, at least 1.
     fn n_actions(&self) -> usize;

@@ -1,15 +1,11 @@
 //! Evaluation of the greedy policy on the run's fixed test starts (model.md §5), with the previous
 //! evaluation's trajectories replayed.
 //!
-//! Every evaluation of a run starts from the same test states, and a plant's step is a pure
-//! function of the state and the action ([`Plant`]'s contract). So while the greedy action at a
-//! stored state equals the action stored with it, the next state is the stored next state: an
-//! evaluation steps the plant only where its policy first chooses differently from the previous
-//! evaluation's (and beyond the stored trajectory), and its record is the one that stepping every
-//! episode gives, bit for bit. The greedy action is still computed at every state of every
-//! episode; what a replayed step saves is the plant's step. Late in a run the policy changes
-//! little from one evaluation to the next, and when it fails, its episodes run to the step limit:
-//! there, replay removes most of an evaluation's plant steps.
+//! A plant's step is pure ([`Plant`]'s contract), so where the greedy action at a stored state is
+//! the stored action, the stored next state is the one the plant would give (model.md §5.4): the
+//! records are those of stepping every episode, bit for bit. Late in a run the policy changes
+//! little between evaluations, and failing episodes run to the step limit: there, replay removes
+//! most of an evaluation's plant steps.
 
 use fqi_plants::{Plant, Status, Step};
 use nalgebra::SVector;

@@ -64,36 +64,19 @@ fn mountain_car(id: &str, episodes: i64) -> ExperimentConfig {
     }
 }
 
+/// The acrobot experiments: the mountain car's settings but for the plant, 20 grids, 10 runs,
+/// ε = 0.1 and the step limits.
 fn acrobot_base(id: &str, rounds: i64, episodes: i64, iterations: i64) -> ExperimentConfig {
-    ExperimentConfig {
-        id: id.to_owned(),
-        runs: 10,
-        seed: SeedConfig {
-            master: MASTER_SEED,
-            key: id.to_owned(),
-        },
-        transitions: None,
-        fqi: FqiSettings {
-            rounds,
-            episodes_per_round: episodes,
-            iterations_per_round: iterations,
-            epsilon: 0.1,
-            discount: 0.98,
-            n_duplicates: 10,
-            order: Order::Sweeps,
-            eval_every: 10,
-            n_eval_episodes: 1000,
-            max_steps_learn: 500,
-            max_steps_test: 1000,
-        },
-        plant: PlantConfig::Acrobot(AcrobotParams::paper()),
-        tiles: TilesConfig {
-            n_grids: 20,
-            resolution: 10,
-            offsets: Offsets::Displacement,
-        },
-        learners: ALL_FOUR.iter().map(|&k| LearnerConfig::paper(k)).collect(),
-    }
+    let mut e = mountain_car(id, episodes);
+    e.runs = 10;
+    e.fqi.rounds = rounds;
+    e.fqi.iterations_per_round = iterations;
+    e.fqi.epsilon = 0.1;
+    e.fqi.max_steps_learn = 500;
+    e.fqi.max_steps_test = 1000;
+    e.plant = PlantConfig::Acrobot(AcrobotParams::paper());
+    e.tiles.n_grids = 20;
+    e
 }
 
 impl ExperimentConfig {

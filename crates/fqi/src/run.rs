@@ -67,6 +67,7 @@ impl Job<'_> {
 
 /// The inference loop's readings of Q̂ on F, kept from one fit to the next: the targets of the
 /// coming iteration N (from Q̂_{N−1}) and Q̂_{N−1}'s values on F (the residual's reference).
+#[derive(Default)]
 struct Inference {
     discount: f64,
     targets: Vec<f64>,
@@ -115,6 +116,7 @@ impl Inference {
 }
 
 /// What the loop produces.
+#[derive(Default)]
 struct LoopOutput {
     iterations: Vec<IterationRecord>,
     evaluations: Vec<EvaluationRecord>,
@@ -136,19 +138,12 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
 ) -> Result<LoopOutput, FqiError> {
     let (config, counts) = (job.config.config(), job.config.counts());
     let (epsilon, weight_reset) = (config.fqi.epsilon, config.learner.weight_reset);
-    let mut out = LoopOutput {
-        iterations: Vec::new(),
-        evaluations: Vec::new(),
-        rounds: Vec::new(),
-        diverged_at: None,
-        test_steps: TestSteps::default(),
-    };
+    let mut out = LoopOutput::default();
     let mut replay = Replay::<D>::new(job.replay_budget);
+    let discount = config.fqi.discount;
     let mut inference = Inference {
-        discount: config.fqi.discount,
-        targets: Vec::new(),
-        previous: Vec::new(),
-        current: Vec::new(),
+        discount,
+        ..Inference::default()
     };
     let mut n = 0u32;
     'rounds: for _ in 0..counts.rounds.get() {

@@ -23,6 +23,8 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use SeedPart::{Int, Str};
+
 /// One part of a stream's name.
 #[derive(Debug, Clone, Copy)]
 pub enum SeedPart<'a> {
@@ -81,35 +83,23 @@ pub fn rng_from_seed(seed: u64) -> ChaCha8Rng {
 
 /// The seed of run `run`'s exploration stream.
 pub fn exploration_seed(master: u64, key: &str, run: u32) -> u64 {
-    stream_seed(
-        "explore",
-        &[
-            SeedPart::Int(master),
-            SeedPart::Str(key),
-            SeedPart::Int(u64::from(run)),
-        ],
-    )
+    stream_seed("explore", &[Int(master), Str(key), Int(run.into())])
 }
 
 /// The seed of the learner-internal stream of `learner` (its name) in run `run`.
 pub fn learner_seed(master: u64, key: &str, learner: &str, run: u32) -> u64 {
     stream_seed(
         "learner",
-        &[
-            SeedPart::Int(master),
-            SeedPart::Str(key),
-            SeedPart::Str(learner),
-            SeedPart::Int(u64::from(run)),
-        ],
+        &[Int(master), Str(key), Str(learner), Int(run.into())],
     )
 }
 
 /// The seed of the stream that draws an experiment's evaluation start states.
 pub fn evaluation_seed(master: u64, key: &str) -> u64 {
-    stream_seed("eval", &[SeedPart::Int(master), SeedPart::Str(key)])
+    stream_seed("eval", &[Int(master), Str(key)])
 }
 
 /// The seed of random tile offsets.
 pub fn tiles_seed(master: u64, key: &str) -> u64 {
-    stream_seed("tiles", &[SeedPart::Int(master), SeedPart::Str(key)])
+    stream_seed("tiles", &[Int(master), Str(key)])
 }

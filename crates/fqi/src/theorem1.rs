@@ -1,21 +1,12 @@
-//! The check of Theorem 1 (model.md §6, T1) on a fixed transition set.
-//!
-//! Theorem 1 says that A-CMAC fitted Q iteration on a fixed F converges to one fixed point. In
-//! weights: a fit maps w to a·w_old + Σ β y(w_old) per feature, with a + Σ β = 1 and targets
-//! that are γ-Lipschitz in the weights, so the map contracts in the sup norm over the features
-//! that training inputs activate ("touched"). Features that no training input activates are
-//! never updated: they keep their initial value, and the next-state inputs that read them carry
-//! that value into every target. So the limit is unique given the untouched weights; two starts
-//! that agree on them meet, two that do not stay apart.
-//!
-//! Note on the A-CMAC rule: setting initial weights does not mark them as updated, so the first
-//! update of a touched weight replaces it with its target; the touched initial values still enter
-//! the first iteration's targets through next-state inputs.
+//! The check of Theorem 1 (model.md §5.9) on a fixed transition set: A-CMAC fitted Q iteration
+//! from starts that agree on the untouched features meets one fixed point, from starts that do
+//! not it may stay apart (setting initial weights does not mark them as updated).
 
 use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, Order};
 use rand::Rng;
 use serde::Serialize;
 
+use crate::approximator::bellman_residual;
 use crate::error::FqiError;
 use crate::run::RunOutcome;
 use crate::seeds;
@@ -101,23 +92,14 @@ pub fn theorem1_check(
     let next_inputs = FeatureMatrix::from_vec(next_inputs, m)?;
     let n_untouched_read = (0..n_features).filter(|&i| read[i] && !touched[i]).count();
 
-    let mut rng = seeds::rng_from_seed(seeds::stream_seed(
-        "theorem1",
-        &[seeds::SeedPart::Int(seed)],
-    ));
+    let stream = seeds::stream_seed("theorem1", &[seeds::SeedPart::Int(seed)]);
+    let mut rng = seeds::rng_from_seed(stream);
     let random: Vec<f64> = (0..n_features)
         .map(|_| -amplitude * rng.random::<f64>())
         .collect();
     let mut starts = Vec::with_capacity(3);
     for variant in 0..3 {
-        let mut learner = Learner::new(
-            &params,
-            fqi_cmac::Dims {
-                n_features,
-                n_grids: m,
-                n_actions,
-            },
-        )?;
+        let mut learner = Learner::for_layout(&params, &outcome.layout)?;
         let w = learner.q_function_mut().weights_mut();
         for i in 0..n_features {
             w[i] = match (variant, touched[i]) {
@@ -162,7 +144,7 @@ pub fn theorem1_check(
             learner
                 .q_function()
                 .values(data.features(), &mut pred_new)?;
-            let br = mean_square_difference(&pred_new, &pred[k]);
+            let br = bellman_residual(&pred_new, &pred[k]);
             std::mem::swap(&mut pred[k], &mut pred_new);
             match k {
                 0 => report.residuals_from_zero.push(br),
@@ -181,13 +163,6 @@ pub fn theorem1_check(
     report.max_difference_other_untouched =
         sup_distance(&starts[0], &starts[2], data.features(), &next_inputs)?;
     Ok(report)
-}
-
-fn mean_square_difference(a: &[f64], b: &[f64]) -> f64 {
-    if a.is_empty() {
-        return 0.0;
-    }
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64
 }
 
 fn sup_distance(

@@ -119,7 +119,7 @@ impl Learner {
         check_finite("targets", targets, 1)?;
         let m = self.layout.n_grids();
         let inputs = FeatureMatrix::from_vec(features, m).map_err(value_error)?;
-        let presented = n as u64 * u64::from(self.learner.params().n_duplicates());
+        let presented = n as u64 * u64::from(self.learner.params().n_duplicates);
         if presented < LONG_FIT_PATTERNS {
             let learner = &mut self.learner;
             return py.detach(|| {
