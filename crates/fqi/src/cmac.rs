@@ -1,12 +1,8 @@
 //! The four CMAC learners of `fqi-cmac` (model.md §4) as an [`Approximator`]: a tile-coding
 //! layout that turns states into features, and a learner over those features.
 //!
-//! Every transition is encoded once, when [`encode`](Approximator::encode) sees it: the m active
-//! features of (s, u) and the m base features of s′ ([`CmacEncoding`]); an iteration is then
-//! passes over flat index arrays (`fqi_cmac::QFunction::targets`, `values`, `Learner::fit`).
-//! Weights of more than `FUSE_MIN_WEIGHT_BYTES` take the targets and the values in one fused
-//! pass (`QFunction::targets_and_values` over the [`RowLinks`] of F); smaller ones, which sit in
-//! cache, take the two passes. The numbers are the same either way.
+//! Every transition is encoded once ([`CmacEncoding`]); an iteration is then passes over flat
+//! index arrays, with the targets and values fused for large weights (the same numbers).
 
 use fqi_cmac::{FeatureMatrix, Learner, QFunction, RowLinks};
 use fqi_plants::Plant;

@@ -56,7 +56,23 @@ struct Job<'a> {
     started: Instant,
 }
 
-impl Job<'_> {
+impl<'a> Job<'a> {
+    /// Run `run` of `config`, with the whole replay budget and no cancellation.
+    fn new(config: &'a ValidRunConfig, run: u32, experiment: &'a str) -> Self {
+        fn never() -> bool {
+            false
+        }
+        let (replay_budget, cancel, started) = (REPLAY_BUDGET_BYTES, &never, Instant::now());
+        Job {
+            config,
+            run,
+            experiment,
+            replay_budget,
+            cancel,
+            started,
+        }
+    }
+
     fn check_cancel(&self) -> Result<(), FqiError> {
         if (self.cancel)() {
             return Err(FqiError::Cancelled);
@@ -246,7 +262,7 @@ pub fn fitted_q_iteration(
     run: u32,
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
-    fitted_q_iteration_replaying(config, run, experiment, REPLAY_BUDGET_BYTES, &|| false)
+    run_built_in(&Job::new(config, run, experiment))
 }
 
 /// [`fitted_q_iteration`] that asks `cancel` before every exploration episode, iteration and
@@ -262,27 +278,15 @@ pub fn fitted_q_iteration_cancellable(
     experiment: &str,
     cancel: &dyn Fn() -> bool,
 ) -> Result<RunOutcome, FqiError> {
-    fitted_q_iteration_replaying(config, run, experiment, REPLAY_BUDGET_BYTES, cancel)
+    let job = Job::new(config, run, experiment);
+    run_built_in(&Job { cancel, ..job })
 }
 
-fn fitted_q_iteration_replaying(
-    config: &ValidRunConfig,
-    run: u32,
-    experiment: &str,
-    replay_budget: usize,
-    cancel: &dyn Fn() -> bool,
-) -> Result<RunOutcome, FqiError> {
-    let job = Job {
-        config,
-        run,
-        experiment,
-        replay_budget,
-        cancel,
-        started: Instant::now(),
-    };
-    match &config.config().plant {
-        PlantConfig::MountainCar(p) => run_cmac(&MountainCar::new(*p)?, &job),
-        PlantConfig::Acrobot(p) => run_cmac(&Acrobot::new(*p)?, &job),
+/// A run of the configured CMAC learner on the configured built-in plant.
+fn run_built_in(job: &Job<'_>) -> Result<RunOutcome, FqiError> {
+    match &job.config.config().plant {
+        PlantConfig::MountainCar(p) => run_cmac(&MountainCar::new(*p)?, job),
+        PlantConfig::Acrobot(p) => run_cmac(&Acrobot::new(*p)?, job),
         PlantConfig::Custom(c) => Err(FqiError::CustomPlant(c.label.clone())),
     }
 }
@@ -308,15 +312,7 @@ pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>, A: Approximator>(
     run: u32,
     experiment: &str,
 ) -> Result<Outcome<A>, FqiError> {
-    let job = Job {
-        config,
-        run,
-        experiment,
-        replay_budget: REPLAY_BUDGET_BYTES,
-        cancel: &|| false,
-        started: Instant::now(),
-    };
-    run_with(plant, approximator, &job)
+    run_with(plant, approximator, &Job::new(config, run, experiment))
 }
 
 /// A run of the configured CMAC learner.
@@ -474,7 +470,12 @@ mod tests {
             for run in 0..2 {
                 let a = fitted_q_iteration(config, run, "replay").unwrap();
                 // Every test step taken by the plant: no bytes to replay from.
-                let b = fitted_q_iteration_replaying(config, run, "replay", 0, &|| false).unwrap();
+                let job = Job::new(config, run, "replay");
+                let b = run_built_in(&Job {
+                    replay_budget: 0,
+                    ..job
+                })
+                .unwrap();
                 assert_eq!(json_without_time(&a.result), json_without_time(&b.result));
                 assert_eq!(b.test_steps.replayed, 0);
                 let all = a.test_steps.stepped + a.test_steps.replayed;
