@@ -16,7 +16,7 @@
 //! machine).
 
 use crate::rows::{self, UncheckedRule};
-use crate::rules::eq::{self, Averager, Bellman, Lms, Rule, Sequence, Weights};
+use crate::rules::eq::{self, Averager, Lms, Rule, Sequence};
 use crate::transposed::{Isa, Repeat, average_transposed};
 use crate::{FeatureMatrix, Order};
 
@@ -65,7 +65,7 @@ pub(crate) unsafe fn fit(p: Presentation<'_>, mut update: Update<'_>, w: &mut [f
         let repeat = match p.order {
             Order::Sweeps => Some(Repeat::Sweeps(p.d)),
             Order::Consecutive => Some(Repeat::Consecutive(p.d)),
-            Order::Shuffled { .. } => None,
+            Order::Shuffled => None,
         };
         if let Some(repeat) = repeat {
             let isa = if path == Path::Fast {
@@ -81,7 +81,7 @@ pub(crate) unsafe fn fit(p: Presentation<'_>, mut update: Update<'_>, w: &mut [f
     let seq = match p.order {
         Order::Sweeps => Sequence::Sweeps(p.d),
         Order::Consecutive => Sequence::Consecutive(p.d),
-        Order::Shuffled { .. } => Sequence::Rows(p.shuffled),
+        Order::Shuffled => Sequence::Rows(p.shuffled),
     };
     match update {
         Update::Lms { scale } => run(&mut Lms { scale }, w, idx, m, targets, seq, path),
@@ -108,30 +108,9 @@ pub(crate) unsafe fn fit(p: Presentation<'_>, mut update: Update<'_>, w: &mut [f
     }
 }
 
-/// The value pass: `out[l]` = Q̂(x_l) of every row of `idx`.
-///
-/// # Safety
-/// `idx.len() == out.len() * m`, every entry of `idx` below `q.w.len()`.
-pub(crate) unsafe fn values(q: Weights<'_>, idx: &[u32], out: &mut [f64]) {
-    // SAFETY: forwarded precondition.
-    unsafe { rows::values(q, idx, out) }
-}
-
-/// The target pass (or, without Bellman inputs, the max pass).
-///
-/// # Safety
-/// As [`rows::targets`].
-pub(crate) unsafe fn targets(
-    q: Weights<'_>,
-    bases: &[u32],
-    bellman: Option<Bellman<'_>>,
-    out: &mut [f64],
-) {
-    // SAFETY: forwarded precondition.
-    unsafe { rows::targets(q, bases, bellman, out) }
-}
-
+// The value, max and target passes run row by row, the fused pass over linked rows.
 pub(crate) use crate::fused::targets_and_values;
+pub(crate) use crate::rows::{targets, values};
 
 #[cfg(test)]
 mod tests {
@@ -158,10 +137,11 @@ mod tests {
             let order = match order_pick {
                 0 => Order::Sweeps,
                 1 => Order::Consecutive,
-                _ => Order::Shuffled { seed },
+                _ => Order::Shuffled,
             };
             let params = LearnerParams {
-                alpha, n_duplicates: d, order, weight_reset, ..LearnerParams::paper(kind)
+                alpha, n_duplicates: d, order, shuffle_seed: seed, weight_reset,
+                ..LearnerParams::paper(kind)
             }.check().unwrap();
             let n_features = n_cells * n_actions;
             let idx: Vec<u32> = (0..n * m)

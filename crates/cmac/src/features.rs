@@ -3,6 +3,7 @@
 use std::sync::OnceLock;
 
 use crate::CmacError;
+use crate::error::at_least_one;
 use crate::transposed::Transposed;
 
 /// A row-major `n_rows × n_grids` matrix of `u32` feature indices: one row per transition, holding
@@ -11,14 +12,10 @@ use crate::transposed::Transposed;
 ///
 /// The matrix records its largest entry when it is built or extended, so that every pass over it
 /// checks its bounds against a Q-function in O(1) and then runs without per-access bounds checks.
-/// The fitted Q iteration loop builds its matrices once per transition set and reuses them in
-/// every iteration.
 ///
-/// An A-CMAC or AE-CMAC fit in [`Order::Sweeps`](crate::Order::Sweeps) or
-/// [`Order::Consecutive`](crate::Order::Consecutive) order also needs the transposed index (for
-/// each feature, the rows that activate it): the matrix builds it on that fit's first use and keeps
-/// it, so the later fits of the same rows reuse it. It takes 4 bytes per entry plus 12 per
-/// distinct feature (about 20 MB for 240,000 rows of 20 grids);
+/// An A-CMAC or AE-CMAC fit in `Sweeps` or `Consecutive` order also needs the transposed index
+/// (for each feature, the rows that activate it, 4 bytes per entry plus 12 per distinct feature):
+/// the matrix builds it on that fit's first use and keeps it for the later fits;
 /// [`extend_from_slice`](Self::extend_from_slice) drops it, a clone starts without it, and it
 /// takes no part in equality.
 pub struct FeatureMatrix {
@@ -72,13 +69,7 @@ impl FeatureMatrix {
     /// [`CmacError::InvalidParameter`] if `n_grids` is 0; [`CmacError::ShapeMismatch`] if the
     /// length is not a multiple of `n_grids`.
     pub fn from_vec(indices: Vec<u32>, n_grids: usize) -> Result<Self, CmacError> {
-        if n_grids == 0 {
-            return Err(CmacError::InvalidParameter {
-                field: "n_grids",
-                expected: "at least 1",
-                value: "0".into(),
-            });
-        }
+        at_least_one("n_grids", n_grids)?;
         check_rows(indices.len(), n_grids)?;
         let max_index = indices.iter().copied().max();
         Ok(Self {

@@ -1,14 +1,10 @@
 //! The four CMAC learners of `fqi-cmac` (model.md §4) as an [`Approximator`]: a tile-coding
 //! layout that turns states into features, and a learner over those features.
 //!
-//! Every transition is encoded once, when [`encode`](Approximator::encode) sees it: the m active
-//! features of (s, u) and the m base features of s′ ([`CmacEncoding`]); an iteration is then
-//! passes over flat index arrays (`fqi_cmac::QFunction::targets`, `values`, `Learner::fit`).
-//! Weights of more than `FUSE_MIN_WEIGHT_BYTES` take the targets and the values in one fused
-//! pass (`QFunction::targets_and_values` over the [`RowLinks`] of F); smaller ones, which sit in
-//! cache, take the two passes. The numbers are the same either way.
+//! Every transition is encoded once ([`CmacEncoding`]); an iteration is then passes over flat
+//! index arrays, with the targets and values fused for large weights (the same numbers).
 
-use fqi_cmac::{Dims, FeatureMatrix, Learner, QFunction, RowLinks};
+use fqi_cmac::{FeatureMatrix, Learner, QFunction, RowLinks};
 use fqi_plants::Plant;
 use fqi_tiles::Layout;
 use nalgebra::SVector;
@@ -76,34 +72,7 @@ impl Cmac {
     /// [`FqiError::Learner`] if the learner is not sized for the layout (features, grids,
     /// actions).
     pub fn new(layout: Layout, learner: Learner) -> Result<Self, FqiError> {
-        let (q, want) = (learner.q_function(), Dims::of(&layout));
-        let sizes = [
-            (
-                "n_features of the learner (the layout's)",
-                want.n_features,
-                q.n_features(),
-            ),
-            (
-                "n_grids of the learner (the layout's)",
-                want.n_grids,
-                q.n_grids(),
-            ),
-            (
-                "n_actions of the learner (the layout's)",
-                want.n_actions,
-                q.n_actions(),
-            ),
-        ];
-        for (what, expected, actual) in sizes {
-            if expected != actual {
-                let e = fqi_cmac::CmacError::ShapeMismatch {
-                    what,
-                    expected,
-                    actual,
-                };
-                return Err(FqiError::Learner(e));
-            }
-        }
+        learner.q_function().check_layout(&layout)?;
         Ok(Cmac { layout, learner })
     }
 

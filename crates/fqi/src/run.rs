@@ -33,7 +33,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::approximator::{Approximator, bellman_residual};
-use crate::check::{Experiment, ValidRunConfig};
+use crate::check::{Experiment, ValidRunConfig, check_plant_fits};
 use crate::cmac::{Cmac, EncodedTransitions};
 use crate::config::PlantConfig;
 use crate::error::FqiError;
@@ -43,7 +43,7 @@ use crate::evaluate::{
 use crate::explore::explore_episode;
 use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult};
 use crate::seeds;
-use crate::transitions::{Transitions, check_fits};
+use crate::transitions::Transitions;
 
 /// One run to compute: the configuration, the run index and the experiment's id, with how many
 /// bytes of test steps to replay and the caller's cancellation check.
@@ -56,7 +56,23 @@ struct Job<'a> {
     started: Instant,
 }
 
-impl Job<'_> {
+impl<'a> Job<'a> {
+    /// Run `run` of `config`, with the whole replay budget and no cancellation.
+    fn new(config: &'a ValidRunConfig, run: u32, experiment: &'a str) -> Self {
+        fn never() -> bool {
+            false
+        }
+        let (replay_budget, cancel, started) = (REPLAY_BUDGET_BYTES, &never, Instant::now());
+        Job {
+            config,
+            run,
+            experiment,
+            replay_budget,
+            cancel,
+            started,
+        }
+    }
+
     fn check_cancel(&self) -> Result<(), FqiError> {
         if (self.cancel)() {
             return Err(FqiError::Cancelled);
@@ -67,6 +83,7 @@ impl Job<'_> {
 
 /// The inference loop's readings of Q̂ on F, kept from one fit to the next: the targets of the
 /// coming iteration N (from Q̂_{N−1}) and Q̂_{N−1}'s values on F (the residual's reference).
+#[derive(Default)]
 struct Inference {
     discount: f64,
     targets: Vec<f64>,
@@ -115,6 +132,7 @@ impl Inference {
 }
 
 /// What the loop produces.
+#[derive(Default)]
 struct LoopOutput {
     iterations: Vec<IterationRecord>,
     evaluations: Vec<EvaluationRecord>,
@@ -136,19 +154,12 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
 ) -> Result<LoopOutput, FqiError> {
     let (config, counts) = (job.config.config(), job.config.counts());
     let (epsilon, weight_reset) = (config.fqi.epsilon, config.learner.weight_reset);
-    let mut out = LoopOutput {
-        iterations: Vec::new(),
-        evaluations: Vec::new(),
-        rounds: Vec::new(),
-        diverged_at: None,
-        test_steps: TestSteps::default(),
-    };
+    let mut out = LoopOutput::default();
     let mut replay = Replay::<D>::new(job.replay_budget);
+    let discount = config.fqi.discount;
     let mut inference = Inference {
-        discount: config.fqi.discount,
-        targets: Vec::new(),
-        previous: Vec::new(),
-        current: Vec::new(),
+        discount,
+        ..Inference::default()
     };
     let mut n = 0u32;
     'rounds: for _ in 0..counts.rounds.get() {
@@ -251,7 +262,7 @@ pub fn fitted_q_iteration(
     run: u32,
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
-    fitted_q_iteration_replaying(config, run, experiment, REPLAY_BUDGET_BYTES, &|| false)
+    run_built_in(&Job::new(config, run, experiment))
 }
 
 /// [`fitted_q_iteration`] that asks `cancel` before every exploration episode, iteration and
@@ -267,38 +278,15 @@ pub fn fitted_q_iteration_cancellable(
     experiment: &str,
     cancel: &dyn Fn() -> bool,
 ) -> Result<RunOutcome, FqiError> {
-    fitted_q_iteration_replaying(config, run, experiment, REPLAY_BUDGET_BYTES, cancel)
+    let job = Job::new(config, run, experiment);
+    run_built_in(&Job { cancel, ..job })
 }
 
-/// [`fitted_q_iteration`] with every test step taken by the plant (no replay of the previous
-/// evaluation's trajectories): the same result, for the tests that compare the two.
-#[cfg(test)]
-pub(crate) fn fitted_q_iteration_without_replay(
-    config: &ValidRunConfig,
-    run: u32,
-    experiment: &str,
-) -> Result<RunOutcome, FqiError> {
-    fitted_q_iteration_replaying(config, run, experiment, 0, &|| false)
-}
-
-fn fitted_q_iteration_replaying(
-    config: &ValidRunConfig,
-    run: u32,
-    experiment: &str,
-    replay_budget: usize,
-    cancel: &dyn Fn() -> bool,
-) -> Result<RunOutcome, FqiError> {
-    let job = Job {
-        config,
-        run,
-        experiment,
-        replay_budget,
-        cancel,
-        started: Instant::now(),
-    };
-    match &config.config().plant {
-        PlantConfig::MountainCar(p) => run_cmac(&MountainCar::new(*p)?, &job),
-        PlantConfig::Acrobot(p) => run_cmac(&Acrobot::new(*p)?, &job),
+/// A run of the configured CMAC learner on the configured built-in plant.
+fn run_built_in(job: &Job<'_>) -> Result<RunOutcome, FqiError> {
+    match &job.config.config().plant {
+        PlantConfig::MountainCar(p) => run_cmac(&MountainCar::new(*p)?, job),
+        PlantConfig::Acrobot(p) => run_cmac(&Acrobot::new(*p)?, job),
         PlantConfig::Custom(c) => Err(FqiError::CustomPlant(c.label.clone())),
     }
 }
@@ -324,15 +312,7 @@ pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>, A: Approximator>(
     run: u32,
     experiment: &str,
 ) -> Result<Outcome<A>, FqiError> {
-    let job = Job {
-        config,
-        run,
-        experiment,
-        replay_budget: REPLAY_BUDGET_BYTES,
-        cancel: &|| false,
-        started: Instant::now(),
-    };
-    run_with(plant, approximator, &job)
+    run_with(plant, approximator, &Job::new(config, run, experiment))
 }
 
 /// A run of the configured CMAC learner.
@@ -362,22 +342,7 @@ fn initial_transitions<const D: usize, P: Plant<D>, A: Approximator>(
         return Transitions::from_parts(set, q.new_encoding());
     };
     let path = config.transitions_path().unwrap_or(Path::new(""));
-    if !set.plant().is_empty() && set.plant() != plant.name() {
-        return Err(FqiError::TransitionsMismatch {
-            reason: format!(
-                "{} holds transitions of the plant `{}`, not `{}`",
-                path.display(),
-                set.plant(),
-                plant.name()
-            ),
-        });
-    }
-    check_fits(set, D, plant.n_actions()).map_err(|e| match e {
-        FqiError::TransitionsMismatch { reason } => FqiError::TransitionsMismatch {
-            reason: format!("{}: {reason}", path.display()),
-        },
-        e => e,
-    })?;
+    check_plant_fits(set, path, plant.name(), D, plant.n_actions())?;
     Transitions::from_parts(set.clone(), q.new_encoding())
 }
 
@@ -504,7 +469,13 @@ mod tests {
         for config in &configs {
             for run in 0..2 {
                 let a = fitted_q_iteration(config, run, "replay").unwrap();
-                let b = fitted_q_iteration_without_replay(config, run, "replay").unwrap();
+                // Every test step taken by the plant: no bytes to replay from.
+                let job = Job::new(config, run, "replay");
+                let b = run_built_in(&Job {
+                    replay_budget: 0,
+                    ..job
+                })
+                .unwrap();
                 assert_eq!(json_without_time(&a.result), json_without_time(&b.result));
                 assert_eq!(b.test_steps.replayed, 0);
                 let all = a.test_steps.stepped + a.test_steps.replayed;
