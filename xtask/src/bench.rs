@@ -91,47 +91,36 @@ const LANES: usize = 1000;
 /// The discount of the target passes (any value in (0, 1) costs the same).
 const DISCOUNT: f64 = 0.98;
 
-/// The figures, in the order of model.md §8, and how they were taken.
-#[derive(Debug, Serialize)]
+/// The figures, in the order of model.md §8 (named as [`table::figures`]), and how they
+/// were taken; serialised as one JSON object, the figures first.
+#[derive(Debug)]
 struct Figures {
-    /// P2: one mc-150 CMAC run (run 0), exploration, 500 iterations and 50 evaluations of 1000
-    /// test episodes included, on this thread.
-    mc150_cmac_run_seconds: f64,
-    /// The same run without its evaluations (`n_eval_episodes` = 0): exploration, target passes,
-    /// fits and Bellman residuals, for comparison with model.md §8's plain loop (1.1 s).
-    mc150_cmac_inference_seconds: f64,
-    /// The same run of the A-CMAC, whose greedy policy keeps reaching the goal.
-    mc150_acmac_run_seconds: f64,
-    /// The test steps of the CMAC run's evaluations, at most: Σ `mean_steps_capped` × test
-    /// episodes, which counts an episode that fails (leaves the box) at the step limit.
-    mc150_cmac_test_steps_at_most: f64,
-    /// The same for the A-CMAC run.
-    mc150_acmac_test_steps_at_most: f64,
-    /// The CMAC run's test steps that the plant stepped; the others were replayed from the
-    /// previous evaluation's trajectories, where the greedy policy chose the same actions.
-    mc150_cmac_test_steps_stepped: f64,
-    lms_ns_per_pattern_acrobot: f64,
-    acmac_ns_per_pattern_acrobot: f64,
-    target_ns_per_transition_acrobot: f64,
-    reference_lms_ns_per_pattern_acrobot: f64,
-    reference_target_ns_per_transition_acrobot: f64,
-    lms_ns_per_pattern_acrobot_swing: f64,
-    acmac_ns_per_pattern_acrobot_swing: f64,
-    target_ns_per_transition_acrobot_swing: f64,
-    reference_lms_ns_per_pattern_acrobot_swing: f64,
-    reference_target_ns_per_transition_acrobot_swing: f64,
-    lms_ns_per_pattern_mountain_car: f64,
-    acmac_ns_per_pattern_mountain_car: f64,
-    target_ns_per_transition_mountain_car: f64,
-    reference_lms_ns_per_pattern_mountain_car: f64,
-    reference_target_ns_per_transition_mountain_car: f64,
-    tile_encode_ns_acrobot: f64,
-    tile_encode_ns_mountain_car: f64,
-    acrobot_steps_per_second: f64,
-    mountain_car_steps_per_second: f64,
-    mountain_car_batched_steps_per_second: f64,
+    values: Vec<(String, f64)>,
     machine: Machine,
     method: Method,
+}
+
+impl Figures {
+    /// The figure `name` (NaN if there is none).
+    fn get(&self, name: &str) -> f64 {
+        self.values
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map_or(f64::NAN, |(_, v)| *v)
+    }
+}
+
+impl Serialize for Figures {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap as _;
+        let mut map = s.serialize_map(Some(self.values.len() + 2))?;
+        for (name, value) in &self.values {
+            map.serialize_entry(name, value)?;
+        }
+        map.serialize_entry("machine", &self.machine)?;
+        map.serialize_entry("method", &self.method)?;
+        map.end()
+    }
 }
 
 /// The machine the figures were taken on.
@@ -204,14 +193,9 @@ fn progress(what: &str) {
     }
 }
 
-/// The learner figures of one problem, in ns per pattern update or per transition.
-struct LearnerFigures {
-    lms: f64,
-    acmac: f64,
-    target: f64,
-    reference_lms: f64,
-    reference_target: f64,
-}
+/// The learner figures of one problem, in ns per pattern update or per transition: LMS fit,
+/// A-CMAC fit, target pass, and the plain rules' LMS fit and target pass.
+type LearnerFigures = [f64; 5];
 
 fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     let clock = Clock::new();
@@ -271,34 +255,26 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         ],
     );
     let per_second = |ns: f64| 1e9 / ns;
-
+    let values = [
+        cmac_run.seconds,
+        cmac_inference.seconds,
+        acmac_run.seconds,
+        cmac_run.steps_at_most,
+        acmac_run.steps_at_most,
+        cmac_run.steps.stepped as f64,
+    ]
+    .into_iter()
+    .chain(ac_fig)
+    .chain(swing_fig)
+    .chain(mc_fig)
+    .chain(encode)
+    .chain(steps.into_iter().map(per_second));
     Figures {
-        mc150_cmac_run_seconds: cmac_run.seconds,
-        mc150_cmac_inference_seconds: cmac_inference.seconds,
-        mc150_acmac_run_seconds: acmac_run.seconds,
-        mc150_cmac_test_steps_at_most: cmac_run.steps_at_most,
-        mc150_acmac_test_steps_at_most: acmac_run.steps_at_most,
-        mc150_cmac_test_steps_stepped: cmac_run.steps.stepped as f64,
-        lms_ns_per_pattern_acrobot: ac_fig.lms,
-        acmac_ns_per_pattern_acrobot: ac_fig.acmac,
-        target_ns_per_transition_acrobot: ac_fig.target,
-        reference_lms_ns_per_pattern_acrobot: ac_fig.reference_lms,
-        reference_target_ns_per_transition_acrobot: ac_fig.reference_target,
-        lms_ns_per_pattern_acrobot_swing: swing_fig.lms,
-        acmac_ns_per_pattern_acrobot_swing: swing_fig.acmac,
-        target_ns_per_transition_acrobot_swing: swing_fig.target,
-        reference_lms_ns_per_pattern_acrobot_swing: swing_fig.reference_lms,
-        reference_target_ns_per_transition_acrobot_swing: swing_fig.reference_target,
-        lms_ns_per_pattern_mountain_car: mc_fig.lms,
-        acmac_ns_per_pattern_mountain_car: mc_fig.acmac,
-        target_ns_per_transition_mountain_car: mc_fig.target,
-        reference_lms_ns_per_pattern_mountain_car: mc_fig.reference_lms,
-        reference_target_ns_per_transition_mountain_car: mc_fig.reference_target,
-        tile_encode_ns_acrobot: encode[0],
-        tile_encode_ns_mountain_car: encode[1],
-        acrobot_steps_per_second: per_second(steps[0]),
-        mountain_car_steps_per_second: per_second(steps[1]),
-        mountain_car_batched_steps_per_second: per_second(steps[2]),
+        values: table::figures()
+            .into_iter()
+            .map(|f| f.0)
+            .zip(values)
+            .collect(),
         machine: machine(),
         method: Method {
             clock: clock.source().name(),
@@ -330,8 +306,8 @@ fn mc150_config(kind: LearnerKind, quick: bool, evaluate: bool) -> ValidRunConfi
     e.check().expect("the mc-150 preset is valid").run_configs()[0].clone()
 }
 
-/// One mc-150 run's figures: the median seconds, the test steps at most (see
-/// [`Figures::mc150_cmac_test_steps_at_most`]) and the test steps by how they were taken.
+/// One mc-150 run's figures: the median seconds, the test steps at most (Σ `mean_steps_capped` ×
+/// test episodes) and the test steps by how they were taken.
 struct RunFigures {
     seconds: f64,
     steps_at_most: f64,
@@ -441,13 +417,7 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
             }),
         ],
     );
-    LearnerFigures {
-        lms: ns[0],
-        reference_lms: ns[1],
-        acmac: ns[2],
-        target: ns[3],
-        reference_target: ns[4],
-    }
+    [ns[0], ns[2], ns[3], ns[1], ns[4]]
 }
 
 fn machine() -> Machine {

@@ -26,316 +26,156 @@ pub fn preset_toml(name: &str) -> Result<String, PaperError> {
     Ok(commented(name, &text))
 }
 
-/// The comment above the header of each table (`[name]` or the first `[[name]]`).
-const TABLES: &[(&str, &str)] = &[
-    (
-        "seed",
-        "The seeds (model.md §5): every random stream derives from them.",
-    ),
-    (
-        "fqi",
-        "The algorithm (the paper's Fig. 1): rounds of exploration, each followed by iterations of\n\
-         fitted Q iteration, and the evaluation of the greedy policy on test episodes.",
-    ),
-    (
-        "plant",
-        "The plant and its parameters; `name` selects the plant, and the other keys are that\n\
-         plant's parameters (every number must be finite).",
-    ),
-    (
-        "tiles",
-        "The tile-coding layout (model.md §3) over the plant's state box, one cell per action.",
-    ),
-    (
-        "learners",
-        "The learners to compare, one [[learners]] table each (at least one; their names, the kind\n\
-         with `-reset` for weight reset, must differ). Every learner gets `runs` runs.",
-    ),
-];
-
-/// The comment above each key, by table (`""` for the top level, `plant.<name>` for a plant's
-/// parameters).
-const KEYS: &[(&str, &str, &str)] = &[
-    (
-        "",
-        "id",
-        "The experiment's name, used in result paths (OUT/results/<id>/...): ASCII letters, digits,\n\
-         `-`, `_` and `.`, not starting with `.`.",
-    ),
-    (
-        "",
-        "runs",
-        "Runs per learner, each with its own exploration seed: an integer in [1, 4294967295].",
-    ),
-    (
-        "",
-        "transitions",
-        "Offline mode: a transition file (.fqt or .csv; a relative path is read from this file's\n\
-         folder) whose transitions form F before the first round (the plant, state dimension and\n\
-         number of actions must match [plant]; checked before any run starts). With\n\
-         `episodes_per_round = 0` FQI iterates on that fixed set; evaluation still runs on the plant.",
-    ),
-    (
-        "seed",
-        "master",
-        "The master seed: an integer in [0, 18446744073709551615] (the paper's experiments: 2007).",
-    ),
-    (
-        "seed",
-        "key",
-        "The seed key (a non-empty string): the experiment's id, or another experiment's id to share\n\
-         its exploration, test starts and runs.",
-    ),
-    (
-        "fqi",
-        "rounds",
-        "Rounds of the main loop (explore, then infer): an integer in [1, 4294967295].",
-    ),
-    (
-        "fqi",
-        "episodes_per_round",
-        "New exploration episodes per round: an integer in [1, 4294967295], or 0 with a\n\
-         `transitions` file (pure batch mode).",
-    ),
-    (
-        "fqi",
-        "iterations_per_round",
-        "Iterations N of the inference loop per round: an integer >= 1, with rounds ×\n\
-         iterations_per_round at most 4294967295.",
-    ),
-    (
-        "fqi",
-        "epsilon",
-        "Exploration rate ε of the ε-greedy episodes, in [0, 1] (1: pure random exploration).",
-    ),
-    (
-        "fqi",
-        "discount",
-        "Discount γ, in [0, 1) (the paper: 0.98).",
-    ),
-    (
-        "fqi",
-        "n_duplicates",
-        "Copies of each transition in the training set TF: an integer in [1, 4294967295]\n\
-         (the paper: 10).",
-    ),
-    (
-        "fqi",
-        "order",
-        "Presentation order of TF: \"sweeps\" (n_duplicates passes over the transitions in\n\
-         collection order, the paper's), \"consecutive\" (each transition n_duplicates times in a\n\
-         row) or \"shuffled\" (one seeded shuffle of TF per iteration).",
-    ),
-    (
-        "fqi",
-        "eval_every",
-        "Evaluate the greedy policy every this many iterations, and after the last: an integer in\n\
-         [1, 4294967295].",
-    ),
-    (
-        "fqi",
-        "n_eval_episodes",
-        "Test episodes per evaluation, from start states drawn once per experiment: an integer in\n\
-         [0, 1000000] (0: no evaluation; the paper: 1000).",
-    ),
-    (
-        "fqi",
-        "max_steps_learn",
-        "Step limit of an exploration episode (then truncated): an integer in [1, 4294967295].",
-    ),
-    (
-        "fqi",
-        "max_steps_test",
-        "Step limit of a test episode (then counted as a failure): an integer in [1, 4294967295].",
-    ),
-    (
-        "plant",
-        "name",
-        "The plant: \"mountain-car\" (state x, ẋ; 2 actions) or \"acrobot\" (state θ₁, θ₂, θ̇₁, θ̇₂;\n\
-         3 actions).",
-    ),
-    (
-        "plant.mountain-car",
-        "mass",
-        "The car's mass m, > 0 (the paper: 1).",
-    ),
-    (
-        "plant.mountain-car",
-        "gravity",
-        "The gravitational acceleration g, >= 0 (the paper: 9.81).",
-    ),
-    (
-        "plant.mountain-car",
-        "forces",
-        "The force of each action, [action 0, action 1] (the paper: [-4, 4]).",
-    ),
-    (
-        "plant.mountain-car",
-        "dt",
-        "The control step in seconds, > 0 (the paper: 0.1).",
-    ),
-    (
-        "plant.mountain-car",
-        "n_substeps",
-        "Equal RK4 sub-steps per control step: an integer in [1, 10000] (default 20).",
-    ),
-    (
-        "plant.mountain-car",
-        "x_limit",
-        "Position bound, > 0: |x| above it is a failure (the paper: 2).",
-    ),
-    (
-        "plant.mountain-car",
-        "velocity_limit",
-        "Velocity bound, > 0: |ẋ| above it is a failure (the paper: 5).",
-    ),
-    (
-        "plant.mountain-car",
-        "goal_x",
-        "The goal: x at or above it, in (-x_limit, x_limit] (the paper: 1).",
-    ),
-    (
-        "plant.mountain-car",
-        "start_x",
-        "Start positions are drawn uniformly from [lo, hi] with ẋ = 0; -x_limit <= lo <= hi <=\n\
-         x_limit (the paper: [-0.5, 0.5]).",
-    ),
-    (
-        "plant.mountain-car",
-        "integrator",
-        "How RK4 treats the jump of the dynamics at x = 0: \"split-at-zero\" (the default: each\n\
-         sub-step is split where it crosses x = 0) or \"plain-rk4\" (no split, for the ablation).",
-    ),
-    (
-        "plant.acrobot",
-        "m1",
-        "The mass of link 1, > 0 (the paper: 1).",
-    ),
-    (
-        "plant.acrobot",
-        "m2",
-        "The mass of link 2, > 0 (the paper: 1).",
-    ),
-    (
-        "plant.acrobot",
-        "l1",
-        "The length of link 1, > 0 (the paper: 1).",
-    ),
-    (
-        "plant.acrobot",
-        "l2",
-        "The length of link 2, > 0 (the paper: 1); it enters only the goal test.",
-    ),
-    (
-        "plant.acrobot",
-        "lc1",
-        "From the pivot to link 1's centre of mass, > 0 (the paper: 0.5).",
-    ),
-    (
-        "plant.acrobot",
-        "lc2",
-        "From the joint to link 2's centre of mass, > 0 (the paper: 0.5).",
-    ),
-    (
-        "plant.acrobot",
-        "i1",
-        "The moment of inertia of link 1, > 0 (the paper: 1).",
-    ),
-    (
-        "plant.acrobot",
-        "i2",
-        "The moment of inertia of link 2, > 0 (the paper: 1).",
-    ),
-    (
-        "plant.acrobot",
-        "gravity",
-        "The gravitational acceleration g, >= 0 (the paper: 9.8).",
-    ),
-    (
-        "plant.acrobot",
-        "torques",
-        "The torque of each action at the second joint, [action 0, 1, 2] (the paper: [-1, 0, 1]).",
-    ),
-    (
-        "plant.acrobot",
-        "dt",
-        "The control step in seconds, > 0 (the paper: 0.2).",
-    ),
-    (
-        "plant.acrobot",
-        "n_substeps",
-        "Equal RK4 sub-steps per control step: an integer in [1, 10000] (default 1, as Gymnasium).",
-    ),
-    (
-        "plant.acrobot",
-        "max_theta1dot",
-        "The bound on |θ̇₁|, > 0 (the paper: 4π).",
-    ),
-    (
-        "plant.acrobot",
-        "max_theta2dot",
-        "The bound on |θ̇₂|, > 0 (the paper: 9π).",
-    ),
-    (
-        "plant.acrobot",
-        "velocity_limit",
-        "At a velocity bound: \"terminate\" (a failure, the paper's) or \"clip\" (clip the velocity\n\
-         and go on, Gymnasium's).",
-    ),
-    (
-        "plant.acrobot",
-        "redraw_goal_starts",
-        "true: draw start states that are already goal states again; false (the paper's): about a\n\
-         third of the starts are goal states, and a test episode from one is a success in 0 steps.",
-    ),
-    (
-        "tiles",
-        "n_grids",
-        "Overlapping grids m: every input activates exactly this many features; an integer >= 1\n\
-         (the paper: 10 for the mountain car, 20 for the acrobot).",
-    ),
-    (
-        "tiles",
-        "resolution",
-        "Cells per state dimension n: an integer >= 1 (the paper: 10). The layout must have at most\n\
-         4294967295 features (n_grids × (n + 1) per bounded dimension × n per angle × actions).",
-    ),
-    (
-        "tiles",
-        "offsets",
-        "How the grids are shifted against each other: \"displacement\" (the first odd integers\n\
-         coprime with n_grids, the default), \"uniform\" (along the diagonal, Albus's CMAC) or\n\
-         \"random\" (seeded from [seed]).",
-    ),
-    (
-        "learners",
-        "kind",
-        "\"cmac\" (the LMS CMAC, the paper's rule (2)), \"acmac\" (the averager A-CMAC, rule (4)),\n\
-         \"aecmac\" (the A-CMAC rule with α = 1/|TF|) or \"aecmac-exact\" (every weight the exact\n\
-         mean of its targets, an extension).",
-    ),
-    (
-        "learners",
-        "alpha",
-        "Learning rate α, in (0, 1] (the paper: 0.01); checked for every kind, but \"aecmac\" uses\n\
-         1/|TF| and \"aecmac-exact\" no rate.",
-    ),
-    (
-        "learners",
-        "lms_step",
-        "The LMS step (\"cmac\" only): \"per-weight\" (each active weight moves by α·e, the paper's\n\
-         rule (2)) or \"normalized\" (by α·e/n_grids, the usual tile-coding convention).",
-    ),
-    (
-        "learners",
-        "weight_reset",
-        "true: start every iteration from zero weights (the paper's last experiment, learner name\n\
-         `<kind>-reset`); false: from the previous iteration's weights.",
-    ),
-];
+/// The comments, by table: a line `[table]` opens a table (`[]` the top level, `[plant.<name>]` a
+/// plant's parameters), a line `key` one of its keys, and the lines indented by two spaces below
+/// either are its comment.
+const COMMENTS: &str = r#"
+[]
+id
+  The experiment's name, used in result paths (OUT/results/<id>/...): ASCII letters, digits,
+  `-`, `_` and `.`, not starting with `.`.
+runs
+  Runs per learner, each with its own exploration seed: an integer in [1, 4294967295].
+transitions
+  Offline mode: a transition file (.fqt or .csv; a relative path is read from this file's
+  folder) whose transitions form F before the first round (the plant, state dimension and
+  number of actions must match [plant]; checked before any run starts). With
+  `episodes_per_round = 0` FQI iterates on that fixed set; evaluation still runs on the plant.
+[seed]
+  The seeds (model.md §5): every random stream derives from them.
+master
+  The master seed: an integer in [0, 18446744073709551615] (the paper's experiments: 2007).
+key
+  The seed key (a non-empty string): the experiment's id, or another experiment's id to share
+  its exploration, test starts and runs.
+[fqi]
+  The algorithm (the paper's Fig. 1): rounds of exploration, each followed by iterations of
+  fitted Q iteration, and the evaluation of the greedy policy on test episodes.
+rounds
+  Rounds of the main loop (explore, then infer): an integer in [1, 4294967295].
+episodes_per_round
+  New exploration episodes per round: an integer in [1, 4294967295], or 0 with a
+  `transitions` file (pure batch mode).
+iterations_per_round
+  Iterations N of the inference loop per round: an integer >= 1, with rounds ×
+  iterations_per_round at most 4294967295.
+epsilon
+  Exploration rate ε of the ε-greedy episodes, in [0, 1] (1: pure random exploration).
+discount
+  Discount γ, in [0, 1) (the paper: 0.98).
+n_duplicates
+  Copies of each transition in the training set TF: an integer in [1, 4294967295]
+  (the paper: 10).
+order
+  Presentation order of TF: "sweeps" (n_duplicates passes over the transitions in
+  collection order, the paper's), "consecutive" (each transition n_duplicates times in a
+  row) or "shuffled" (one seeded shuffle of TF per iteration).
+eval_every
+  Evaluate the greedy policy every this many iterations, and after the last: an integer in
+  [1, 4294967295].
+n_eval_episodes
+  Test episodes per evaluation, from start states drawn once per experiment: an integer in
+  [0, 1000000] (0: no evaluation; the paper: 1000).
+max_steps_learn
+  Step limit of an exploration episode (then truncated): an integer in [1, 4294967295].
+max_steps_test
+  Step limit of a test episode (then counted as a failure): an integer in [1, 4294967295].
+[plant]
+  The plant and its parameters; `name` selects the plant, and the other keys are that
+  plant's parameters (every number must be finite).
+name
+  The plant: "mountain-car" (state x, ẋ; 2 actions) or "acrobot" (state θ₁, θ₂, θ̇₁, θ̇₂;
+  3 actions).
+[plant.mountain-car]
+mass
+  The car's mass m, > 0 (the paper: 1).
+gravity
+  The gravitational acceleration g, >= 0 (the paper: 9.81).
+forces
+  The force of each action, [action 0, action 1] (the paper: [-4, 4]).
+dt
+  The control step in seconds, > 0 (the paper: 0.1).
+n_substeps
+  Equal RK4 sub-steps per control step: an integer in [1, 10000] (default 20).
+x_limit
+  Position bound, > 0: |x| above it is a failure (the paper: 2).
+velocity_limit
+  Velocity bound, > 0: |ẋ| above it is a failure (the paper: 5).
+goal_x
+  The goal: x at or above it, in (-x_limit, x_limit] (the paper: 1).
+start_x
+  Start positions are drawn uniformly from [lo, hi] with ẋ = 0; -x_limit <= lo <= hi <=
+  x_limit (the paper: [-0.5, 0.5]).
+integrator
+  How RK4 treats the jump of the dynamics at x = 0: "split-at-zero" (the default: each
+  sub-step is split where it crosses x = 0) or "plain-rk4" (no split, for the ablation).
+[plant.acrobot]
+m1
+  The mass of link 1, > 0 (the paper: 1).
+m2
+  The mass of link 2, > 0 (the paper: 1).
+l1
+  The length of link 1, > 0 (the paper: 1).
+l2
+  The length of link 2, > 0 (the paper: 1); it enters only the goal test.
+lc1
+  From the pivot to link 1's centre of mass, > 0 (the paper: 0.5).
+lc2
+  From the joint to link 2's centre of mass, > 0 (the paper: 0.5).
+i1
+  The moment of inertia of link 1, > 0 (the paper: 1).
+i2
+  The moment of inertia of link 2, > 0 (the paper: 1).
+gravity
+  The gravitational acceleration g, >= 0 (the paper: 9.8).
+torques
+  The torque of each action at the second joint, [action 0, 1, 2] (the paper: [-1, 0, 1]).
+dt
+  The control step in seconds, > 0 (the paper: 0.2).
+n_substeps
+  Equal RK4 sub-steps per control step: an integer in [1, 10000] (default 1, as Gymnasium).
+max_theta1dot
+  The bound on |θ̇₁|, > 0 (the paper: 4π).
+max_theta2dot
+  The bound on |θ̇₂|, > 0 (the paper: 9π).
+velocity_limit
+  At a velocity bound: "terminate" (a failure, the paper's) or "clip" (clip the velocity
+  and go on, Gymnasium's).
+redraw_goal_starts
+  true: draw start states that are already goal states again; false (the paper's): about a
+  third of the starts are goal states, and a test episode from one is a success in 0 steps.
+[tiles]
+  The tile-coding layout (model.md §3) over the plant's state box, one cell per action.
+n_grids
+  Overlapping grids m: every input activates exactly this many features; an integer >= 1
+  (the paper: 10 for the mountain car, 20 for the acrobot).
+resolution
+  Cells per state dimension n: an integer >= 1 (the paper: 10). The layout must have at most
+  4294967295 features (n_grids × (n + 1) per bounded dimension × n per angle × actions).
+offsets
+  How the grids are shifted against each other: "displacement" (the first odd integers
+  coprime with n_grids, the default), "uniform" (along the diagonal, Albus's CMAC) or
+  "random" (seeded from [seed]).
+[learners]
+  The learners to compare, one [[learners]] table each (at least one; their names, the kind
+  with `-reset` for weight reset, must differ). Every learner gets `runs` runs.
+kind
+  "cmac" (the LMS CMAC, the paper's rule (2)), "acmac" (the averager A-CMAC, rule (4)),
+  "aecmac" (the A-CMAC rule with α = 1/|TF|) or "aecmac-exact" (every weight the exact
+  mean of its targets, an extension).
+alpha
+  Learning rate α, in (0, 1] (the paper: 0.01); checked for every kind, but "aecmac" uses
+  1/|TF| and "aecmac-exact" no rate.
+lms_step
+  The LMS step ("cmac" only): "per-weight" (each active weight moves by α·e, the paper's
+  rule (2)) or "normalized" (by α·e/n_grids, the usual tile-coding convention).
+weight_reset
+  true: start every iteration from zero weights (the paper's last experiment, learner name
+  `<kind>-reset`); false: from the previous iteration's weights.
+"#;
 
 /// Optional keys that a preset leaves out, shown as commented-out lines: (table, key, example
-/// line). Each is printed with its comment from [`KEYS`] where its table's keys end.
+/// line). Each is printed with its comment from [`COMMENTS`] where its table's keys end.
 const OPTIONAL: &[(&str, &str, &str)] = &[
     ("", "transitions", "transitions = \"my-transitions.fqt\""),
     (
@@ -353,10 +193,24 @@ fn comment_lines(out: &mut String, text: &str) {
     }
 }
 
-fn key_comment(table: &str, key: &str) -> Option<&'static str> {
-    KEYS.iter()
-        .find(|(t, k, _)| *t == table && *k == key)
-        .map(|(_, _, c)| *c)
+/// The comment of `key` in `table` (`""`: the table's own), from [`COMMENTS`].
+fn key_comment(table: &str, key: &str) -> Option<String> {
+    let (mut in_table, mut heading) = (false, "");
+    let mut comment: Option<String> = None;
+    for line in COMMENTS.lines() {
+        if let Some(text) = line.strip_prefix("  ") {
+            if in_table && heading == key {
+                let comment = comment.get_or_insert_with(String::new);
+                comment.push_str(text);
+                comment.push('\n');
+            }
+        } else if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            (in_table, heading) = (name == table, "");
+        } else {
+            heading = line;
+        }
+    }
+    comment
 }
 
 /// The key of a `key = value` line, if it is one.
@@ -394,7 +248,7 @@ fn commented(name: &str, text: &str) -> String {
             if *t == table && !present.iter().any(|(pt, pk)| pt == t && pk == key) {
                 out.push('\n');
                 if let Some(comment) = key_comment(t, key) {
-                    comment_lines(out, comment);
+                    comment_lines(out, &comment);
                 }
                 out.push_str("# ");
                 out.push_str(example);
@@ -410,8 +264,8 @@ fn commented(name: &str, text: &str) -> String {
             }
             let first = !seen_tables.iter().any(|t| t == header);
             if first {
-                if let Some((_, comment)) = TABLES.iter().find(|(t, _)| *t == header) {
-                    comment_lines(&mut out, comment);
+                if let Some(comment) = key_comment(header, "") {
+                    comment_lines(&mut out, &comment);
                 }
                 seen_tables.push(header.to_owned());
             }
@@ -427,7 +281,7 @@ fn commented(name: &str, text: &str) -> String {
             let first_learner =
                 table != "learners" || !present.iter().any(|(t, k)| t == "learners" && k == key);
             if first_learner && let Some(comment) = key_comment(&table, key) {
-                comment_lines(&mut out, comment);
+                comment_lines(&mut out, &comment);
             }
             present.push((table.clone(), key.to_owned()));
             if table == "plant" && key == "name" {

@@ -3,7 +3,7 @@
 use super::Figures;
 
 /// How a figure compares with its target.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 pub(super) enum Target {
     /// At most this much.
     AtMost(f64),
@@ -24,195 +24,115 @@ pub(super) fn verdict(quick: bool, value: f64, target: Target) -> &'static str {
     }
 }
 
+/// The figures of the mc-150 runs (P2): name, unit (`s`, `steps`, `ns`, `/s`), target and the
+/// label of the target column.
+const RUNS: [(&str, &str, Target, &str); 6] = [
+    (
+        "mc150_cmac_run_seconds",
+        "s",
+        Target::AtMost(2.0),
+        "P2 <= 2 s",
+    ),
+    (
+        "mc150_cmac_inference_seconds",
+        "s",
+        Target::None,
+        "(no evaluation)",
+    ),
+    ("mc150_acmac_run_seconds", "s", Target::None, "(A-CMAC)"),
+    (
+        "mc150_cmac_test_steps_at_most",
+        "steps",
+        Target::None,
+        "(model.md §8: about 5 M)",
+    ),
+    (
+        "mc150_acmac_test_steps_at_most",
+        "steps",
+        Target::None,
+        "(model.md §8: about 5 M)",
+    ),
+    (
+        "mc150_cmac_test_steps_stepped",
+        "steps",
+        Target::None,
+        "(the rest replayed)",
+    ),
+];
+
+/// The learner figures of each problem ([`PROBLEMS`]), as `<stem>_<problem>`, in the order of
+/// [`super::LearnerFigures`].
+pub(super) const LEARNER_STEMS: [&str; 5] = [
+    "lms_ns_per_pattern",
+    "acmac_ns_per_pattern",
+    "target_ns_per_transition",
+    "reference_lms_ns_per_pattern",
+    "reference_target_ns_per_transition",
+];
+
+/// The learner problems: the acrobot's random and swinging episodes, and the mountain car.
+const PROBLEMS: [&str; 3] = ["acrobot", "acrobot_swing", "mountain_car"];
+
+/// The encoder and plant figures, as [`RUNS`].
+const STEPS: [(&str, &str, Target, &str); 5] = [
+    (
+        "tile_encode_ns_acrobot",
+        "ns",
+        Target::AtMost(40.0),
+        "<= 40 ns",
+    ),
+    ("tile_encode_ns_mountain_car", "ns", Target::None, "-"),
+    (
+        "acrobot_steps_per_second",
+        "/s",
+        Target::AtLeast(3e6),
+        "P5 >= 3 M/s",
+    ),
+    (
+        "mountain_car_steps_per_second",
+        "/s",
+        Target::AtLeast(1e6),
+        "P5 >= 1 M/s",
+    ),
+    (
+        "mountain_car_batched_steps_per_second",
+        "/s",
+        Target::AtLeast(4e6),
+        "P5 >= 4 M/s",
+    ),
+];
+
+/// Every figure in JSON and table order, as [`RUNS`]: P3 applies to the fast LMS fit and target
+/// pass at acrobot size; the plain rules' passes are the reference beside them.
+pub(super) fn figures() -> Vec<(String, &'static str, Target, &'static str)> {
+    let learners = PROBLEMS.iter().flat_map(|problem| {
+        LEARNER_STEMS.iter().enumerate().map(move |(i, stem)| {
+            let (target, label) = match i {
+                0 | 2 if *problem != "mountain_car" => (P3, "P3 <= 30 ns"),
+                3 | 4 => (Target::None, "(plain loop)"),
+                _ => (Target::None, "-"),
+            };
+            (format!("{stem}_{problem}"), "ns", target, label)
+        })
+    });
+    let row =
+        |&(name, unit, target, label): &(&str, _, _, _)| (name.to_owned(), unit, target, label);
+    RUNS.iter()
+        .map(row)
+        .chain(learners)
+        .chain(STEPS.iter().map(row))
+        .collect()
+}
+
+/// P3's target of the learner passes at acrobot size.
+const P3: Target = Target::AtMost(30.0);
+
 /// The table of the figures, each with its model.md §8 target and, in the full bench, its verdict.
 /// `--quick` prints no verdicts: its reduced sizes and 5 ms repetitions measure the plumbing, and
 /// under load its figures swing widely from run to run, so a pass or a fail would say nothing.
 pub(super) fn table(f: &Figures) -> String {
     use std::fmt::Write as _;
-    let p3 = Target::AtMost(30.0);
     let quick = f.method.quick;
-    let mut rows: Vec<(&str, String, &str, &str)> = Vec::new();
-    let mut row = |name, value: f64, unit, target, label| {
-        let verdict = verdict(quick, value, target);
-        rows.push((name, format_value(value, unit), label, verdict));
-    };
-    row(
-        "mc150_cmac_run_seconds",
-        f.mc150_cmac_run_seconds,
-        "s",
-        Target::AtMost(2.0),
-        "P2 <= 2 s",
-    );
-    row(
-        "mc150_cmac_inference_seconds",
-        f.mc150_cmac_inference_seconds,
-        "s",
-        Target::None,
-        "(no evaluation)",
-    );
-    row(
-        "mc150_acmac_run_seconds",
-        f.mc150_acmac_run_seconds,
-        "s",
-        Target::None,
-        "(A-CMAC)",
-    );
-    row(
-        "mc150_cmac_test_steps_at_most",
-        f.mc150_cmac_test_steps_at_most,
-        "steps",
-        Target::None,
-        "(model.md §8: about 5 M)",
-    );
-    row(
-        "mc150_acmac_test_steps_at_most",
-        f.mc150_acmac_test_steps_at_most,
-        "steps",
-        Target::None,
-        "(model.md §8: about 5 M)",
-    );
-    row(
-        "mc150_cmac_test_steps_stepped",
-        f.mc150_cmac_test_steps_stepped,
-        "steps",
-        Target::None,
-        "(the rest replayed)",
-    );
-    row(
-        "lms_ns_per_pattern_acrobot",
-        f.lms_ns_per_pattern_acrobot,
-        "ns",
-        p3,
-        "P3 <= 30 ns",
-    );
-    row(
-        "acmac_ns_per_pattern_acrobot",
-        f.acmac_ns_per_pattern_acrobot,
-        "ns",
-        Target::None,
-        "-",
-    );
-    row(
-        "target_ns_per_transition_acrobot",
-        f.target_ns_per_transition_acrobot,
-        "ns",
-        p3,
-        "P3 <= 30 ns",
-    );
-    row(
-        "reference_lms_ns_per_pattern_acrobot",
-        f.reference_lms_ns_per_pattern_acrobot,
-        "ns",
-        Target::None,
-        "(plain loop)",
-    );
-    row(
-        "reference_target_ns_per_transition_acrobot",
-        f.reference_target_ns_per_transition_acrobot,
-        "ns",
-        Target::None,
-        "(plain loop)",
-    );
-    row(
-        "lms_ns_per_pattern_acrobot_swing",
-        f.lms_ns_per_pattern_acrobot_swing,
-        "ns",
-        p3,
-        "P3 <= 30 ns",
-    );
-    row(
-        "acmac_ns_per_pattern_acrobot_swing",
-        f.acmac_ns_per_pattern_acrobot_swing,
-        "ns",
-        Target::None,
-        "-",
-    );
-    row(
-        "target_ns_per_transition_acrobot_swing",
-        f.target_ns_per_transition_acrobot_swing,
-        "ns",
-        p3,
-        "P3 <= 30 ns",
-    );
-    row(
-        "reference_lms_ns_per_pattern_acrobot_swing",
-        f.reference_lms_ns_per_pattern_acrobot_swing,
-        "ns",
-        Target::None,
-        "(plain loop)",
-    );
-    row(
-        "reference_target_ns_per_transition_acrobot_swing",
-        f.reference_target_ns_per_transition_acrobot_swing,
-        "ns",
-        Target::None,
-        "(plain loop)",
-    );
-    for (name, v, label) in [
-        (
-            "lms_ns_per_pattern_mountain_car",
-            f.lms_ns_per_pattern_mountain_car,
-            "-",
-        ),
-        (
-            "acmac_ns_per_pattern_mountain_car",
-            f.acmac_ns_per_pattern_mountain_car,
-            "-",
-        ),
-        (
-            "target_ns_per_transition_mountain_car",
-            f.target_ns_per_transition_mountain_car,
-            "-",
-        ),
-        (
-            "reference_lms_ns_per_pattern_mountain_car",
-            f.reference_lms_ns_per_pattern_mountain_car,
-            "(plain loop)",
-        ),
-        (
-            "reference_target_ns_per_transition_mountain_car",
-            f.reference_target_ns_per_transition_mountain_car,
-            "(plain loop)",
-        ),
-    ] {
-        row(name, v, "ns", Target::None, label);
-    }
-    row(
-        "tile_encode_ns_acrobot",
-        f.tile_encode_ns_acrobot,
-        "ns",
-        Target::AtMost(40.0),
-        "<= 40 ns",
-    );
-    row(
-        "tile_encode_ns_mountain_car",
-        f.tile_encode_ns_mountain_car,
-        "ns",
-        Target::None,
-        "-",
-    );
-    row(
-        "acrobot_steps_per_second",
-        f.acrobot_steps_per_second,
-        "/s",
-        Target::AtLeast(3e6),
-        "P5 >= 3 M/s",
-    );
-    row(
-        "mountain_car_steps_per_second",
-        f.mountain_car_steps_per_second,
-        "/s",
-        Target::AtLeast(1e6),
-        "P5 >= 1 M/s",
-    );
-    row(
-        "mountain_car_batched_steps_per_second",
-        f.mountain_car_batched_steps_per_second,
-        "/s",
-        Target::AtLeast(4e6),
-        "P5 >= 4 M/s",
-    );
-
     let mut s = String::new();
     let m = &f.method;
     let _ = writeln!(
@@ -253,43 +173,36 @@ pub(super) fn table(f: &Figures) -> String {
         "target (model.md §8)",
         if quick { "" } else { " verdict" }
     );
-    for (name, value, label, verdict) in &rows {
+    for (name, unit, target, label) in figures() {
+        let value = f.get(&name);
+        let (value, verdict) = (format_value(value, unit), verdict(quick, value, target));
         let line = format!("{name:<50} {value:>14}  {label:<20} {verdict}");
         let _ = writeln!(s, "{}", line.trim_end());
     }
-    let ratio = |a: f64, b: f64| a / b;
+    let ratio = |reference: &str, fast: &str, problem: &str| {
+        f.get(&format!("{reference}_{problem}")) / f.get(&format!("{fast}_{problem}"))
+    };
+    let [lms, targets] = [
+        ("reference_lms_ns_per_pattern", "lms_ns_per_pattern"),
+        (
+            "reference_target_ns_per_transition",
+            "target_ns_per_transition",
+        ),
+    ]
+    .map(|(reference, fast)| {
+        ["acrobot", "acrobot_swing", "mountain_car"].map(|p| ratio(reference, fast, p))
+    });
     let _ = writeln!(
         s,
         "\nratios in this run: plain/fast LMS {:.2}x (acrobot), {:.2}x (swing), {:.2}x (mountain car); \
          plain/fast targets {:.2}x, {:.2}x, {:.2}x; mountain car batched/one-at-a-time {:.2}x",
-        ratio(
-            f.reference_lms_ns_per_pattern_acrobot,
-            f.lms_ns_per_pattern_acrobot
-        ),
-        ratio(
-            f.reference_lms_ns_per_pattern_acrobot_swing,
-            f.lms_ns_per_pattern_acrobot_swing
-        ),
-        ratio(
-            f.reference_lms_ns_per_pattern_mountain_car,
-            f.lms_ns_per_pattern_mountain_car
-        ),
-        ratio(
-            f.reference_target_ns_per_transition_acrobot,
-            f.target_ns_per_transition_acrobot
-        ),
-        ratio(
-            f.reference_target_ns_per_transition_acrobot_swing,
-            f.target_ns_per_transition_acrobot_swing
-        ),
-        ratio(
-            f.reference_target_ns_per_transition_mountain_car,
-            f.target_ns_per_transition_mountain_car
-        ),
-        ratio(
-            f.mountain_car_batched_steps_per_second,
-            f.mountain_car_steps_per_second
-        ),
+        lms[0],
+        lms[1],
+        lms[2],
+        targets[0],
+        targets[1],
+        targets[2],
+        f.get("mountain_car_batched_steps_per_second") / f.get("mountain_car_steps_per_second"),
     );
     s
 }
