@@ -14,23 +14,7 @@ use std::io::{self, Write as _};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use serde::Serialize;
-use serde::de::DeserializeOwned;
-
-/// What the scheduler needs to know about a result: the fields it checks on resume, and the one
-/// it rewrites for each experiment that shares a run.
-pub trait RunRecord: Serialize + DeserializeOwned + Send {
-    /// The experiment id recorded in the file.
-    fn experiment(&self) -> &str;
-    /// Records `id` as the experiment.
-    fn set_experiment(&mut self, id: &str);
-    /// The learner name recorded in the file.
-    fn learner(&self) -> &str;
-    /// The run index recorded in the file.
-    fn run(&self) -> u32;
-    /// The hash of the run configuration recorded in the file.
-    fn config_hash(&self) -> &str;
-}
+use fqi::RunResult;
 
 /// The paths under an output directory.
 #[derive(Debug, Clone)]
@@ -78,48 +62,30 @@ impl Layout {
 }
 
 /// The bytes of a result file: pretty JSON and a final newline.
-pub fn to_bytes<R: RunRecord>(record: &R) -> Result<Vec<u8>, String> {
+pub fn to_bytes(record: &RunResult) -> Result<Vec<u8>, String> {
     let mut bytes = serde_json::to_vec_pretty(record).map_err(|e| e.to_string())?;
     bytes.push(b'\n');
     Ok(bytes)
 }
 
-/// Reads the result at `path` if it is a complete result of this run: it parses, and its
-/// experiment, learner, run and `config_hash` are the expected ones. A missing, partial or
-/// corrupt file, or a result of another configuration, gives `None` (and is recomputed).
-pub fn load_complete<R: RunRecord>(
-    path: &Path,
-    experiment: &str,
-    learner: &str,
-    run: u32,
-    config_hash: &str,
-) -> Option<R> {
-    let bytes = fs::read(path).ok()?;
-    let record: R = serde_json::from_slice(&bytes).ok()?;
-    (record.experiment() == experiment
-        && record.learner() == learner
-        && record.run() == run
-        && record.config_hash() == config_hash)
+/// The result at `path` if it parses and is run `run` of `learner` in `experiment`, of any
+/// configuration; `None` for a missing, partial or corrupt file.
+pub fn load_run(path: &Path, experiment: &str, learner: &str, run: u32) -> Option<RunResult> {
+    let record: RunResult = serde_json::from_slice(&fs::read(path).ok()?).ok()?;
+    (record.experiment == experiment && record.learner == learner && record.run == run)
         .then_some(record)
 }
 
-/// The `config_hash` of the result at `path` if it is a complete result of this run (experiment,
-/// learner and run as expected) computed with another configuration: a file that a rerun would
-/// replace by a result of another configuration.
-pub fn foreign_hash<R: RunRecord>(
+/// The result at `path` if it is a complete result of this run: [`load_run`] with the expected
+/// `config_hash`. Anything else gives `None` (and is recomputed).
+pub fn load_complete(
     path: &Path,
     experiment: &str,
     learner: &str,
     run: u32,
     config_hash: &str,
-) -> Option<String> {
-    let bytes = fs::read(path).ok()?;
-    let record: R = serde_json::from_slice(&bytes).ok()?;
-    (record.experiment() == experiment
-        && record.learner() == learner
-        && record.run() == run
-        && record.config_hash() != config_hash)
-        .then(|| record.config_hash().to_owned())
+) -> Option<RunResult> {
+    load_run(path, experiment, learner, run).filter(|r| r.config_hash == config_hash)
 }
 
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
@@ -316,7 +282,7 @@ pub(crate) mod tests {
         let dir = scratch("rejected");
         let path = dir.join("run-1.json");
         fs::write(&path, bytes).unwrap();
-        assert!(load_complete::<RunResult>(&path, key.0, key.1, key.2, key.3).is_none());
+        assert!(load_complete(&path, key.0, key.1, key.2, key.3).is_none());
     }
 
     #[test]
@@ -336,7 +302,7 @@ pub(crate) mod tests {
         check_rejected(&good, (key.0, "acmac", key.2, key.3));
         check_rejected(&good, (key.0, key.1, 4, key.3));
         let missing = scratch("missing").join("run-0.json");
-        assert!(load_complete::<RunResult>(&missing, key.0, key.1, key.2, key.3).is_none());
+        assert!(load_complete(&missing, key.0, key.1, key.2, key.3).is_none());
     }
 
     #[test]

@@ -1,10 +1,9 @@
 //! The bridge from the scheduler's jobs to `fqi`'s run function.
 
-use fqi::{Experiment, RunOutcome, RunResult, ValidRunConfig};
+use fqi::{Experiment, RunOutcome, ValidRunConfig};
 
 use super::plan::{Job, PlannedExperiment};
 use super::schedule::Computed;
-use crate::store::RunRecord;
 
 /// The planner's view of checked experiments.
 pub(crate) fn planned(experiments: &[Experiment]) -> Vec<PlannedExperiment<ValidRunConfig>> {
@@ -40,31 +39,9 @@ pub(crate) fn compute(job: &Job<ValidRunConfig>) -> Result<RunOutcome, String> {
 
 /// What the scheduler keeps of a run: its result and, when `save_transitions` is set, its final
 /// transition set.
-pub(crate) fn computed(outcome: RunOutcome, save_transitions: bool) -> Computed<RunResult> {
+pub(crate) fn computed(outcome: RunOutcome, save_transitions: bool) -> Computed {
     Computed {
         record: outcome.result,
         transitions: save_transitions.then(|| outcome.transitions.into_transition_set()),
-    }
-}
-
-impl RunRecord for RunResult {
-    fn experiment(&self) -> &str {
-        &self.experiment
-    }
-
-    fn set_experiment(&mut self, id: &str) {
-        id.clone_into(&mut self.experiment);
-    }
-
-    fn learner(&self) -> &str {
-        &self.learner
-    }
-
-    fn run(&self) -> u32 {
-        self.run
-    }
-
-    fn config_hash(&self) -> &str {
-        &self.config_hash
     }
 }

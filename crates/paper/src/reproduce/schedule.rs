@@ -12,11 +12,12 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
+use fqi::RunResult;
 use fqi_transitions::TransitionSet;
 
 use super::plan::Job;
 use super::progress::Progress;
-use super::store::{self, Layout, RunRecord};
+use super::store::{self, Layout};
 use crate::PaperError;
 
 /// How to run the jobs.
@@ -32,9 +33,9 @@ pub(crate) struct Options {
 
 /// What a job computes: its result and, on request, its final transition set.
 #[derive(Debug)]
-pub(crate) struct Computed<R> {
+pub(crate) struct Computed {
     /// The result (its experiment is rewritten for each experiment of the job).
-    pub(crate) record: R,
+    pub(crate) record: RunResult,
     /// The final transition set, when `--save-transitions` asked for it.
     pub(crate) transitions: Option<TransitionSet>,
 }
@@ -52,26 +53,26 @@ pub(crate) struct Outcome {
 }
 
 /// The state of one job before running.
-enum Status<R> {
+enum Status {
     /// Complete for every experiment.
     Complete,
     /// Complete for the experiment `from` and missing for others.
-    Copy { from: usize, record: R },
+    Copy { from: usize, record: RunResult },
     /// To compute.
     Compute,
 }
 
-fn status_of<C, R: RunRecord>(job: &Job<C>, layout: &Layout, options: &Options) -> Status<R> {
+fn status_of<C>(job: &Job<C>, layout: &Layout, options: &Options) -> Status {
     if options.fresh {
         return Status::Compute;
     }
-    let mut found: Option<(usize, R)> = None;
+    let mut found: Option<(usize, RunResult)> = None;
     let mut all = true;
     for (i, target) in job.experiments.iter().enumerate() {
         let (tree, experiment) = (layout.tree(&target.tree), &target.experiment);
         let path = tree.result_path(experiment, &job.learner, job.run);
         let record =
-            store::load_complete::<R>(&path, experiment, &job.learner, job.run, &job.config_hash);
+            store::load_complete(&path, experiment, &job.learner, job.run, &job.config_hash);
         let transitions_ok = !options.save_transitions
             || tree
                 .transitions_path(experiment, &job.learner, job.run)
@@ -93,10 +94,10 @@ fn status_of<C, R: RunRecord>(job: &Job<C>, layout: &Layout, options: &Options) 
 }
 
 /// Writes `record` (and its transitions) for every experiment of `job` except `skip`.
-fn write_all<C, R: RunRecord>(
+fn write_all<C>(
     job: &Job<C>,
     layout: &Layout,
-    mut record: R,
+    mut record: RunResult,
     transitions: Option<&[u8]>,
     skip: Option<usize>,
 ) -> Result<(), String> {
@@ -111,7 +112,7 @@ fn write_all<C, R: RunRecord>(
                 bytes,
             )?;
         }
-        record.set_experiment(experiment);
+        record.experiment.clone_from(experiment);
         let bytes = store::to_bytes(&record)
             .map_err(|e| format!("cannot encode the result of {}: {e}", job.name()))?;
         store::write_atomic(&tree.result_path(experiment, &job.learner, job.run), &bytes)?;
@@ -122,7 +123,7 @@ fn write_all<C, R: RunRecord>(
 /// Refuses, unless `--fresh`, to replace a complete result of another configuration: a result
 /// tree holds one configuration per run, so that a quick or otherwise changed run never mixes
 /// silently with (or overwrites) the results of another one.
-fn refuse_foreign<C, R: RunRecord>(
+fn refuse_foreign<C>(
     jobs: &[Job<C>],
     layout: &Layout,
     options: &Options,
@@ -135,10 +136,10 @@ fn refuse_foreign<C, R: RunRecord>(
         for target in &job.experiments {
             let (tree, experiment) = (layout.tree(&target.tree), &target.experiment);
             let path = tree.result_path(experiment, &job.learner, job.run);
-            if let Some(hash) =
-                store::foreign_hash::<R>(&path, experiment, &job.learner, job.run, &job.config_hash)
+            if let Some(r) = store::load_run(&path, experiment, &job.learner, job.run)
+                .filter(|r| r.config_hash != job.config_hash)
             {
-                foreign.push((path, hash, &job.config_hash));
+                foreign.push((path, r.config_hash, &job.config_hash));
             }
         }
     }
@@ -165,7 +166,7 @@ fn refuse_foreign<C, R: RunRecord>(
 /// is in the way and `--fresh` is not given; [`PaperError::Failed`] when the output directory cannot be
 /// written (before anything is computed), a result cannot be written, or `compute` fails or
 /// panics; the message names the path or run.
-pub(crate) fn execute<C, R, F>(
+pub(crate) fn execute<C, F>(
     jobs: &[Job<C>],
     layout: &Layout,
     options: &Options,
@@ -173,11 +174,10 @@ pub(crate) fn execute<C, R, F>(
 ) -> Result<Outcome, PaperError>
 where
     C: Sync,
-    R: RunRecord,
-    F: Fn(&Job<C>) -> Result<Computed<R>, String> + Sync,
+    F: Fn(&Job<C>) -> Result<Computed, String> + Sync,
 {
     let fail = |message: String| PaperError::Failed(message);
-    refuse_foreign::<C, R>(jobs, layout, options)?;
+    refuse_foreign(jobs, layout, options)?;
     // An unwritable output directory is found before any run is computed.
     store::ensure_writable(&layout.results()).map_err(fail)?;
     for job in jobs {
@@ -194,7 +194,7 @@ where
     let mut outcome = Outcome::default();
     let mut todo: Vec<&Job<C>> = Vec::new();
     for job in jobs {
-        match status_of::<C, R>(job, layout, options) {
+        match status_of(job, layout, options) {
             Status::Complete => outcome.reused += 1,
             Status::Copy { from, record } => {
                 let transitions = if options.save_transitions {
@@ -295,7 +295,7 @@ mod tests {
     use crate::store::tests::{scratch, shared_jobs};
 
     /// A real run of the job, through `fqi`.
-    fn run(job: &Job<ValidRunConfig>) -> Result<Computed<RunResult>, String> {
+    fn run(job: &Job<ValidRunConfig>) -> Result<Computed, String> {
         jobs::compute(job).map(|o| jobs::computed(o, false))
     }
 
@@ -402,8 +402,7 @@ mod tests {
         };
         let damaged_tree = raw(&dir);
         let refused = execute(&shared_jobs(), &layout, &options(2), |job| {
-            let computed: Result<Computed<RunResult>, String> =
-                Err(format!("{} computed", job.name()));
+            let computed: Result<Computed, String> = Err(format!("{} computed", job.name()));
             computed
         })
         .unwrap_err();

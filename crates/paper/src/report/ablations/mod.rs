@@ -35,18 +35,6 @@ use crate::readings::{ABLATIONS_DIR, READINGS, Reading};
 /// The file name of an experiment's ablation figure, inside `OUT/<experiment>/`.
 pub(crate) const FIGURE: &str = "ablations.svg";
 
-/// The claims in table order, with the experiments each reads.
-const CLAIMS: [(&str, &[&str]); 8] = [
-    ("C1", &["mc-50"]),
-    ("C2", &["mc-50"]),
-    ("C3", &["mc-150", "mc-50"]),
-    ("C4", &["acrobot"]),
-    ("C5", &["acrobot-large", "acrobot"]),
-    ("C6", &["acrobot-reset"]),
-    ("X1", &["mc-50", "acrobot"]),
-    ("T1", &["mc-50"]),
-];
-
 /// One reading's results and judged claims.
 #[derive(Debug, Clone)]
 pub(crate) struct Judged {
@@ -80,32 +68,34 @@ impl Cell {
     }
 }
 
-/// Whether `reading` applies to claim `id` (reads an experiment the reading changes).
-fn claim_applies(reading: Reading, id: &str) -> bool {
+/// Whether `reading` applies to `claim` (reads an experiment the reading changes).
+fn claim_applies(reading: Reading, claim: &Claim) -> bool {
     if reading == Reading::AecmacExactMeans {
-        return ["C1", "C2", "C3", "C4", "X1"].contains(&id);
+        return ["C1", "C2", "C3", "C4", "X1"].contains(&claim.id);
     }
-    CLAIMS
+    claim.reads().any(|e| reading.applies_to(e))
+}
+
+/// The claims' ids, in table order.
+fn claim_ids() -> Vec<&'static str> {
+    claims::judge_all(&Results::default())
         .iter()
-        .find(|(c, _)| *c == id)
-        .is_some_and(|(_, experiments)| experiments.iter().any(|e| reading.applies_to(e)))
+        .map(|c| c.id)
+        .collect()
 }
 
 /// The cell of claim `id` in experiment `experiment`'s table for `judged`.
 pub(crate) fn cell(judged: &Judged, id: &str, experiment: &str) -> Cell {
-    let about = CLAIMS
-        .iter()
-        .any(|(c, experiments)| *c == id && experiments.contains(&experiment));
-    if !about || !claim_applies(judged.reading, id) {
+    let Some(c) = judged.claims.iter().find(|c| c.id == id) else {
+        return Cell::Dash;
+    };
+    if !c.reads().any(|e| e == experiment) || !claim_applies(judged.reading, c) {
         return Cell::Dash;
     }
     if judged.reading == Reading::AecmacExactMeans && id == "X1" {
         return Cell::NotApplicable;
     }
-    match judged.claims.iter().find(|c| c.id == id) {
-        Some(c) => Cell::Judged(c.verdict.clone(), c.short.clone()),
-        None => Cell::Dash,
-    }
+    Cell::Judged(c.verdict.clone(), c.short.clone())
 }
 
 /// The default results with the AE-CMAC's runs replaced by the exact-mean CMAC's.
@@ -206,7 +196,7 @@ pub(crate) fn section(judged: &[Judged], experiments: &[String]) -> String {
         );
     }
     md.push('\n');
-    let ids: Vec<&str> = CLAIMS.iter().map(|(c, _)| *c).collect();
+    let ids = claim_ids();
     for experiment in EXPERIMENTS {
         let _ = writeln!(md, "### {experiment}\n");
         let _ = writeln!(
@@ -245,10 +235,10 @@ pub(crate) fn section(judged: &[Judged], experiments: &[String]) -> String {
 fn tally(judged: &[Judged], id: &str) -> [Vec<&'static str>; 3] {
     let mut out: [Vec<&'static str>; 3] = Default::default();
     for j in judged {
-        if !claim_applies(j.reading, id) || (j.reading == Reading::AecmacExactMeans && id == "X1") {
+        let Some(c) = j.claims.iter().find(|c| c.id == id) else {
             continue;
-        }
-        if let Some(c) = j.claims.iter().find(|c| c.id == id) {
+        };
+        if claim_applies(j.reading, c) && !(j.reading == Reading::AecmacExactMeans && id == "X1") {
             let at = match c.verdict {
                 Verdict::Pass => 0,
                 Verdict::Fail => 1,
@@ -264,9 +254,9 @@ fn tally(judged: &[Judged], id: &str) -> [Vec<&'static str>; 3] {
 /// least two), `hinges` (passes under some, fails under others), `fails` (under every one),
 /// `passes` (under the only one run) or `not run`.
 pub(crate) fn kinds(judged: &[Judged]) -> Vec<(&'static str, &'static str)> {
-    CLAIMS
-        .iter()
-        .map(|(id, _)| {
+    claim_ids()
+        .into_iter()
+        .map(|id| {
             let [pass, fail, _] = tally(judged, id);
             let kind = match (pass.len(), fail.len()) {
                 (0, 0) => "not run",
@@ -275,7 +265,7 @@ pub(crate) fn kinds(judged: &[Judged]) -> Vec<(&'static str, &'static str)> {
                 (0, _) => "fails",
                 _ => "hinges",
             };
-            (*id, kind)
+            (id, kind)
         })
         .collect()
 }

@@ -24,7 +24,7 @@ use std::fmt::Write as _;
 use super::curves::{LearnerCurves, Metric, diverges, mean_residuals};
 use super::load::{LearnerRuns, Results, Run, Theorem1};
 use super::stats::Stat;
-use crate::experiments::display_name;
+use crate::experiments::{EXPERIMENTS, display_name};
 
 /// Success rate from which a policy counts as goal-reaching ("high success rate").
 const HIGH_SUCCESS: f64 = 0.9;
@@ -69,6 +69,15 @@ pub struct Claim {
     pub short: String,
     /// The outcome.
     pub verdict: Verdict,
+}
+
+impl Claim {
+    /// The experiments it reads: the experiment ids named in [`Claim::experiments`].
+    pub fn reads(&self) -> impl Iterator<Item = &'static str> {
+        self.experiments
+            .split([' ', ',', '(', ')'])
+            .filter(|word| EXPERIMENTS.contains(word))
+    }
 }
 
 /// All claims, in model.md §6's order.
