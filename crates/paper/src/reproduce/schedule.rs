@@ -57,7 +57,7 @@ enum Status {
     /// Complete for every experiment.
     Complete,
     /// Complete for the experiment `from` and missing for others.
-    Copy { from: usize, record: RunResult },
+    Copy { from: usize, record: Box<RunResult> },
     /// To compute.
     Compute,
 }
@@ -88,7 +88,10 @@ fn status_of<C>(job: &Job<C>, layout: &Layout, options: &Options) -> Status {
     }
     match (all, found) {
         (true, _) => Status::Complete,
-        (false, Some((from, record))) => Status::Copy { from, record },
+        (false, Some((from, record))) => Status::Copy {
+            from,
+            record: Box::new(record),
+        },
         (false, None) => Status::Compute,
     }
 }
@@ -211,7 +214,8 @@ where
                 } else {
                     None
                 };
-                write_all(job, layout, record, transitions.as_deref(), Some(from)).map_err(fail)?;
+                write_all(job, layout, *record, transitions.as_deref(), Some(from))
+                    .map_err(fail)?;
                 outcome.copied += 1;
             }
             Status::Compute => todo.push(job),
@@ -287,7 +291,7 @@ mod tests {
     use std::fs;
     use std::path::{Path, PathBuf};
 
-    use fqi::{RunResult, ValidRunConfig};
+    use fqi::ValidRunConfig;
     use serde_json::Value;
 
     use super::super::jobs;
