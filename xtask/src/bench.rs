@@ -1,48 +1,16 @@
 //! `cargo xtask bench [--json] [--quick]`: the performance figures of model.md §8, measured in one
 //! process.
 //!
-//! Every figure is the **median** over `--repetitions` repetitions (default 5) of the thread's
-//! CPU time ([`clock`]), each repetition at least 0.3 s long (the operation is repeated to fill
-//! it). The median, not the minimum: on a machine that runs other work the slowdowns that thread CPU time
-//! still sees (a sibling hyper-thread or another process thrashing the shared cache) are not
-//! rare outliers but the normal state, and the median describes what a run meets, while a
-//! minimum would report the one quiet moment. Figures that are compared (a pass and its plain
-//! reference loop, batched and one-at-a-time stepping) are measured round-robin in the same
-//! repetitions, so that a change of load falls on both and their ratio holds.
-//!
-//! What is measured:
-//! - `mc150_cmac_run_seconds` (P2): run 0 of the `mc-150` preset's CMAC, exploration (150 random
-//!   episodes), 500 iterations and its evaluations of 1000 test episodes (every 10 iterations:
-//!   50) included, on this thread, from scratch (no warm-up run);
-//!   `mc150_cmac_inference_seconds` is the same run without its evaluations,
-//!   `mc150_acmac_run_seconds` the A-CMAC's run, and `mc150_*_test_steps_at_most` the test steps
-//!   of each run's evaluations (failed episodes counted at the step limit);
-//!   `mc150_cmac_test_steps_stepped` the CMAC run's test steps that the plant took (the others
-//!   replayed from the previous evaluation). What the replay and the other whole-run paths save
-//!   is measured against the previous release: the bench of an earlier commit, run beside this
-//!   one.
-//! - Learners (P3): one fit pass of the LMS CMAC and of the A-CMAC (ns per pattern update:
-//!   transitions × 10 duplicates, sweeps in collection order) and the target pass (ns per
-//!   transition), on warm weights, with the plain loops of the rules (`fqi_cmac::rules`)
-//!   over the same precomputed indices beside them. Acrobot size: 240,000 transitions of random
-//!   acrobot episodes (the paper's first round), 20 grids (726,000 features); also on ε-greedy
-//!   swinging episodes (`_acrobot_swing`, the wider state coverage of later rounds). Mountain car
-//!   size: 18,600 transitions of random episodes, 10 grids (2,420 features).
-//! - `tile_encode_ns_*`: `Layout::encode_base` of 4096 consecutive states of those transition
-//!   sets, per state. They stay in cache, as a state just stepped to is when fitted Q iteration
-//!   encodes it; streaming all 240,000 acrobot states from memory instead measured 57 ns against
-//!   48 ns per state in one run (and 47 ns on uniform random states of the box).
-//! - Plant steps (P5): the acrobot under random actions, one episode after another (each step
-//!   needs the previous state; test limit 1000 steps); the mountain car one episode after another
-//!   and 1000 episodes at a time through `MountainCar::step_batch` (the evaluation path), under
-//!   an energy-pumping policy (push along the velocity) that, like a learned greedy policy,
-//!   crosses the hill's kink at x = 0 and reaches the goal; test limit 300 steps. The batched
-//!   figure runs the dispatched path (AVX2 blocks where the CPU has them); earlier paths are
-//!   compared by running the bench of an earlier commit.
-//!
-//! `--quick` shrinks the acrobot problems to 24,000 transitions, the mc-150 runs to 20 iterations
-//! with 100 test episodes, and the repetitions to 2 of 5 ms: a smoke test of the figures'
-//! plumbing, not a measurement of the targets.
+//! Every figure is the median over `--repetitions` (default 5) of the thread's CPU time
+//! ([`clock`]), each repetition at least 0.3 s long; the median describes what a run meets under
+//! load, where a minimum reports one quiet moment. Compared figures (a pass and its plain rule,
+//! batched and one-at-a-time stepping) are measured round-robin in the same repetitions, so that
+//! their ratio holds. The problems: the mc-150 CMAC and A-CMAC runs (P2, from scratch); the
+//! learners' fit and target passes at acrobot size (240,000 transitions of random or swinging
+//! episodes, 20 grids) and mountain-car size (18,600, 10 grids) beside `fqi_cmac::rules` (P3); the
+//! encoder on 4096 consecutive episode states; the plants one episode after another and the
+//! mountain car 1000 episodes at a time through `step_batch` (P5). Earlier paths are compared by
+//! running the bench of an earlier commit. `--quick` is a smoke test of the plumbing.
 
 use std::hint::black_box;
 use std::time::Duration;

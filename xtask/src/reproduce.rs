@@ -1,13 +1,7 @@
 //! `cargo xtask reproduce` and `cargo xtask run`: the arguments, then `fqi_paper::reproduce`
-//! (model.md §7).
-//!
-//! The default output directory is `target/reproduce` (for `reproduce --quick`:
-//! `target/reproduce-quick`; for `run`: `target/run`, so that neither a smoke run nor a user's
-//! experiment named like a preset ever mixes with the paper's results) under the workspace root,
-//! found as the parent of xtask's manifest directory at build time; if that directory no longer
-//! holds a `Cargo.toml` (a moved binary), under the current directory. So `cargo xtask
-//! reproduce` writes to the same place from any subdirectory. A relative `--out` is relative to
-//! the current directory, as usual for command-line paths.
+//! (model.md §7). The default output is `target/reproduce` (`reproduce-quick` with `--quick`, `run`
+//! for `run`) under the workspace root, found from xtask's manifest directory at build time, or
+//! under the current directory when that no longer holds a `Cargo.toml`.
 
 use std::path::{Path, PathBuf};
 

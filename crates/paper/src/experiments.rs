@@ -1,14 +1,7 @@
-//! The experiments and learners of the paper, and the experiments to run: the `fqi` crate's
-//! presets (model.md §6), transformed by the quick profile, the run count, the seed and a learner
-//! filter, or a user's TOML file.
-//!
-//! This module is the one table of names: the experiment ids are `fqi`'s [`PRESET_NAMES`]
-//! ([`EXPERIMENTS`]), and the learner names of model.md §7, with the paper's name of each, are
-//! [`LEARNERS`].
-//!
-//! The quick profile is [`quick`]: one transformation applied to every preset, so that runs which
-//! two presets share at paper scale (`acrobot-reset`'s A-CMAC runs are `acrobot`'s) are still
-//! shared.
+//! The one table of names (the experiment ids are `fqi`'s [`PRESET_NAMES`], the learners of
+//! model.md §7 are [`LEARNERS`]) and the experiments to run: the presets (model.md §6) transformed by
+//! the quick profile ([`quick`], one transformation for every preset, so that shared runs stay
+//! shared), the run count, the seed and a learner filter, or a user's TOML file.
 
 use std::path::Path;
 

@@ -1,41 +1,9 @@
-//! The readings of the paper's open choices (`reproduce --ablations`), each a reproduction tree.
+//! The readings of the paper's open choices (`reproduce --ablations`, model.md §6.2), each a
+//! reproduction tree `OUT/ablations/<name>/` with the default layout and the base experiment ids.
 //!
-//! A *reading* sets one choice that the paper leaves open (and model.md fixes) to its
-//! alternative, everything else at the default of model.md. Its names are a contract: the report, the
-//! docs and the tests use them.
-//!
-//! | reading | what changes | learners affected | experiments |
-//! |---|---|---|---|
-//! | `default` | nothing (the readings of model.md) | – | all five |
-//! | `order-consecutive` | `fqi.order = "consecutive"` | all but `aecmac-exact` (order-free) | all |
-//! | `order-shuffled` | `fqi.order = "shuffled"` | all but `aecmac-exact` | all |
-//! | `offsets-uniform` | `tiles.offsets = "uniform"` | all | all |
-//! | `offsets-random` | `tiles.offsets = "random"` | all | all |
-//! | `aecmac-exact-means` | the AE-CMAC read as exact means: the `aecmac-exact` runs play the `aecmac` role; no runs of its own | – | mc-50, mc-150, acrobot |
-//! | `redraw-goal-starts` | acrobot `plant.redraw_goal_starts = true` | all | acrobot, acrobot-large, acrobot-reset |
-//! | `mc-plain-rk4` | mountain car `plant.integrator = "plain-rk4"` | all | mc-50, mc-150 |
-//! | `lms-normalized` | `learner.lms_step = "normalized"` | `cmac`, `cmac-reset` | all |
-//!
-//! Layout: the default reading is `OUT/` itself; reading `r` is `OUT/ablations/<r>/`, with the
-//! default layout inside (`results/<experiment>/<learner>/run-<k>.json`,
-//! `results/mc-50/theorem1.json`) and the base experiment ids, so that the report's loader and
-//! claims judge each tree unchanged. A tree holds every learner of each experiment its reading
-//! applies to; `aecmac-exact-means` has no tree.
-//!
-//! Decisions where the paper is silent:
-//! - A reading is applied per learner, to the learner's run configuration
-//!   (`Experiment::run_configs()`), not to the experiment: a learner that the reading does not
-//!   affect keeps its default run configuration byte for byte, so its `config_hash` is the
-//!   default's and the planner makes its run one job with a target in each tree. Such a run is
-//!   computed at most once and copied (the same bytes, `wall_seconds` included) into every
-//!   other tree. The order readings so leave `aecmac-exact` (which solves the exact means and
-//!   reads no order) untouched although `fqi.order` is an experiment-wide field.
-//! - The seed key stays the base experiment's: exploration, learner and evaluation streams come
-//!   from (master seed, key, run), so the readings share their random numbers and differ by the
-//!   reading only (common random numbers). `offsets-random` draws its offsets from the same key.
-//! - A transformed run configuration is checked again (`RunConfig::check`); the presets pass.
-//! - `lms-normalized` changes the `lms_step` of the LMS learners only (`cmac`, `cmac-reset`): the
-//!   averagers ignore it, so changing theirs would only duplicate their runs.
+//! A reading is applied per learner, to its run configuration: a learner it does not affect keeps
+//! its configuration and `config_hash`, so its run is one job shared with the default tree. The
+//! seed key stays the base experiment's (common random numbers).
 
 use fqi::{Experiment, Offsets, Order, PlantConfig, RunConfig, ValidRunConfig};
 use fqi_cmac::{LearnerKind, LmsStep};

@@ -1,13 +1,6 @@
-//! The output layout of model.md §7 and its files: atomic writes and the resume check.
-//!
-//! `OUT/results/<experiment>/<learner>/run-<k>.json` holds one run's result (pretty JSON, the
-//! fields in the result type's order), and with `--save-transitions` its final transition set is
-//! `run-<k>.fqt` beside it. Every file is written to a temporary file in the same directory
-//! (`.run-<k>.json.<pid>.<n>.tmp`), flushed to disk, renamed over its final name, and then the
-//! directory is flushed: a reader sees the old file or the whole new one, never part of one. A
-//! killed process may leave a temporary file behind; it is never read (its name is not
-//! `run-<k>.json`) and is not deleted either, since another shard writing to the same directory
-//! over a shared file system may own it.
+//! The output layout of model.md §7 and its files: atomic writes (a temporary file beside the
+//! target, fsync, rename, fsync of the directory; a leftover temporary file is never read nor
+//! deleted) and the resume check.
 
 use std::fs;
 use std::io::{self, Write as _};

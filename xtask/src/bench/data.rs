@@ -1,9 +1,6 @@
 //! The inputs of the learner and encoder figures: real episodes of the plants, encoded with the
-//! paper's layouts.
-//!
-//! This is the recipe of `crates/cmac/benches/learners.rs` (the same seed, policies and step
-//! limits), kept here rather than shared: sharing it would make `fqi-cmac` depend on
-//! `fqi-plants` outside its dev-dependencies, and the learners are deliberately plant-free.
+//! paper's layouts; the recipe of `crates/cmac/benches/learners.rs`, kept here so that `fqi-cmac`
+//! stays plant-free.
 
 use fqi_cmac::FeatureMatrix;
 use fqi_plants::Plant;

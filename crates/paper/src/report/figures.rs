@@ -1,23 +1,8 @@
-//! The SVG figures of one experiment, drawn with plotters' SVG backend.
-//!
-//! Text is written as SVG `<text>` elements and laid out with plotters' built-in size estimate
-//! (neither its `ttf` nor its `ab_glyph` feature is enabled), so drawing needs no font file and no
-//! system font: the viewer renders the text. Each learner is one line in its own colour (a
-//! `<polyline>`, split where a value cannot be drawn: non-finite, or not positive on the log axis)
-//! with its band as a translucent `<polygon>` of the same colour, a dot for an isolated point,
-//! and one legend entry beside the plot (a short `<polyline>` in that colour and a `<text>` with
-//! the learner's name). So a test finds one series per learner as one distinct non-black
-//! `<polyline>` stroke colour per learner, and its name once among the `<text>` elements.
-//!
-//! Five figures per experiment: `steps.svg` (mean steps over successful test episodes, the
-//! paper's "steps to the goal"), `steps-capped.svg` (failed or truncated episodes counted at the
-//! step limit), `success.svg`, `residual-mean.svg` (the residual averaged over runs, as in the
-//! paper, log axis) and `residual-median.svg` (its median, log axis). Bands, named in a caption
-//! under the legend: on the linear axes the 95% t-interval of the mean; on the mean residual's
-//! log axis the 95% t-interval of the geometric mean, computed on the logarithms of the values
-//! (an interval of the arithmetic mean reaches below zero when one run's residual is far above
-//! the others', and cannot be drawn on a log axis); the interquartile range for the median
-//! figure. The log axes label their decades themselves (plotters' own labels stop at 1e-16).
+//! The SVG figures of one experiment, drawn with plotters' SVG backend: text as `<text>` elements
+//! (no font needed), one `<polyline>` per learner in its own colour (split where a value cannot be
+//! drawn), its band as a translucent `<polygon>`, a dot for an isolated point, and the legend beside
+//! the plot. The bands are the 95% t-interval of the mean (of the geometric mean on a log axis) or,
+//! for the median, the interquartile range; the log axes label their own decades.
 
 use std::fmt::Display;
 
@@ -208,20 +193,14 @@ fn paper_descriptions(experiment: &str) -> [Option<PaperFigure>; 3] {
     }
 }
 
-/// The paper figures each experiment reproduces, by figure kind: steps, success, residual.
-fn paper_figures(experiment: &str) -> [&'static str; 3] {
-    match experiment {
-        "mc-50" => ["paper Fig. 4", "paper Fig. 5", "paper Figs. 6–7"],
-        "mc-150" => ["paper Fig. 8", "paper Fig. 9", "paper Figs. 10–11"],
-        "acrobot" => ["paper Fig. 12", "paper Fig. 13", "omitted in the paper"],
-        "acrobot-large" => ["paper Fig. 14", "paper Fig. 15", "omitted in the paper"],
-        "acrobot-reset" => [
-            "paper Fig. 16",
-            "not shown in the paper",
-            "not shown in the paper",
-        ],
-        _ => ["no paper figure", "no paper figure", "no paper figure"],
-    }
+/// What each figure kind of `experiment` reproduces: "paper Fig. 4", or why there is none.
+fn paper_figures(experiment: &str, figures: &[Option<PaperFigure>; 3]) -> [String; 3] {
+    let none = match experiment {
+        "acrobot" | "acrobot-large" => "omitted in the paper",
+        "acrobot-reset" => "not shown in the paper",
+        _ => "no paper figure",
+    };
+    figures.map(|f| f.map_or_else(|| none.to_owned(), |f| format!("paper {}", f.number)))
 }
 
 /// "companion to paper Fig. 4" for a paper figure, else the reason there is none.
@@ -235,8 +214,9 @@ fn companion(paper: &str, relation: &str) -> String {
 
 /// The figures of `experiment`.
 pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
-    let [steps, success, residual] = paper_figures(experiment);
-    let [steps_fig, success_fig, residual_fig] = paper_descriptions(experiment);
+    let figures = paper_descriptions(experiment);
+    let [steps, success, residual] = paper_figures(experiment, &figures);
+    let [steps_fig, success_fig, residual_fig] = figures;
     let spec = |file, what, paper, paper_figure, metric, center, y_label, log| FigureSpec {
         file,
         what,
@@ -251,7 +231,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
         spec(
             "steps.svg",
             "steps to the goal, mean over runs",
-            steps.to_owned(),
+            steps.clone(),
             steps_fig,
             Metric::StepsSuccess,
             Center::Mean,
@@ -261,7 +241,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
         spec(
             "steps-capped.svg",
             "steps with failures at the step limit, mean over runs",
-            companion(steps, "companion to"),
+            companion(&steps, "companion to"),
             None,
             Metric::StepsCapped,
             Center::Mean,
@@ -271,7 +251,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
         spec(
             "success.svg",
             "success rate, mean over runs",
-            success.to_owned(),
+            success,
             success_fig,
             Metric::SuccessRate,
             Center::Mean,
@@ -281,7 +261,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
         spec(
             "residual-mean.svg",
             "Bellman residual, mean over runs",
-            residual.to_owned(),
+            residual.clone(),
             residual_fig,
             Metric::Residual,
             Center::Mean,
@@ -291,7 +271,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
         spec(
             "residual-median.svg",
             "Bellman residual, median over runs",
-            companion(residual, "median beside the mean of"),
+            companion(&residual, "median beside the mean of"),
             None,
             Metric::Residual,
             Center::Median,
@@ -327,32 +307,36 @@ struct Series {
     points: Vec<(f64, f64, f64, f64)>,
 }
 
-fn err(e: impl Display) -> String {
+/// A drawing error as text.
+pub(crate) fn err(e: impl Display) -> String {
     e.to_string()
 }
 
-/// Draws one figure as SVG text.
-///
-/// # Errors
-/// A plotters drawing error, as text (not expected with the in-memory SVG backend).
-pub(crate) fn render(
-    spec: &FigureSpec,
-    experiment: &str,
-    learners: &[LearnerCurves],
-) -> Result<String, String> {
-    let series = series(spec, learners);
-    let x_max = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.0))
-        .fold(1.0, f64::max);
-    let drawable = |v: f64| v.is_finite() && (!spec.log || v > 0.0);
-    let values = || {
-        series
-            .iter()
-            .flat_map(|s| s.points.iter().flat_map(|p| [p.1, p.2, p.3]))
-            .filter(|v| drawable(*v))
-    };
-    render_series(spec, experiment, &series, x_max, values)
+/// A drawing area of the SVG backend.
+pub(crate) type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// Legend entry `i` beside a plot: a short line in `colour` and `label`.
+pub(crate) fn legend_entry(
+    legend: &Area<'_>,
+    i: usize,
+    colour: RGBColor,
+    label: String,
+) -> Result<(), String> {
+    let y = 60 + 24 * i as i32;
+    legend
+        .draw(&PathElement::new(
+            vec![(8, y), (36, y)],
+            colour.stroke_width(3),
+        ))
+        .map_err(err)?;
+    let style = ("sans-serif", 13).into_text_style(legend);
+    legend
+        .draw(&Text::new(
+            label,
+            (44, y),
+            style.pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(err)
 }
 
 /// The points of each learner's line and band in `spec`.
@@ -376,13 +360,27 @@ fn series(spec: &FigureSpec, learners: &[LearnerCurves]) -> Vec<Series> {
         .collect()
 }
 
-fn render_series<I: Iterator<Item = f64>>(
+/// Draws one figure as SVG text.
+///
+/// # Errors
+/// A plotters drawing error, as text (not expected with the in-memory SVG backend).
+pub(crate) fn render(
     spec: &FigureSpec,
     experiment: &str,
-    series: &[Series],
-    x_max: f64,
-    values: impl Fn() -> I,
+    learners: &[LearnerCurves],
 ) -> Result<String, String> {
+    let series = series(spec, learners);
+    let x_max = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .fold(1.0, f64::max);
+    let drawable = |v: f64| v.is_finite() && (!spec.log || v > 0.0);
+    let values = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().flat_map(|p| [p.1, p.2, p.3]))
+            .filter(|v| drawable(*v))
+    };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (LEGEND_X + 230, 500)).into_drawing_area();
@@ -408,7 +406,7 @@ fn render_series<I: Iterator<Item = f64>>(
                 &root,
                 &title,
                 spec,
-                series,
+                &series,
                 x_max,
                 (lo..hi)
                     .log_scale()
@@ -424,7 +422,7 @@ fn render_series<I: Iterator<Item = f64>>(
                 // Bounded, so that the axis range and its ticks stay finite.
                 (0.0, (values().fold(1.0, f64::max) * 1.05).min(1e300))
             };
-            draw(&root, &title, spec, series, x_max, lo..hi, lo, hi)?;
+            draw(&root, &title, spec, &series, x_max, lo..hi, lo, hi)?;
         }
         root.present().map_err(err)?;
     }
@@ -433,7 +431,7 @@ fn render_series<I: Iterator<Item = f64>>(
 
 #[allow(clippy::too_many_arguments)]
 fn draw<Y>(
-    root: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    root: &Area<'_>,
     title: &str,
     spec: &FigureSpec,
     series: &[Series],
@@ -517,22 +515,7 @@ where
         } else {
             s.name.clone()
         };
-        let y = 60 + 24 * i as i32;
-        legend
-            .draw(&PathElement::new(
-                vec![(8, y), (36, y)],
-                s.colour.stroke_width(3),
-            ))
-            .map_err(err)?;
-        legend
-            .draw(&Text::new(
-                label,
-                (44, y),
-                ("sans-serif", 13)
-                    .into_text_style(&legend)
-                    .pos(Pos::new(HPos::Left, VPos::Center)),
-            ))
-            .map_err(err)?;
+        legend_entry(&legend, i, s.colour, label)?;
     }
     // The caption: what the line and the band are.
     let below = 60 + 24 * series.len() as i32 + 8;

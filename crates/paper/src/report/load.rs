@@ -1,10 +1,6 @@
-//! Reading `OUT/results/`: run files and `theorem1.json`, grouped by experiment and learner.
-//!
-//! Merging shards is reading every file present: shards write disjoint run files. The directory
-//! decides the grouping (`results/<experiment>/<learner>/run-<k>.json`); a file whose `learner`
-//! or `run` disagrees with its path is rejected, since it would be counted twice or under the
-//! wrong name. Files that are not named `run-<k>.json` (temporary files of an atomic write, saved
-//! transition sets) are ignored.
+//! Reading `OUT/results/`: run files and `theorem1.json`, grouped by the directories
+//! (`<experiment>/<learner>/run-<k>.json`). A file whose `learner` or `run` disagrees with its path
+//! is rejected; files of other names (temporary files, transition sets) are ignored.
 
 use std::collections::BTreeMap;
 use std::fs;

@@ -1,35 +1,10 @@
 //! Result files → `summary.csv`, SVG figures and `REPORT.md` (model.md §7): what `cargo xtask
-//! report` does, through [`write_report`].
+//! report` does, through [`write_report`], also called by `reproduce` after its runs.
 //!
-//! Pure functions from loaded results to outputs; [`write_report`] is the one entry point, also
-//! called by `reproduce` after its runs.
-//!
-//! Input: every `OUT/results/<experiment>/<learner>/run-<k>.json` present (shards write disjoint
-//! run files, so merging is reading them all), and optionally `OUT/results/<experiment>/theorem1.json`
-//! for claim T1, whose format this module defines (every field required, extra fields ignored):
-//!
-//! ```json
-//! { "experiment": "mc-50", "run": 0,
-//!   "residuals_from_zero": [12.5, 3.1, ...], "residuals_from_random": [80.2, 11.0, ...],
-//!   "max_difference_same_untouched": 1.2e-9, "max_difference_other_untouched": 7.5,
-//!   "n_untouched_features": 37 }
-//! ```
-//!
-//! The A-CMAC iterates on one fixed transition set of the experiment (run `run`), once from zero
-//! weights and once from random weights; the residual lists are its Bellman residuals per
-//! iteration (null for a non-finite value). `max_difference_same_untouched` is the largest
-//! |Q̂_a − Q̂_b| between the two final Q-functions over the training and next-state inputs when
-//! the features that no training input activates hold the same value in both starts;
-//! `max_difference_other_untouched` the same when those features start from different values;
-//! `n_untouched_features` how many such features there are.
-//!
-//! Outputs: `OUT/<experiment>/summary.csv` (see `summary`), `OUT/<experiment>/*.svg` (see
-//! `figures`) and `OUT/REPORT.md` (see `markdown` and, for the claims, [`claims`]). When
-//! `OUT/ablations/` exists (`reproduce --ablations`), every reading's tree is judged too:
-//! `REPORT.md` gains a section "Ablations" and each experiment an `ablations.svg` (see
-//! `ablations`). Every file
-//! is written to a temporary name and renamed, so a reader never sees half a file. The outputs
-//! hold no time stamp and no `wall_seconds`: the same result files give the same bytes.
+//! Input: every `OUT/results/<experiment>/<learner>/run-<k>.json` present (merging shards is
+//! reading them all) and `theorem1.json` (model.md §6.3). With `OUT/ablations/`, every reading's
+//! tree is judged too (`ablations`). Every file is written atomically, and the outputs hold no time
+//! stamp: the same result files give the same bytes.
 
 mod ablations;
 pub mod claims;

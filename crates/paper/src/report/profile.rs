@@ -1,10 +1,6 @@
-//! What the results of an experiment are: the paper's preset, the quick smoke profile of
-//! `reproduce --quick`, or an experiment of the user's own; and the check that a report never
-//! merges runs computed with different configurations.
-//!
-//! Both are decided from the `config` of the run files alone, so they hold whichever command
-//! wrote the files. The master seed (`seed.master`) is left out of both comparisons: runs of
-//! other seeds are the same experiment, and the Settings table shows every seed present.
+//! What an experiment's results are (the paper's preset, the quick profile or the user's own), and
+//! the check that a report never merges runs of different configurations; both decided from the
+//! run files' `config` alone, the master seed left out.
 
 use std::collections::BTreeMap;
 use std::path::Path;

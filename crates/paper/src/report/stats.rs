@@ -1,13 +1,7 @@
-//! Statistics over runs: mean, sample standard deviation, a 95% Student-t interval, median and
-//! quartiles, and the per-iteration curves built from them.
-//!
-//! Non-finite values (a null residual is read as `+∞`) enter as follows: if any value at a point is
-//! non-finite, the mean is `+∞` (the residual averaged over runs is infinite once one run
-//! diverged, as in the paper's figures) and the standard deviation and interval are undefined
-//! (NaN, written as `nan` in `summary.csv`); the median and quartiles order `+∞` above every number and stay
-//! finite while fewer than half (a quarter) of the runs diverged. Values that are missing (a null
-//! success rate or step count, e.g. mean steps when no test episode succeeded) are left out, and
-//! `runs` counts the values that entered.
+//! Statistics over runs: mean, sample standard deviation, 95% Student-t interval, median and
+//! quartiles, and the per-iteration curves built from them. A non-finite value makes the mean `+∞`
+//! and the deviation and interval NaN, and sorts above every number for the quantiles; a missing
+//! value (`None`) is left out, and `runs` counts the values that entered.
 
 use std::collections::BTreeMap;
 

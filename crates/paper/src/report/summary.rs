@@ -1,14 +1,5 @@
-//! `OUT/<experiment>/summary.csv`: one row per learner, metric and iteration (or evaluation point).
-//!
-//! Columns: `learner,metric,n,runs,mean,std,ci95_low,ci95_high,median`. `metric` is the run
-//! file's field name (`bellman_residual` per iteration; `success_rate`, `mean_steps_success`,
-//! `mean_steps_capped` per evaluation). `runs` counts the values that entered (a missing value,
-//! e.g. mean steps with no successful episode, is left out). `std` is the sample standard deviation
-//! (n − 1), the interval is mean ± t_{0.975, runs−1} · std / √runs. Numbers are written so that
-//! they parse back to the same f64; `inf` is +∞ (the mean once a run diverged) and `nan` an
-//! undefined statistic (std and interval of one run, or of values with a non-finite one), so that
-//! every numeric cell reads as a float (Python's `float()`, pandas, Rust's `str::parse`); no cell
-//! is empty.
+//! `OUT/<experiment>/summary.csv` (model.md §7): one row per learner, metric and point; every
+//! numeric cell parses back to the same `f64` (`inf`, `nan` for the undefined).
 
 use super::curves::{LearnerCurves, Metric};
 

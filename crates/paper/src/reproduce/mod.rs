@@ -1,52 +1,13 @@
 //! Experiments → result files → report (model.md §7): what `cargo xtask reproduce` and `cargo
 //! xtask run` do, through [`reproduce`].
 //!
-//! The pipeline, one module per step:
-//! 1. [`crate::experiments`]: the experiments named on the command line (presets of model.md §6,
-//!    or a user's TOML file for `run`), transformed by `--quick`, `--runs`, `--seed` and
-//!    `--learners`, checked by the `fqi` crate.
-//! 2. [`plan`]: experiments × learners × runs → jobs keyed by `config_hash`; a run shared by two
-//!    experiments is one job; `--shard K/N` keeps a deterministic part.
-//! 3. `schedule`: complete results are skipped, shared ones copied, the rest computed on a
-//!    rayon pool (`--jobs`) and written atomically ([`crate::store`]) as each finishes, with
-//!    `progress` on standard error.
-//!    Each run is `fqi::fitted_q_iteration` on the job's configuration.
-//! 4. `theorem1`: when `mc-50` is reproduced, T1's measurement (`results/mc-50/theorem1.json`)
-//!    on the transition set of its A-CMAC's run 0.
-//! 5. The report ([`crate::report::write_report`]) over everything present in `OUT/results/`
-//!    (and, after `--ablations`, in each reading's tree).
-//!
-//! `reproduce --ablations` ([`crate::readings`]) plans the default tree and one tree per reading
-//! of the paper's open choices (`OUT/ablations/<reading>/`, the default layout inside) as one job
-//! list: a run that a reading leaves unchanged is one job with a target in each tree, computed
-//! at most once and copied to the others; `--shard`, `--jobs`, `--fresh` and resuming work over
-//! the whole list as they do over one tree. The layout:
-//!
-//! ```text
-//! OUT/results/<experiment>/<learner>/run-<k>.json        the default reading (model.md's)
-//! OUT/results/mc-50/theorem1.json
-//! OUT/<experiment>/{summary.csv,*.svg,ablations.svg}     figures (ablations.svg: all readings)
-//! OUT/REPORT.md                                          with a section "Ablations"
-//! OUT/ablations/<reading>/results/<experiment>/<learner>/run-<k>.json
-//! OUT/ablations/<reading>/results/mc-50/theorem1.json    when the reading applies to mc-50
-//! ```
-//!
-//! A reading's tree holds only the experiments it applies to, with the base experiment ids;
-//! `aecmac-exact-means` has none (the report reads the default tree for it). Ablations are not
-//! part of the default `reproduce`.
-//!
-//! Decisions where the paper is silent:
-//! - `--shard K/N` splits the jobs (after shared runs are merged) sorted by `config_hash`: job i
-//!   of that order is in shard `i mod N + 1`. Shards of the same command line are disjoint and
-//!   together complete; the split does not depend on the order of the experiments named.
-//! - A result file is complete when it parses as a result and its `experiment`, `learner`, `run`
-//!   and `config_hash` are those of the job; anything else (missing, truncated, corrupt) is
-//!   recomputed and replaced atomically. A complete result of another configuration (another
-//!   `config_hash`) is not replaced: the command stops with exit status 2 before writing anything,
-//!   unless `--fresh` is given. With `--save-transitions` a run is complete only if its
-//!   `run-<k>.fqt` exists too.
-//! - A shared run's result is written for each experiment with that experiment's id in its
-//!   `experiment` field; every other byte is the same.
+//! One module per step: [`plan`] (experiments × learners × runs → jobs keyed by `config_hash`, shared
+//! runs merged, `--shard K/N`), `schedule` (complete results skipped, shared ones copied, the rest
+//! computed on a rayon pool and written atomically through [`crate::store`], with `progress` on
+//! standard error), `theorem1` (T1's measurement, model.md §6.3), then the report
+//! ([`crate::report::write_report`]). With `--ablations` the default tree and every reading's tree
+//! ([`crate::readings`], model.md §6.2) are one job list. The layout, the resume rule and the shards
+//! are model.md §7's.
 
 pub(crate) mod jobs;
 pub mod plan;

@@ -1,11 +1,5 @@
-//! Job planning: experiments × learners × runs → jobs, shared runs merged, shards selected.
-//!
-//! A job's identity is the `config_hash` of its run (the hash of the whole run configuration and
-//! the run index). Two experiments that contain the same run (model.md §6: `acrobot-reset`'s A-CMAC
-//! runs are `acrobot`'s) plan one job with two targets: it is computed once and its result is
-//! written under both experiments. The same holds across reproduction trees (`--ablations`,
-//! see [`crate::readings`]): a run that a reading leaves unchanged is one job with a target in
-//! the default tree and one in each reading's tree.
+//! Job planning: experiments × learners × runs → jobs keyed by `config_hash`, runs shared by
+//! experiments or trees merged into one job with several targets, shards selected (model.md §7).
 
 use std::fmt;
 use std::str::FromStr;

@@ -1,11 +1,7 @@
-//! Running jobs: what is already complete is skipped, what is shared is copied, the rest is
-//! computed on a rayon pool of `--jobs` threads, each result written atomically as it finishes.
-//!
-//! Every job is independent and seeded from its own configuration, so the thread count and the
-//! order of completion change nothing in any result file (model.md §9, R4). Jobs are taken from a
-//! queue in plan order; after the first error no new job starts, the jobs already running finish
-//! and write their results, and the error ends the task (exit status 1). Files already written
-//! are never removed: an interrupted or failed reproduction resumes from them.
+//! Running jobs: complete results are skipped, shared ones copied, the rest computed on a rayon pool
+//! of `--jobs` threads, each result written atomically as it finishes. Results do not depend on the
+//! thread count or the order of completion. After the first error no new job starts, running jobs
+//! finish and write, and no file written is removed.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;

@@ -1,26 +1,8 @@
-//! model.md §6's T1 measurement: `OUT/results/mc-50/theorem1.json`, from `fqi::theorem1_check` on
-//! the final transition set of the `mc-50` A-CMAC's run 0.
-//!
-//! Decisions where the paper is silent:
-//! - The check iterates [`ITERATIONS`] times from starts whose random weights are uniform in
-//!   [−[`AMPLITUDE`], 0): the numbers of `fqi`'s own Theorem 1 test (which asserts that the two
-//!   starts meet within 1e-6 on a 2,412-transition set of `mc-50`'s plant; on the paper-scale
-//!   run 0 they meet within 8e-13). The random weights are drawn from the
-//!   experiment's master seed (`--seed`, 2007 by default). These are fixed: they are not tuned to
-//!   the outcome, and `--quick` uses the same ones.
-//! - The file holds `fqi::Theorem1Report`'s fields (what `cargo xtask report` reads) and the key
-//!   of the measurement: the `config_hash` of the run whose transitions it used and the check's
-//!   `n_iterations`, `amplitude` and `seed`. A file that parses and has that key is complete and
-//!   is not measured again (unless `--fresh`); anything else is replaced atomically.
-//! - It is measured by the shard that holds the run (with `--shard`, exactly one does), right
-//!   after the run is computed, on the run's own outcome and on the same worker thread (so its
-//!   time counts in that run's progress line); if the run was already complete, the run is
-//!   computed once more (deterministic: the same transitions) for the check.
-//! - With `--ablations`, each reproduction tree that holds `mc-50` has its own
-//!   `TREE/results/mc-50/theorem1.json`. Trees whose A-CMAC run 0 is the same run (same
-//!   `config_hash`: the readings that leave the A-CMAC's configuration unchanged) share one
-//!   measurement, written to each or copied from the tree that has it; readings that change it
-//!   (order, offsets, integrator) are measured on their own run.
+//! model.md §6.3's T1 measurement: `OUT/results/mc-50/theorem1.json`, from `fqi::theorem1_check` on
+//! the final transition set of the `mc-50` A-CMAC's run 0, with fixed [`ITERATIONS`] and
+//! [`AMPLITUDE`] (those of `fqi`'s own Theorem 1 test, not tuned to the outcome) and the
+//! experiment's master seed. The file is keyed by the run's `config_hash` and the check's
+//! parameters; trees whose run is the same share one measurement.
 
 use std::path::PathBuf;
 

@@ -5,6 +5,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::*;
+use crate::report::figures::{Area, err, legend_entry};
 
 /// One reading's row of the figure: per learner, its final success rate and capped steps.
 struct Row {
@@ -110,31 +111,13 @@ pub(crate) fn render(judged: &[Judged], experiment: &str) -> Result<String, Stri
             |l| l.2,
         )?;
         for (i, learner) in learners.iter().enumerate() {
-            let y = 60 + 24 * i as i32;
-            let c = colour(learner, i);
-            legend
-                .draw(&PathElement::new(vec![(8, y), (36, y)], c.stroke_width(3)))
-                .map_err(err)?;
-            legend
-                .draw(&Text::new(
-                    display_name(learner).to_owned(),
-                    (44, y),
-                    ("sans-serif", 13)
-                        .into_text_style(&legend)
-                        .pos(Pos::new(HPos::Left, VPos::Center)),
-                ))
-                .map_err(err)?;
+            let label = display_name(learner).to_owned();
+            legend_entry(&legend, i, colour(learner, i), label)?;
         }
         root.present().map_err(err)?;
     }
     Ok(svg)
 }
-
-fn err(e: impl std::fmt::Display) -> String {
-    e.to_string()
-}
-
-type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
 
 /// One panel: readings top to bottom, the value of `stat` on the horizontal axis.
 fn panel(

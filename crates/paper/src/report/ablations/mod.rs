@@ -1,20 +1,7 @@
-//! The section "Ablations" of `REPORT.md` and one figure per experiment,
-//! `OUT/<experiment>/ablations.svg`, from the readings' trees (`OUT/ablations/<reading>/`, see
-//! `reproduce --ablations`).
-//!
-//! Each reading's tree is loaded and judged by the same loader and claims as the default tree.
-//! Decisions where the paper is silent:
-//! - An experiment that a reading does not apply to is, for that reading, the default's (the
-//!   reading changes nothing there): so X1 under `mc-plain-rk4` reads `mc-50` from the reading
-//!   and `acrobot` from the default, and C5 under any acrobot reading reads both experiments
-//!   from the reading (it is judged within one reading).
-//! - `aecmac-exact-means` has no tree: it is the default tree with the AE-CMAC's runs replaced
-//!   by the exact-mean CMAC's (`aecmac-exact`). It applies to the claims that read the AE-CMAC
-//!   (C1–C4); X1, which would then compare the exact-mean CMAC with itself, is "n/a".
-//! - A table cell is "—" when the claim is not about the table's experiment or the reading
-//!   applies to none of the claim's experiments; "not run" when a result it needs is missing.
-//! - *Robust*: passes under every reading it was judged under (at least two). *Hinges on a
-//!   reading*: passes under some readings and fails under others.
+//! The section "Ablations" of `REPORT.md` and `OUT/<experiment>/ablations.svg`, from the readings'
+//! trees: each is judged by the same loader and claims as the default tree (model.md §6.2). An
+//! experiment a reading does not apply to is the default's; `aecmac-exact-means` is the default tree
+//! with the exact-mean CMAC in the AE-CMAC's role, and X1 is "n/a" under it.
 
 use std::fmt::Write as _;
 use std::path::Path;

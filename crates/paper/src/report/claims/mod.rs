@@ -1,15 +1,5 @@
-//! The paper's claims of model.md §6 (C1–C6, X1, T1), each judged by a function with a fixed criterion.
-//!
-//! The criteria were fixed before any paper-scale result existed and are not tuned to results.
-//! Where the paper leaves a threshold open, the choice is written in [`Claim::criterion`] and so in
-//! `REPORT.md`. Shared definitions (all on the last evaluation point, statistics over runs):
-//! - *diverges* / *converges*: model.md §5's test (non-finite, or final > both 1 and 100 × smallest)
-//!   applied to the residual averaged over runs; *converges* is its negation.
-//! - *high success rate*: mean success rate ≥ 0.9.
-//! - *A does better than B*: A's mean success rate ≥ B's and A's mean capped steps (failures at
-//!   the step limit) < B's.
-//! - *A does as well as B*: A's mean success rate ≥ B's − 0.05 and A's mean capped steps ≤ 1.1 ×
-//!   B's.
+//! The paper's claims of model.md §6 (C1–C6, X1, T1), each judged by a function with the fixed
+//! criterion of model.md §6.1, written in [`Claim::criterion`] and so in `REPORT.md`.
 
 mod acrobot;
 mod mountain_car;
