@@ -155,7 +155,7 @@ pub fn ensure_writable(dir: &Path) -> Result<(), String> {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use fqi::{Experiment, ExperimentConfig, LearnerConfig, LearnerKind, RunResult};
 
     use super::*;
@@ -312,3 +312,6 @@ pub(crate) mod tests {
         assert_eq!(fs::read_dir(dir.join("fresh/deep")).unwrap().count(), 0);
     }
 }
+
+#[cfg(test)]
+pub(crate) use tests::{scratch, shared_jobs};

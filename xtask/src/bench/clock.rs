@@ -1,14 +1,8 @@
-//! The clock of `cargo xtask bench`: the calling thread's CPU time, and the repetition scheme.
-//!
-//! A benchmark machine often runs other work at the same time; wall time would count
-//! the time this thread waits for a core, so every figure is taken on the thread's own CPU time,
-//! `sum_exec_runtime` of `/proc/thread-self/schedstat` (ns; wall time where that file is missing).
-//!
-//! The kernel brings that counter up to date only at scheduler ticks (every 4 ms at HZ = 250) and
-//! at context switches, so a plain read is up to one tick stale. [`Clock::time`] therefore starts
-//! on a tick (it spins until the counter moves, so the value it starts from is fresh) and ends on
-//! one (spins again, and subtracts the spin's own wall time): the error of one measurement is then
-//! the few µs of a read, not a tick.
+//! The clock of `cargo xtask bench`: the calling thread's CPU time (`sum_exec_runtime` of
+//! `/proc/thread-self/schedstat`, ns; wall time where that does not count), and the repetition
+//! scheme. The kernel updates that counter at scheduler ticks and context switches, so
+//! [`Clock::time`] starts and ends on a tick (it spins until the counter moves) and subtracts the
+//! final spin: a measurement's error is a few µs, not a tick.
 
 use std::time::{Duration, Instant};
 
@@ -42,11 +36,8 @@ pub(crate) struct Clock {
 /// without periodic ticks on a busy core would otherwise spin forever).
 const MAX_SPIN: Duration = Duration::from_millis(25);
 
-/// The most CPU time the final spin of [`Clock::time`] can take: one tick (HZ ≥ 100). Its wall
-/// time is more when the thread is preempted while it spins (the counter then moves at the
-/// context switch); subtracting that wall time would take away CPU time that `f` used, down to
-/// nothing, and a calibration that divides by the result would repeat an operation millions of
-/// times.
+/// The most CPU time the final spin of [`Clock::time`] can take: one tick (HZ ≥ 100); a preempted
+/// spin takes more wall time than that, which must not be subtracted from `f`'s time.
 const MAX_TICK_NS: f64 = 10e6;
 
 impl Clock {
@@ -151,12 +142,9 @@ impl<'a> Job<'a> {
     }
 }
 
-/// Measures the jobs together and returns each one's median ns per unit.
-///
-/// Every job is called once untimed (caches, branch predictors, lazily set flags), then once
-/// timed to choose how many calls fill a repetition; then the repetitions go round-robin over
-/// the jobs (A B C A B C …), so that a change in the machine's load falls on all of them alike
-/// and their ratios hold.
+/// Measures the jobs together and returns each one's median ns per unit: each is called once
+/// untimed, once timed to choose how many calls fill a repetition, then the repetitions go
+/// round-robin over the jobs, so that a change of load falls on all of them alike.
 pub(crate) fn measure(clock: &Clock, plan: Plan, jobs: &mut [Job<'_>]) -> Vec<f64> {
     let min_ns = plan.min_repetition.as_nanos() as f64;
     let calls: Vec<usize> = jobs

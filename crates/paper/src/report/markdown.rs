@@ -32,15 +32,6 @@ const PAPER_TRANSITIONS: [(&str, &str); 3] = [
     ("acrobot-large", "≈242,720"),
 ];
 
-/// The number of runs per experiment in the paper (model.md §6).
-const PAPER_RUNS: [(&str, usize); 5] = [
-    ("mc-50", 20),
-    ("mc-150", 20),
-    ("acrobot", 10),
-    ("acrobot-large", 10),
-    ("acrobot-reset", 10),
-];
-
 /// The whole `REPORT.md`; `profiles` gives each experiment's profile, and `ablations` is the
 /// section "Ablations" when readings were run.
 ///
@@ -247,10 +238,9 @@ fn write_present(md: &mut String, results: &Results) {
     for e in &results.experiments {
         for l in &e.learners {
             let c = LearnerCurves::of(l);
-            let paper = PAPER_RUNS
-                .iter()
-                .find(|(id, _)| *id == e.id)
-                .map_or("—".to_owned(), |(_, n)| n.to_string());
+            // The paper's runs are its preset's.
+            let paper = fqi::ExperimentConfig::preset(&e.id)
+                .map_or("—".to_owned(), |p| p.runs.to_string());
             let _ = writeln!(
                 md,
                 "| `{}` | {} | {} ({paper}) | {} |",

@@ -108,15 +108,23 @@ impl Stat {
 
 /// The 95% t-interval of the geometric mean, computed on ln v (see [`Stat::log_ci_low`]).
 fn log_interval(values: &[f64]) -> (f64, f64) {
+    let Some((n, m, var)) = log_moments(values) else {
+        return (f64::NAN, f64::NAN);
+    };
+    let half = t_975(n - 1) * var.sqrt() / (n as f64).sqrt();
+    ((m - half).exp(), (m + half).exp())
+}
+
+/// The count, mean and sample variance of ln v, for at least two values, all finite and positive.
+fn log_moments(values: &[f64]) -> Option<(usize, f64, f64)> {
     let n = values.len();
     if n < 2 || !values.iter().all(|v| v.is_finite() && *v > 0.0) {
-        return (f64::NAN, f64::NAN);
+        return None;
     }
     let logs: Vec<f64> = values.iter().map(|v| v.ln()).collect();
     let m = logs.iter().sum::<f64>() / n as f64;
     let ss: f64 = logs.iter().map(|l| (l - m).powi(2)).sum();
-    let half = t_975(n - 1) * (ss / (n - 1) as f64).sqrt() / (n as f64).sqrt();
-    ((m - half).exp(), (m + half).exp())
+    Some((n, m, ss / (n - 1) as f64))
 }
 
 /// The 95% interval of the arithmetic mean of positive values, such as counts, that never goes
@@ -126,13 +134,9 @@ fn log_interval(values: &[f64]) -> (f64, f64) {
 /// standard error of m + s²/2. Deterministic (no resampling), and positive at both ends; NaN for
 /// fewer than two values or when a value is not finite and positive.
 pub fn positive_mean_interval(values: &[f64]) -> (f64, f64) {
-    let n = values.len();
-    if n < 2 || !values.iter().all(|v| v.is_finite() && *v > 0.0) {
+    let Some((n, m, var)) = log_moments(values) else {
         return (f64::NAN, f64::NAN);
-    }
-    let logs: Vec<f64> = values.iter().map(|v| v.ln()).collect();
-    let m = logs.iter().sum::<f64>() / n as f64;
-    let var = logs.iter().map(|l| (l - m).powi(2)).sum::<f64>() / (n - 1) as f64;
+    };
     let centre = m + var / 2.0;
     let half = t_975(n - 1) * (var / n as f64 + var * var / (2.0 * (n - 1) as f64)).sqrt();
     ((centre - half).exp(), (centre + half).exp())

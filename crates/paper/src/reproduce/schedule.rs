@@ -292,7 +292,7 @@ mod tests {
 
     use super::super::jobs;
     use super::*;
-    use crate::store::tests::{scratch, shared_jobs};
+    use crate::store::{scratch, shared_jobs};
 
     /// A real run of the job, through `fqi`.
     fn run(job: &Job<ValidRunConfig>) -> Result<Computed, String> {
