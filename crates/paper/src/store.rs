@@ -154,6 +154,10 @@ pub fn ensure_writable(dir: &Path) -> Result<(), String> {
     })
 }
 
+/// The test helpers that the scheduler's tests share.
+#[cfg(test)]
+pub(crate) use tests::{scratch, shared_jobs};
+
 #[cfg(test)]
 mod tests {
     use fqi::{Experiment, ExperimentConfig, LearnerConfig, LearnerKind, RunResult};
@@ -312,6 +316,3 @@ mod tests {
         assert_eq!(fs::read_dir(dir.join("fresh/deep")).unwrap().count(), 0);
     }
 }
-
-#[cfg(test)]
-pub(crate) use tests::{scratch, shared_jobs};
