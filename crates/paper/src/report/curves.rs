@@ -37,24 +37,16 @@ impl Metric {
 
     /// The per-run points of this metric.
     fn points(self, run: &Run) -> Vec<(u64, Option<f64>)> {
-        match self {
-            Metric::Residual => run.residuals.iter().map(|&(n, r)| (n, Some(r))).collect(),
-            Metric::SuccessRate => run
-                .evaluations
-                .iter()
-                .map(|e| (u64::from(e.n), defined(e.success_rate)))
-                .collect(),
-            Metric::StepsSuccess => run
-                .evaluations
-                .iter()
-                .map(|e| (u64::from(e.n), defined(e.mean_steps_success)))
-                .collect(),
-            Metric::StepsCapped => run
-                .evaluations
-                .iter()
-                .map(|e| (u64::from(e.n), defined(e.mean_steps_capped)))
-                .collect(),
-        }
+        let field: fn(&fqi::EvaluationRecord) -> f64 = match self {
+            Metric::Residual => return run.residuals.iter().map(|&(n, r)| (n, Some(r))).collect(),
+            Metric::SuccessRate => |e| e.success_rate,
+            Metric::StepsSuccess => |e| e.mean_steps_success,
+            Metric::StepsCapped => |e| e.mean_steps_capped,
+        };
+        run.evaluations
+            .iter()
+            .map(|e| (u64::from(e.n), defined(field(e))))
+            .collect()
     }
 }
 
