@@ -1,48 +1,16 @@
 //! `cargo xtask bench [--json] [--quick]`: the performance figures of model.md §8, measured in one
 //! process.
 //!
-//! Every figure is the **median** over `--repetitions` repetitions (default 5) of the thread's
-//! CPU time ([`clock`]), each repetition at least 0.3 s long (the operation is repeated to fill
-//! it). The median, not the minimum: on a machine that runs other work the slowdowns that thread CPU time
-//! still sees (a sibling hyper-thread or another process thrashing the shared cache) are not
-//! rare outliers but the normal state, and the median describes what a run meets, while a
-//! minimum would report the one quiet moment. Figures that are compared (a pass and its plain
-//! reference loop, batched and one-at-a-time stepping) are measured round-robin in the same
-//! repetitions, so that a change of load falls on both and their ratio holds.
-//!
-//! What is measured:
-//! - `mc150_cmac_run_seconds` (P2): run 0 of the `mc-150` preset's CMAC, exploration (150 random
-//!   episodes), 500 iterations and its evaluations of 1000 test episodes (every 10 iterations:
-//!   50) included, on this thread, from scratch (no warm-up run);
-//!   `mc150_cmac_inference_seconds` is the same run without its evaluations,
-//!   `mc150_acmac_run_seconds` the A-CMAC's run, and `mc150_*_test_steps_at_most` the test steps
-//!   of each run's evaluations (failed episodes counted at the step limit);
-//!   `mc150_cmac_test_steps_stepped` the CMAC run's test steps that the plant took (the others
-//!   replayed from the previous evaluation). What the replay and the other whole-run paths save
-//!   is measured against the previous release: the bench of an earlier commit, run beside this
-//!   one.
-//! - Learners (P3): one fit pass of the LMS CMAC and of the A-CMAC (ns per pattern update:
-//!   transitions × 10 duplicates, sweeps in collection order) and the target pass (ns per
-//!   transition), on warm weights, with the plain loops of the rules (`fqi_cmac::rules`)
-//!   over the same precomputed indices beside them. Acrobot size: 240,000 transitions of random
-//!   acrobot episodes (the paper's first round), 20 grids (726,000 features); also on ε-greedy
-//!   swinging episodes (`_acrobot_swing`, the wider state coverage of later rounds). Mountain car
-//!   size: 18,600 transitions of random episodes, 10 grids (2,420 features).
-//! - `tile_encode_ns_*`: `Layout::encode_base` of 4096 consecutive states of those transition
-//!   sets, per state. They stay in cache, as a state just stepped to is when fitted Q iteration
-//!   encodes it; streaming all 240,000 acrobot states from memory instead measured 57 ns against
-//!   48 ns per state in one run (and 47 ns on uniform random states of the box).
-//! - Plant steps (P5): the acrobot under random actions, one episode after another (each step
-//!   needs the previous state; test limit 1000 steps); the mountain car one episode after another
-//!   and 1000 episodes at a time through `MountainCar::step_batch` (the evaluation path), under
-//!   an energy-pumping policy (push along the velocity) that, like a learned greedy policy,
-//!   crosses the hill's kink at x = 0 and reaches the goal; test limit 300 steps. The batched
-//!   figure runs the dispatched path (AVX2 blocks where the CPU has them); earlier paths are
-//!   compared by running the bench of an earlier commit.
-//!
-//! `--quick` shrinks the acrobot problems to 24,000 transitions, the mc-150 runs to 20 iterations
-//! with 100 test episodes, and the repetitions to 2 of 5 ms: a smoke test of the figures'
-//! plumbing, not a measurement of the targets.
+//! Every figure is the median over `--repetitions` (default 5) of the thread's CPU time
+//! ([`clock`]), each repetition at least 0.3 s long; the median describes what a run meets under
+//! load, where a minimum reports one quiet moment. Compared figures (a pass and its plain rule,
+//! batched and one-at-a-time stepping) are measured round-robin in the same repetitions, so that
+//! their ratio holds. The problems: the mc-150 CMAC and A-CMAC runs (P2, from scratch); the
+//! learners' fit and target passes at acrobot size (240,000 transitions of random or swinging
+//! episodes, 20 grids) and mountain-car size (18,600, 10 grids) beside `fqi_cmac::rules` (P3); the
+//! encoder on 4096 consecutive episode states; the plants one episode after another and the
+//! mountain car 1000 episodes at a time through `step_batch` (P5). Earlier paths are compared by
+//! running the bench of an earlier commit. `--quick` is a smoke test of the plumbing.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -91,47 +59,36 @@ const LANES: usize = 1000;
 /// The discount of the target passes (any value in (0, 1) costs the same).
 const DISCOUNT: f64 = 0.98;
 
-/// The figures, in the order of model.md §8, and how they were taken.
-#[derive(Debug, Serialize)]
+/// The figures, in the order of model.md §8 (named as [`table::figures`]), and how they
+/// were taken; serialised as one JSON object, the figures first.
+#[derive(Debug)]
 struct Figures {
-    /// P2: one mc-150 CMAC run (run 0), exploration, 500 iterations and 50 evaluations of 1000
-    /// test episodes included, on this thread.
-    mc150_cmac_run_seconds: f64,
-    /// The same run without its evaluations (`n_eval_episodes` = 0): exploration, target passes,
-    /// fits and Bellman residuals, for comparison with model.md §8's plain loop (1.1 s).
-    mc150_cmac_inference_seconds: f64,
-    /// The same run of the A-CMAC, whose greedy policy keeps reaching the goal.
-    mc150_acmac_run_seconds: f64,
-    /// The test steps of the CMAC run's evaluations, at most: Σ `mean_steps_capped` × test
-    /// episodes, which counts an episode that fails (leaves the box) at the step limit.
-    mc150_cmac_test_steps_at_most: f64,
-    /// The same for the A-CMAC run.
-    mc150_acmac_test_steps_at_most: f64,
-    /// The CMAC run's test steps that the plant stepped; the others were replayed from the
-    /// previous evaluation's trajectories, where the greedy policy chose the same actions.
-    mc150_cmac_test_steps_stepped: f64,
-    lms_ns_per_pattern_acrobot: f64,
-    acmac_ns_per_pattern_acrobot: f64,
-    target_ns_per_transition_acrobot: f64,
-    reference_lms_ns_per_pattern_acrobot: f64,
-    reference_target_ns_per_transition_acrobot: f64,
-    lms_ns_per_pattern_acrobot_swing: f64,
-    acmac_ns_per_pattern_acrobot_swing: f64,
-    target_ns_per_transition_acrobot_swing: f64,
-    reference_lms_ns_per_pattern_acrobot_swing: f64,
-    reference_target_ns_per_transition_acrobot_swing: f64,
-    lms_ns_per_pattern_mountain_car: f64,
-    acmac_ns_per_pattern_mountain_car: f64,
-    target_ns_per_transition_mountain_car: f64,
-    reference_lms_ns_per_pattern_mountain_car: f64,
-    reference_target_ns_per_transition_mountain_car: f64,
-    tile_encode_ns_acrobot: f64,
-    tile_encode_ns_mountain_car: f64,
-    acrobot_steps_per_second: f64,
-    mountain_car_steps_per_second: f64,
-    mountain_car_batched_steps_per_second: f64,
+    values: Vec<(String, f64)>,
     machine: Machine,
     method: Method,
+}
+
+impl Figures {
+    /// The figure `name` (NaN if there is none).
+    fn get(&self, name: &str) -> f64 {
+        self.values
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map_or(f64::NAN, |(_, v)| *v)
+    }
+}
+
+impl Serialize for Figures {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap as _;
+        let mut map = s.serialize_map(Some(self.values.len() + 2))?;
+        for (name, value) in &self.values {
+            map.serialize_entry(name, value)?;
+        }
+        map.serialize_entry("machine", &self.machine)?;
+        map.serialize_entry("method", &self.method)?;
+        map.end()
+    }
 }
 
 /// The machine the figures were taken on.
@@ -204,14 +161,9 @@ fn progress(what: &str) {
     }
 }
 
-/// The learner figures of one problem, in ns per pattern update or per transition.
-struct LearnerFigures {
-    lms: f64,
-    acmac: f64,
-    target: f64,
-    reference_lms: f64,
-    reference_target: f64,
-}
+/// The learner figures of one problem, in ns per pattern update or per transition: LMS fit,
+/// A-CMAC fit, target pass, and the plain rules' LMS fit and target pass.
+type LearnerFigures = [f64; 5];
 
 fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     let clock = Clock::new();
@@ -271,34 +223,26 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         ],
     );
     let per_second = |ns: f64| 1e9 / ns;
-
+    let values = [
+        cmac_run.seconds,
+        cmac_inference.seconds,
+        acmac_run.seconds,
+        cmac_run.steps_at_most,
+        acmac_run.steps_at_most,
+        cmac_run.steps.stepped as f64,
+    ]
+    .into_iter()
+    .chain(ac_fig)
+    .chain(swing_fig)
+    .chain(mc_fig)
+    .chain(encode)
+    .chain(steps.into_iter().map(per_second));
     Figures {
-        mc150_cmac_run_seconds: cmac_run.seconds,
-        mc150_cmac_inference_seconds: cmac_inference.seconds,
-        mc150_acmac_run_seconds: acmac_run.seconds,
-        mc150_cmac_test_steps_at_most: cmac_run.steps_at_most,
-        mc150_acmac_test_steps_at_most: acmac_run.steps_at_most,
-        mc150_cmac_test_steps_stepped: cmac_run.steps.stepped as f64,
-        lms_ns_per_pattern_acrobot: ac_fig.lms,
-        acmac_ns_per_pattern_acrobot: ac_fig.acmac,
-        target_ns_per_transition_acrobot: ac_fig.target,
-        reference_lms_ns_per_pattern_acrobot: ac_fig.reference_lms,
-        reference_target_ns_per_transition_acrobot: ac_fig.reference_target,
-        lms_ns_per_pattern_acrobot_swing: swing_fig.lms,
-        acmac_ns_per_pattern_acrobot_swing: swing_fig.acmac,
-        target_ns_per_transition_acrobot_swing: swing_fig.target,
-        reference_lms_ns_per_pattern_acrobot_swing: swing_fig.reference_lms,
-        reference_target_ns_per_transition_acrobot_swing: swing_fig.reference_target,
-        lms_ns_per_pattern_mountain_car: mc_fig.lms,
-        acmac_ns_per_pattern_mountain_car: mc_fig.acmac,
-        target_ns_per_transition_mountain_car: mc_fig.target,
-        reference_lms_ns_per_pattern_mountain_car: mc_fig.reference_lms,
-        reference_target_ns_per_transition_mountain_car: mc_fig.reference_target,
-        tile_encode_ns_acrobot: encode[0],
-        tile_encode_ns_mountain_car: encode[1],
-        acrobot_steps_per_second: per_second(steps[0]),
-        mountain_car_steps_per_second: per_second(steps[1]),
-        mountain_car_batched_steps_per_second: per_second(steps[2]),
+        values: table::figures()
+            .into_iter()
+            .map(|f| f.0)
+            .zip(values)
+            .collect(),
         machine: machine(),
         method: Method {
             clock: clock.source().name(),
@@ -330,8 +274,8 @@ fn mc150_config(kind: LearnerKind, quick: bool, evaluate: bool) -> ValidRunConfi
     e.check().expect("the mc-150 preset is valid").run_configs()[0].clone()
 }
 
-/// One mc-150 run's figures: the median seconds, the test steps at most (see
-/// [`Figures::mc150_cmac_test_steps_at_most`]) and the test steps by how they were taken.
+/// One mc-150 run's figures: the median seconds, the test steps at most (Σ `mean_steps_capped` ×
+/// test episodes) and the test steps by how they were taken.
 struct RunFigures {
     seconds: f64,
     steps_at_most: f64,
@@ -441,13 +385,7 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
             }),
         ],
     );
-    LearnerFigures {
-        lms: ns[0],
-        reference_lms: ns[1],
-        acmac: ns[2],
-        target: ns[3],
-        reference_target: ns[4],
-    }
+    [ns[0], ns[2], ns[3], ns[1], ns[4]]
 }
 
 fn machine() -> Machine {

@@ -1,13 +1,7 @@
-//! Statistics over runs: mean, sample standard deviation, a 95% Student-t interval, median and
-//! quartiles, and the per-iteration curves built from them.
-//!
-//! Non-finite values (a null residual is read as `+∞`) enter as follows: if any value at a point is
-//! non-finite, the mean is `+∞` (the residual averaged over runs is infinite once one run
-//! diverged, as in the paper's figures) and the standard deviation and interval are undefined
-//! (NaN, written as `nan` in `summary.csv`); the median and quartiles order `+∞` above every number and stay
-//! finite while fewer than half (a quarter) of the runs diverged. Values that are missing (a null
-//! success rate or step count, e.g. mean steps when no test episode succeeded) are left out, and
-//! `runs` counts the values that entered.
+//! Statistics over runs: mean, sample standard deviation, 95% Student-t interval, median and
+//! quartiles, and the per-iteration curves built from them. A non-finite value makes the mean `+∞`
+//! and the deviation and interval NaN, and sorts above every number for the quantiles; a missing
+//! value (`None`) is left out, and `runs` counts the values that entered.
 
 use std::collections::BTreeMap;
 
@@ -114,15 +108,23 @@ impl Stat {
 
 /// The 95% t-interval of the geometric mean, computed on ln v (see [`Stat::log_ci_low`]).
 fn log_interval(values: &[f64]) -> (f64, f64) {
+    let Some((n, m, var)) = log_moments(values) else {
+        return (f64::NAN, f64::NAN);
+    };
+    let half = t_975(n - 1) * var.sqrt() / (n as f64).sqrt();
+    ((m - half).exp(), (m + half).exp())
+}
+
+/// The count, mean and sample variance of ln v, for at least two values, all finite and positive.
+fn log_moments(values: &[f64]) -> Option<(usize, f64, f64)> {
     let n = values.len();
     if n < 2 || !values.iter().all(|v| v.is_finite() && *v > 0.0) {
-        return (f64::NAN, f64::NAN);
+        return None;
     }
     let logs: Vec<f64> = values.iter().map(|v| v.ln()).collect();
     let m = logs.iter().sum::<f64>() / n as f64;
     let ss: f64 = logs.iter().map(|l| (l - m).powi(2)).sum();
-    let half = t_975(n - 1) * (ss / (n - 1) as f64).sqrt() / (n as f64).sqrt();
-    ((m - half).exp(), (m + half).exp())
+    Some((n, m, ss / (n - 1) as f64))
 }
 
 /// The 95% interval of the arithmetic mean of positive values, such as counts, that never goes
@@ -132,13 +134,9 @@ fn log_interval(values: &[f64]) -> (f64, f64) {
 /// standard error of m + s²/2. Deterministic (no resampling), and positive at both ends; NaN for
 /// fewer than two values or when a value is not finite and positive.
 pub fn positive_mean_interval(values: &[f64]) -> (f64, f64) {
-    let n = values.len();
-    if n < 2 || !values.iter().all(|v| v.is_finite() && *v > 0.0) {
+    let Some((n, m, var)) = log_moments(values) else {
         return (f64::NAN, f64::NAN);
-    }
-    let logs: Vec<f64> = values.iter().map(|v| v.ln()).collect();
-    let m = logs.iter().sum::<f64>() / n as f64;
-    let var = logs.iter().map(|l| (l - m).powi(2)).sum::<f64>() / (n - 1) as f64;
+    };
     let centre = m + var / 2.0;
     let half = t_975(n - 1) * (var / n as f64 + var * var / (2.0 * (n - 1) as f64)).sqrt();
     ((centre - half).exp(), (centre + half).exp())

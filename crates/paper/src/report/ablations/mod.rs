@@ -1,20 +1,7 @@
-//! The section "Ablations" of `REPORT.md` and one figure per experiment,
-//! `OUT/<experiment>/ablations.svg`, from the readings' trees (`OUT/ablations/<reading>/`, see
-//! `reproduce --ablations`).
-//!
-//! Each reading's tree is loaded and judged by the same loader and claims as the default tree.
-//! Decisions where the paper is silent:
-//! - An experiment that a reading does not apply to is, for that reading, the default's (the
-//!   reading changes nothing there): so X1 under `mc-plain-rk4` reads `mc-50` from the reading
-//!   and `acrobot` from the default, and C5 under any acrobot reading reads both experiments
-//!   from the reading (it is judged within one reading).
-//! - `aecmac-exact-means` has no tree: it is the default tree with the AE-CMAC's runs replaced
-//!   by the exact-mean CMAC's (`aecmac-exact`). It applies to the claims that read the AE-CMAC
-//!   (C1–C4); X1, which would then compare the exact-mean CMAC with itself, is "n/a".
-//! - A table cell is "—" when the claim is not about the table's experiment or the reading
-//!   applies to none of the claim's experiments; "not run" when a result it needs is missing.
-//! - *Robust*: passes under every reading it was judged under (at least two). *Hinges on a
-//!   reading*: passes under some readings and fails under others.
+//! The section "Ablations" of `REPORT.md` and `OUT/<experiment>/ablations.svg`, from the readings'
+//! trees: each is judged by the same loader and claims as the default tree (model.md §6.2). An
+//! experiment a reading does not apply to is the default's; `aecmac-exact-means` is the default tree
+//! with the exact-mean CMAC in the AE-CMAC's role, and X1 is "n/a" under it.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -34,18 +21,6 @@ use crate::readings::{ABLATIONS_DIR, READINGS, Reading};
 
 /// The file name of an experiment's ablation figure, inside `OUT/<experiment>/`.
 pub(crate) const FIGURE: &str = "ablations.svg";
-
-/// The claims in table order, with the experiments each reads.
-const CLAIMS: [(&str, &[&str]); 8] = [
-    ("C1", &["mc-50"]),
-    ("C2", &["mc-50"]),
-    ("C3", &["mc-150", "mc-50"]),
-    ("C4", &["acrobot"]),
-    ("C5", &["acrobot-large", "acrobot"]),
-    ("C6", &["acrobot-reset"]),
-    ("X1", &["mc-50", "acrobot"]),
-    ("T1", &["mc-50"]),
-];
 
 /// One reading's results and judged claims.
 #[derive(Debug, Clone)]
@@ -80,32 +55,34 @@ impl Cell {
     }
 }
 
-/// Whether `reading` applies to claim `id` (reads an experiment the reading changes).
-fn claim_applies(reading: Reading, id: &str) -> bool {
+/// Whether `reading` applies to `claim` (reads an experiment the reading changes).
+fn claim_applies(reading: Reading, claim: &Claim) -> bool {
     if reading == Reading::AecmacExactMeans {
-        return ["C1", "C2", "C3", "C4", "X1"].contains(&id);
+        return ["C1", "C2", "C3", "C4", "X1"].contains(&claim.id);
     }
-    CLAIMS
+    claim.reads().any(|e| reading.applies_to(e))
+}
+
+/// The claims' ids, in table order.
+fn claim_ids() -> Vec<&'static str> {
+    claims::judge_all(&Results::default())
         .iter()
-        .find(|(c, _)| *c == id)
-        .is_some_and(|(_, experiments)| experiments.iter().any(|e| reading.applies_to(e)))
+        .map(|c| c.id)
+        .collect()
 }
 
 /// The cell of claim `id` in experiment `experiment`'s table for `judged`.
 pub(crate) fn cell(judged: &Judged, id: &str, experiment: &str) -> Cell {
-    let about = CLAIMS
-        .iter()
-        .any(|(c, experiments)| *c == id && experiments.contains(&experiment));
-    if !about || !claim_applies(judged.reading, id) {
+    let Some(c) = judged.claims.iter().find(|c| c.id == id) else {
+        return Cell::Dash;
+    };
+    if !c.reads().any(|e| e == experiment) || !claim_applies(judged.reading, c) {
         return Cell::Dash;
     }
     if judged.reading == Reading::AecmacExactMeans && id == "X1" {
         return Cell::NotApplicable;
     }
-    match judged.claims.iter().find(|c| c.id == id) {
-        Some(c) => Cell::Judged(c.verdict.clone(), c.short.clone()),
-        None => Cell::Dash,
-    }
+    Cell::Judged(c.verdict.clone(), c.short.clone())
 }
 
 /// The default results with the AE-CMAC's runs replaced by the exact-mean CMAC's.
@@ -206,7 +183,7 @@ pub(crate) fn section(judged: &[Judged], experiments: &[String]) -> String {
         );
     }
     md.push('\n');
-    let ids: Vec<&str> = CLAIMS.iter().map(|(c, _)| *c).collect();
+    let ids = claim_ids();
     for experiment in EXPERIMENTS {
         let _ = writeln!(md, "### {experiment}\n");
         let _ = writeln!(
@@ -245,10 +222,10 @@ pub(crate) fn section(judged: &[Judged], experiments: &[String]) -> String {
 fn tally(judged: &[Judged], id: &str) -> [Vec<&'static str>; 3] {
     let mut out: [Vec<&'static str>; 3] = Default::default();
     for j in judged {
-        if !claim_applies(j.reading, id) || (j.reading == Reading::AecmacExactMeans && id == "X1") {
+        let Some(c) = j.claims.iter().find(|c| c.id == id) else {
             continue;
-        }
-        if let Some(c) = j.claims.iter().find(|c| c.id == id) {
+        };
+        if claim_applies(j.reading, c) && !(j.reading == Reading::AecmacExactMeans && id == "X1") {
             let at = match c.verdict {
                 Verdict::Pass => 0,
                 Verdict::Fail => 1,
@@ -264,9 +241,9 @@ fn tally(judged: &[Judged], id: &str) -> [Vec<&'static str>; 3] {
 /// least two), `hinges` (passes under some, fails under others), `fails` (under every one),
 /// `passes` (under the only one run) or `not run`.
 pub(crate) fn kinds(judged: &[Judged]) -> Vec<(&'static str, &'static str)> {
-    CLAIMS
-        .iter()
-        .map(|(id, _)| {
+    claim_ids()
+        .into_iter()
+        .map(|id| {
             let [pass, fail, _] = tally(judged, id);
             let kind = match (pass.len(), fail.len()) {
                 (0, 0) => "not run",
@@ -275,7 +252,7 @@ pub(crate) fn kinds(judged: &[Judged]) -> Vec<(&'static str, &'static str)> {
                 (0, _) => "fails",
                 _ => "hinges",
             };
-            (*id, kind)
+            (id, kind)
         })
         .collect()
 }
