@@ -302,6 +302,12 @@ impl MountainCar {
         }
     }
 
+    /// The status of a state: the termination test of model.md §1.3 (§1.7 with the goal edge)
+    /// that every step applies to the state it reaches.
+    pub fn status(&self, state: &Vector2<f64>) -> Status {
+        self.status_of(state[0], state[1])
+    }
+
     /// The time derivative (ẋ, ẍ) of the state under force `force`, on the branch that x lies
     /// on (x ≥ 0 is the right branch).
     pub fn derivative(&self, state: &Vector2<f64>, force: f64) -> Vector2<f64> {
