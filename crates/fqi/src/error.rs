@@ -32,6 +32,9 @@ pub enum FqiError {
     /// A learner rejected its parameters or inputs.
     #[error("learner: {0}")]
     Learner(#[from] fqi_cmac::CmacError),
+    /// A tree ensemble rejected its parameters or inputs.
+    #[error("trees: {0}")]
+    Trees(#[from] fqi_trees::TreesError),
     /// A plant that only the caller can build was given to [`crate::fitted_q_iteration`].
     #[error("plant `{0}` is not built in: run it with fitted_q_iteration_on")]
     CustomPlant(String),

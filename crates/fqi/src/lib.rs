@@ -83,6 +83,7 @@ mod run;
 pub mod seeds;
 mod theorem1;
 mod transitions;
+mod trees;
 
 pub use crate::approximator::{ActionValues, Approximator};
 pub use crate::check::{Counts, Experiment, ValidRunConfig, config_hash};
@@ -101,6 +102,7 @@ pub use crate::run::{
 };
 pub use crate::theorem1::{Theorem1Report, theorem1_check};
 pub use crate::transitions::Transitions;
+pub use crate::trees::{ByAction, TreeEnsembles};
 pub use fqi_cmac::{LearnerKind, LmsStep, Order};
 
 // The README's example, compiled and run with the doctests (never built otherwise).

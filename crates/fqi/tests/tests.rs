@@ -13,3 +13,4 @@ mod results;
 mod seeds;
 mod tabular;
 mod theorem1;
+mod trees;

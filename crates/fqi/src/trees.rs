@@ -1,0 +1,222 @@
+//! Tree ensembles as FQI approximators (model.md §5.11): one ensemble per action, as Ernst,
+//! Geurts & Wehenkel (2005) fit Q̂(·, u) for each action u on the transitions that took it.
+
+use fqi_transitions::TransitionSet;
+use fqi_trees::{Forest, Method, ValidForestParams};
+
+use crate::approximator::{ActionValues, Approximator};
+use crate::error::FqiError;
+use crate::seeds::{SeedPart, stream_seed};
+use crate::transitions::{Transitions, check_fits};
+
+/// Q̂(s, u) = the prediction of action u's tree ensemble at s, 0 before the first fit and for an
+/// action that no transition of F took.
+///
+/// Each [`fit`](Approximator::fit) grows every ensemble anew on the transitions of its action
+/// (Extra-Trees and tree bagging: their structure follows the targets), from a seed drawn from
+/// the approximator's seed, the fit's number and the action. With [`frozen`](Self::frozen)
+/// structure, an ensemble grown on a set is kept while F stays that set, and later fits only
+/// recompute its leaves from the new targets ([`Forest::refit`]): for totally randomized trees,
+/// whose structure never reads the targets, the fits of one set then iterate one fixed averager,
+/// which converges (Ernst et al. 2005, §4.3). There is no warm start: a fit replaces Q̂.
+#[derive(Debug, Clone)]
+pub struct TreeEnsembles {
+    params: ValidForestParams,
+    dim: usize,
+    seed: u64,
+    frozen: bool,
+    fits: u64,
+    forests: Vec<Option<Forest>>,
+}
+
+/// The transitions of F split by action: what a [`TreeEnsembles`] fits each ensemble on.
+#[derive(Debug, Clone, Default)]
+pub struct ByAction {
+    /// Per action, the states of its transitions, row-major.
+    inputs: Vec<Vec<f64>>,
+    /// Per action, the indices in F of its transitions.
+    rows: Vec<Vec<usize>>,
+    /// The number of transitions of F covered.
+    len: usize,
+}
+
+impl TreeEnsembles {
+    /// Ensembles of `params` over states of dimension `dim` with `n_actions` actions, seeded
+    /// with `seed`; with `frozen`, an ensemble's structure is kept across the fits of one set.
+    ///
+    /// # Errors
+    /// [`FqiError::OutOfRange`] if `dim` or `n_actions` is 0.
+    pub fn new(
+        params: ValidForestParams,
+        dim: usize,
+        n_actions: usize,
+        seed: u64,
+        frozen: bool,
+    ) -> Result<Self, FqiError> {
+        for (field, value) in [("state dimension", dim), ("n_actions", n_actions)] {
+            if value == 0 {
+                return Err(FqiError::OutOfRange {
+                    field: field.to_owned(),
+                    expected: "at least 1".to_owned(),
+                    value: "0".to_owned(),
+                });
+            }
+        }
+        Ok(TreeEnsembles {
+            params,
+            dim,
+            seed,
+            frozen,
+            fits: 0,
+            forests: vec![None; n_actions],
+        })
+    }
+
+    /// The tree method of the ensembles.
+    pub fn method(&self) -> Method {
+        self.params.method()
+    }
+
+    /// Whether the structure is kept across the fits of one set.
+    pub fn frozen(&self) -> bool {
+        self.frozen
+    }
+
+    /// The ensemble of `action`, if it has been fitted.
+    pub fn forest(&self, action: usize) -> Option<&Forest> {
+        self.forests.get(action)?.as_ref()
+    }
+
+    /// The seed of action `action`'s ensemble in fit number `fit`.
+    fn forest_seed(&self, fit: u64, action: usize) -> u64 {
+        use SeedPart::Int;
+        stream_seed("trees", &[Int(self.seed), Int(fit), Int(action as u64)])
+    }
+}
+
+impl ActionValues for TreeEnsembles {
+    fn n_actions(&self) -> usize {
+        self.forests.len()
+    }
+
+    /// NaN for a state that is not of the ensembles' dimension.
+    fn value(&self, state: &[f64], action: usize) -> f64 {
+        match &self.forests[action] {
+            None => 0.0,
+            Some(forest) => forest.predict_one(state).unwrap_or(f64::NAN),
+        }
+    }
+}
+
+impl Approximator for TreeEnsembles {
+    type Encoding = ByAction;
+
+    fn new_encoding(&self) -> ByAction {
+        ByAction {
+            inputs: vec![Vec::new(); self.forests.len()],
+            rows: vec![Vec::new(); self.forests.len()],
+            len: 0,
+        }
+    }
+
+    fn encode(&self, set: &TransitionSet, encoding: &mut ByAction) -> Result<(), FqiError> {
+        check_fits(set, self.dim, self.forests.len())?;
+        for l in encoding.len..set.len() {
+            let u = set.actions()[l] as usize;
+            encoding.inputs[u].extend_from_slice(set.state(l));
+            encoding.rows[u].push(l);
+        }
+        encoding.len = set.len();
+        Ok(())
+    }
+
+    fn fit(&mut self, data: &Transitions<ByAction>, targets: &[f64]) -> Result<bool, FqiError> {
+        let by = data.encoding();
+        let fit = self.fits;
+        for u in 0..self.forests.len() {
+            let y: Vec<f64> = by.rows[u].iter().map(|&l| targets[l]).collect();
+            let keep = self.frozen
+                && self.forests[u]
+                    .as_ref()
+                    .is_some_and(|f| f.n_samples() == y.len());
+            if keep {
+                let forest = self.forests[u].as_mut().expect("kept above");
+                forest.refit(&y).map_err(FqiError::Trees)?;
+            } else if y.is_empty() {
+                self.forests[u] = None;
+            } else {
+                let seed = self.forest_seed(fit, u);
+                let forest = Forest::fit(&self.params, &by.inputs[u], self.dim, &y, seed)
+                    .map_err(FqiError::Trees)?;
+                self.forests[u] = Some(forest);
+            }
+        }
+        self.fits += 1;
+        // A leaf is a mean of finite targets (the forest refuses others), so Q̂ stays finite.
+        Ok(true)
+    }
+
+    fn reset(&mut self) {
+        self.fits = 0;
+        self.forests.iter_mut().for_each(|f| *f = None);
+    }
+
+    fn targets(
+        &self,
+        data: &Transitions<ByAction>,
+        discount: f64,
+        out: &mut [f64],
+    ) -> Result<(), FqiError> {
+        let (rewards, terminal) = (data.rewards(), data.terminal());
+        let open: Vec<usize> = (0..data.len()).filter(|&l| !terminal[l]).collect();
+        let mut next = Vec::with_capacity(open.len() * self.dim);
+        for &l in &open {
+            next.extend_from_slice(data.next_state(l));
+        }
+        // max_u Q̂(s′, u) as ActionValues::max_value takes it: from −∞ in action order, NaN wins.
+        let mut best = vec![f64::NEG_INFINITY; open.len()];
+        let mut values = vec![0.0; open.len()];
+        for forest in &self.forests {
+            match forest {
+                Some(f) => f
+                    .predict_into(&next, &mut values)
+                    .map_err(FqiError::Trees)?,
+                None => values.fill(0.0),
+            }
+            for (b, &v) in best.iter_mut().zip(&values) {
+                if !b.is_nan() && (v.is_nan() || v > *b) {
+                    *b = v;
+                }
+            }
+        }
+        for (l, o) in out.iter_mut().enumerate().take(data.len()) {
+            *o = rewards[l];
+        }
+        for (&l, b) in open.iter().zip(best) {
+            out[l] = rewards[l] + discount * b;
+        }
+        Ok(())
+    }
+
+    fn values(&self, data: &Transitions<ByAction>, out: &mut [f64]) -> Result<(), FqiError> {
+        let by = data.encoding();
+        for (u, forest) in self.forests.iter().enumerate() {
+            let rows = &by.rows[u];
+            match forest {
+                // The leaves that hold the training samples: the same bits as a lookup.
+                Some(f) if f.n_samples() == rows.len() => {
+                    for (&l, v) in rows.iter().zip(f.training_predictions()) {
+                        out[l] = v;
+                    }
+                }
+                Some(_) => {
+                    for &l in rows {
+                        out[l] = self.value(data.state(l), u);
+                    }
+                }
+                None => rows.iter().for_each(|&l| out[l] = 0.0),
+            }
+        }
+        Ok(())
+    }
+}
