@@ -36,8 +36,12 @@ pub struct ByAction {
     inputs: Vec<Vec<f64>>,
     /// Per action, the indices in F of its transitions.
     rows: Vec<Vec<usize>>,
-    /// The number of transitions of F covered.
-    len: usize,
+    /// Per transition, its row among its action's transitions.
+    position: Vec<usize>,
+    /// Per transition l, the transition m = l + 1 whose state is s′_l bit for bit (within an
+    /// episode, the next transition), if there is one: action u_m's ensemble holds s′_l as a
+    /// training input, and its value there comes from the leaves without a lookup.
+    link: Vec<Option<usize>>,
 }
 
 impl TreeEnsembles {
@@ -87,6 +91,44 @@ impl TreeEnsembles {
         self.forests.get(action)?.as_ref()
     }
 
+    /// `out[k]` = Q̂(s′_l, u) for l = `open[k]`: from the training leaves of `forest` where s′_l
+    /// is the state of a transition of action u that the forest was grown on, else looked up
+    /// (the same bits either way).
+    fn next_values(
+        &self,
+        data: &Transitions<ByAction>,
+        open: &[usize],
+        u: usize,
+        forest: &Forest,
+        out: &mut [f64],
+    ) -> Result<(), FqiError> {
+        let by = data.encoding();
+        let covers = forest.n_samples() == by.rows[u].len();
+        let trained = if covers {
+            forest.training_predictions()
+        } else {
+            Vec::new()
+        };
+        let (mut lookup, mut states) = (Vec::new(), Vec::new());
+        for (k, &l) in open.iter().enumerate() {
+            match by.link[l] {
+                Some(m) if covers && data.action(m) == u => out[k] = trained[by.position[m]],
+                _ => {
+                    lookup.push(k);
+                    states.extend_from_slice(data.next_state(l));
+                }
+            }
+        }
+        let mut looked_up = vec![0.0; lookup.len()];
+        forest
+            .predict_into(&states, &mut looked_up)
+            .map_err(FqiError::Trees)?;
+        for (&k, v) in lookup.iter().zip(looked_up) {
+            out[k] = v;
+        }
+        Ok(())
+    }
+
     /// The seed of action `action`'s ensemble in fit number `fit`.
     fn forest_seed(&self, fit: u64, action: usize) -> u64 {
         use SeedPart::Int;
@@ -115,18 +157,25 @@ impl Approximator for TreeEnsembles {
         ByAction {
             inputs: vec![Vec::new(); self.forests.len()],
             rows: vec![Vec::new(); self.forests.len()],
-            len: 0,
+            position: Vec::new(),
+            link: Vec::new(),
         }
     }
 
     fn encode(&self, set: &TransitionSet, encoding: &mut ByAction) -> Result<(), FqiError> {
         check_fits(set, self.dim, self.forests.len())?;
-        for l in encoding.len..set.len() {
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        for l in encoding.position.len()..set.len() {
             let u = set.actions()[l] as usize;
+            encoding.position.push(encoding.rows[u].len());
             encoding.inputs[u].extend_from_slice(set.state(l));
             encoding.rows[u].push(l);
+            // The link of l − 1 waits for transition l.
+            if l > 0 && same(set.next_state(l - 1), set.state(l)) {
+                encoding.link[l - 1] = Some(l);
+            }
+            encoding.link.push(None);
         }
-        encoding.len = set.len();
         Ok(())
     }
 
@@ -169,18 +218,12 @@ impl Approximator for TreeEnsembles {
     ) -> Result<(), FqiError> {
         let (rewards, terminal) = (data.rewards(), data.terminal());
         let open: Vec<usize> = (0..data.len()).filter(|&l| !terminal[l]).collect();
-        let mut next = Vec::with_capacity(open.len() * self.dim);
-        for &l in &open {
-            next.extend_from_slice(data.next_state(l));
-        }
         // max_u Q̂(s′, u) as ActionValues::max_value takes it: from −∞ in action order, NaN wins.
         let mut best = vec![f64::NEG_INFINITY; open.len()];
         let mut values = vec![0.0; open.len()];
-        for forest in &self.forests {
+        for (u, forest) in self.forests.iter().enumerate() {
             match forest {
-                Some(f) => f
-                    .predict_into(&next, &mut values)
-                    .map_err(FqiError::Trees)?,
+                Some(f) => self.next_values(data, &open, u, f, &mut values)?,
                 None => values.fill(0.0),
             }
             for (b, &v) in best.iter_mut().zip(&values) {
