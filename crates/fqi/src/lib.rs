@@ -80,6 +80,7 @@ mod explore;
 mod presets;
 mod result;
 mod run;
+mod score;
 pub mod seeds;
 mod theorem1;
 mod transitions;
@@ -100,6 +101,7 @@ pub use crate::run::{
     Outcome, RunOutcome, fitted_q_iteration, fitted_q_iteration_cancellable, fitted_q_iteration_on,
     run_experiment,
 };
+pub use crate::score::discounted_returns;
 pub use crate::theorem1::{Theorem1Report, theorem1_check};
 pub use crate::transitions::Transitions;
 pub use crate::trees::{ByAction, TreeEnsembles};

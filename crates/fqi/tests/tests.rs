@@ -10,6 +10,7 @@ mod mc50;
 mod offline;
 mod presets;
 mod results;
+mod score;
 mod seeds;
 mod tabular;
 mod theorem1;
