@@ -3,6 +3,7 @@
 
 use fqi_transitions::TransitionSet;
 use fqi_trees::{Forest, Method, ValidForestParams};
+use nalgebra::SVector;
 
 use crate::approximator::{ActionValues, Approximator};
 use crate::error::FqiError;
@@ -146,6 +147,34 @@ impl ActionValues for TreeEnsembles {
         match &self.forests[action] {
             None => 0.0,
             Some(forest) => forest.predict_one(state).unwrap_or(f64::NAN),
+        }
+    }
+
+    /// Every action's ensemble looked up at all the states in one batch (the same bits as
+    /// [`value`](Self::value)), then the evaluation's rule: the first action of highest value,
+    /// never a NaN one.
+    fn greedy_actions<const D: usize>(&self, states: &[SVector<f64, D>], out: &mut [usize]) {
+        let flat: Vec<f64> = states.iter().flat_map(|s| s.iter().copied()).collect();
+        let mut best = vec![f64::NEG_INFINITY; states.len()];
+        let mut values = vec![0.0; states.len()];
+        out.iter_mut().for_each(|o| *o = 0);
+        for (u, forest) in self.forests.iter().enumerate() {
+            let read = match forest {
+                Some(f) if D == self.dim => f.predict_into(&flat, &mut values).is_ok(),
+                Some(_) => false,
+                None => {
+                    values.fill(0.0);
+                    true
+                }
+            };
+            if !read {
+                values.fill(f64::NAN);
+            }
+            for ((o, b), &v) in out.iter_mut().zip(&mut best).zip(&values) {
+                if v > *b {
+                    (*o, *b) = (u, v);
+                }
+            }
         }
     }
 }

@@ -168,3 +168,27 @@ fn an_action_without_transitions_has_value_zero_and_a_wrong_dimension_is_refused
     let wrong = TransitionSet::new(3, 2).unwrap();
     assert!(Transitions::encoded(wrong, &q).is_err());
 }
+
+#[test]
+fn the_batched_greedy_actions_are_the_one_at_a_time_rule() {
+    let mut q = ensembles(small(ForestParams::extra_trees(2)), false);
+    let data = Transitions::encoded(ernst_set(30, 6), &q).unwrap();
+    let mut y = data.rewards().to_vec();
+    for _ in 0..3 {
+        q.fit(&data, &y).unwrap();
+        q.targets(&data, DISCOUNT, &mut y).unwrap();
+    }
+    let states: Vec<Vector2<f64>> = (0..41)
+        .flat_map(|i| {
+            (0..41).map(move |j| Vector2::new(-1.0 + 0.05 * i as f64, -3.0 + 0.15 * j as f64))
+        })
+        .collect();
+    let mut batched = vec![9; states.len()];
+    q.greedy_actions(&states, &mut batched);
+    let mut chosen = [0; 2];
+    for (s, &a) in states.iter().zip(&batched) {
+        assert_eq!(a, q.greedy_action(s.as_slice()), "at {s:?}");
+        chosen[a] += 1;
+    }
+    assert!(chosen.iter().all(|&c| c > 0), "{chosen:?}");
+}
