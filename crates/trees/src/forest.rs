@@ -28,6 +28,26 @@ pub struct Forest {
 /// The training samples' largest count: sample indices are `u32`.
 const MAX_SAMPLES: usize = u32::MAX as usize;
 
+/// The leaf of every tree of a [`Forest`] at each of a set of inputs ([`Forest::leaves`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Leaves {
+    n_trees: usize,
+    /// Row-major: the leaf node of tree t at row i is `nodes[i * n_trees + t]`.
+    nodes: Vec<u32>,
+}
+
+impl Leaves {
+    /// The number of inputs.
+    pub fn len(&self) -> usize {
+        self.nodes.len().checked_div(self.n_trees).unwrap_or(0)
+    }
+
+    /// Whether there are no inputs.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+}
+
 impl Forest {
     /// Fits `params.n_trees()` trees on `inputs` (n × `dim`, row-major) and `targets` (n).
     ///
@@ -131,6 +151,60 @@ impl Forest {
         out.par_chunks_mut(chunk)
             .zip(inputs.par_chunks(chunk * self.dim))
             .for_each(|(out, inputs)| lookup::predict_chunk(&self.trees, self.dim, inputs, out));
+        Ok(())
+    }
+
+    /// The leaf of every tree at every row of `inputs`, for predicting at those inputs again
+    /// after [`refit`](Self::refit)s, which keep every leaf where it is
+    /// ([`predict_at_leaves`](Self::predict_at_leaves)).
+    ///
+    /// # Errors
+    /// [`TreesError::ShapeMismatch`] if `inputs.len()` is not a multiple of the dimension.
+    pub fn leaves(&self, inputs: &[f64]) -> Result<Leaves, TreesError> {
+        if !inputs.len().is_multiple_of(self.dim) {
+            return Err(TreesError::ShapeMismatch {
+                what: "number of input values",
+                expected: inputs.len() / self.dim * self.dim,
+                actual: inputs.len(),
+            });
+        }
+        let (n, m, chunk) = (inputs.len() / self.dim, self.trees.len(), lookup::CHUNK);
+        let mut nodes = vec![0; n * m];
+        nodes
+            .par_chunks_mut(chunk * m)
+            .zip(inputs.par_chunks(chunk * self.dim))
+            .for_each(|(nodes, inputs)| {
+                lookup::leaves_chunk(&self.trees, self.dim, inputs, nodes.len() / m, nodes)
+            });
+        Ok(Leaves { n_trees: m, nodes })
+    }
+
+    /// The prediction at the inputs whose `leaves` this forest gave, from its current leaf
+    /// values: the same bits as [`predict`](Self::predict) at those inputs while the structure
+    /// is the one `leaves` was taken from (a [`refit`](Self::refit) keeps it; leaves of another
+    /// forest give another forest's answer, or this error).
+    ///
+    /// # Errors
+    /// [`TreesError::ShapeMismatch`] if `out` does not hold one value per row of `leaves`, or if
+    /// `leaves` names other trees or nodes than the forest has (`out` is then partly written).
+    pub fn predict_at_leaves(&self, leaves: &Leaves, out: &mut [f64]) -> Result<(), TreesError> {
+        let m = self.trees.len();
+        let mismatch = |expected, actual| TreesError::ShapeMismatch {
+            what: "number of leaves",
+            expected,
+            actual,
+        };
+        if leaves.n_trees != m || leaves.nodes.len() != out.len() * m {
+            return Err(mismatch(out.len() * m, leaves.nodes.len()));
+        }
+        for (o, row) in out.iter_mut().zip(leaves.nodes.chunks_exact(m)) {
+            let mut sum = 0.0;
+            for (tree, &node) in self.trees.iter().zip(row) {
+                let value = tree.values.get(node as usize);
+                sum += value.ok_or_else(|| mismatch(tree.values.len(), node as usize + 1))?;
+            }
+            *o = sum / m as f64;
+        }
         Ok(())
     }
 

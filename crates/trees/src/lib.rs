@@ -86,7 +86,7 @@ mod split;
 mod tree;
 
 pub use error::TreesError;
-pub use forest::Forest;
+pub use forest::{Forest, Leaves};
 pub use params::{ForestParams, Method, ValidForestParams};
 
 // The README's example, compiled and run with the doctests (never built otherwise).

@@ -33,8 +33,40 @@ struct Visit {
 
 /// The forest's prediction at every row of `inputs` (`out.len()` rows of `dim` values).
 pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mut [f64]) {
-    let n = out.len();
     out.fill(0.0);
+    walk_chunk(trees, dim, inputs, out.len(), |t, i, node| {
+        out[i as usize] += trees[t].values[node as usize];
+    });
+    let m = trees.len() as f64;
+    for o in out {
+        *o /= m;
+    }
+}
+
+/// The leaf node of every tree at every row of `inputs` (`n` rows of `dim` values), `leaves[i *
+/// trees.len() + t]` for row i and tree t.
+pub(crate) fn leaves_chunk(
+    trees: &[Tree],
+    dim: usize,
+    inputs: &[f64],
+    n: usize,
+    leaves: &mut [u32],
+) {
+    let m = trees.len();
+    walk_chunk(trees, dim, inputs, n, |t, i, node| {
+        leaves[i as usize * m + t] = node
+    });
+}
+
+/// Sends the `n` rows of `inputs` down every tree, tree after tree, and calls `leaf(t, i, node)`
+/// for the leaf `node` of tree t that row i reaches.
+fn walk_chunk(
+    trees: &[Tree],
+    dim: usize,
+    inputs: &[f64],
+    n: usize,
+    mut leaf: impl FnMut(usize, u32, u32),
+) {
     // Attribute j of row i is `x[j * n + i]`.
     let mut x = vec![0.0; n * dim];
     for (i, row) in inputs.chunks_exact(dim).enumerate() {
@@ -44,8 +76,8 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
     }
     let mut index = [(0..n as u32).collect::<Vec<u32>>(), vec![0; n]];
     let mut stack = Vec::new();
-    for tree in trees {
-        let (nodes, values) = (&tree.nodes, &tree.values);
+    for (t, tree) in trees.iter().enumerate() {
+        let nodes = &tree.nodes;
         // Every tree starts from the rows in order in buffer 0; the root's children are in 1.
         for (r, i) in index[0].iter_mut().enumerate() {
             *i = r as u32;
@@ -67,9 +99,8 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
             let is = &is[start..end];
             let node = nodes[visit.node as usize];
             if node.is_leaf() {
-                let value = values[visit.node as usize];
                 for &i in is {
-                    out[i as usize] += value;
+                    leaf(t, i, visit.node);
                 }
                 continue;
             }
@@ -88,7 +119,7 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
                             node.right
                         };
                     }
-                    out[i as usize] += values[at as usize];
+                    leaf(t, i, at);
                 }
                 continue;
             }
@@ -123,9 +154,5 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
                 });
             }
         }
-    }
-    let m = trees.len() as f64;
-    for o in out {
-        *o /= m;
     }
 }

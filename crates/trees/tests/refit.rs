@@ -106,3 +106,25 @@ fn a_refit_with_bad_targets_is_an_error_and_changes_nothing() {
     );
     assert_eq!(f, g);
 }
+
+#[test]
+fn predicting_at_stored_leaves_is_the_lookup_after_every_refit() {
+    let inputs = uniform_inputs(3000, 2, 22);
+    // More rows than one lookup chunk, so that the leaves are taken in parallel pieces.
+    let queries = uniform_inputs(20_000, 2, 23);
+    let p = ForestParams::totally_randomized().check().unwrap();
+    let mut forest = Forest::fit(&p, &inputs, 2, &targets(3000, 3), 9).unwrap();
+    let leaves = forest.leaves(&queries).unwrap();
+    assert_eq!(leaves.len(), 20_000);
+    let mut at_leaves = vec![0.0; 20_000];
+    for seed in [3, 4, 5] {
+        forest.refit(&targets(3000, seed)).unwrap();
+        forest.predict_at_leaves(&leaves, &mut at_leaves).unwrap();
+        assert_eq!(bits(&at_leaves), bits(&forest.predict(&queries).unwrap()));
+    }
+    // Leaves of the wrong shape or of another forest are refused, not read out of bounds.
+    assert!(forest.predict_at_leaves(&leaves, &mut [0.0; 3]).is_err());
+    let small = Forest::fit(&p, &inputs[..20], 2, &targets(10, 1), 9).unwrap();
+    assert!(small.predict_at_leaves(&leaves, &mut at_leaves).is_err());
+    assert!(forest.leaves(&[0.0; 3]).is_err());
+}
