@@ -2,7 +2,7 @@
 //! Geurts & Wehenkel (2005) fit Q̂(·, u) for each action u on the transitions that took it.
 
 use fqi_transitions::TransitionSet;
-use fqi_trees::{Forest, Method, ValidForestParams};
+use fqi_trees::{Forest, Leaves, Method, ValidForestParams};
 use nalgebra::SVector;
 
 use crate::approximator::{ActionValues, Approximator};
@@ -28,6 +28,9 @@ pub struct TreeEnsembles {
     frozen: bool,
     fits: u64,
     forests: Vec<Option<Forest>>,
+    /// Per action, for a frozen forest: the size of F it was stored for and the forest's leaves at
+    /// the next states it looks up.
+    leaves: Vec<Option<(usize, Leaves)>>,
 }
 
 /// The transitions of F split by action: what a [`TreeEnsembles`] fits each ensemble on.
@@ -74,6 +77,7 @@ impl TreeEnsembles {
             frozen,
             fits: 0,
             forests: vec![None; n_actions],
+            leaves: vec![None; n_actions],
         })
     }
 
@@ -93,8 +97,8 @@ impl TreeEnsembles {
     }
 
     /// `out[k]` = Q̂(s′_l, u) for l = `open[k]`: from the training leaves of `forest` where s′_l
-    /// is the state of a transition of action u that the forest was grown on, else looked up
-    /// (the same bits either way).
+    /// is the state of a transition of action u that the forest was grown on, else looked up,
+    /// at the stored leaves of a frozen forest on this set (the same bits every way).
     fn next_values(
         &self,
         data: &Transitions<ByAction>,
@@ -110,23 +114,44 @@ impl TreeEnsembles {
         } else {
             Vec::new()
         };
-        let (mut lookup, mut states) = (Vec::new(), Vec::new());
+        let mut lookup = Vec::new();
         for (k, &l) in open.iter().enumerate() {
             match by.link[l] {
                 Some(m) if covers && data.action(m) == u => out[k] = trained[by.position[m]],
-                _ => {
-                    lookup.push(k);
-                    states.extend_from_slice(data.next_state(l));
-                }
+                _ => lookup.push(k),
             }
         }
         let mut looked_up = vec![0.0; lookup.len()];
-        forest
-            .predict_into(&states, &mut looked_up)
-            .map_err(FqiError::Trees)?;
+        match &self.leaves[u] {
+            Some((len, leaves)) if *len == data.len() => {
+                forest.predict_at_leaves(leaves, &mut looked_up)
+            }
+            _ => forest.predict_into(&lookup_states(data, open, &lookup), &mut looked_up),
+        }
+        .map_err(FqiError::Trees)?;
         for (&k, v) in lookup.iter().zip(looked_up) {
             out[k] = v;
         }
+        Ok(())
+    }
+
+    /// For a frozen forest of action `u` that covers its transitions of `data`: its leaves at the
+    /// next states that [`next_values`](Self::next_values) looks up, kept for the later fits of
+    /// the same set.
+    fn store_leaves(&mut self, data: &Transitions<ByAction>, u: usize) -> Result<(), FqiError> {
+        let Some(forest) = &self.forests[u] else {
+            self.leaves[u] = None;
+            return Ok(());
+        };
+        let by = data.encoding();
+        let open: Vec<usize> = (0..data.len()).filter(|&l| !data.terminal()[l]).collect();
+        let lookup: Vec<usize> = (0..open.len())
+            .filter(|&k| by.link[open[k]].is_none_or(|m| data.action(m) != u))
+            .collect();
+        let leaves = forest
+            .leaves(&lookup_states(data, &open, &lookup))
+            .map_err(FqiError::Trees)?;
+        self.leaves[u] = Some((data.len(), leaves));
         Ok(())
     }
 
@@ -228,6 +253,12 @@ impl Approximator for TreeEnsembles {
                     .map_err(FqiError::Trees)?;
                 self.forests[u] = Some(forest);
             }
+            let stored = self.leaves[u]
+                .as_ref()
+                .is_some_and(|(len, _)| *len == data.len());
+            if self.frozen && !(keep && stored) {
+                self.store_leaves(data, u)?;
+            }
         }
         self.fits += 1;
         // A leaf is a mean of finite targets (the forest refuses others), so Q̂ stays finite.
@@ -237,6 +268,7 @@ impl Approximator for TreeEnsembles {
     fn reset(&mut self) {
         self.fits = 0;
         self.forests.iter_mut().for_each(|f| *f = None);
+        self.leaves.iter_mut().for_each(|l| *l = None);
     }
 
     fn targets(
@@ -291,4 +323,12 @@ impl Approximator for TreeEnsembles {
         }
         Ok(())
     }
+}
+
+/// The next states s′_l, l = `open[k]` for k in `lookup`, row-major.
+fn lookup_states(data: &Transitions<ByAction>, open: &[usize], lookup: &[usize]) -> Vec<f64> {
+    lookup
+        .iter()
+        .flat_map(|&k| data.next_state(open[k]).iter().copied())
+        .collect()
 }

@@ -57,11 +57,23 @@ fn points(data: &Transitions<ByAction>) -> Vec<(Vec<f64>, usize)> {
 
 #[test]
 fn the_batched_targets_and_values_are_the_provided_methods_numbers() {
-    let mut q = ensembles(small(ForestParams::extra_trees(2)), false);
+    // Extra-Trees regrown, and totally randomized trees frozen (their second fit refits and
+    // reads the next states at the leaves stored by the first).
+    for (params, frozen) in [
+        (ForestParams::extra_trees(2), false),
+        (ForestParams::totally_randomized(), true),
+    ] {
+        check_reads(ensembles(small(params), frozen));
+    }
+}
+
+fn check_reads(mut q: TreeEnsembles) {
     let data = Transitions::encoded(ernst_set(30, 1), &q).unwrap();
     let rewards = data.rewards().to_vec();
     assert!(q.fit(&data, &rewards).unwrap());
     let (mut y, mut v) = (vec![0.0; data.len()], vec![0.0; data.len()]);
+    q.targets(&data, DISCOUNT, &mut y).unwrap();
+    q.fit(&data, &y).unwrap();
     q.targets(&data, DISCOUNT, &mut y).unwrap();
     q.values(&data, &mut v).unwrap();
     let mut moved = 0;
