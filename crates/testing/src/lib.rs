@@ -6,7 +6,7 @@
 //!   binary that invokes it. It forwards every call unchanged to [`System`] and keeps, per thread,
 //!   the largest request since the last [`largest_allocation`] on that thread, so tests that run
 //!   in parallel do not see each other's allocations.
-//! - With the `criterion` feature, [`ThreadCpuTime`]: a criterion measurement that reads the
+//! - With the `criterion` feature, `ThreadCpuTime`: a criterion measurement that reads the
 //!   benchmark thread's own CPU time.
 //!
 //! # Example
