@@ -31,21 +31,11 @@ use crate::set::{Columns, TransitionSet};
 /// The largest header the format allows, in bytes.
 pub(crate) const MAX_HEADER_BYTES: usize = 1 << 20;
 
-type HeaderConfig = Configuration<LittleEndian, Fixint, Limit<MAX_HEADER_BYTES>>;
-type PayloadConfig = Configuration<LittleEndian, Fixint>;
-
-fn header_config() -> HeaderConfig {
-    config::standard()
-        .with_little_endian()
-        .with_fixed_int_encoding()
-        .with_limit::<MAX_HEADER_BYTES>()
-}
-
-fn payload_config() -> PayloadConfig {
-    config::standard()
-        .with_little_endian()
-        .with_fixed_int_encoding()
-}
+const HEADER_CONFIG: Configuration<LittleEndian, Fixint, Limit<MAX_HEADER_BYTES>> =
+    PAYLOAD_CONFIG.with_limit::<MAX_HEADER_BYTES>();
+const PAYLOAD_CONFIG: Configuration<LittleEndian, Fixint> = config::standard()
+    .with_little_endian()
+    .with_fixed_int_encoding();
 
 /// Bytes per transition in the payload for state dimension d: two states, an action, a reward and
 /// a status code.
@@ -56,27 +46,17 @@ pub(crate) fn transition_bytes(state_dim: u64) -> u128 {
 /// Bytes per episode in the payload: its length and its end code.
 pub(crate) const EPISODE_BYTES: u128 = 8 + 1;
 
-/// The header as encoded: strings borrowed, counts as `u64`.
+/// The header as encoded (strings borrowed, counts as `u64`), and as decoded before its counts
+/// are trusted.
 #[derive(Serialize, Deserialize)]
-struct HeaderWire<'a> {
+pub(crate) struct HeaderWire<'a> {
     plant: &'a str,
     plant_params: BTreeMap<&'a str, f64>,
-    state_dim: u64,
-    n_actions: u64,
-    n_transitions: u64,
-    n_episodes: u64,
-    metadata: BTreeMap<&'a str, &'a str>,
-}
-
-/// A decoded header, before its counts are trusted.
-pub(crate) struct RawHeader {
-    pub(crate) plant: String,
-    pub(crate) plant_params: BTreeMap<String, f64>,
     pub(crate) state_dim: u64,
     pub(crate) n_actions: u64,
     pub(crate) n_transitions: u64,
     pub(crate) n_episodes: u64,
-    pub(crate) metadata: BTreeMap<String, String>,
+    metadata: BTreeMap<&'a str, &'a str>,
 }
 
 fn wire_of(set: &TransitionSet) -> HeaderWire<'_> {
@@ -107,17 +87,17 @@ fn encode_error(e: bincode::error::EncodeError) -> Error {
 
 /// Encodes the header of `set`.
 pub(crate) fn encode_header(set: &TransitionSet) -> Result<Vec<u8>> {
-    bincode::serde::encode_to_vec(wire_of(set), header_config()).map_err(encode_error)
+    bincode::serde::encode_to_vec(wire_of(set), HEADER_CONFIG).map_err(encode_error)
 }
 
 /// Decodes a header that must fill `bytes` exactly and be canonical.
-pub(crate) fn decode_header(bytes: &[u8]) -> Result<RawHeader> {
+pub(crate) fn decode_header(bytes: &[u8]) -> Result<HeaderWire<'_>> {
     let malformed = |reason: String| Error::Malformed {
         part: "header",
         reason,
     };
     let (wire, used): (HeaderWire<'_>, usize) =
-        bincode::serde::borrow_decode_from_slice(bytes, header_config())
+        bincode::serde::borrow_decode_from_slice(bytes, HEADER_CONFIG)
             .map_err(|e| malformed(e.to_string()))?;
     if used != bytes.len() {
         return Err(malformed(format!(
@@ -125,67 +105,26 @@ pub(crate) fn decode_header(bytes: &[u8]) -> Result<RawHeader> {
             bytes.len()
         )));
     }
-    let again = bincode::serde::encode_to_vec(&wire, header_config()).map_err(encode_error)?;
+    let again = bincode::serde::encode_to_vec(&wire, HEADER_CONFIG).map_err(encode_error)?;
     if again != bytes {
         return Err(malformed(
             "its maps are not in canonical form (duplicate or unsorted keys)".to_owned(),
         ));
     }
-    Ok(RawHeader {
-        plant: wire.plant.to_owned(),
-        plant_params: wire
-            .plant_params
-            .iter()
-            .map(|(&k, &v)| (k.to_owned(), v))
-            .collect(),
-        state_dim: wire.state_dim,
-        n_actions: wire.n_actions,
-        n_transitions: wire.n_transitions,
-        n_episodes: wire.n_episodes,
-        metadata: wire
-            .metadata
-            .iter()
-            .map(|(&k, &v)| (k.to_owned(), v.to_owned()))
-            .collect(),
-    })
+    Ok(wire)
 }
 
 /// A column written as a serde tuple: its values with no length prefix.
-struct Column<'a, T>(&'a [T]);
+struct Column<I>(I);
 
-impl<T: Serialize> Serialize for Column<'_, T> {
+impl<I: ExactSizeIterator + Clone> Serialize for Column<I>
+where
+    I::Item: Serialize,
+{
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         let mut tuple = serializer.serialize_tuple(self.0.len())?;
-        for v in self.0 {
-            tuple.serialize_element(v)?;
-        }
-        tuple.end()
-    }
-}
-
-/// Status codes of a set, written as a tuple of `u8`.
-struct StatusColumn<'a>(&'a TransitionSet);
-
-impl Serialize for StatusColumn<'_> {
-    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let statuses = self.0.statuses();
-        let mut tuple = serializer.serialize_tuple(statuses.len())?;
-        for s in statuses {
-            tuple.serialize_element(&s.code())?;
-        }
-        tuple.end()
-    }
-}
-
-/// Episodes of a set, written as a tuple of (length `u64`, end code `u8`).
-struct EpisodeColumn<'a>(&'a TransitionSet);
-
-impl Serialize for EpisodeColumn<'_> {
-    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let episodes = self.0.episodes();
-        let mut tuple = serializer.serialize_tuple(episodes.len())?;
-        for e in episodes {
-            tuple.serialize_element(&(e.len as u64, e.end.code()))?;
+        for v in self.0.clone() {
+            tuple.serialize_element(&v)?;
         }
         tuple.end()
     }
@@ -194,14 +133,15 @@ impl Serialize for EpisodeColumn<'_> {
 /// Encodes the payload of `set` onto the end of `out`.
 pub(crate) fn encode_payload(set: &TransitionSet, out: &mut Vec<u8>) -> Result<()> {
     let payload = (
-        Column(set.states()),
-        Column(set.actions()),
-        Column(set.rewards()),
-        Column(set.next_states()),
-        StatusColumn(set),
-        EpisodeColumn(set),
+        Column(set.states().iter()),
+        Column(set.actions().iter()),
+        Column(set.rewards().iter()),
+        Column(set.next_states().iter()),
+        Column(set.statuses().iter().map(|s| s.code())),
+        // Per episode its length (`u64`) and end code (`u8`).
+        Column(set.episodes().iter().map(|e| (e.len as u64, e.end.code()))),
     );
-    bincode::serde::encode_into_std_write(payload, out, payload_config())
+    bincode::serde::encode_into_std_write(payload, out, PAYLOAD_CONFIG)
         .map(|_| ())
         .map_err(encode_error)
 }
@@ -210,15 +150,6 @@ pub(crate) fn encode_payload(set: &TransitionSet, out: &mut Vec<u8>) -> Result<(
 struct ColumnSeed<T> {
     len: usize,
     _t: PhantomData<T>,
-}
-
-impl<T> ColumnSeed<T> {
-    fn new(len: usize) -> Self {
-        Self {
-            len,
-            _t: PhantomData,
-        }
-    }
 }
 
 impl<'de, T: Deserialize<'de>> DeserializeSeed<'de> for ColumnSeed<T> {
@@ -286,8 +217,11 @@ impl<'de> Visitor<'de> for PayloadSeed {
             index: usize,
             visitor: &PayloadSeed,
         ) -> Result<Vec<T>, A::Error> {
-            seq.next_element_seed(ColumnSeed::new(len))?
-                .ok_or_else(|| serde::de::Error::invalid_length(index, visitor))
+            seq.next_element_seed(ColumnSeed {
+                len,
+                _t: PhantomData,
+            })?
+            .ok_or_else(|| serde::de::Error::invalid_length(index, visitor))
         }
         let (n, nd) = (self.n, self.n * self.d);
         Ok((
@@ -303,7 +237,7 @@ impl<'de> Visitor<'de> for PayloadSeed {
 
 /// Decodes a payload whose size the caller has checked against the header's counts, and hands
 /// the columns to the set's validation.
-pub(crate) fn decode_payload(bytes: &[u8], header: RawHeader) -> Result<TransitionSet> {
+pub(crate) fn decode_payload(bytes: &[u8], header: HeaderWire<'_>) -> Result<TransitionSet> {
     let malformed = |reason: String| Error::Malformed {
         part: "payload",
         reason,
@@ -315,7 +249,7 @@ pub(crate) fn decode_payload(bytes: &[u8], header: RawHeader) -> Result<Transiti
         n_episodes: header.n_episodes as usize,
     };
     let ((states, actions, rewards, next_states, status_codes, episodes), used) =
-        bincode::serde::seed_decode_from_slice(seed, bytes, payload_config())
+        bincode::serde::seed_decode_from_slice(seed, bytes, PAYLOAD_CONFIG)
             .map_err(|e| malformed(e.to_string()))?;
     if used != bytes.len() {
         return Err(malformed(format!(
@@ -324,9 +258,17 @@ pub(crate) fn decode_payload(bytes: &[u8], header: RawHeader) -> Result<Transiti
         )));
     }
     TransitionSet::from_columns(Columns {
-        plant: header.plant,
-        plant_params: header.plant_params,
-        metadata: header.metadata,
+        plant: header.plant.to_owned(),
+        plant_params: header
+            .plant_params
+            .iter()
+            .map(|(&k, &v)| (k.to_owned(), v))
+            .collect(),
+        metadata: header
+            .metadata
+            .iter()
+            .map(|(&k, &v)| (k.to_owned(), v.to_owned()))
+            .collect(),
         state_dim: header.state_dim as usize,
         n_actions: header.n_actions as usize,
         states,

@@ -37,6 +37,15 @@ use crate::status::Status;
 
 const FORMAT_LINE: &str = "fqi-transitions csv";
 
+/// An [`Error::Csv`] at `line` (`-` for `column` when the whole record is at fault).
+fn csv_err(line: u64, column: &str, message: String) -> Error {
+    Error::Csv {
+        line,
+        column: column.to_owned(),
+        message,
+    }
+}
+
 fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
@@ -65,14 +74,10 @@ fn unescape(s: &str, line: u64) -> Result<String> {
             Some('n') => out.push('\n'),
             Some('r') => out.push('\r'),
             other => {
-                return Err(Error::Csv {
-                    line,
-                    column: "-".to_owned(),
-                    message: format!(
-                        "an escape should be one of \\\\ \\t \\n \\r, but is \\{}",
-                        other.map(String::from).unwrap_or_default()
-                    ),
-                });
+                let other = other.map(String::from).unwrap_or_default();
+                let message =
+                    format!("an escape should be one of \\\\ \\t \\n \\r, but is \\{other}");
+                return Err(csv_err(line, "-", message));
             }
         }
     }
@@ -92,11 +97,7 @@ pub(crate) fn csv_columns(d: usize) -> Vec<String> {
 
 fn csv_error(e: &csv::Error, line_offset: u64) -> Error {
     let line = e.position().map_or(0, |p| p.line()) + line_offset;
-    Error::Csv {
-        line,
-        column: "-".to_owned(),
-        message: e.to_string(),
-    }
+    csv_err(line, "-", e.to_string())
 }
 
 /// Header fields read from `#` lines.
@@ -110,11 +111,7 @@ struct Preamble {
 }
 
 fn parse_preamble_line(p: &mut Preamble, text: &str, line: u64) -> Result<()> {
-    let bad = |message: String| Error::Csv {
-        line,
-        column: "-".to_owned(),
-        message,
-    };
+    let bad = |message| csv_err(line, "-", message);
     let body = text
         .strip_prefix('#')
         .unwrap_or(text)
@@ -210,11 +207,6 @@ impl TransitionSet {
     /// # Errors
     /// [`Error::Csv`] if writing to `writer` fails.
     pub fn write_csv<W: Write>(&self, writer: W) -> Result<()> {
-        let io_error = |e: std::io::Error| Error::Csv {
-            line: 0,
-            column: "-".to_owned(),
-            message: e.to_string(),
-        };
         let mut csv = csv::Writer::from_writer(writer);
         let to_err = |e: csv::Error| csv_error(&e, 0);
         csv.write_record(csv_columns(self.state_dim()))
@@ -241,7 +233,7 @@ impl TransitionSet {
                 csv.write_record(None::<&[u8]>).map_err(to_err)?;
             }
         }
-        csv.flush().map_err(io_error)
+        csv.flush().map_err(|e| csv_err(0, "-", e.to_string()))
     }
 
     /// The rows of the set as CSV text, the column row first (as [`Self::write_csv`]).
@@ -299,14 +291,11 @@ impl TransitionSet {
     /// validation errors of [`Self::push`] (every error of a row is told by the file's line,
     /// 1-based, `#` lines and the column row included); [`Error::CsvHeader`] for a header without
     /// the format's columns.
-    pub fn read_csv<R: Read>(reader: R) -> Result<Self> {
+    pub fn read_csv<R: Read>(mut reader: R) -> Result<Self> {
         let mut text = String::new();
-        let mut reader = reader;
-        reader.read_to_string(&mut text).map_err(|e| Error::Csv {
-            line: 0,
-            column: "-".to_owned(),
-            message: format!("cannot read the text: {e}"),
-        })?;
+        reader
+            .read_to_string(&mut text)
+            .map_err(|e| csv_err(0, "-", format!("cannot read the text: {e}")))?;
         Self::parse_csv(&text)
     }
 
@@ -323,11 +312,7 @@ impl TransitionSet {
             let line_no = i as u64 + 1;
             parse_preamble_line(&mut pre, line.trim_end_matches('\r'), line_no).map_err(
                 |e| match e {
-                    Error::Csv { line, message, .. } => Error::Csv {
-                        line,
-                        column: "metadata".to_owned(),
-                        message,
-                    },
+                    Error::Csv { line, message, .. } => csv_err(line, "metadata", message),
                     other => other,
                 },
             )?;
@@ -401,11 +386,7 @@ fn parse_with(mut pre: Preamble, text: &str) -> Result<TransitionSet> {
     *set.metadata_mut() = pre.metadata;
     let mut previous: Option<(u64, u64)> = None;
     for row in &rows {
-        let bad = |column: &str, message: String| Error::Csv {
-            line: row.line,
-            column: column.to_owned(),
-            message,
-        };
+        let bad = |column: &str, message| csv_err(row.line, column, message);
         match previous {
             None if row.episode != 0 || row.step != 0 => {
                 return Err(bad(
@@ -488,10 +469,9 @@ fn parse_with(mut pre: Preamble, text: &str) -> Result<TransitionSet> {
 
 fn parse_row(record: &csv::StringRecord, names: &[String], d: usize, line: u64) -> Result<Row> {
     let field = |j: usize| record.get(j).unwrap_or("");
-    let bad = |j: usize, what: &str| Error::Csv {
-        line,
-        column: names[j].clone(),
-        message: format!("{} should be {what}, but is `{}`", names[j], field(j)),
+    let bad = |j: usize, what: &str| {
+        let message = format!("{} should be {what}, but is `{}`", names[j], field(j));
+        csv_err(line, &names[j], message)
     };
     let int = |j: usize| {
         field(j)

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::codec::{self, EPISODE_BYTES, MAX_HEADER_BYTES};
 use crate::error::{Error, Result};
-use crate::set::{MAX_N_ACTIONS, MAX_STATE_DIM, TransitionSet};
+use crate::set::{TransitionSet, check_dims};
 
 /// The eight bytes every `.fqt` file starts with. Like PNG's signature, the non-ASCII first byte
 /// and the CR LF / EOF bytes make text-mode transfers and accidental text files fail loudly.
@@ -22,16 +22,11 @@ const PREAMBLE_BYTES: usize = 28;
 /// The trailing CRC-32.
 const CHECKSUM_BYTES: usize = 4;
 
-fn read_u32(bytes: &[u8], at: usize) -> u32 {
-    let mut b = [0; 4];
-    b.copy_from_slice(&bytes[at..at + 4]);
-    u32::from_le_bytes(b)
-}
-
-fn read_u64(bytes: &[u8], at: usize) -> u64 {
-    let mut b = [0; 8];
-    b.copy_from_slice(&bytes[at..at + 8]);
-    u64::from_le_bytes(b)
+/// The `N` bytes at `at` (the caller checked that they are present).
+fn read<const N: usize>(bytes: &[u8], at: usize) -> [u8; N] {
+    let mut b = [0; N];
+    b.copy_from_slice(&bytes[at..at + N]);
+    b
 }
 
 fn truncated(part: &'static str, needed: u128, available: usize) -> Error {
@@ -95,7 +90,7 @@ impl TransitionSet {
         if len < 12 {
             return Err(truncated("version", 12, len));
         }
-        let version = read_u32(bytes, 8);
+        let version = u32::from_le_bytes(read(bytes, 8));
         if version != FORMAT_VERSION {
             return Err(Error::UnsupportedVersion {
                 found: version,
@@ -105,8 +100,8 @@ impl TransitionSet {
         if len < PREAMBLE_BYTES {
             return Err(truncated("lengths", PREAMBLE_BYTES as u128, len));
         }
-        let header_len = read_u64(bytes, 12);
-        let payload_len = read_u64(bytes, 20);
+        let header_len = u64::from_le_bytes(read(bytes, 12));
+        let payload_len = u64::from_le_bytes(read(bytes, 20));
         if header_len > MAX_HEADER_BYTES as u64 {
             return Err(Error::HeaderTooLarge {
                 len: header_len,
@@ -128,29 +123,14 @@ impl TransitionSet {
         }
         // From here on every offset is below `len`.
         let body_end = len - CHECKSUM_BYTES;
-        let stored = read_u32(bytes, body_end);
+        let stored = u32::from_le_bytes(read(bytes, body_end));
         let computed = crc32fast::hash(&bytes[..body_end]);
         if stored != computed {
             return Err(Error::ChecksumMismatch { stored, computed });
         }
         let header_end = PREAMBLE_BYTES + header_len as usize;
         let header = codec::decode_header(&bytes[PREAMBLE_BYTES..header_end])?;
-        if !(1..=MAX_STATE_DIM as u64).contains(&header.state_dim) {
-            return Err(Error::InvalidDimension {
-                field: "state_dim",
-                min: 1,
-                max: MAX_STATE_DIM as u64,
-                value: header.state_dim,
-            });
-        }
-        if !(1..=MAX_N_ACTIONS as u64).contains(&header.n_actions) {
-            return Err(Error::InvalidDimension {
-                field: "n_actions",
-                min: 1,
-                max: MAX_N_ACTIONS as u64,
-                value: header.n_actions,
-            });
-        }
+        check_dims(header.state_dim, header.n_actions)?;
         // The counts decide every allocation below: check them against the bytes present first.
         let needed = u128::from(header.n_transitions) * codec::transition_bytes(header.state_dim)
             + u128::from(header.n_episodes) * EPISODE_BYTES;

@@ -33,7 +33,7 @@ pub struct Header {
 }
 
 /// Counts and ranges of a set, as `cargo xtask transitions inspect` prints them.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Transitions whose status is continuing, goal, failure (in [`Status::ALL`] order).
     pub transitions_by_status: [usize; 3],
@@ -49,22 +49,22 @@ pub struct Summary {
     pub reward_range: Option<(f64, f64)>,
 }
 
-fn check_dims(state_dim: usize, n_actions: usize) -> Result<()> {
-    if !(1..=MAX_STATE_DIM).contains(&state_dim) {
-        return Err(Error::InvalidDimension {
-            field: "state_dim",
-            min: 1,
-            max: MAX_STATE_DIM as u64,
-            value: state_dim as u64,
-        });
-    }
-    if !(1..=MAX_N_ACTIONS).contains(&n_actions) {
-        return Err(Error::InvalidDimension {
-            field: "n_actions",
-            min: 1,
-            max: MAX_N_ACTIONS as u64,
-            value: n_actions as u64,
-        });
+/// [`Error::InvalidDimension`] unless `1 <= state_dim <= MAX_STATE_DIM` and
+/// `1 <= n_actions <= MAX_N_ACTIONS`.
+pub(crate) fn check_dims(state_dim: u64, n_actions: u64) -> Result<()> {
+    let limits = [
+        ("state_dim", state_dim, MAX_STATE_DIM as u64),
+        ("n_actions", n_actions, MAX_N_ACTIONS as u64),
+    ];
+    for (field, value, max) in limits {
+        if !(1..=max).contains(&value) {
+            return Err(Error::InvalidDimension {
+                field,
+                min: 1,
+                max,
+                value,
+            });
+        }
     }
     Ok(())
 }
@@ -171,7 +171,7 @@ impl TransitionSet {
     /// [`Error::InvalidDimension`] unless `1 <= state_dim <= MAX_STATE_DIM` and
     /// `1 <= n_actions <= MAX_N_ACTIONS`.
     pub fn new(state_dim: usize, n_actions: usize) -> Result<Self> {
-        check_dims(state_dim, n_actions)?;
+        check_dims(state_dim as u64, n_actions as u64)?;
         Ok(Self {
             plant: String::new(),
             plant_params: BTreeMap::new(),
@@ -312,18 +312,10 @@ impl TransitionSet {
 
     /// Counts by status and episode end, and the reward range.
     pub fn summary(&self) -> Summary {
-        let mut transitions_by_status = [0; 3];
+        let mut summary = Summary::default();
         for s in &self.statuses {
-            transitions_by_status[usize::from(s.code())] += 1;
+            summary.transitions_by_status[usize::from(s.code())] += 1;
         }
-        let mut summary = Summary {
-            transitions_by_status,
-            episodes_goal: 0,
-            episodes_failure: 0,
-            episodes_truncated: 0,
-            episodes_open: 0,
-            reward_range: None,
-        };
         for e in &self.episodes {
             match e.end {
                 EpisodeEnd::Open => summary.episodes_open += 1,
@@ -412,8 +404,6 @@ impl TransitionSet {
     /// An empty episode builder with this set's dimensions.
     pub fn new_episode(&self) -> EpisodeBuilder {
         EpisodeBuilder {
-            state_dim: self.state_dim,
-            n_actions: self.n_actions,
             inner: Self::new(self.state_dim, self.n_actions)
                 .expect("the set's own dimensions are valid"),
         }
@@ -427,28 +417,25 @@ impl TransitionSet {
     /// [`Error::EpisodeOpen`] if the set's last episode is still open. Nothing is appended on
     /// error.
     pub fn append_episode(&mut self, episode: EpisodeBuilder) -> Result<()> {
-        if episode.state_dim != self.state_dim {
+        let e = episode.inner;
+        let dims = [
+            ("episode state", self.state_dim, e.state_dim),
+            ("episode action set", self.n_actions, e.n_actions),
+        ];
+        if let Some(&(what, expected, found)) = dims.iter().find(|(_, a, b)| a != b) {
             return Err(Error::DimensionMismatch {
-                what: "episode state",
-                expected: self.state_dim,
-                found: episode.state_dim,
+                what,
+                expected,
+                found,
             });
         }
-        if episode.n_actions != self.n_actions {
-            return Err(Error::DimensionMismatch {
-                what: "episode action set",
-                expected: self.n_actions,
-                found: episode.n_actions,
-            });
-        }
-        if episode.inner.is_empty() {
+        if e.is_empty() {
             return Err(Error::EmptyEpisode);
         }
         if self.has_open_episode() {
             return Err(Error::EpisodeOpen);
         }
         let start = self.len();
-        let e = episode.inner;
         self.states.extend_from_slice(&e.states);
         self.actions.extend_from_slice(&e.actions);
         self.rewards.extend_from_slice(&e.rewards);
@@ -464,7 +451,7 @@ impl TransitionSet {
 
     /// Builds a set from columns read from a file, validating every invariant.
     pub(crate) fn from_columns(c: Columns) -> Result<Self> {
-        check_dims(c.state_dim, c.n_actions)?;
+        check_dims(c.state_dim as u64, c.n_actions as u64)?;
         check_params(&c.plant_params)?;
         let n = c.actions.len();
         let d = c.state_dim;
@@ -584,8 +571,6 @@ fn check_episodes(raw: &[(u64, u8)], statuses: &[Status]) -> Result<Vec<Episode>
 /// Useful when episodes are collected apart (on other threads, say) and appended in order.
 #[derive(Debug, Clone)]
 pub struct EpisodeBuilder {
-    state_dim: usize,
-    n_actions: usize,
     inner: TransitionSet,
 }
 
@@ -596,8 +581,6 @@ impl EpisodeBuilder {
     /// [`Error::InvalidDimension`] as for [`TransitionSet::new`].
     pub fn new(state_dim: usize, n_actions: usize) -> Result<Self> {
         Ok(Self {
-            state_dim,
-            n_actions,
             inner: TransitionSet::new(state_dim, n_actions)?,
         })
     }

@@ -95,12 +95,10 @@ impl EpisodeEnd {
 
     /// The end of a file code, if it is one.
     pub fn from_code(code: u8) -> Option<EpisodeEnd> {
-        match code {
-            0 => Some(EpisodeEnd::Open),
-            1 => Some(EpisodeEnd::Terminated),
-            2 => Some(EpisodeEnd::Truncated),
-            _ => None,
-        }
+        use EpisodeEnd::*;
+        [Open, Terminated, Truncated]
+            .get(usize::from(code))
+            .copied()
     }
 }
 
