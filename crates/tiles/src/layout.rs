@@ -147,19 +147,18 @@ fn bias(v: u32) -> i32 {
 /// The denominator of random offsets: u_kj = m_kj / 2³⁰.
 const RANDOM_DENOMINATOR: u32 = 1 << 30;
 
-/// The offsets u_kj = m_kj / Q ∈ [0, 1) of every grid as numerators m (dimension-major) and
-/// their denominator Q.
-fn offset_numerators(params: &LayoutParams, padded_grids: usize) -> (Vec<u32>, u32) {
+/// The offsets u_kj = m_kj / Q ∈ [0, 1) of every grid as numerators m (dimension-major, each
+/// dimension padded to `gp` grids) and their denominator Q.
+fn offset_numerators(params: &LayoutParams, gp: usize) -> (Vec<u32>, u32) {
     let g = params.n_grids;
     let d = params.dims.len();
-    let (padded, width) = (padded_grids, padded_grids);
     let from_delta = |delta: &[u32]| {
-        let mut m = vec![0; padded * d];
+        let mut m = vec![0; gp * d];
         for (j, &dj) in delta.iter().enumerate() {
             for k in 0..g {
                 // frac(k·δ/g) = ((k·δ) mod g) / g, exactly.
                 let num = (k as u128 * u128::from(dj)) % g as u128;
-                m[j * width + k] = u32::try_from(num).expect("validated: n_grids ≤ u32::MAX");
+                m[j * gp + k] = u32::try_from(num).expect("validated: n_grids ≤ u32::MAX");
             }
         }
         (m, u32::try_from(g).expect("validated: n_grids ≤ u32::MAX"))
@@ -170,10 +169,10 @@ fn offset_numerators(params: &LayoutParams, padded_grids: usize) -> (Vec<u32>, u
         Offsets::Explicit(delta) => from_delta(delta),
         Offsets::Random { seed } => {
             let mut rng = ChaCha8Rng::seed_from_u64(*seed);
-            let mut m = vec![0; padded * d];
+            let mut m = vec![0; gp * d];
             for k in 0..g {
                 for j in 0..d {
-                    m[j * width + k] = rng.random_range(0..RANDOM_DENOMINATOR);
+                    m[j * gp + k] = rng.random_range(0..RANDOM_DENOMINATOR);
                 }
             }
             (m, RANDOM_DENOMINATOR)
@@ -309,11 +308,7 @@ impl Layout {
     /// # Panics
     /// If `grid ≥ n_grids` or `dimension ≥ dim`.
     pub fn offset(&self, grid: usize, dimension: usize) -> f64 {
-        let g = self.n_grids();
-        assert!(
-            grid < g,
-            "grid {grid} is out of range for a layout of {g} grids"
-        );
+        self.check_grid(grid);
         let dim = &self.dims[dimension];
         f64::from(self.numerators[dimension * self.padded_grids + grid])
             / f64::from(self.denominator)
@@ -326,11 +321,7 @@ impl Layout {
     /// If `grid ≥ n_grids`, `state.len() != dim` or `out.len() != dim`.
     pub fn cells(&self, state: &[f64], grid: usize, out: &mut [u32]) {
         self.check_state(state);
-        let g = self.n_grids();
-        assert!(
-            grid < g,
-            "grid {grid} is out of range for a layout of {g} grids"
-        );
+        self.check_grid(grid);
         assert_eq!(
             out.len(),
             self.dim(),
@@ -537,9 +528,8 @@ impl Layout {
             }
             let tail = chunks.into_remainder();
             if !tail.is_empty() {
-                for (o, &a) in tail.iter_mut().zip(&chunk(g / LANES)) {
-                    *o = a;
-                }
+                let n = tail.len();
+                tail.copy_from_slice(&chunk(g / LANES)[..n]);
             }
         } else {
             for (o, &base) in out.iter_mut().zip(&self.grid_base) {
@@ -557,29 +547,17 @@ impl Layout {
     /// The base feature of grid `k` alone (used by the iterator and by hashing).
     #[inline]
     fn grid_feature(&self, state: &[f64], k: usize) -> u32 {
-        match self.hash_slots {
-            None => {
-                let mut index = self.grid_base[k];
-                for (j, (dim, &x)) in self.dims.iter().zip(state).enumerate() {
-                    let split = Dim::split(dim.position(x), self.denominator);
-                    index +=
-                        dim.cell(split, self.numerators[j * self.padded_grids + k]) * dim.stride;
-                }
-                index
-            }
-            Some(slots) => {
-                let cells = self
-                    .dims
-                    .iter()
-                    .zip(state)
-                    .enumerate()
-                    .map(|(j, (dim, &x))| {
-                        let split = Dim::split(dim.position(x), self.denominator);
-                        dim.cell(split, self.numerators[j * self.padded_grids + k])
-                    });
-                self.hashed(k, slots, cells)
-            }
-        }
+        let gp = self.padded_grids;
+        let cells = self
+            .dims
+            .iter()
+            .zip(state)
+            .enumerate()
+            .map(|(j, (dim, &x))| {
+                let split = Dim::split(dim.position(x), self.denominator);
+                (dim, dim.cell(split, self.numerators[j * gp + k]))
+            });
+        self.feature_of_cells(k, cells)
     }
 
     /// The base feature of grid `k` from the splits of the state's positions.
@@ -592,16 +570,17 @@ impl Layout {
             .zip(splits)
             .enumerate()
             .map(|(j, (dim, &sp))| (dim, dim.cell(sp, self.numerators[j * gp + k])));
-        match self.hash_slots {
-            None => cells.fold(self.grid_base[k], |index, (dim, c)| index + c * dim.stride),
-            Some(slots) => self.hashed(k, slots, cells.map(|(_, c)| c)),
-        }
+        self.feature_of_cells(k, cells)
     }
 
-    /// The hashed base feature of grid `k` with the given cells.
+    /// The base feature of grid `k` with the given cells (each with its dimension), hashed or
+    /// not.
     #[inline(always)]
-    fn hashed(&self, k: usize, slots: u64, cells: impl Iterator<Item = u32>) -> u32 {
-        let h = cells.fold(hash_seed(k), hash_mix);
+    fn feature_of_cells<'a>(&self, k: usize, cells: impl Iterator<Item = (&'a Dim, u32)>) -> u32 {
+        let Some(slots) = self.hash_slots else {
+            return cells.fold(self.grid_base[k], |index, (dim, c)| index + c * dim.stride);
+        };
+        let h = cells.fold(hash_seed(k), |h, (_, c)| hash_mix(h, c));
         // Lemire's multiply-shift reduction of the mixed hash into [0, slots).
         let slot = ((u128::from(splitmix64(h)) * u128::from(slots)) >> 64) as u64;
         let n_actions = self.params.n_actions as u64;
@@ -616,6 +595,14 @@ impl Layout {
             self.dims.len(),
             "the state should have dim = {} coordinates",
             self.dims.len()
+        );
+    }
+
+    fn check_grid(&self, grid: usize) {
+        let g = self.n_grids();
+        assert!(
+            grid < g,
+            "grid {grid} is out of range for a layout of {g} grids"
         );
     }
 
@@ -677,9 +664,8 @@ impl Iterator for Features<'_> {
         } else {
             layout.grid_feature(self.state, self.grid)
         };
-        let feature = base + self.action;
         self.grid += 1;
-        Some(feature)
+        Some(base + self.action)
     }
 
     fn size_hint(&self) -> (usize, Option<usize>) {
