@@ -10,12 +10,9 @@ use crate::error::FqiError;
 use crate::transitions::Transitions;
 
 /// A Q-function over continuous states (`&[f64]`, of the plant's dimension) and the discrete
-/// actions 0 … `n_actions − 1`.
-///
-/// The contract that fitted Q iteration relies on (model.md §5.10): reads are pure (the same
-/// value until the next [`fit`](Approximator::fit) or [`reset`](Approximator::reset)); the greedy
-/// actions follow the rules of their methods, so that the run's random stream is used as
-/// model.md §5.2 says; an overridden method gives the numbers of its provided version.
+/// actions 0 … `n_actions − 1`. Reads are pure (the same value until the next
+/// [`fit`](Approximator::fit) or [`reset`](Approximator::reset)), and an overridden method gives
+/// the numbers of its provided version (model.md §5.10).
 pub trait ActionValues {
     /// The number of discrete actions, at least 1.
     fn n_actions(&self) -> usize;
@@ -95,30 +92,16 @@ pub trait ActionValues {
 }
 
 /// A Q-function approximator that fitted Q iteration can fit: the "supervised learning method"
-/// of the paper's Fig. 1 (model.md §5.10).
+/// of the paper's Fig. 1, with the contract of model.md §5.10.
 ///
 /// Per round, fitted Q iteration explores (reading Q̂ through [`ActionValues`]), appends the new
-/// transitions to F and calls [`encode`](Self::encode); then, per iteration N of the inference
-/// loop, it takes the targets of Q̂_{N−1} on F, calls [`reset`](Self::reset) if the configuration
-/// asks for weight reset, [`fit`](Self::fit)s Q̂_N, and takes Q̂_N's values on F for the Bellman
-/// residual BR_N = (1/|F|) Σ_l (Q̂_N(x_l) − Q̂_{N−1}(x_l))² (squares summed in collection order).
-/// The contract:
-///
-/// - **Targets** ([`targets`](Self::targets)): y_l = r_l if transition l is terminal, else
-///   y_l = r_l + γ max_u Q̂(s′_l, u) ([`ActionValues::max_value`]).
-/// - **Values** ([`values`](Self::values)): Q̂(x_l) at each training input x_l = (s_l, u_l).
-/// - **Fit** ([`fit`](Self::fit)): the approximator learns from TF = {(x_l, y_l)}, one target per
-///   transition of F in collection order (how often and in what order it presents each pattern
-///   is its own business; the CMACs present each `n_duplicates` times). It starts from its
-///   current parameters (**warm start**: nothing is reset between iterations) and reports
-///   whether every parameter is still finite; `false` stops the run as diverged (model.md §5.5).
-/// - **Reset** ([`reset`](Self::reset)): back to Q̂₀, the state the approximator was built in
-///   (for the CMACs: zero weights, no weight updated yet), as if a new approximator were taken.
-/// - **Determinism**: the results depend only on the inputs and the approximator's own seeded
-///   state, never on timing or threads, so that a run is bit-identical for any thread count.
-/// - [`targets_and_values`](Self::targets_and_values) gives the numbers of
-///   [`targets`](Self::targets) and [`values`](Self::values) from the same parameters; an
-///   approximator may override it with a fused pass.
+/// transitions to F and calls [`encode`](Self::encode); then, per iteration N, it takes the
+/// [`targets`](Self::targets) of Q̂_{N−1} on F, calls [`reset`](Self::reset) if the configuration
+/// asks for weight reset, [`fit`](Self::fit)s Q̂_N (**warm start**: from the current parameters),
+/// and takes Q̂_N's [`values`](Self::values) on F for the Bellman residual BR_N (model.md §5.3).
+/// Results must depend only on the inputs and the approximator's own seeded state, so that a run
+/// is bit-identical for any thread count; an overridden provided method (such as a fused
+/// [`targets_and_values`](Self::targets_and_values)) gives the numbers of the provided version.
 pub trait Approximator: ActionValues {
     /// What the approximator computes once per transition of F and keeps (the CMAC's active
     /// features of (s, u) and base features of s′); `()` if it reads the transitions themselves.
@@ -141,8 +124,10 @@ pub trait Approximator: ActionValues {
         Ok(())
     }
 
-    /// Fits Q̂_N to TF: the training inputs (s_l, u_l) of `data` with `targets[l]` each, starting
-    /// from the current parameters. Returns whether every parameter is finite afterwards.
+    /// Fits Q̂_N to TF: the training inputs (s_l, u_l) of `data` with `targets[l]` each, one per
+    /// transition in collection order (how often and in what order it presents each is its own
+    /// business), starting from the current parameters. Returns whether every parameter is
+    /// finite afterwards; `false` stops the run as diverged (model.md §5.5).
     ///
     /// # Errors
     /// An error of the approximator (a shape it does not take); the run stops with it.
@@ -152,7 +137,8 @@ pub trait Approximator: ActionValues {
         targets: &[f64],
     ) -> Result<bool, FqiError>;
 
-    /// Back to Q̂₀, the state the approximator was built in.
+    /// Back to Q̂₀, the state the approximator was built in (for the CMACs: zero weights, no
+    /// weight updated yet).
     fn reset(&mut self);
 
     /// `out[l]` = r_l if transition l is terminal, else r_l + `discount` · max_u Q̂(s′_l, u).

@@ -146,15 +146,11 @@ impl ValidRunConfig {
     }
 }
 
-/// A stable hash of a run: FNV-1a (64 bits, as 16 lower-case hex digits) of the canonical JSON
-/// of the run configuration (serde_json, fields in declaration order, no whitespace); in offline
-/// mode followed by the byte `0xfe` and the transition file's CRC-32 (`transitions_crc32`, see
-/// [`ValidRunConfig::transitions_crc32`]) as 4 little-endian bytes; then the byte `0xff` and the
-/// run index as 4 little-endian bytes (model.md §5.8).
-///
-/// The experiment id is not part of it, so that two experiments that share a run (model.md §6's
-/// `acrobot-reset` and `acrobot`) share its result. The file's checksum is, so that a result
-/// never outlives the transitions it was computed on.
+/// A stable hash of run `run` of `config` (model.md §5.8): FNV-1a (64 bits, as 16 lower-case hex
+/// digits) of the configuration's canonical JSON, in offline mode the byte `0xfe` and the
+/// transition file's CRC-32 ([`ValidRunConfig::transitions_crc32`]), then the byte `0xff` and
+/// `run` (little-endian). Two experiments that share a run share its hash; a changed transition
+/// file changes it.
 pub fn config_hash(config: &RunConfig, transitions_crc32: Option<u32>, run: u32) -> String {
     // A RunConfig has only strings, integers, booleans and finite floats: serialising it cannot
     // fail, and a failure would be a bug worth a distinct hash rather than a panic.
@@ -293,9 +289,8 @@ struct Shape {
 impl PlantConfig {
     /// Checks the plant's parameters (a custom plant's label); the shape of a built-in plant.
     fn check(&self) -> Result<Option<Shape>, FqiError> {
-        fn shape<const D: usize>(plant: &impl Plant<D>) -> Option<Shape> {
-            let (name, n_actions) = (plant.name(), plant.n_actions());
-            let state_box = plant.state_box().to_vec();
+        fn shape<const D: usize>(p: &impl Plant<D>) -> Option<Shape> {
+            let (name, state_box, n_actions) = (p.name(), p.state_box().to_vec(), p.n_actions());
             Some(Shape {
                 name,
                 state_box,

@@ -246,23 +246,30 @@ pub struct ExperimentConfig {
     pub learners: Vec<LearnerConfig>,
 }
 
-impl RunConfig {
-    /// Parses a run configuration from TOML (unchecked).
-    ///
-    /// # Errors
-    /// [`FqiError::Toml`] on a syntax error, an unknown field or a wrong type.
-    pub fn from_toml(text: &str) -> Result<Self, FqiError> {
-        Ok(toml::from_str(text)?)
-    }
+/// `from_toml` and `to_toml`, the inverse of each other, for each configuration type.
+macro_rules! toml_text {
+    ($($ty:ident: $what:literal),*) => {$(
+        impl $ty {
+            #[doc = concat!("Parses ", $what, " from TOML (unchecked).")]
+            ///
+            /// # Errors
+            /// [`FqiError::Toml`] on a syntax error, an unknown field or a wrong type.
+            pub fn from_toml(text: &str) -> Result<Self, FqiError> {
+                Ok(toml::from_str(text)?)
+            }
 
-    /// Prints the configuration as TOML.
-    ///
-    /// # Errors
-    /// [`FqiError::TomlPrint`] if a value has no TOML form (a non-finite float).
-    pub fn to_toml(&self) -> Result<String, FqiError> {
-        Ok(toml::to_string(self)?)
-    }
+            #[doc = concat!("Prints ", $what, " as TOML, in the format that `from_toml` reads.")]
+            ///
+            /// # Errors
+            /// [`FqiError::TomlPrint`] if a value has no TOML form (a non-finite float).
+            pub fn to_toml(&self) -> Result<String, FqiError> {
+                Ok(toml::to_string(self)?)
+            }
+        }
+    )*};
 }
+
+toml_text!(RunConfig: "a run configuration", ExperimentConfig: "an experiment");
 
 impl ExperimentConfig {
     /// The (unchecked) run configuration of `learner` in this experiment.
@@ -275,21 +282,5 @@ impl ExperimentConfig {
             tiles: self.tiles.clone(),
             learner,
         }
-    }
-
-    /// Parses an experiment from TOML (unchecked).
-    ///
-    /// # Errors
-    /// [`FqiError::Toml`] on a syntax error, an unknown field or a wrong type.
-    pub fn from_toml(text: &str) -> Result<Self, FqiError> {
-        Ok(toml::from_str(text)?)
-    }
-
-    /// Prints the experiment as TOML, in the format that [`ExperimentConfig::from_toml`] reads.
-    ///
-    /// # Errors
-    /// [`FqiError::TomlPrint`] if a value has no TOML form (a non-finite float).
-    pub fn to_toml(&self) -> Result<String, FqiError> {
-        Ok(toml::to_string(self)?)
     }
 }

@@ -1,11 +1,7 @@
-//! Evaluation of the greedy policy on the run's fixed test starts (model.md §5), with the previous
-//! evaluation's trajectories replayed.
-//!
-//! A plant's step is pure ([`Plant`]'s contract), so where the greedy action at a stored state is
-//! the stored action, the stored next state is the one the plant would give (model.md §5.4): the
-//! records are those of stepping every episode, bit for bit. Late in a run the policy changes
-//! little between evaluations, and failing episodes run to the step limit: there, replay removes
-//! most of an evaluation's plant steps.
+//! Evaluation of the greedy policy on the run's fixed test starts (model.md §5.4), with the
+//! previous evaluation's trajectories replayed: a plant's step is pure, so where the greedy action
+//! at a stored state is the stored action, the stored next state is the one the plant would give,
+//! and the records are those of stepping every episode, bit for bit.
 
 use fqi_plants::{Plant, Status, Step};
 use nalgebra::SVector;
@@ -92,41 +88,33 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
     n: u32,
     replay: &mut Replay<D>,
 ) -> EvaluationRecord {
-    let mut successes = 0u64;
-    let mut steps_success = 0u64;
-    // The running episodes: their lane (index into the traces) and current state.
-    let mut lanes: Vec<usize> = Vec::with_capacity(starts.len());
-    let mut states: Vec<SVector<f64, D>> = Vec::with_capacity(starts.len());
-    for s in starts {
-        if plant.is_goal(s) {
-            successes += 1;
-        } else {
-            lanes.push(lanes.len());
-            states.push(*s);
-        }
-    }
-    let goal_starts = successes;
-    if replay.traces.len() != lanes.len() {
-        replay.traces = vec![Trace::default(); lanes.len()];
+    let goal_starts = starts.iter().filter(|s| plant.is_goal(s)).count() as u64;
+    let (mut successes, mut steps_success) = (goal_starts, 0u64);
+    // The running episodes: their current state and lane (index into the traces).
+    let mut states: Vec<SVector<f64, D>> = starts
+        .iter()
+        .filter(|s| !plant.is_goal(s))
+        .copied()
+        .collect();
+    let mut lanes: Vec<usize> = (0..states.len()).collect();
+    let k = lanes.len();
+    if replay.traces.len() != k {
+        replay.traces = vec![Trace::default(); k];
         replay.stored = 0;
     }
-    // Whether a lane still follows its stored trace (it has agreed at every step so far), and
-    // whether its steps are still being stored (the budget was not spent when it needed it).
-    let mut following = vec![true; lanes.len()];
-    let mut storing = vec![true; lanes.len()];
     // Per running episode, this step's outcome; the episodes to step, with their positions.
-    let mut outcome: Vec<(SVector<f64, D>, Status)> = Vec::with_capacity(lanes.len());
-    let mut to_step: Vec<usize> = Vec::with_capacity(lanes.len());
-    let mut batch_states: Vec<SVector<f64, D>> = Vec::with_capacity(lanes.len());
-    let mut batch_actions: Vec<usize> = Vec::with_capacity(lanes.len());
-    let mut actions = vec![0usize; lanes.len()];
+    let mut outcome: Vec<(SVector<f64, D>, Status)> = Vec::with_capacity(k);
+    let mut to_step: Vec<usize> = Vec::with_capacity(k);
+    let mut batch_states: Vec<SVector<f64, D>> = Vec::with_capacity(k);
+    let mut batch_actions: Vec<usize> = Vec::with_capacity(k);
+    let mut actions = vec![0usize; k];
     let mut stepped = vec![
         Step {
             next_state: SVector::<f64, D>::zeros(),
             reward: 0.0,
             status: Status::Continuing,
         };
-        lanes.len()
+        k
     ];
     for t in 1..=max_steps {
         if lanes.is_empty() {
@@ -138,33 +126,29 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
         batch_actions.clear();
         q.greedy_actions(&states, &mut actions[..states.len()]);
         for (j, ((&lane, s), &action)) in lanes.iter().zip(&states).zip(&actions).enumerate() {
+            // Step t is stored at index t − 1. A trace is cut where its episode parts from it
+            // and grows only by the episode's own steps, so one that holds step t agrees with
+            // the episode so far: where its action is this one, so is its next state.
             let trace = &mut replay.traces[lane];
-            // Step t is stored at index t − 1.
-            if following[lane]
-                && trace.actions.len() >= t
-                && trace.actions[t - 1] as usize == action
-            {
-                let status = if trace.actions.len() == t {
-                    trace.last.unwrap_or(Status::Continuing)
-                } else {
-                    Status::Continuing
+            if trace.actions.get(t - 1) == Some(&(action as u32)) {
+                let status = match trace.last {
+                    Some(last) if trace.actions.len() == t => last,
+                    _ => Status::Continuing,
                 };
                 outcome.push((trace.next[t - 1], status));
-            } else {
-                if following[lane] {
-                    following[lane] = false;
-                    let kept = t - 1;
-                    replay.stored -= trace.actions.len().saturating_sub(kept);
-                    trace.actions.truncate(kept);
-                    trace.next.truncate(kept);
-                    trace.last = None;
-                }
-                to_step.push(j);
-                batch_states.push(*s);
-                batch_actions.push(action);
-                // A placeholder, filled in from the batch below.
-                outcome.push((*s, Status::Continuing));
+                continue;
             }
+            if trace.actions.len() >= t {
+                replay.stored -= trace.actions.len() - (t - 1);
+                trace.actions.truncate(t - 1);
+                trace.next.truncate(t - 1);
+                trace.last = None;
+            }
+            to_step.push(j);
+            batch_states.push(*s);
+            batch_actions.push(action);
+            // A placeholder, filled in from the batch below.
+            outcome.push((*s, Status::Continuing));
         }
         let k = to_step.len();
         if k > 0 {
@@ -174,29 +158,24 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
         replay.steps.replayed += (outcome.len() - k) as u64;
         for ((&j, step), &action) in to_step.iter().zip(&stepped[..k]).zip(&batch_actions) {
             outcome[j] = (step.next_state, step.status);
-            let lane = lanes[j];
-            if storing[lane] {
-                if replay.stored < replay.capacity {
-                    let trace = &mut replay.traces[lane];
-                    trace.actions.push(action as u32);
-                    trace.next.push(step.next_state);
-                    trace.last = Some(step.status);
-                    replay.stored += 1;
-                } else {
-                    storing[lane] = false;
-                }
+            // Stored while the budget lasts, and only onto a trace that holds every earlier step.
+            let trace = &mut replay.traces[lanes[j]];
+            if trace.actions.len() == t - 1 && replay.stored < replay.capacity {
+                trace.actions.push(action as u32);
+                trace.next.push(step.next_state);
+                trace.last = Some(step.status);
+                replay.stored += 1;
             }
         }
         let mut kept = 0;
         for j in 0..outcome.len() {
-            let (next, status) = outcome[j];
-            match status {
-                Status::Goal => {
+            match outcome[j] {
+                (_, Status::Goal) => {
                     successes += 1;
                     steps_success += t as u64;
                 }
-                Status::Failure => {}
-                Status::Continuing => {
+                (_, Status::Failure) => {}
+                (next, Status::Continuing) => {
                     lanes[kept] = lanes[j];
                     states[kept] = next;
                     kept += 1;

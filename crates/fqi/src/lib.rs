@@ -20,21 +20,12 @@
 //!
 //! # Design
 //!
-//! The loop (`run.rs`) reads as Fig. 1: explore with the current Q̂ (F grows), then the inference
-//! loop (the targets from Q̂_{N−1}, the fit of Q̂_N, the Bellman residual), then evaluate. It is
-//! generic over the approximator, monomorphised, so an approximator's passes over F run without
-//! dynamic dispatch. An approximator encodes each transition once, when it enters F (its
-//! [`Approximator::Encoding`]; the CMAC's active features of (s, u) and base features of s′), and
-//! every iteration is then passes over that encoding. Q̂_N's values on F and the next targets are
-//! read from the same parameters, so the loop asks for them together, and the CMAC answers with
-//! one fused pass where its weights are large (the same bits as two passes). Evaluation steps all
-//! test episodes together through `Plant::step_batch`, and replays the previous evaluation's
-//! trajectories where the greedy policy has not changed (the same records as stepping them).
-//!
-//! Where the paper is silent (the ε coin drawn at every exploration step, truncated episodes
-//! that bootstrap, BR_N over the distinct transitions of F, divergence as a result, α checked
-//! for every learner, offline mode, what `config_hash` covers, the learner names), the crate
-//! does what model.md §5 specifies.
+//! The loop (`run.rs`) reads as Fig. 1 and is generic over the approximator, monomorphised. An
+//! approximator encodes each transition once, when it enters F (its [`Approximator::Encoding`]),
+//! and every iteration is then passes over that encoding. Evaluation steps all test episodes
+//! together through `Plant::step_batch`, and replays the previous evaluation's trajectories where
+//! the greedy policy has not changed (the same records as stepping them). Where the paper is
+//! silent, the crate does what model.md §5 specifies.
 //!
 //! # Example
 //!

@@ -1,24 +1,12 @@
-//! The loop of the paper's Fig. 1 (model.md §5): fitted Q iteration with ε-greedy exploration.
+//! The loop of the paper's Fig. 1 (model.md §5): fitted Q iteration with ε-greedy exploration,
+//! generic over the [`Approximator`].
 //!
-//! *Initialisation*: N = 0; Q̂₀, the approximator as built (for the CMACs, all weights 0); F = ∅,
-//! or the transitions of the configuration's file (offline mode).
-//!
-//! *Main loop*, `rounds` times:
-//! 1. *Exploration*: `episodes_per_round` ε-greedy episodes with the current Q̂_N
-//!    (model.md §5.2); F ← F ∪ F_new, and the approximator encodes the new transitions.
-//! 2. *Inference loop*, `iterations_per_round` times: N ← N + 1; the training set TF of inputs
-//!    x^l = (s^l, u^l) and targets y^l = r^l + γ max_u Q̂_{N−1}(s′^l, u) (y^l = r^l for a terminal
-//!    transition); a fit that induces Q̂_N from TF (after a reset to Q̂₀ with `weight_reset`);
-//!    the Bellman residual BR_N of Q̂_N against Q̂_{N−1} on F; at the evaluation points, the
-//!    evaluation of Q̂_N's greedy policy on the fixed test starts (model.md §5.4).
-//!
-//! A non-finite target or parameter ends the run as diverged (model.md §5.5).
-//!
-//! The loop is generic over the [`Approximator`]. Q̂_N's values on F (for BR_N) and the targets
-//! of iteration N + 1 are both read from Q̂_N, so the loop's one helper, `Inference`, asks the
-//! approximator for them together after each fit (for the CMACs with large weights one fused pass,
-//! the same bits as two); after a round's last fit it takes the values alone, since the next
-//! round's targets are on the grown F.
+//! Per round: explore with the current Q̂_N (F grows), then the inference loop: N ← N + 1, the
+//! targets of Q̂_{N−1}, the fit of Q̂_N (after a reset with `weight_reset`), the Bellman residual
+//! BR_N and, at the evaluation points, the evaluation of Q̂_N's greedy policy. A non-finite target
+//! or parameter ends the run as diverged (model.md §5.5). Q̂_N's values on F (for BR_N) and the
+//! targets of iteration N + 1 come from the same parameters, so `Inference` asks for them
+//! together (one fused pass for the CMACs with large weights).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -29,7 +17,6 @@ use fqi_plants::{Acrobot, MountainCar, Plant};
 use fqi_tiles::Layout;
 use fqi_transitions::TransitionSet;
 use nalgebra::SVector;
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::approximator::{Approximator, bellman_residual};
@@ -41,7 +28,7 @@ use crate::evaluate::{
     REPLAY_BUDGET_BYTES, Replay, TestSteps, evaluate, evaluation_starts, records_after_divergence,
 };
 use crate::explore::explore_episode;
-use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult};
+use crate::result::{IterationRecord, RunResult};
 use crate::seeds;
 use crate::transitions::Transitions;
 
@@ -57,12 +44,14 @@ struct Job<'a> {
 }
 
 impl<'a> Job<'a> {
-    /// Run `run` of `config`, with the whole replay budget and no cancellation.
-    fn new(config: &'a ValidRunConfig, run: u32, experiment: &'a str) -> Self {
-        fn never() -> bool {
-            false
-        }
-        let (replay_budget, cancel, started) = (REPLAY_BUDGET_BYTES, &never, Instant::now());
+    /// Run `run` of `config`, with the whole replay budget.
+    fn new(
+        config: &'a ValidRunConfig,
+        run: u32,
+        experiment: &'a str,
+        cancel: &'a dyn Fn() -> bool,
+    ) -> Self {
+        let (replay_budget, started) = (REPLAY_BUDGET_BYTES, Instant::now());
         Job {
             config,
             run,
@@ -106,11 +95,6 @@ impl Inference {
         q.targets_and_values(data, self.discount, &mut self.targets, &mut self.previous)
     }
 
-    /// The targets y^l of iteration N, from Q̂_{N−1}.
-    fn targets(&self) -> &[f64] {
-        &self.targets
-    }
-
     /// After the fit of Q̂_N: its values on F and BR_N = (1/|F|) Σ_l (Q̂_N(x^l) − Q̂_{N−1}(x^l))²
     /// (0 for an empty F); if `next` (another iteration of the round follows), also the targets
     /// of iteration N + 1, from the same parameters.
@@ -131,30 +115,20 @@ impl Inference {
     }
 }
 
-/// What the loop produces.
-#[derive(Default)]
-struct LoopOutput {
-    iterations: Vec<IterationRecord>,
-    evaluations: Vec<EvaluationRecord>,
-    rounds: Vec<RoundRecord>,
-    diverged_at: Option<u32>,
-    test_steps: TestSteps,
-}
-
 /// The paper's Fig. 1 on one plant and approximator: `data` holds F's initial contents (empty,
-/// or a transition file's in offline mode) and receives the explored transitions; `rng` is the
-/// run's exploration stream and `starts` the test starts.
+/// or a transition file's in offline mode) and receives the explored transitions, `starts` are
+/// the test starts, and `out` receives the records (explored with the stream of `out.seed`).
 fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
     plant: &P,
     q: &mut A,
     data: &mut Transitions<A::Encoding>,
-    rng: &mut ChaCha8Rng,
     starts: &[SVector<f64, D>],
     job: &Job<'_>,
-) -> Result<LoopOutput, FqiError> {
+    out: &mut RunResult,
+) -> Result<TestSteps, FqiError> {
     let (config, counts) = (job.config.config(), job.config.counts());
     let (epsilon, weight_reset) = (config.fqi.epsilon, config.learner.weight_reset);
-    let mut out = LoopOutput::default();
+    let rng = &mut seeds::rng_from_seed(out.seed);
     let mut replay = Replay::<D>::new(job.replay_budget);
     let discount = config.fqi.discount;
     let mut inference = Inference {
@@ -178,7 +152,7 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
             job.check_cancel()?;
             n += 1;
             // TF: the inputs (s^l, u^l) with the targets of Q̂_{N−1}; from it, Q̂_N.
-            let targets = inference.targets();
+            let targets = &inference.targets;
             let finite = targets.iter().all(|y| y.is_finite()) && {
                 if weight_reset {
                     q.reset();
@@ -208,14 +182,13 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
             }
         }
     }
-    out.test_steps = replay.counts();
     if let (Some(at), false) = (out.diverged_at, starts.is_empty()) {
         let schedule = (at, counts.eval_every.get(), counts.iterations.get());
         let limit = counts.max_steps_test.get();
         let records = records_after_divergence(plant, starts, limit, schedule);
         out.evaluations.extend(records);
     }
-    Ok(out)
+    Ok(replay.counts())
 }
 
 /// One run's result and the transition set it collected, for a built-in learner.
@@ -262,7 +235,7 @@ pub fn fitted_q_iteration(
     run: u32,
     experiment: &str,
 ) -> Result<RunOutcome, FqiError> {
-    run_built_in(&Job::new(config, run, experiment))
+    run_built_in(&Job::new(config, run, experiment, &|| false))
 }
 
 /// [`fitted_q_iteration`] that asks `cancel` before every exploration episode, iteration and
@@ -278,8 +251,7 @@ pub fn fitted_q_iteration_cancellable(
     experiment: &str,
     cancel: &dyn Fn() -> bool,
 ) -> Result<RunOutcome, FqiError> {
-    let job = Job::new(config, run, experiment);
-    run_built_in(&Job { cancel, ..job })
+    run_built_in(&Job::new(config, run, experiment, cancel))
 }
 
 /// A run of the configured CMAC learner on the configured built-in plant.
@@ -292,15 +264,10 @@ fn run_built_in(job: &Job<'_>) -> Result<RunOutcome, FqiError> {
 }
 
 /// Fitted Q iteration with any approximator on any plant, a built-in one or the caller's: run
-/// `run` of `config` in experiment `experiment`, from `approximator` as Q̂₀. The built-in learner
-/// on a plant of the caller's is `Cmac::for_run(config, &plant, run)?`; an approximator of the
-/// caller's implements [`Approximator`].
-///
-/// The configuration gives everything but the approximator: the schedule, ε, γ, the seeds, the
-/// plant recorded in the result (use a `custom` plant with a label that names yours) and, from
-/// its `learner` table, the learner's name in the result and `weight_reset` (a reset before every
-/// fit); for an approximator other than [`Cmac`], the table's kind and rate and `tiles` are
-/// recorded but not used. The run is as deterministic as the approximator is.
+/// `run` of `config` in experiment `experiment`, from `approximator` as Q̂₀ (the built-in learner
+/// is `Cmac::for_run(config, &plant, run)?`). The configuration gives everything but the
+/// approximator (model.md §5.10; a plant of the caller's is a `custom` plant with a label that
+/// names it). The run is as deterministic as the approximator is.
 ///
 /// # Errors
 /// [`FqiError::TransitionsMismatch`] if an offline file does not fit the plant; the errors of the
@@ -312,7 +279,8 @@ pub fn fitted_q_iteration_on<const D: usize, P: Plant<D>, A: Approximator>(
     run: u32,
     experiment: &str,
 ) -> Result<Outcome<A>, FqiError> {
-    run_with(plant, approximator, &Job::new(config, run, experiment))
+    let job = Job::new(config, run, experiment, &|| false);
+    run_with(plant, approximator, &job)
 }
 
 /// A run of the configured CMAC learner.
@@ -354,63 +322,54 @@ fn run_with<const D: usize, P: Plant<D>, A: Approximator>(
     let (config, run) = (job.config, job.run);
     let (master, key) = (config.config().seed.master, &config.config().seed.key);
     let starts = evaluation_starts(plant, master, key, config.counts().n_eval_episodes);
-    let seed = seeds::exploration_seed(master, key, run);
-    let mut rng = seeds::rng_from_seed(seed);
-    let mut data = initial_transitions(plant, &q, config)?;
-    let learner = config.config().learner.name();
-    let metadata = data.set_mut().metadata_mut();
-    metadata.insert("experiment".into(), job.experiment.to_owned());
-    metadata.insert("learner".into(), learner.clone());
-    metadata.insert("run".into(), run.to_string());
-    metadata.insert("config_hash".into(), config.config_hash(run));
-    let out = fig1(plant, &mut q, &mut data, &mut rng, &starts, job)?;
-    let result = RunResult {
+    let mut result = RunResult {
         experiment: job.experiment.to_owned(),
-        learner,
+        learner: config.config().learner.name(),
         run,
-        seed,
+        seed: seeds::exploration_seed(master, key, run),
         config: config.config().clone(),
         transitions_crc32: config.transitions_crc32().map(|c| format!("{c:08x}")),
         config_hash: config.config_hash(run),
-        iterations: out.iterations,
-        evaluations: out.evaluations,
-        rounds: out.rounds,
-        diverged_at: out.diverged_at,
-        wall_seconds: job.started.elapsed().as_secs_f64(),
+        iterations: Vec::new(),
+        evaluations: Vec::new(),
+        rounds: Vec::new(),
+        diverged_at: None,
+        wall_seconds: 0.0,
     };
+    let mut data = initial_transitions(plant, &q, config)?;
+    let metadata = data.set_mut().metadata_mut();
+    metadata.insert("experiment".into(), job.experiment.to_owned());
+    metadata.insert("learner".into(), result.learner.clone());
+    metadata.insert("run".into(), run.to_string());
+    metadata.insert("config_hash".into(), result.config_hash.clone());
+    let test_steps = fig1(plant, &mut q, &mut data, &starts, job, &mut result)?;
+    result.wall_seconds = job.started.elapsed().as_secs_f64();
     Ok(Outcome {
         result,
         transitions: data,
         approximator: q,
-        test_steps: out.test_steps,
+        test_steps,
     })
 }
 
 /// The numeric parameters of a plant, for a transition file's header: every number of its
 /// configuration by field name (array elements as `name.i`, booleans as 0 or 1).
 fn plant_params(plant: &PlantConfig) -> BTreeMap<String, f64> {
-    let mut map = BTreeMap::new();
-    if let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(plant) {
-        for (k, v) in fields {
-            match v {
-                serde_json::Value::Number(x) => {
-                    map.insert(k, x.as_f64().unwrap_or(f64::NAN));
-                }
-                serde_json::Value::Bool(b) => {
-                    map.insert(k, f64::from(u8::from(b)));
-                }
-                serde_json::Value::Array(items) => {
-                    for (i, x) in items.iter().enumerate() {
-                        if let Some(x) = x.as_f64() {
-                            map.insert(format!("{k}.{i}"), x);
-                        }
-                    }
-                }
-                _ => {}
-            }
+    use serde_json::Value;
+    let Ok(Value::Object(fields)) = serde_json::to_value(plant) else {
+        return BTreeMap::new();
+    };
+    let numbers = |(k, v): (String, Value)| -> Vec<(String, f64)> {
+        match v {
+            Value::Number(x) => vec![(k, x.as_f64().unwrap_or(f64::NAN))],
+            Value::Bool(b) => vec![(k, f64::from(u8::from(b)))],
+            Value::Array(items) => (items.iter().enumerate())
+                .filter_map(|(i, x)| Some((format!("{k}.{i}"), x.as_f64()?)))
+                .collect(),
+            _ => Vec::new(),
         }
-    }
-    map
+    };
+    fields.into_iter().flat_map(numbers).collect()
 }
 
 /// The results of every run of an experiment, learners in the order of the configuration and
@@ -470,7 +429,7 @@ mod tests {
             for run in 0..2 {
                 let a = fitted_q_iteration(config, run, "replay").unwrap();
                 // Every test step taken by the plant: no bytes to replay from.
-                let job = Job::new(config, run, "replay");
+                let job = Job::new(config, run, "replay", &|| false);
                 let b = run_built_in(&Job {
                     replay_budget: 0,
                     ..job

@@ -1,22 +1,9 @@
-//! Random streams (model.md §5): ChaCha8 generators derived from the master seed, the experiment's
-//! seed key and the run.
+//! Random streams (model.md §5.6): ChaCha8 generators derived from the master seed, the
+//! experiment's seed key and the run.
 //!
-//! # Derivation
-//! A stream is named by a purpose tag and a list of parts. Its 64-bit seed is the FNV-1a hash
-//! (offset basis `0xcbf29ce484222325`, prime `0x100000001b3`) of the byte string
-//! `tag 0xff part 0xff part 0xff …`, where an integer part is its 8 little-endian bytes and a
-//! string part its UTF-8 bytes. The 32-byte ChaCha8 key is four outputs of SplitMix64 started at
-//! that seed, each written little-endian; the stream is `ChaCha8Rng::from_seed(key)` (stream 0,
-//! word position 0). Neither step depends on `std::hash`, the platform or the Rust version.
-//!
-//! | stream | tag | parts |
-//! |---|---|---|
-//! | exploration of run k | `explore` | master, key, k |
-//! | learner randomness (shuffles) | `learner` | master, key, learner name, k |
-//! | evaluation start states | `eval` | master, key |
-//! | random tile offsets | `tiles` | master, key |
-//! | random weights of [`crate::theorem1_check`] | `theorem1` | its seed |
-//!
+//! A stream is named by a purpose tag and a list of parts ([`stream_seed`]: FNV-1a of
+//! `tag 0xff part 0xff part …`); its generator is [`rng_from_seed`] (a ChaCha8 key of four
+//! SplitMix64 outputs). Nothing depends on `std::hash`, the platform or the Rust version.
 //! Exploration does not depend on the learner, so with ε = 1 every learner of run k sees the same
 //! transition set (common random numbers).
 

@@ -55,48 +55,44 @@ pub fn theorem1_check(
     amplitude: f64,
     seed: u64,
 ) -> Result<Theorem1Report, FqiError> {
-    let data = &outcome.transitions;
-    let n_features = outcome.layout.n_features();
-    let n_actions = outcome.layout.n_actions();
-    let config = &outcome.result.config;
-    let (alpha, n_duplicates) = (config.learner.alpha, config.fqi.n_duplicates as u32);
-    let discount = config.fqi.discount;
+    let (data, config) = (&outcome.transitions, &outcome.result.config);
+    let (n_features, n_actions) = (outcome.layout.n_features(), outcome.layout.n_actions());
     let params = LearnerParams {
         kind: LearnerKind::ACmac,
-        alpha,
-        n_duplicates,
+        alpha: config.learner.alpha,
+        n_duplicates: config.fqi.n_duplicates as u32,
         order: Order::Sweeps,
         shuffle_seed: 0,
         lms_step: fqi_cmac::LmsStep::PerWeight,
         weight_reset: false,
     }
     .check()?;
-    let m = data.features().n_grids();
+    let (features, next_bases) = (data.features(), data.next_bases());
     let mut touched = vec![false; n_features];
-    for &f in data.features().as_slice() {
+    for &f in features.as_slice() {
         touched[f as usize] = true;
     }
     // Every (s′, u) input, for the distance and the count of untouched features read.
-    let mut next_inputs = Vec::with_capacity(data.len() * m * n_actions);
-    for row in data.next_bases().rows() {
+    let mut next_inputs = Vec::with_capacity(data.len() * features.n_grids() * n_actions);
+    for row in next_bases.rows() {
         for a in 0..n_actions as u32 {
             next_inputs.extend(row.iter().map(|b| b + a));
         }
     }
-    let mut read = vec![false; n_features];
+    let mut untouched_read = vec![false; n_features];
     for &f in &next_inputs {
-        if (f as usize) < n_features {
-            read[f as usize] = true;
+        if let Some(r) = untouched_read.get_mut(f as usize) {
+            *r = !touched[f as usize];
         }
     }
-    let next_inputs = FeatureMatrix::from_vec(next_inputs, m)?;
-    let n_untouched_read = (0..n_features).filter(|&i| read[i] && !touched[i]).count();
+    let next_inputs = FeatureMatrix::from_vec(next_inputs, features.n_grids())?;
 
     let stream = seeds::stream_seed("theorem1", &[seeds::SeedPart::Int(seed)]);
     let mut rng = seeds::rng_from_seed(stream);
     let random: Vec<f64> = (0..n_features)
         .map(|_| -amplitude * rng.random::<f64>())
         .collect();
+    // From zero; random on the touched features; random on every feature.
     let mut starts = Vec::with_capacity(3);
     for variant in 0..3 {
         let mut learner = Learner::for_layout(&params, &outcome.layout)?;
@@ -111,58 +107,52 @@ pub fn theorem1_check(
     }
 
     let n = data.len();
-    let mut y = vec![0.0; n];
+    let (mut y, mut pred_new) = (vec![0.0; n], vec![0.0; n]);
     let mut pred = vec![vec![0.0; n]; 3];
-    let mut pred_new = vec![0.0; n];
     for (learner, p) in starts.iter().zip(&mut pred) {
-        learner.q_function().values(data.features(), p)?;
+        learner.q_function().values(features, p)?;
+    }
+    let mut residuals: [Vec<f64>; 3] = Default::default();
+    let mut distance = Vec::with_capacity(n_iterations);
+    for _ in 0..n_iterations {
+        for ((learner, p), r) in starts.iter_mut().zip(&mut pred).zip(&mut residuals) {
+            let (rewards, terminal) = (data.rewards(), data.terminal());
+            let discount = config.fqi.discount;
+            learner
+                .q_function()
+                .targets(next_bases, rewards, terminal, discount, &mut y)?;
+            learner.fit(features, &y)?;
+            learner.q_function().values(features, &mut pred_new)?;
+            r.push(bellman_residual(&pred_new, p));
+            std::mem::swap(p, &mut pred_new);
+        }
+        distance.push(sup_distance(
+            &starts[0],
+            &starts[1],
+            features,
+            &next_inputs,
+        )?);
     }
     let n_touched = touched.iter().filter(|&&t| t).count();
-    let mut report = Theorem1Report {
+    let [residuals_from_zero, residuals_from_random, _] = residuals;
+    Ok(Theorem1Report {
         experiment: outcome.result.experiment.clone(),
         run: outcome.result.run,
         n_features,
         n_touched,
         n_untouched_features: n_features - n_touched,
-        n_untouched_read,
-        distance: Vec::with_capacity(n_iterations),
-        residuals_from_zero: Vec::with_capacity(n_iterations),
-        residuals_from_random: Vec::with_capacity(n_iterations),
-        max_difference_same_untouched: f64::NAN,
-        max_difference_other_untouched: f64::NAN,
-    };
-    for _ in 0..n_iterations {
-        for (k, learner) in starts.iter_mut().enumerate() {
-            learner.q_function().targets(
-                data.next_bases(),
-                data.rewards(),
-                data.terminal(),
-                discount,
-                &mut y,
-            )?;
-            learner.fit(data.features(), &y)?;
-            learner
-                .q_function()
-                .values(data.features(), &mut pred_new)?;
-            let br = bellman_residual(&pred_new, &pred[k]);
-            std::mem::swap(&mut pred[k], &mut pred_new);
-            match k {
-                0 => report.residuals_from_zero.push(br),
-                1 => report.residuals_from_random.push(br),
-                _ => {}
-            }
-        }
-        report.distance.push(sup_distance(
+        n_untouched_read: untouched_read.iter().filter(|&&r| r).count(),
+        max_difference_same_untouched: distance.last().copied().unwrap_or(f64::NAN),
+        max_difference_other_untouched: sup_distance(
             &starts[0],
-            &starts[1],
-            data.features(),
+            &starts[2],
+            features,
             &next_inputs,
-        )?);
-    }
-    report.max_difference_same_untouched = report.distance.last().copied().unwrap_or(f64::NAN);
-    report.max_difference_other_untouched =
-        sup_distance(&starts[0], &starts[2], data.features(), &next_inputs)?;
-    Ok(report)
+        )?,
+        distance,
+        residuals_from_zero,
+        residuals_from_random,
+    })
 }
 
 fn sup_distance(
