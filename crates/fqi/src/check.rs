@@ -55,10 +55,8 @@ pub struct Counts {
     pub resolution: NonZeroU32,
 }
 
-/// A run configuration that passed [`RunConfig::check`]: the configuration as data, its counts
-/// typed ([`Counts`]) and, in offline mode, the transition file's contents as read by the check,
-/// so that the run uses exactly the transitions whose checksum its
-/// [`config_hash`](ValidRunConfig::config_hash) covers.
+/// A run configuration that passed [`RunConfig::check`], with its counts typed and, in offline
+/// mode, the transitions whose checksum its [`config_hash`](ValidRunConfig::config_hash) covers.
 #[derive(Debug, Clone)]
 pub struct ValidRunConfig {
     config: RunConfig,

@@ -18,10 +18,8 @@ use crate::transitions::{Transitions, check_fits};
 /// A CMAC Q-function approximator: a tile-coding [`Layout`] and an `fqi_cmac` [`Learner`] (the
 /// LMS CMAC, the A-CMAC, the AE-CMAC or the exact-mean CMAC) sized for it.
 ///
-/// Its [`fit`](Approximator::fit) is the learner's fit (model.md §4.8) and starts from the
-/// current weights; [`reset`](Approximator::reset) is `Learner::reset`. (A learner built with
-/// `weight_reset` resets inside its own fit as well; fitted Q iteration builds its learners
-/// without it and calls `reset` itself.)
+/// Its [`fit`](Approximator::fit) is the learner's fit (model.md §4.8) from the current
+/// weights; [`reset`](Approximator::reset) is `Learner::reset`.
 #[derive(Debug, Clone)]
 pub struct Cmac {
     layout: Layout,
@@ -41,10 +39,8 @@ pub struct CmacEncoding {
 /// F with the CMAC's encoding: what a run on a built-in learner collects.
 pub type EncodedTransitions = Transitions<CmacEncoding>;
 
-/// Below this many bytes of weights the target and the value pass run separately: the weights
-/// then sit in L1/L2, both passes are compute-bound and the fused pass's bookkeeping costs more
-/// than the reads it saves; above it the passes wait on cache misses and the fused pass saves
-/// most of the value pass (docs/performance.md). The bits are the same either way.
+/// Below this many bytes of weights (which then sit in L1/L2) the target and the value pass run
+/// separately; above it they are fused (docs/performance.md). The bits are the same either way.
 const FUSE_MIN_WEIGHT_BYTES: usize = 256 << 10;
 
 /// Runs `f` on a buffer of `m` indices, on the stack for up to 32.

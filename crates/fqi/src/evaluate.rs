@@ -185,16 +185,9 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
         lanes.truncate(kept);
         states.truncate(kept);
     }
-    let failures = starts.len() as u64 - successes;
-    let steps_capped = steps_success + failures * max_steps as u64;
-    evaluation_record(
-        n,
-        starts.len(),
-        goal_starts,
-        successes,
-        steps_success,
-        steps_capped,
-    )
+    let (n_starts, failures) = (starts.len(), starts.len() as u64 - successes);
+    let capped = steps_success + failures * max_steps as u64;
+    evaluation_record(n, n_starts, goal_starts, successes, steps_success, capped)
 }
 
 /// The records of the evaluation points from iteration `diverged_at` on, after a divergence

@@ -32,8 +32,7 @@ use crate::result::{IterationRecord, RunResult};
 use crate::seeds;
 use crate::transitions::Transitions;
 
-/// One run to compute: the configuration, the run index and the experiment's id, with how many
-/// bytes of test steps to replay and the caller's cancellation check.
+/// One run to compute, with how many bytes of test steps to replay and a cancellation check.
 struct Job<'a> {
     config: &'a ValidRunConfig,
     run: u32,
@@ -202,8 +201,7 @@ pub struct RunOutcome {
     pub q_function: QFunction,
     /// The run's tile layout.
     pub layout: Layout,
-    /// The test steps of the run's evaluations: stepped by the plant, or replayed from the
-    /// previous evaluation's trajectories (they give the same records).
+    /// The test steps of the run's evaluations, stepped or replayed (the same records).
     pub test_steps: TestSteps,
 }
 

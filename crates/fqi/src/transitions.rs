@@ -8,14 +8,10 @@ use fqi_transitions::TransitionSet;
 use crate::error::FqiError;
 use crate::result::RoundRecord;
 
-/// F: the transitions (s, u, r, s′, status) in collection order (an
-/// `fqi_transitions::TransitionSet`), whether each is terminal, the number of episodes, and the
-/// approximator's encoding `E` of every transition (`()` for an approximator that reads the
-/// transitions themselves).
-///
-/// Fitted Q iteration appends to F during exploration and then calls the approximator's
-/// [`encode`](crate::Approximator::encode), so the approximator sees an encoding that covers
-/// every transition whenever it is asked for targets, values or a fit.
+/// F: the transitions (s, u, r, s′, status) in collection order, whether each is terminal, the
+/// number of episodes, and the approximator's encoding `E` of every transition (`()` for an
+/// approximator that reads the transitions themselves), which covers every transition whenever
+/// the approximator is asked for targets, values or a fit.
 #[derive(Debug, Clone)]
 pub struct Transitions<E = ()> {
     set: TransitionSet,
