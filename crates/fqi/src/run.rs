@@ -361,7 +361,9 @@ fn plant_params(plant: &PlantConfig) -> BTreeMap<String, f64> {
         match v {
             Value::Number(x) => vec![(k, x.as_f64().unwrap_or(f64::NAN))],
             Value::Bool(b) => vec![(k, f64::from(u8::from(b)))],
-            Value::Array(items) => (items.iter().enumerate())
+            Value::Array(items) => items
+                .iter()
+                .enumerate()
                 .filter_map(|(i, x)| Some((format!("{k}.{i}"), x.as_f64()?)))
                 .collect(),
             _ => Vec::new(),

@@ -470,7 +470,7 @@ impl Layout {
                 }
                 let d = self.dims.len();
                 for (k, o) in out.iter_mut().enumerate() {
-                    *o = self.grid_feature_from_splits(k, &splits[..d]) + add;
+                    *o = self.grid_feature_from_splits(k, splits[..d].iter().copied()) + add;
                 }
             } else {
                 for (k, o) in out.iter_mut().enumerate() {
@@ -547,36 +547,25 @@ impl Layout {
     /// The base feature of grid `k` alone (used by the iterator and by hashing).
     #[inline]
     fn grid_feature(&self, state: &[f64], k: usize) -> u32 {
-        let gp = self.padded_grids;
-        let cells = self
+        let splits = self
             .dims
             .iter()
             .zip(state)
-            .enumerate()
-            .map(|(j, (dim, &x))| {
-                let split = Dim::split(dim.position(x), self.denominator);
-                (dim, dim.cell(split, self.numerators[j * gp + k]))
-            });
-        self.feature_of_cells(k, cells)
+            .map(|(dim, &x)| Dim::split(dim.position(x), self.denominator));
+        self.grid_feature_from_splits(k, splits)
     }
 
-    /// The base feature of grid `k` from the splits of the state's positions.
-    #[inline]
-    fn grid_feature_from_splits(&self, k: usize, splits: &[(u32, u32)]) -> u32 {
+    /// The base feature of grid `k`, hashed or not, from the splits of the state's positions
+    /// (one per dimension).
+    #[inline(always)]
+    fn grid_feature_from_splits(&self, k: usize, splits: impl Iterator<Item = (u32, u32)>) -> u32 {
         let gp = self.padded_grids;
         let cells = self
             .dims
             .iter()
             .zip(splits)
             .enumerate()
-            .map(|(j, (dim, &sp))| (dim, dim.cell(sp, self.numerators[j * gp + k])));
-        self.feature_of_cells(k, cells)
-    }
-
-    /// The base feature of grid `k` with the given cells (each with its dimension), hashed or
-    /// not.
-    #[inline(always)]
-    fn feature_of_cells<'a>(&self, k: usize, cells: impl Iterator<Item = (&'a Dim, u32)>) -> u32 {
+            .map(|(j, (dim, sp))| (dim, dim.cell(sp, self.numerators[j * gp + k])));
         let Some(slots) = self.hash_slots else {
             return cells.fold(self.grid_base[k], |index, (dim, c)| index + c * dim.stride);
         };
@@ -660,7 +649,7 @@ impl Iterator for Features<'_> {
         let layout = self.layout;
         let d = layout.dims.len();
         let base = if d <= MAX_FAST_DIM {
-            layout.grid_feature_from_splits(self.grid, &self.splits[..d])
+            layout.grid_feature_from_splits(self.grid, self.splits[..d].iter().copied())
         } else {
             layout.grid_feature(self.state, self.grid)
         };
