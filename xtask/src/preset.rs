@@ -4,12 +4,14 @@
 use clap::Args;
 use fqi::PRESET_NAMES;
 use fqi_paper::PaperError;
+use fqi_paper::experiments::ERNST_CAR;
 
 /// Arguments of `cargo xtask preset`.
 #[derive(Debug, Args)]
 pub(crate) struct PresetArgs {
-    /// The experiment (mc-50, mc-150, acrobot, acrobot-large, acrobot-reset).
-    #[arg(value_parser = clap::builder::PossibleValuesParser::new(PRESET_NAMES))]
+    /// The experiment (mc-50, mc-150, acrobot, acrobot-large, acrobot-reset, ernst-car-100,
+    /// ernst-car-300, ernst-car-1000).
+    #[arg(value_parser = clap::builder::PossibleValuesParser::new(PRESET_NAMES.iter().chain(&ERNST_CAR)))]
     name: String,
 }
 

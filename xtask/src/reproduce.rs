@@ -18,10 +18,14 @@ pub(crate) const QUICK_OUT: &str = "reproduce-quick";
 /// Run the paper's experiments and write the report.
 #[derive(Debug, Args)]
 pub(crate) struct ReproduceArgs {
-    /// Experiments to run (default: all five): mc-50, mc-150, acrobot, acrobot-large,
-    /// acrobot-reset.
+    /// Experiments to run (default: the paper's five): mc-50, mc-150, acrobot, acrobot-large,
+    /// acrobot-reset; and Ernst et al.'s car on the hill, ernst-car (its three data sizes,
+    /// ernst-car-100, ernst-car-300, ernst-car-1000).
     #[arg(value_name = "EXPERIMENT")]
     pub(crate) experiments: Vec<String>,
+    /// Every experiment: the paper's five and ernst-car.
+    #[arg(long)]
+    pub(crate) all: bool,
     /// A scaled-down smoke profile: few runs, episodes, iterations and test episodes (well under
     /// a minute for all five experiments); its verdicts mean nothing at this scale. Default
     /// output: target/reproduce-quick.
@@ -80,7 +84,8 @@ pub(crate) struct CommonArgs {
     /// configuration.
     #[arg(long)]
     pub(crate) fresh: bool,
-    /// Only these learners, comma-separated: cmac, acmac, aecmac, aecmac-exact, cmac-reset.
+    /// Only these learners, comma-separated: cmac, acmac, aecmac, aecmac-exact, cmac-reset,
+    /// extra-trees, totally-randomized-trees, tree-bagging.
     #[arg(long, value_name = "A,B", value_delimiter = ',')]
     pub(crate) learners: Vec<String>,
     /// Store each run's final transition set beside its result (`run-<k>.fqt`).
@@ -116,7 +121,7 @@ fn options(common: &CommonArgs, out: PathBuf) -> Options {
 /// Exit status 2 for bad flags; 1 for an output directory that cannot be written or a run that
 /// fails.
 pub(crate) fn reproduce(args: &ReproduceArgs) -> Result<(), PaperError> {
-    let names = experiment_names(&args.experiments)?;
+    let names = experiment_names(&args.experiments, args.all)?;
     let learners = learner_filter(&args.common.learners)?;
     let experiments = experiments::presets(&names, args.quick, args.runs, args.seed, &learners)?;
     if args.quick {

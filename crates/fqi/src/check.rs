@@ -10,6 +10,7 @@ use fqi_cmac::{LearnerParams, ValidLearnerParams};
 use fqi_plants::{Acrobot, BoxDimension, MountainCar, Plant};
 use fqi_tiles::{DimensionParams, LayoutParams};
 use fqi_transitions::TransitionSet;
+use fqi_trees::{ForestParams, ValidForestParams};
 
 use crate::config::{
     ExperimentConfig, FqiSettings, LearnerConfig, Offsets, PlantConfig, RunConfig,
@@ -53,6 +54,8 @@ pub struct Counts {
     pub n_grids: NonZeroUsize,
     /// Cells per dimension (`tiles.resolution`).
     pub resolution: NonZeroU32,
+    /// Points per dimension of the grid of test starts (`fqi.score.grid`), with a score.
+    pub score_grid: Option<NonZeroU32>,
 }
 
 /// A run configuration that passed [`RunConfig::check`], with its counts typed and, in offline
@@ -131,8 +134,16 @@ impl ValidRunConfig {
     /// `weight_reset` off: fitted Q iteration resets the approximator itself before each fit.
     pub(crate) fn learner_params(&self, run: u32) -> Result<ValidLearnerParams, FqiError> {
         let (config, seed) = (&self.config, &self.config.seed);
+        let Some(kind) = config.learner.kind.cmac() else {
+            let expected = "a CMAC learner (`cmac`, `acmac`, `aecmac`, `aecmac-exact`)";
+            return Err(FqiError::range(
+                "learner.kind",
+                expected,
+                config.learner.name(),
+            ));
+        };
         Ok(LearnerParams {
-            kind: config.learner.kind,
+            kind,
             alpha: config.learner.alpha,
             n_duplicates: self.counts.n_duplicates.get(),
             order: config.fqi.order,
@@ -141,6 +152,45 @@ impl ValidRunConfig {
             weight_reset: false,
         }
         .check()?)
+    }
+
+    /// The ensemble parameters of a tree learner (`None` for a CMAC learner).
+    pub(crate) fn forest_params(&self) -> Result<Option<ValidForestParams>, FqiError> {
+        self.config.learner.forest_params("learner")
+    }
+
+    /// The checks that need the plant's state dimension `dim`: a tree learner's K at most `dim`,
+    /// and with a score the test episodes the grid's points.
+    pub(crate) fn check_shape(&self, dim: usize) -> Result<(), FqiError> {
+        if let Some(t) = &self.config.learner.trees {
+            let ok = usize::try_from(t.k).is_ok_and(|k| k <= dim);
+            if !ok && self.config.learner.kind == crate::LearnerKind::ExtraTrees {
+                let expected = format!("at most the state dimension, {dim}");
+                return Err(FqiError::range("learner.trees.k", expected, t.k));
+            }
+        }
+        if let Some(grid) = self.counts.score_grid {
+            let points = u32::try_from(dim)
+                .ok()
+                .and_then(|d| u64::from(grid.get()).checked_pow(d))
+                .filter(|&p| p <= u64::from(MAX_EVAL_EPISODES));
+            let Some(points) = points else {
+                let expected =
+                    format!("a grid of at most {MAX_EVAL_EPISODES} points in {dim} dimensions");
+                return Err(FqiError::range("fqi.score.grid", expected, grid.get()));
+            };
+            if self.counts.n_eval_episodes as u64 != points {
+                let expected = format!(
+                    "{points}, the points of the grid (fqi.score.grid = {grid} in {dim} dimensions)"
+                );
+                return Err(FqiError::range(
+                    "fqi.n_eval_episodes",
+                    expected,
+                    self.counts.n_eval_episodes,
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -273,6 +323,12 @@ impl FqiSettings {
             max_steps_test: positive_size("fqi.max_steps_test", self.max_steps_test)?,
             n_grids: positive_size("tiles.n_grids", n_grids)?,
             resolution: positive("tiles.resolution", resolution)?,
+            score_grid: match &self.score {
+                None => None,
+                Some(score) => {
+                    Some(count("fqi.score.grid", score.grid, 2)?).and_then(NonZeroU32::new)
+                }
+            },
         })
     }
 }
@@ -309,7 +365,46 @@ impl PlantConfig {
 impl LearnerConfig {
     fn check(&self, field: &str) -> Result<(), FqiError> {
         let ok = self.alpha > 0.0 && self.alpha <= 1.0;
-        in_range(&format!("{field}.alpha"), self.alpha, ok, "in (0, 1]")
+        in_range(&format!("{field}.alpha"), self.alpha, ok, "in (0, 1]")?;
+        match (self.kind.tree_method(), &self.trees) {
+            (Some(_), None) => {
+                let expected = "a table [trees] (n_trees, k, n_min, frozen) for a tree learner";
+                Err(FqiError::range(format!("{field}.trees"), expected, "none"))
+            }
+            (None, Some(_)) => {
+                let expected = "absent for a CMAC learner (only tree learners have trees)";
+                Err(FqiError::range(
+                    format!("{field}.trees"),
+                    expected,
+                    "a table",
+                ))
+            }
+            (Some(_), Some(_)) if self.weight_reset => {
+                let expected = "false for a tree learner (every fit grows or refits anew)";
+                Err(FqiError::range(
+                    format!("{field}.weight_reset"),
+                    expected,
+                    true,
+                ))
+            }
+            (Some(_), Some(_)) => self.forest_params(field).map(|_| ()),
+            (None, None) => Ok(()),
+        }
+    }
+
+    /// The checked ensemble parameters of a tree learner (`None` for a CMAC learner).
+    fn forest_params(&self, field: &str) -> Result<Option<ValidForestParams>, FqiError> {
+        let (Some(method), Some(t)) = (self.kind.tree_method(), &self.trees) else {
+            return Ok(None);
+        };
+        let field = |name: &str| format!("{field}.trees.{name}");
+        let params = ForestParams {
+            method,
+            n_trees: positive(&field("n_trees"), t.n_trees)?.get(),
+            k: positive(&field("k"), t.k)?.get(),
+            n_min: count(&field("n_min"), t.n_min, 2)?,
+        };
+        Ok(Some(params.check()?))
     }
 }
 
@@ -414,8 +509,11 @@ impl RunConfig {
         // The combination: the layout over the plant's box, and the learner's own checks.
         if let Some(s) = &shape {
             valid.layout_params(&s.state_box, s.n_actions).check()?;
+            valid.check_shape(s.state_box.len())?;
         }
-        valid.learner_params(0)?;
+        if valid.config.learner.kind.cmac().is_some() {
+            valid.learner_params(0)?;
+        }
         Ok((valid, shape))
     }
 }

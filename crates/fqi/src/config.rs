@@ -8,8 +8,9 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use fqi_cmac::{LearnerKind, LmsStep, Order};
+use fqi_cmac::{LmsStep, Order};
 use fqi_plants::{AcrobotParams, MountainCarParams};
+use fqi_trees::Method;
 
 use crate::error::FqiError;
 
@@ -115,6 +116,122 @@ pub struct TilesConfig {
     pub offsets: Offsets,
 }
 
+/// Which approximator a learner is: one of the four CMAC learners of `fqi-cmac` (model.md §4) or
+/// one of the tree ensembles of `fqi-trees` (model.md §5.11). Serialized as `cmac`, `acmac`,
+/// `aecmac`, `aecmac-exact`, `extra-trees`, `totally-randomized-trees` and `tree-bagging`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum LearnerKind {
+    /// The LMS CMAC, rule (2) of the paper.
+    #[serde(rename = "cmac")]
+    Cmac,
+    /// The averager A-CMAC, rule (4) of the paper.
+    #[serde(rename = "acmac")]
+    ACmac,
+    /// The AE-CMAC: the A-CMAC rule with α = 1/|TF|.
+    #[serde(rename = "aecmac")]
+    AeCmac,
+    /// The exact-mean CMAC: every weight the mean of the targets of the patterns that activate it.
+    #[serde(rename = "aecmac-exact")]
+    AeCmacExact,
+    /// Extremely randomized trees, one ensemble per action (Ernst et al.'s Extra-Trees).
+    #[serde(rename = "extra-trees")]
+    ExtraTrees,
+    /// Totally randomized trees, one ensemble per action.
+    #[serde(rename = "totally-randomized-trees")]
+    TotallyRandomizedTrees,
+    /// Tree bagging (bootstrapped CART trees), one ensemble per action.
+    #[serde(rename = "tree-bagging")]
+    TreeBagging,
+}
+
+impl LearnerKind {
+    /// The kind's name as serialized.
+    pub fn name(self) -> &'static str {
+        match self.cmac() {
+            Some(kind) => kind.name(),
+            None => match self {
+                Self::ExtraTrees => "extra-trees",
+                Self::TotallyRandomizedTrees => "totally-randomized-trees",
+                _ => "tree-bagging",
+            },
+        }
+    }
+
+    /// The CMAC learner of this kind, if it is one.
+    pub fn cmac(self) -> Option<fqi_cmac::LearnerKind> {
+        use fqi_cmac::LearnerKind as K;
+        Some(match self {
+            Self::Cmac => K::Cmac,
+            Self::ACmac => K::ACmac,
+            Self::AeCmac => K::AeCmac,
+            Self::AeCmacExact => K::AeCmacExact,
+            _ => return None,
+        })
+    }
+
+    /// The tree method of this kind, if it is a tree ensemble.
+    pub fn tree_method(self) -> Option<Method> {
+        match self {
+            Self::ExtraTrees => Some(Method::ExtraTrees),
+            Self::TotallyRandomizedTrees => Some(Method::TotallyRandomized),
+            Self::TreeBagging => Some(Method::TreeBagging),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for LearnerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+impl From<fqi_cmac::LearnerKind> for LearnerKind {
+    fn from(kind: fqi_cmac::LearnerKind) -> Self {
+        use fqi_cmac::LearnerKind as K;
+        match kind {
+            K::Cmac => Self::Cmac,
+            K::ACmac => Self::ACmac,
+            K::AeCmac => Self::AeCmac,
+            K::AeCmacExact => Self::AeCmacExact,
+        }
+    }
+}
+
+/// The settings of a tree-ensemble learner (model.md §5.11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TreesConfig {
+    /// Trees per ensemble M, at least 1 (50 in Ernst et al.).
+    pub n_trees: i64,
+    /// Attributes tried at each split K, in [1, state dimension] (Extra-Trees; the other
+    /// methods ignore it).
+    pub k: i64,
+    /// The smallest node that is split n_min, at least 2.
+    pub n_min: i64,
+    /// Keep an ensemble's structure while F stays the same set, and refit only its leaves
+    /// (the averager of Ernst et al. for totally randomized trees), instead of growing it anew
+    /// at every iteration.
+    pub frozen: bool,
+}
+
+impl TreesConfig {
+    /// Ernst et al.'s settings for `kind` on a state of dimension `dim`: M = 50, n_min = 2,
+    /// K = `dim` for Extra-Trees; the structure frozen for totally randomized trees only.
+    pub fn ernst(kind: LearnerKind, dim: i64) -> Self {
+        TreesConfig {
+            n_trees: 50,
+            k: if kind == LearnerKind::ExtraTrees {
+                dim
+            } else {
+                1
+            },
+            n_min: 2,
+            frozen: kind == LearnerKind::TotallyRandomizedTrees,
+        }
+    }
+}
+
 /// One learner of an experiment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -122,33 +239,51 @@ pub struct LearnerConfig {
     /// Which learner.
     pub kind: LearnerKind,
     /// Learning rate α in (0, 1] (0.01 in the paper). The AE-CMAC uses 1/|TF| and the
-    /// exact-mean CMAC no rate; for them α is checked but not used.
+    /// exact-mean CMAC and the trees no rate; for them α is checked but not used.
     pub alpha: f64,
     /// The LMS step rule (used by `cmac` only).
     pub lms_step: LmsStep,
     /// Start every iteration from zero weights (the paper's last experiment) instead of the
-    /// previous iteration's weights.
+    /// previous iteration's weights (CMAC learners only: a tree ensemble's fit replaces it).
     pub weight_reset: bool,
+    /// The tree settings: required for a tree learner, and only there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trees: Option<TreesConfig>,
 }
 
 impl LearnerConfig {
     /// A learner of the paper's setting: α = 0.01, per-weight LMS step, warm start.
-    pub fn paper(kind: LearnerKind) -> Self {
+    pub fn paper(kind: impl Into<LearnerKind>) -> Self {
         LearnerConfig {
-            kind,
+            kind: kind.into(),
             alpha: 0.01,
             lms_step: LmsStep::PerWeight,
             weight_reset: false,
+            trees: None,
+        }
+    }
+
+    /// A tree learner with Ernst et al.'s settings ([`TreesConfig::ernst`]) for a state of
+    /// dimension `dim` (α and the LMS step as in [`LearnerConfig::paper`], unused).
+    pub fn ernst_trees(kind: LearnerKind, dim: i64) -> Self {
+        LearnerConfig {
+            trees: Some(TreesConfig::ernst(kind, dim)),
+            ..LearnerConfig::paper(kind)
         }
     }
 
     /// The name of the learner in result paths: the kind, with `-reset` for weight reset
-    /// (`cmac`, `acmac`, `aecmac`, `aecmac-exact`, `cmac-reset`).
+    /// (`cmac`, `acmac`, `aecmac`, `aecmac-exact`, `cmac-reset`), and for trees whose `frozen`
+    /// is not their kind's default (frozen for totally randomized trees only) `-frozen` or
+    /// `-regrown` (`extra-trees`, `totally-randomized-trees`, `totally-randomized-trees-regrown`).
     pub fn name(&self) -> String {
-        if self.weight_reset {
-            format!("{}-reset", self.kind.name())
-        } else {
-            self.kind.name().to_owned()
+        let name = self.kind.name();
+        let default_frozen = self.kind == LearnerKind::TotallyRandomizedTrees;
+        match self.trees {
+            _ if self.weight_reset => format!("{name}-reset"),
+            Some(t) if t.frozen && !default_frozen => format!("{name}-frozen"),
+            Some(t) if !t.frozen && default_frozen => format!("{name}-regrown"),
+            _ => name.to_owned(),
         }
     }
 }
@@ -190,6 +325,21 @@ pub struct FqiSettings {
     pub max_steps_learn: i64,
     /// Step limit of a test episode, at least 1.
     pub max_steps_test: i64,
+    /// Ernst et al.'s score J (model.md §5.12): the test starts are a grid over the plant's
+    /// state box, and each evaluation also records the mean discounted return. Absent: the
+    /// test starts are draws from the plant's start distribution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub score: Option<ScoreConfig>,
+}
+
+/// Ernst et al.'s evaluation protocol (model.md §5.12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScoreConfig {
+    /// Points of the grid of test starts per state dimension, ends of the state box included,
+    /// at least 2 (17 in Ernst et al.); `fqi.n_eval_episodes` must be the grid's size, `grid`
+    /// to the power of the state dimension.
+    pub grid: i64,
 }
 
 /// The configuration of one run: one plant, one layout, one learner, one schedule, one seed key.

@@ -8,6 +8,7 @@ use nalgebra::SVector;
 
 use crate::approximator::ActionValues;
 use crate::result::EvaluationRecord;
+use crate::score::scored_episodes;
 use crate::seeds;
 
 /// Most bytes of stored steps per run (next state and action). A mountain-car evaluation needs
@@ -190,6 +191,42 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
     evaluation_record(n, n_starts, goal_starts, successes, steps_success, capped)
 }
 
+/// The record of an evaluation with a score (model.md §5.12): every episode stepped (no replay),
+/// with its discounted return; the counts as [`evaluate`]'s, and J, the mean return.
+pub(crate) fn evaluate_scored<const D: usize, P: Plant<D>, Q: ActionValues>(
+    plant: &P,
+    q: &Q,
+    starts: &[SVector<f64, D>],
+    discount: f64,
+    max_steps: usize,
+    n: u32,
+) -> EvaluationRecord {
+    let episodes = scored_episodes(plant, q, starts, discount, max_steps);
+    let goal_starts = starts.iter().filter(|s| plant.is_goal(s)).count() as u64;
+    let (mut successes, mut steps_success, mut sum) = (0u64, 0u64, 0.0);
+    for e in &episodes {
+        sum += e.discounted_return;
+        if e.status == Status::Goal {
+            successes += 1;
+            steps_success += e.steps as u64;
+        }
+    }
+    let failures = starts.len() as u64 - successes;
+    let capped = steps_success + failures * max_steps as u64;
+    let record = evaluation_record(
+        n,
+        starts.len(),
+        goal_starts,
+        successes,
+        steps_success,
+        capped,
+    );
+    EvaluationRecord {
+        mean_discounted_return: Some(sum / starts.len() as f64),
+        ..record
+    }
+}
+
 /// The records of the evaluation points from iteration `diverged_at` on, after a divergence
 /// (model.md §5.5): every multiple of `eval_every` and the last iteration `n_iterations`, each
 /// with success 0 (goal starts aside), no mean steps over successes and mean capped steps at the
@@ -243,6 +280,7 @@ pub(crate) fn evaluation_record(
         goal_starts: Some(goal_starts as u32),
         mean_steps_success_non_goal: mean(steps_success, successes_non_goal),
         mean_steps_capped_non_goal: mean(steps_capped, total - goal_starts.min(total)),
+        mean_discounted_return: None,
     }
 }
 

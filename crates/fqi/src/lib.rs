@@ -81,22 +81,22 @@ pub use crate::approximator::{ActionValues, Approximator};
 pub use crate::check::{Counts, Experiment, ValidRunConfig, config_hash};
 pub use crate::cmac::{Cmac, CmacEncoding, EncodedTransitions};
 pub use crate::config::{
-    CustomPlantConfig, ExperimentConfig, FqiSettings, LearnerConfig, Offsets, PlantConfig,
-    RunConfig, SeedConfig, TilesConfig,
+    CustomPlantConfig, ExperimentConfig, FqiSettings, LearnerConfig, LearnerKind, Offsets,
+    PlantConfig, RunConfig, ScoreConfig, SeedConfig, TilesConfig, TreesConfig,
 };
 pub use crate::error::FqiError;
 pub use crate::evaluate::{TestSteps, evaluation_starts};
-pub use crate::presets::PRESET_NAMES;
+pub use crate::presets::{ERNST_CAR_EPISODES, PRESET_NAMES};
 pub use crate::result::{EvaluationRecord, IterationRecord, RoundRecord, RunResult};
 pub use crate::run::{
-    Outcome, RunOutcome, fitted_q_iteration, fitted_q_iteration_cancellable, fitted_q_iteration_on,
-    run_experiment,
+    Outcome, RunData, RunOutcome, fitted_q_iteration, fitted_q_iteration_cancellable,
+    fitted_q_iteration_on, run_configured, run_experiment,
 };
-pub use crate::score::discounted_returns;
+pub use crate::score::{discounted_returns, grid_states};
 pub use crate::theorem1::{Theorem1Report, theorem1_check};
 pub use crate::transitions::Transitions;
 pub use crate::trees::{ByAction, TreeEnsembles};
-pub use fqi_cmac::{LearnerKind, LmsStep, Order};
+pub use fqi_cmac::{LmsStep, Order};
 
 // The README's example, compiled and run with the doctests (never built otherwise).
 #[cfg(doctest)]

@@ -5,11 +5,12 @@
 //! dimension, one cell per action, γ = 0.98, α = 0.01, 10 duplicates, sweeps in collection order,
 //! warm start, evaluation every 10 iterations (25 in `acrobot-large`) on 1000 test episodes.
 
-use fqi_cmac::{LearnerKind, Order};
+use fqi_cmac::Order;
 use fqi_plants::{AcrobotParams, MountainCarParams};
 
 use crate::config::{
-    ExperimentConfig, FqiSettings, LearnerConfig, Offsets, PlantConfig, SeedConfig, TilesConfig,
+    ExperimentConfig, FqiSettings, LearnerConfig, LearnerKind, Offsets, PlantConfig, ScoreConfig,
+    SeedConfig, TilesConfig,
 };
 use crate::error::FqiError;
 
@@ -21,6 +22,9 @@ pub const PRESET_NAMES: [&str; 5] = [
     "acrobot-large",
     "acrobot-reset",
 ];
+
+/// The data sizes of the `ernst-car` presets (Ernst et al.'s Table 3): episodes per set.
+pub const ERNST_CAR_EPISODES: [u32; 3] = [100, 300, 1000];
 
 /// The master seed of every preset (model.md §5).
 const MASTER_SEED: u64 = 2007;
@@ -53,6 +57,7 @@ fn mountain_car(id: &str, episodes: i64) -> ExperimentConfig {
             n_eval_episodes: 1000,
             max_steps_learn: 300,
             max_steps_test: 300,
+            score: None,
         },
         plant: PlantConfig::MountainCar(MountainCarParams::paper()),
         tiles: TilesConfig {
@@ -124,21 +129,59 @@ impl ExperimentConfig {
         e
     }
 
-    /// The preset of id `name` (one of [`PRESET_NAMES`]).
+    /// `ernst-car-<episodes>` (model.md §6.4): Ernst, Geurts & Wehenkel's (2005) car on the hill
+    /// and protocol. `episodes` random episodes (ε = 1) from (−0.5, 0), each until it ends, in one
+    /// round; 50 iterations with γ = 0.95; the score J of model.md §5.12 on the 17 × 17 grid
+    /// every 5 iterations, test episodes of at most 1,000 steps; 10 runs (independent sets) of
+    /// Extra-Trees, totally randomized trees (structure frozen) and the four CMAC learners with
+    /// the `mc-50` layout over Ernst et al.'s box (10 grids, 10 cells per dimension, α = 0.01,
+    /// 10 duplicates, sweeps).
+    pub fn ernst_car(episodes: u32) -> Self {
+        let id = format!("ernst-car-{episodes}");
+        let mut e = mountain_car(&id, i64::from(episodes));
+        e.runs = 10;
+        e.fqi.iterations_per_round = 50;
+        e.fqi.discount = 0.95;
+        e.fqi.eval_every = 5;
+        e.fqi.n_eval_episodes = 17 * 17;
+        e.fqi.max_steps_learn = 10_000;
+        e.fqi.max_steps_test = 1000;
+        e.fqi.score = Some(ScoreConfig { grid: 17 });
+        e.plant = PlantConfig::MountainCar(MountainCarParams::ernst());
+        let trees = [LearnerKind::ExtraTrees, LearnerKind::TotallyRandomizedTrees];
+        e.learners = trees.map(|k| LearnerConfig::ernst_trees(k, 2)).to_vec();
+        e.learners
+            .extend(ALL_FOUR.iter().map(|&k| LearnerConfig::paper(k)));
+        e
+    }
+
+    /// The preset of id `name`: one of [`PRESET_NAMES`], or `ernst-car-<n>` for n in
+    /// [`ERNST_CAR_EPISODES`].
     ///
     /// # Errors
     /// [`FqiError::UnknownName`] for any other name.
     pub fn preset(name: &str) -> Result<Self, FqiError> {
+        let ernst = name
+            .strip_prefix("ernst-car-")
+            .and_then(|n| n.parse::<u32>().ok())
+            .filter(|n| ERNST_CAR_EPISODES.contains(n));
         match name {
             "mc-50" => Ok(Self::mc_50()),
             "mc-150" => Ok(Self::mc_150()),
             "acrobot" => Ok(Self::acrobot()),
             "acrobot-large" => Ok(Self::acrobot_large()),
             "acrobot-reset" => Ok(Self::acrobot_reset()),
+            _ if ernst.is_some() => Ok(Self::ernst_car(ernst.unwrap_or_default())),
             _ => Err(FqiError::UnknownName {
                 what: "experiment",
                 name: name.to_owned(),
-                expected: PRESET_NAMES.join(", "),
+                expected: format!(
+                    "{}, {}",
+                    PRESET_NAMES.join(", "),
+                    ERNST_CAR_EPISODES
+                        .map(|n| format!("ernst-car-{n}"))
+                        .join(", ")
+                ),
             }),
         }
     }

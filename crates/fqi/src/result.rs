@@ -45,6 +45,11 @@ pub struct EvaluationRecord {
     /// counted at the test step limit (NaN, written `null`, if every start is a goal state).
     #[serde(default = "nan", with = "finite_or_null")]
     pub mean_steps_capped_non_goal: f64,
+    /// With a score (`fqi.score`, model.md §5.12): Ernst et al.'s J, the mean over the test starts
+    /// of the greedy policy's discounted return (`None` without a score, and after a divergence:
+    /// a diverged Q-function has no policy to score).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_discounted_return: Option<f64>,
 }
 
 /// A field that must be present but may be null (serde reads a missing plain `Option` field as
@@ -65,6 +70,16 @@ pub struct RoundRecord {
     pub episodes: u64,
     /// Transitions in F so far.
     pub transitions: u64,
+    /// With a score (`fqi.score`): the transitions of F that end in a goal state (Ernst et al.
+    /// count those of reward +1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_transitions: Option<u64>,
+    /// With a score: the transitions of F that end in a failure state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure_transitions: Option<u64>,
+    /// With a score: the episodes of F cut at the exploration step limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truncated_episodes: Option<u64>,
 }
 
 /// The result of one run.

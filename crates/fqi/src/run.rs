@@ -25,12 +25,15 @@ use crate::cmac::{Cmac, EncodedTransitions};
 use crate::config::PlantConfig;
 use crate::error::FqiError;
 use crate::evaluate::{
-    REPLAY_BUDGET_BYTES, Replay, TestSteps, evaluate, evaluation_starts, records_after_divergence,
+    REPLAY_BUDGET_BYTES, Replay, TestSteps, evaluate, evaluate_scored, evaluation_starts,
+    records_after_divergence,
 };
 use crate::explore::explore_episode;
 use crate::result::{IterationRecord, RunResult};
+use crate::score::grid_states;
 use crate::seeds;
 use crate::transitions::Transitions;
+use crate::trees::TreeEnsembles;
 
 /// One run to compute, with how many bytes of test steps to replay and a cancellation check.
 struct Job<'a> {
@@ -130,6 +133,7 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
     let rng = &mut seeds::rng_from_seed(out.seed);
     let mut replay = Replay::<D>::new(job.replay_budget);
     let discount = config.fqi.discount;
+    let scored = counts.score_grid.is_some();
     let mut inference = Inference {
         discount,
         ..Inference::default()
@@ -143,7 +147,7 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
         }
         let (set, encoding) = data.set_and_encoding();
         q.encode(set, encoding)?;
-        out.rounds.push(data.round_record());
+        out.rounds.push(data.round_record(scored));
 
         // The inference loop.
         inference.start_round(q, data)?;
@@ -176,7 +180,11 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
             if point && !starts.is_empty() {
                 job.check_cancel()?;
                 let limit = counts.max_steps_test.get();
-                let record = evaluate(plant, &*q, starts, limit, n, &mut replay);
+                let record = if scored {
+                    evaluate_scored(plant, &*q, starts, discount, limit, n)
+                } else {
+                    evaluate(plant, &*q, starts, limit, n, &mut replay)
+                };
                 out.evaluations.push(record);
             }
         }
@@ -205,6 +213,38 @@ pub struct RunOutcome {
     pub test_steps: TestSteps,
 }
 
+/// One run's result and the transition set it collected, for any configured learner, a CMAC
+/// or a tree ensemble ([`run_configured`]).
+#[derive(Debug, Clone)]
+pub struct RunData {
+    /// The result, as written to `run-<k>.json`.
+    pub result: RunResult,
+    /// F at the end of the run.
+    pub transitions: TransitionSet,
+    /// The test steps of the run's evaluations, stepped or replayed (the same records).
+    pub test_steps: TestSteps,
+}
+
+impl<A: Approximator> From<Outcome<A>> for RunData {
+    fn from(outcome: Outcome<A>) -> Self {
+        RunData {
+            result: outcome.result,
+            transitions: outcome.transitions.into_transition_set(),
+            test_steps: outcome.test_steps,
+        }
+    }
+}
+
+impl From<RunOutcome> for RunData {
+    fn from(outcome: RunOutcome) -> Self {
+        RunData {
+            result: outcome.result,
+            transitions: outcome.transitions.into_transition_set(),
+            test_steps: outcome.test_steps,
+        }
+    }
+}
+
 /// One run's result with an approximator of any kind ([`fitted_q_iteration_on`]).
 #[derive(Debug, Clone)]
 pub struct Outcome<A: Approximator> {
@@ -226,8 +266,9 @@ pub struct Outcome<A: Approximator> {
 /// in `diverged_at` and stops; this is a result, not an error.
 ///
 /// # Errors
-/// [`FqiError::CustomPlant`] for a `custom` plant (use [`fitted_q_iteration_on`]); errors of the
-/// layout or the learner that `check()` could not foresee.
+/// [`FqiError::CustomPlant`] for a `custom` plant (use [`fitted_q_iteration_on`]);
+/// [`FqiError::OutOfRange`] for a tree learner (use [`run_configured`]); errors of the layout or
+/// the learner that `check()` could not foresee.
 pub fn fitted_q_iteration(
     config: &ValidRunConfig,
     run: u32,
@@ -250,6 +291,34 @@ pub fn fitted_q_iteration_cancellable(
     cancel: &dyn Fn() -> bool,
 ) -> Result<RunOutcome, FqiError> {
     run_built_in(&Job::new(config, run, experiment, cancel))
+}
+
+/// Fitted Q iteration with the configured learner of any kind, a CMAC or a tree ensemble, on
+/// the configured built-in plant: run `run` of `config` in experiment `experiment`, asking
+/// `cancel` as [`fitted_q_iteration_cancellable`] does. A CMAC run gives the result of
+/// [`fitted_q_iteration`] bit for bit; it is what [`run_experiment`] computes.
+///
+/// # Errors
+/// As [`fitted_q_iteration_cancellable`], for any learner.
+pub fn run_configured(
+    config: &ValidRunConfig,
+    run: u32,
+    experiment: &str,
+    cancel: &dyn Fn() -> bool,
+) -> Result<RunData, FqiError> {
+    let job = Job::new(config, run, experiment, cancel);
+    if config.config().learner.kind.cmac().is_some() {
+        return run_built_in(&job).map(RunData::from);
+    }
+    fn trees<const D: usize, P: Plant<D>>(plant: &P, job: &Job<'_>) -> Result<RunData, FqiError> {
+        let approximator = TreeEnsembles::for_run(job.config, plant, job.run)?;
+        run_with(plant, approximator, job).map(RunData::from)
+    }
+    match &config.config().plant {
+        PlantConfig::MountainCar(p) => trees(&MountainCar::new(*p)?, &job),
+        PlantConfig::Acrobot(p) => trees(&Acrobot::new(*p)?, &job),
+        PlantConfig::Custom(c) => Err(FqiError::CustomPlant(c.label.clone())),
+    }
 }
 
 /// A run of the configured CMAC learner on the configured built-in plant.
@@ -319,7 +388,13 @@ fn run_with<const D: usize, P: Plant<D>, A: Approximator>(
 ) -> Result<Outcome<A>, FqiError> {
     let (config, run) = (job.config, job.run);
     let (master, key) = (config.config().seed.master, &config.config().seed.key);
-    let starts = evaluation_starts(plant, master, key, config.counts().n_eval_episodes);
+    let starts = match config.counts().score_grid {
+        Some(points) => {
+            config.check_shape(D)?;
+            grid_states(&plant.state_box(), points.get())
+        }
+        None => evaluation_starts(plant, master, key, config.counts().n_eval_episodes),
+    };
     let mut result = RunResult {
         experiment: job.experiment.to_owned(),
         learner: config.config().learner.name(),
@@ -387,7 +462,8 @@ pub fn run_experiment(experiment: &Experiment) -> Result<Vec<RunResult>, FqiErro
         .collect();
     jobs.par_iter()
         .map(|&(l, r)| {
-            fitted_q_iteration(&experiment.run_configs()[l], r, experiment.id()).map(|o| o.result)
+            let config = &experiment.run_configs()[l];
+            run_configured(config, r, experiment.id(), &|| false).map(|o| o.result)
         })
         .collect()
 }

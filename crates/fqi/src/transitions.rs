@@ -158,11 +158,22 @@ impl<E> Transitions<E> {
         Ok(())
     }
 
-    /// The cumulative counts after a round (the paper's Table I).
-    pub(crate) fn round_record(&self) -> RoundRecord {
+    /// The cumulative counts after a round (the paper's Table I); with `ends`, also the
+    /// transitions that end in a goal or a failure and the truncated episodes.
+    pub(crate) fn round_record(&self, ends: bool) -> RoundRecord {
+        let summary = ends.then(|| self.set.summary());
+        let count =
+            |f: fn(&fqi_transitions::Summary) -> usize| summary.as_ref().map(|s| f(s) as u64);
         RoundRecord {
             episodes: self.n_episodes as u64,
             transitions: self.len() as u64,
+            goal_transitions: count(|s| {
+                s.transitions_by_status[usize::from(fqi_transitions::Status::Goal.code())]
+            }),
+            failure_transitions: count(|s| {
+                s.transitions_by_status[usize::from(fqi_transitions::Status::Failure.code())]
+            }),
+            truncated_episodes: count(|s| s.episodes_truncated),
         }
     }
 }

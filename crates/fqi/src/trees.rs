@@ -1,13 +1,15 @@
 //! Tree ensembles as FQI approximators (model.md §5.11): one ensemble per action, as Ernst,
 //! Geurts & Wehenkel (2005) fit Q̂(·, u) for each action u on the transitions that took it.
 
+use fqi_plants::Plant;
 use fqi_transitions::TransitionSet;
 use fqi_trees::{Forest, Leaves, Method, ValidForestParams};
 use nalgebra::SVector;
 
 use crate::approximator::{ActionValues, Approximator};
+use crate::check::ValidRunConfig;
 use crate::error::FqiError;
-use crate::seeds::{SeedPart, stream_seed};
+use crate::seeds::{SeedPart, learner_seed, stream_seed};
 use crate::transitions::{Transitions, check_fits};
 
 /// Q̂(s, u) = the prediction of action u's tree ensemble at s, 0 before the first fit and for an
@@ -79,6 +81,28 @@ impl TreeEnsembles {
             forests: vec![None; n_actions],
             leaves: vec![None; n_actions],
         })
+    }
+
+    /// The configured tree learner of run `run` of `config` on `plant`'s states, not yet fitted:
+    /// the approximator of [`run_configured`](crate::run_configured), seeded from the learner
+    /// stream of model.md §5.6.
+    ///
+    /// # Errors
+    /// [`FqiError::OutOfRange`] if the configuration's learner is not a tree learner.
+    pub fn for_run<const D: usize, P: Plant<D>>(
+        config: &ValidRunConfig,
+        plant: &P,
+        run: u32,
+    ) -> Result<Self, FqiError> {
+        let learner = &config.config().learner;
+        let (Some(params), Some(trees)) = (config.forest_params()?, learner.trees) else {
+            let expected =
+                "a tree learner (`extra-trees`, `totally-randomized-trees`, `tree-bagging`)";
+            return Err(FqiError::range("learner.kind", expected, learner.name()));
+        };
+        let seed = &config.config().seed;
+        let seed = learner_seed(seed.master, &seed.key, &learner.name(), run);
+        Self::new(params, D, plant.n_actions(), seed, trees.frozen)
     }
 
     /// The tree method of the ensembles.

@@ -179,7 +179,7 @@ fn the_loop_equals_separate_passes_bit_for_bit() {
         assert_eq!(fused, resolution == 50);
 
         let params = fqi_cmac::LearnerParams {
-            kind,
+            kind: kind.cmac().unwrap(),
             alpha,
             n_duplicates: rc.counts().n_duplicates.get(),
             order: fqi_cmac::Order::Sweeps,

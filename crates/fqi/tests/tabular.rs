@@ -124,7 +124,7 @@ fn a_cmac_assembled_by_hand_runs_as_the_built_in_learner() {
     for config in e.run_configs() {
         let layout = LayoutParams::mountain_car().check().unwrap();
         let params = LearnerParams {
-            kind: config.config().learner.kind,
+            kind: config.config().learner.kind.cmac().unwrap(),
             weight_reset: false,
             ..LearnerParams::cmac()
         };

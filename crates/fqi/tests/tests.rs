@@ -6,6 +6,7 @@ mod common;
 mod config;
 mod determinism;
 mod divergence;
+mod ernst_car;
 mod mc50;
 mod offline;
 mod presets;

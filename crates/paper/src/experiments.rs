@@ -12,15 +12,25 @@ use crate::PaperError;
 /// The experiment ids of model.md §6, in the paper's order: `fqi`'s preset names.
 pub const EXPERIMENTS: [&str; 5] = PRESET_NAMES;
 
+/// The experiments of Ernst et al.'s car on the hill (model.md §6.4), by data size: `fqi`'s
+/// `ernst-car-<n>` presets for n in [`fqi::ERNST_CAR_EPISODES`]. `ernst-car` names all three.
+pub const ERNST_CAR: [&str; 3] = ["ernst-car-100", "ernst-car-300", "ernst-car-1000"];
+
+/// The name of the three [`ERNST_CAR`] experiments on the command line.
+pub const ERNST_CAR_GROUP: &str = "ernst-car";
+
 /// The learners of model.md §7 as `(name, the paper's name)`, in the order the command line lists
 /// them. The name is the one in configurations, result paths and on the command line; the report
 /// shows each learner beside its weight-reset variant ([`learner_rank`]).
-pub const LEARNERS: [(&str, &str); 5] = [
+pub const LEARNERS: [(&str, &str); 8] = [
     ("cmac", "CMAC"),
     ("acmac", "A-CMAC"),
     ("aecmac", "AE-CMAC"),
     ("aecmac-exact", "exact-mean CMAC"),
     ("cmac-reset", "CMAC (weight reset)"),
+    ("extra-trees", "Extra-Trees"),
+    ("totally-randomized-trees", "Totally Randomized Trees"),
+    ("tree-bagging", "Tree Bagging"),
 ];
 
 /// The learner's name as the paper writes it (`A-CMAC`); a name that is not one of [`LEARNERS`]
@@ -32,12 +42,14 @@ pub fn display_name(learner: &str) -> &str {
         .map_or(learner, |(_, paper)| paper)
 }
 
-/// Sort key of an experiment id: the paper's order first, then others by name.
+/// Sort key of an experiment id: the paper's order first, then [`ERNST_CAR`], then others by
+/// name.
 pub fn experiment_rank(id: &str) -> (usize, String) {
     let rank = EXPERIMENTS
         .iter()
+        .chain(&ERNST_CAR)
         .position(|e| *e == id)
-        .unwrap_or(EXPERIMENTS.len());
+        .unwrap_or(EXPERIMENTS.len() + ERNST_CAR.len());
     (rank, id.to_owned())
 }
 
@@ -56,25 +68,36 @@ pub fn learner_rank(name: &str) -> (usize, String) {
     (rank, name.to_owned())
 }
 
-/// The experiments `names` (all five when it is empty), checked against [`EXPERIMENTS`], in the
-/// order given, without repetition.
+/// The experiments `names` (the paper's five when it is empty; with `all`, also
+/// [`ERNST_CAR`]), checked against [`EXPERIMENTS`] and [`ERNST_CAR`] (`ernst-car` names its three),
+/// in the order given, without repetition.
 ///
 /// # Errors
 /// [`PaperError::Input`] naming an unknown experiment and the known ones.
-pub fn experiment_names(names: &[String]) -> Result<Vec<String>, PaperError> {
-    if names.is_empty() {
-        return Ok(EXPERIMENTS.iter().map(|&s| s.to_owned()).collect());
+pub fn experiment_names(names: &[String], all: bool) -> Result<Vec<String>, PaperError> {
+    let mut wanted: Vec<&str> = names.iter().map(String::as_str).collect();
+    if all {
+        wanted.extend(EXPERIMENTS.iter().chain(&ERNST_CAR));
+    } else if wanted.is_empty() {
+        wanted.extend(EXPERIMENTS);
     }
     let mut out: Vec<String> = Vec::new();
-    for name in names {
-        if !EXPERIMENTS.contains(&name.as_str()) {
+    for name in wanted {
+        let ids: &[&str] = if name == ERNST_CAR_GROUP {
+            &ERNST_CAR
+        } else if EXPERIMENTS.contains(&name) || ERNST_CAR.contains(&name) {
+            std::slice::from_ref(&name)
+        } else {
             return Err(PaperError::input(format!(
-                "unknown experiment `{name}`; expected one of: {}",
-                EXPERIMENTS.join(", ")
+                "unknown experiment `{name}`; expected one of: {}, {ERNST_CAR_GROUP} ({})",
+                EXPERIMENTS.join(", "),
+                ERNST_CAR.join(", ")
             )));
-        }
-        if !out.contains(name) {
-            out.push(name.clone());
+        };
+        for id in ids {
+            if !out.iter().any(|o| o == id) {
+                out.push((*id).to_owned());
+            }
         }
     }
     Ok(out)
@@ -105,7 +128,7 @@ pub fn learner_filter(names: &[String]) -> Result<Vec<String>, PaperError> {
 
 /// The quick smoke profile of an experiment: at most 2 runs and 2 rounds, a tenth of the
 /// episodes per round (at least 2, at most 20), at most 20 iterations per round with an
-/// evaluation every 10, and 50 test episodes. Everything else (plant, layout, learners, step
+/// evaluation every 10, and 50 test episodes (a score keeps its grid). Everything else (plant, layout, learners, step
 /// limits, seeds) stays as in the preset, so every learner of every experiment runs, and T1 is
 /// measured as at paper scale.
 pub fn quick(e: &mut ExperimentConfig) {
@@ -114,7 +137,10 @@ pub fn quick(e: &mut ExperimentConfig) {
     e.fqi.episodes_per_round = (e.fqi.episodes_per_round / 10).clamp(2, 20);
     e.fqi.iterations_per_round = e.fqi.iterations_per_round.min(20);
     e.fqi.eval_every = e.fqi.eval_every.min(10);
-    e.fqi.n_eval_episodes = e.fqi.n_eval_episodes.min(50);
+    // A score's grid fixes the test episodes (its points).
+    if e.fqi.score.is_none() {
+        e.fqi.n_eval_episodes = e.fqi.n_eval_episodes.min(50);
+    }
 }
 
 /// Keeps the learners named in `learners` (all when it is empty). Returns whether any is left.

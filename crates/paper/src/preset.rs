@@ -80,6 +80,13 @@ max_steps_learn
   Step limit of an exploration episode (then truncated): an integer in [1, 4294967295].
 max_steps_test
   Step limit of a test episode (then counted as a failure): an integer in [1, 4294967295].
+[fqi.score]
+  Ernst et al.'s score J (model.md §5.12): the test starts are a grid over the plant's state
+  box instead of draws, and every evaluation also records J, the mean discounted return of
+  the greedy policy from them. Absent: the test starts are draws.
+grid
+  Points of the grid per state dimension, the ends of the box included: an integer >= 2
+  (Ernst et al.: 17). n_eval_episodes must be the grid's size, grid ^ (state dimension).
 [plant]
   The plant and its parameters; `name` selects the plant, and the other keys are that
   plant's parameters (every number must be finite).
@@ -109,6 +116,18 @@ start_x
 integrator
   How RK4 treats the jump of the dynamics at x = 0: "split-at-zero" (the default: each
   sub-step is split where it crosses x = 0) or "plain-rk4" (no split, for the ablation).
+right_edge
+  What a position beyond x_limit on the right is: "failure" (the default, the paper's) or
+  "goal" (Ernst et al.'s: x > x_limit is the goal; goal_x must then equal x_limit).
+[plant.rewards]
+  The reward of a transition by its status (model.md §1.7); absent: the paper's (-1 per
+  step, 0 at the goal, -1000 at a failure).
+continuing
+  The reward of a step that does not end the episode (Ernst et al.: 0).
+goal
+  The reward of the step that reaches the goal (Ernst et al.: 1).
+failure
+  The reward of the step that fails (Ernst et al.: -1).
 [plant.acrobot]
 m1
   The mass of link 1, > 0 (the paper: 1).
@@ -161,17 +180,32 @@ offsets
   with `-reset` for weight reset, must differ). Every learner gets `runs` runs.
 kind
   "cmac" (the LMS CMAC, the paper's rule (2)), "acmac" (the averager A-CMAC, rule (4)),
-  "aecmac" (the A-CMAC rule with α = 1/|TF|) or "aecmac-exact" (every weight the exact
-  mean of its targets, an extension).
+  "aecmac" (the A-CMAC rule with α = 1/|TF|), "aecmac-exact" (every weight the exact
+  mean of its targets, an extension), or a tree ensemble per action (model.md §5.11):
+  "extra-trees", "totally-randomized-trees" or "tree-bagging", with a [learners.trees]
+  table.
 alpha
   Learning rate α, in (0, 1] (the paper: 0.01); checked for every kind, but "aecmac" uses
-  1/|TF| and "aecmac-exact" no rate.
+  1/|TF|, and "aecmac-exact" and the trees no rate.
 lms_step
   The LMS step ("cmac" only): "per-weight" (each active weight moves by α·e, the paper's
   rule (2)) or "normalized" (by α·e/n_grids, the usual tile-coding convention).
 weight_reset
   true: start every iteration from zero weights (the paper's last experiment, learner name
-  `<kind>-reset`); false: from the previous iteration's weights.
+  `<kind>-reset`); false: from the previous iteration's weights. False for the trees.
+[learners.trees]
+  The settings of a tree learner (required for one, absent for the CMACs).
+n_trees
+  Trees per ensemble M: an integer >= 1 (Ernst et al.: 50).
+k
+  Attributes tried at each split K (Extra-Trees only): an integer in [1, state dimension]
+  (Ernst et al.: all of them, 2 on the car).
+n_min
+  The smallest node that is split: an integer >= 2 (Ernst et al.: 2, fully grown trees).
+frozen
+  true: keep each ensemble's structure while the set stays the same, and refit only its
+  leaves (Ernst et al.'s averager for totally randomized trees; a name of another kind gets
+  `-frozen`); false: grow anew at every iteration (totally randomized trees: `-regrown`).
 "#;
 
 /// Optional keys that a preset leaves out, shown as commented-out lines: (table, key, example
@@ -233,9 +267,14 @@ fn commented(name: &str, text: &str) -> String {
     comment_lines(
         &mut out,
         &format!(
-            "The experiment `{name}` of the paper (model.md §6), as `cargo xtask run --config FILE` reads\n\
+            "The experiment `{name}` {} (model.md §6), as `cargo xtask run --config FILE` reads\n\
              it: edit it, then run it. Unknown keys are rejected, and every value is checked against\n\
-             the range given in its comment. Optional keys are shown commented out."
+             the range given in its comment. Optional keys are shown commented out.",
+            if name.starts_with("ernst-car") {
+                "of Ernst et al.'s car on the hill"
+            } else {
+                "of the paper"
+            }
         ),
     );
     out.push('\n');
@@ -278,8 +317,8 @@ fn commented(name: &str, text: &str) -> String {
             continue;
         }
         if let Some(key) = key_of(line) {
-            let first_learner =
-                table != "learners" || !present.iter().any(|(t, k)| t == "learners" && k == key);
+            let first_learner = !table.starts_with("learners")
+                || !present.iter().any(|(t, k)| *t == table && k == key);
             if first_learner && let Some(comment) = key_comment(&table, key) {
                 comment_lines(&mut out, &comment);
             }
@@ -304,9 +343,16 @@ mod tests {
 
     use super::*;
 
+    /// The paper's presets and Ernst et al.'s.
+    fn all_presets() -> impl Iterator<Item = &'static str> {
+        PRESET_NAMES
+            .into_iter()
+            .chain(crate::experiments::ERNST_CAR)
+    }
+
     #[test]
     fn every_preset_prints_what_run_reads() {
-        for name in PRESET_NAMES {
+        for name in all_presets() {
             let text = preset_toml(name).unwrap();
             let back = ExperimentConfig::from_toml(&text).unwrap();
             assert_eq!(back, ExperimentConfig::preset(name).unwrap(), "{name}");
@@ -319,7 +365,7 @@ mod tests {
     /// every table header by a comment or a key's line.
     #[test]
     fn every_key_has_a_comment() {
-        for name in PRESET_NAMES {
+        for name in all_presets() {
             let text = preset_toml(name).unwrap();
             let lines: Vec<&str> = text.lines().collect();
             let mut learner_tables = 0;

@@ -5,8 +5,8 @@
 //! its configuration and `config_hash`, so its run is one job shared with the default tree. The
 //! seed key stays the base experiment's (common random numbers).
 
-use fqi::{Experiment, Offsets, Order, PlantConfig, RunConfig, ValidRunConfig};
-use fqi_cmac::{LearnerKind, LmsStep};
+use fqi::{Experiment, LearnerKind, Offsets, Order, PlantConfig, RunConfig, ValidRunConfig};
+use fqi_cmac::LmsStep;
 use fqi_plants::Integrator;
 
 use crate::PaperError;

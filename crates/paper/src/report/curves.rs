@@ -14,15 +14,19 @@ pub enum Metric {
     StepsSuccess,
     /// Mean steps with failed or truncated episodes counted at the step limit (per evaluation).
     StepsCapped,
+    /// Ernst et al.'s score J, the mean discounted return over the grid (per evaluation, with a
+    /// score only; model.md §5.12).
+    Score,
 }
 
 impl Metric {
     /// All metrics, in `summary.csv` order.
-    pub const ALL: [Metric; 4] = [
+    pub const ALL: [Metric; 5] = [
         Metric::Residual,
         Metric::SuccessRate,
         Metric::StepsSuccess,
         Metric::StepsCapped,
+        Metric::Score,
     ];
 
     /// The name in `summary.csv` (the run file's field name).
@@ -32,6 +36,7 @@ impl Metric {
             Metric::SuccessRate => "success_rate",
             Metric::StepsSuccess => "mean_steps_success",
             Metric::StepsCapped => "mean_steps_capped",
+            Metric::Score => "mean_discounted_return",
         }
     }
 
@@ -39,6 +44,14 @@ impl Metric {
     fn points(self, run: &Run) -> Vec<(u64, Option<f64>)> {
         let field: fn(&fqi::EvaluationRecord) -> f64 = match self {
             Metric::Residual => return run.residuals.iter().map(|&(n, r)| (n, Some(r))).collect(),
+            // Only the points that have a score: none without one, none after a divergence.
+            Metric::Score => {
+                return run
+                    .evaluations
+                    .iter()
+                    .filter_map(|e| Some((u64::from(e.n), Some(e.mean_discounted_return?))))
+                    .collect();
+            }
             Metric::SuccessRate => |e| e.success_rate,
             Metric::StepsSuccess => |e| e.mean_steps_success,
             Metric::StepsCapped => |e| e.mean_steps_capped,
@@ -59,7 +72,7 @@ pub struct LearnerCurves {
     pub runs: usize,
     /// The number of runs whose residual diverges ([`run_diverges`]).
     pub diverging_runs: usize,
-    curves: [Curve; 4],
+    curves: [Curve; 5],
 }
 
 impl LearnerCurves {
@@ -70,6 +83,20 @@ impl LearnerCurves {
             learner: runs.learner.clone(),
             runs: runs.runs.len(),
             diverging_runs: runs.runs.iter().filter(|r| run_diverges(r)).count(),
+            curves,
+        }
+    }
+
+    /// Curves of `learner` with only `metric`'s (a figure over another axis than N: the score
+    /// against the number of episodes).
+    pub(crate) fn with_curve(learner: &str, runs: usize, metric: Metric, points: Curve) -> Self {
+        let mut curves: [Curve; 5] = Default::default();
+        let i = Metric::ALL.iter().position(|m| *m == metric).unwrap_or(0);
+        curves[i] = points;
+        Self {
+            learner: learner.to_owned(),
+            runs,
+            diverging_runs: 0,
             curves,
         }
     }

@@ -46,6 +46,8 @@ pub(crate) struct FigureSpec {
     center: Center,
     y_label: &'static str,
     log: bool,
+    /// The x axis's label ("iteration N").
+    x_label: &'static str,
 }
 
 impl FigureSpec {
@@ -226,8 +228,9 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
         center,
         y_label,
         log,
+        x_label: ITERATION,
     };
-    vec![
+    let mut specs = vec![
         spec(
             "steps.svg",
             "steps to the goal, mean over runs",
@@ -278,7 +281,36 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             "Bellman residual (log scale)",
             true,
         ),
-    ]
+    ];
+    if crate::experiments::ERNST_CAR.contains(&experiment) {
+        specs.insert(0, score_spec("score.svg", "score J against the iteration"));
+    }
+    specs
+}
+
+const ITERATION: &str = "iteration N";
+
+/// Ernst et al.'s score J over the iterations (an `ernst-car` experiment's own figure).
+fn score_spec(file: &'static str, what: &'static str) -> FigureSpec {
+    FigureSpec {
+        file,
+        what,
+        paper: "Ernst et al. 2005, Table 3 at N = 50".to_owned(),
+        paper_figure: None,
+        metric: Metric::Score,
+        center: Center::Mean,
+        y_label: "J: mean discounted return over the 17 × 17 grid",
+        log: false,
+        x_label: ITERATION,
+    }
+}
+
+/// The score J of μ̂₅₀ against the episodes of the set, over the `ernst-car` experiments.
+pub(crate) fn score_by_episodes_spec() -> FigureSpec {
+    FigureSpec {
+        x_label: "episodes in the set",
+        ..score_spec("score-by-episodes.svg", "score J of the last policy")
+    }
 }
 
 /// The colour of a learner: fixed for the five known learners, then a cycle.
@@ -289,6 +321,9 @@ pub(crate) fn colour(learner: &str, index: usize) -> RGBColor {
         "acmac" => RGBColor(31, 119, 180),
         "aecmac" => RGBColor(44, 160, 44),
         "aecmac-exact" => RGBColor(148, 103, 189),
+        "extra-trees" => RGBColor(140, 86, 75),
+        "totally-randomized-trees" => RGBColor(227, 119, 194),
+        "tree-bagging" => RGBColor(188, 189, 34),
         _ => [
             RGBColor(127, 127, 127),
             RGBColor(140, 86, 75),
@@ -418,6 +453,11 @@ pub(crate) fn render(
         } else {
             let (lo, hi) = if spec.metric == Metric::SuccessRate {
                 (0.0, 1.0)
+            } else if spec.metric == Metric::Score {
+                // A score lies in [−1, 1]; below 0 when policies fail.
+                let lo = values().fold(0.0, f64::min).max(-1.0);
+                let hi = values().fold(0.0, f64::max).min(1.0);
+                (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo).max(0.1))
             } else {
                 // Bounded, so that the axis range and its ticks stay finite.
                 (0.0, (values().fold(1.0, f64::max) * 1.05).min(1e300))
@@ -454,7 +494,7 @@ where
         .map_err(err)?;
     chart
         .configure_mesh()
-        .x_desc("iteration N")
+        .x_desc(spec.x_label)
         .y_desc(spec.y_label)
         .x_label_formatter(&|x| {
             if x.fract() == 0.0 {
@@ -597,6 +637,7 @@ mod tests {
                     residuals: vec![(1, r)],
                     evaluations: Vec::new(),
                     rounds: Vec::new(),
+                    last_round: None,
                     diverged_at: None,
                 })
                 .collect(),

@@ -26,6 +26,8 @@ pub struct Run {
     pub evaluations: Vec<EvaluationRecord>,
     /// Cumulative `(episodes, transitions)` per round.
     pub rounds: Vec<(u64, u64)>,
+    /// The last round's record, with the terminal counts of a run with a score.
+    pub last_round: Option<fqi::RoundRecord>,
     /// The iteration at which a weight or target became non-finite, if any.
     pub diverged_at: Option<u64>,
 }
@@ -51,6 +53,7 @@ impl Run {
                 .iter()
                 .map(|r| (r.episodes, r.transitions))
                 .collect(),
+            last_round: result.rounds.last().copied(),
             diverged_at: result.diverged_at.map(u64::from),
         }
     }
@@ -296,5 +299,6 @@ pub(crate) fn evaluation(n: u32, success: f64, steps: f64, capped: f64) -> Evalu
         goal_starts: None,
         mean_steps_success_non_goal: steps,
         mean_steps_capped_non_goal: capped,
+        mean_discounted_return: None,
     }
 }

@@ -32,8 +32,9 @@ const PAPER_TRANSITIONS: [(&str, &str); 3] = [
     ("acrobot-large", "≈242,720"),
 ];
 
-/// The whole `REPORT.md`; `profiles` gives each experiment's profile, and `ablations` is the
-/// section "Ablations" when readings were run.
+/// The whole `REPORT.md`; `profiles` gives each experiment's profile, `ernst` is the section of
+/// Ernst et al.'s benchmark when it ran, and `ablations` is the section "Ablations" when
+/// readings were run.
 ///
 /// A report whose experiments are all of the user's own (`cargo xtask run`) describes them:
 /// settings, the last evaluation, test starts and figures, with no paper claim. Otherwise it is
@@ -43,6 +44,7 @@ pub(crate) fn report_markdown(
     results: &Results,
     profiles: &[(String, Profile)],
     claims: &[Claim],
+    ernst: Option<&str>,
     ablations: Option<&str>,
 ) -> String {
     let ids = |wanted: Profile| -> Vec<String> {
@@ -100,6 +102,9 @@ pub(crate) fn report_markdown(
     write_claims(&mut md, claims);
     write_transitions(&mut md, results);
     write_test_starts(&mut md, results);
+    if let Some(section) = ernst {
+        md.push_str(section);
+    }
     if !custom.is_empty() {
         let _ = writeln!(md, "## Experiments of your own\n");
         write_last_evaluation(&mut md, results, profiles);

@@ -9,6 +9,7 @@
 mod ablations;
 pub mod claims;
 pub mod curves;
+mod ernst;
 mod figures;
 pub mod load;
 mod markdown;
@@ -22,7 +23,7 @@ use std::path::{Path, PathBuf};
 pub use profile::QUICK_NOTICE;
 
 use crate::PaperError;
-use crate::experiments::EXPERIMENTS;
+use crate::experiments::{ERNST_CAR_GROUP, EXPERIMENTS};
 use crate::readings::ABLATIONS_DIR;
 use crate::store;
 use profile::Profile;
@@ -34,7 +35,8 @@ pub struct ReportSummary {
     pub runs: usize,
     /// The experiments found, in report order.
     pub experiments: Vec<String>,
-    /// Every claim's id and verdict (`pass`, `fail`, `not run`).
+    /// Every claim's id and verdict (`pass`, `fail`, `not run`; E4 `reported`), E1–E4 only when
+    /// an `ernst-car` experiment ran.
     pub claims: Vec<(&'static str, &'static str)>,
     /// The report written.
     pub report: PathBuf,
@@ -100,6 +102,19 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
             .collect(),
     };
     let claims = claims::judge_all(&presets);
+    // Ernst et al.'s benchmark, when any of its experiments ran: its claims, section and figure.
+    let (ernst_claims, ernst_section) = if ernst::present(&presets) {
+        let judged = ernst::judge(&presets);
+        let svg = ernst::render(&presets)
+            .map_err(|e| PaperError::failed(format!("cannot draw the ernst-car figure: {e}")))?;
+        let dir = out.join(ERNST_CAR_GROUP);
+        fs::create_dir_all(&dir).map_err(|e| write_failure(&dir, &e))?;
+        write_atomic(&dir.join(ernst::FIGURE), &svg)?;
+        let section = ernst::section(&presets, &judged);
+        (judged, Some(section))
+    } else {
+        (Vec::new(), None)
+    };
     let section = if out.join(ABLATIONS_DIR).is_dir() {
         let judged = ablations::judge_readings(out, &results)?;
         let mut drawn = Vec::new();
@@ -134,12 +149,22 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
     let report = out.join("REPORT.md");
     write_atomic(
         &report,
-        &markdown::report_markdown(&results, &profiles, &claims, section.as_deref()),
+        &markdown::report_markdown(
+            &results,
+            &profiles,
+            &claims,
+            ernst_section.as_deref(),
+            section.as_deref(),
+        ),
     )?;
     Ok(ReportSummary {
         runs: results.n_runs(),
         experiments: results.experiments.iter().map(|e| e.id.clone()).collect(),
-        claims: claims.iter().map(|c| (c.id, c.verdict.label())).collect(),
+        claims: claims
+            .iter()
+            .chain(&ernst_claims)
+            .map(|c| (c.id, c.verdict.label()))
+            .collect(),
         report,
         ablations: kinds,
         quick,
@@ -161,7 +186,9 @@ pub fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), P
         store::write_atomic(to, &bytes).map_err(PaperError::Failed)
     };
     copy(&summary.report, &dest.join("REPORT.md"))?;
-    for experiment in &summary.experiments {
+    // Each experiment's figures, and those of the `ernst-car` experiments together.
+    let group = ERNST_CAR_GROUP.to_owned();
+    for experiment in summary.experiments.iter().chain([&group]) {
         let dir = out.join(experiment);
         let Ok(entries) = fs::read_dir(&dir) else {
             continue;

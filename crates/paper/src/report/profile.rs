@@ -82,7 +82,9 @@ pub fn profile(e: &Experiment) -> Profile {
     }
     // The claims are tied to the paper's experiment ids: results under one of them are judged
     // as the paper's (the Settings table shows any setting that differs from the preset).
-    if fqi::PRESET_NAMES.contains(&e.id.as_str()) {
+    let id = e.id.as_str();
+    if crate::experiments::EXPERIMENTS.contains(&id) || crate::experiments::ERNST_CAR.contains(&id)
+    {
         Profile::Paper
     } else {
         Profile::Custom

@@ -1,6 +1,6 @@
 //! The bridge from the scheduler's jobs to `fqi`'s run function.
 
-use fqi::{Experiment, RunOutcome, ValidRunConfig};
+use fqi::{Experiment, RunData, RunOutcome, ValidRunConfig};
 
 use super::plan::{Job, PlannedExperiment};
 use super::schedule::Computed;
@@ -27,21 +27,31 @@ pub(crate) fn hash(config: &ValidRunConfig, run: u32) -> String {
     config.config_hash(run)
 }
 
-/// Computes one run with `fqi::fitted_q_iteration` under the job's first experiment id (the
-/// scheduler rewrites it for the others).
+/// Computes one run with `fqi::run_configured` (any learner) under the job's first experiment
+/// id (the scheduler rewrites it for the others).
 ///
 /// # Errors
 /// `fqi`'s error, as text naming the run.
-pub(crate) fn compute(job: &Job<ValidRunConfig>) -> Result<RunOutcome, String> {
+pub(crate) fn compute(job: &Job<ValidRunConfig>) -> Result<RunData, String> {
+    let experiment = &job.experiments[0].experiment;
+    fqi::run_configured(&job.config, job.run, experiment, &|| false)
+        .map_err(|e| format!("the run {} failed: {e}", job.name()))
+}
+
+/// Computes one run of a CMAC learner with `fqi::fitted_q_iteration`, keeping its Q-function.
+///
+/// # Errors
+/// `fqi`'s error, as text naming the run.
+pub(crate) fn compute_cmac(job: &Job<ValidRunConfig>) -> Result<RunOutcome, String> {
     fqi::fitted_q_iteration(&job.config, job.run, &job.experiments[0].experiment)
         .map_err(|e| format!("the run {} failed: {e}", job.name()))
 }
 
 /// What the scheduler keeps of a run: its result and, when `save_transitions` is set, its final
 /// transition set.
-pub(crate) fn computed(outcome: RunOutcome, save_transitions: bool) -> Computed {
+pub(crate) fn computed(outcome: RunData, save_transitions: bool) -> Computed {
     Computed {
         record: outcome.result,
-        transitions: save_transitions.then(|| outcome.transitions.into_transition_set()),
+        transitions: save_transitions.then_some(outcome.transitions),
     }
 }

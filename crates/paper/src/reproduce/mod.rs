@@ -138,14 +138,26 @@ fn run_experiments(
     let t1 = theorem1::Target::find(experiments, &jobs, &layout);
     let measured: Vec<AtomicBool> = t1.iter().map(|_| AtomicBool::new(false)).collect();
     let outcome = schedule::execute(&jobs, &layout, &options, |job| {
-        let outcome = jobs::compute(job)?;
-        for (t1, measured) in t1.iter().zip(&measured).filter(|(t, _)| t.is_job(job)) {
+        let targets: Vec<_> = t1
+            .iter()
+            .zip(&measured)
+            .filter(|(t, _)| t.is_job(job))
+            .collect();
+        if targets.is_empty() {
+            return Ok(jobs::computed(
+                jobs::compute(job)?,
+                options.save_transitions,
+            ));
+        }
+        // T1 measures the CMAC's own outcome (its Q-function and encoded transitions).
+        let outcome = jobs::compute_cmac(job)?;
+        for (t1, measured) in targets {
             if options.fresh || !t1.copy_complete()? {
                 t1.measure(&outcome)?;
             }
             measured.store(true, Ordering::SeqCst);
         }
-        Ok(jobs::computed(outcome, options.save_transitions))
+        Ok(jobs::computed(outcome.into(), options.save_transitions))
     })?;
     note(&format!(
         "{} runs computed, {} already complete, {} copied from a shared run; results in {}",

@@ -229,7 +229,7 @@ fn tally(judged: &[Judged], id: &str) -> [Vec<&'static str>; 3] {
             let at = match c.verdict {
                 Verdict::Pass => 0,
                 Verdict::Fail => 1,
-                Verdict::NotRun(_) => 2,
+                Verdict::NotRun(_) | Verdict::Reported => 2,
             };
             out[at].push(j.reading.name());
         }
@@ -306,6 +306,7 @@ mod tests {
                     residuals: vec![(1, 1.0), (2, 0.5)],
                     evaluations: vec![load::evaluation(2, success, capped, capped + k as f64)],
                     rounds: vec![(10, 100)],
+                    last_round: None,
                     diverged_at: None,
                 })
                 .collect(),

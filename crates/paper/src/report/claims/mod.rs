@@ -28,6 +28,8 @@ pub enum Verdict {
     Fail,
     /// A result it needs is absent; the reason names what is missing.
     NotRun(String),
+    /// A finding that is reported with its numbers and not judged.
+    Reported,
 }
 
 impl Verdict {
@@ -37,6 +39,7 @@ impl Verdict {
             Verdict::Pass => "pass",
             Verdict::Fail => "fail",
             Verdict::NotRun(_) => "not run",
+            Verdict::Reported => "reported",
         }
     }
 }
@@ -266,6 +269,7 @@ mod support {
                 .map(|(i, &(s, m, c))| evaluation(100 * i as u32, s, m, c))
                 .collect(),
             rounds: rounds.to_vec(),
+            last_round: None,
             diverged_at: None,
         }
     }
