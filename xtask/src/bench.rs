@@ -9,7 +9,8 @@
 //! learners' fit and target passes at acrobot size (240,000 transitions of random or swinging
 //! episodes, 20 grids) and mountain-car size (18,600, 10 grids) beside `fqi_cmac::rules` (P3); the
 //! encoder on 4096 consecutive episode states; the plants one episode after another and the
-//! mountain car 1000 episodes at a time through `step_batch` (P5). Earlier paths are compared by
+//! mountain car 1000 episodes at a time through `step_batch` (P5); one Extra-Trees fitted Q
+//! iteration on the set of `ernst-car-1000`'s run 0, on one thread. Earlier paths are compared by
 //! running the bench of an earlier commit. `--quick` is a smoke test of the plumbing.
 
 use std::hint::black_box;
@@ -222,6 +223,9 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
             mountain_car_batched_job(),
         ],
     );
+    progress("one Extra-Trees iteration on Ernst et al.'s car");
+    let trees = extra_trees_iteration(&clock, plan.repetitions, quick);
+
     let per_second = |ns: f64| 1e9 / ns;
     let values = [
         cmac_run.seconds,
@@ -236,7 +240,8 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     .chain(swing_fig)
     .chain(mc_fig)
     .chain(encode)
-    .chain(steps.into_iter().map(per_second));
+    .chain(steps.into_iter().map(per_second))
+    .chain([trees]);
     Figures {
         values: table::figures()
             .into_iter()
@@ -257,6 +262,58 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
             mc150_test_episodes: mc150_full.config().fqi.n_eval_episodes,
         },
     }
+}
+
+/// The seconds of one Extra-Trees fitted Q iteration (Ernst et al.'s M = 50, K = 2, n_min = 2,
+/// one ensemble per action), the fit of both ensembles and the next targets together, on one
+/// thread: the median over `repetitions`, each from the targets of iteration 10 on the set of run
+/// 0 of `ernst-car-1000` (about 60,000 transitions; `--quick`: `ernst-car-100` and iteration 2).
+fn extra_trees_iteration(clock: &Clock, repetitions: usize, quick: bool) -> f64 {
+    use fqi::{Approximator as _, LearnerKind, TreeEnsembles};
+    let mut e = ExperimentConfig::ernst_car(if quick { 100 } else { 1000 });
+    // The set: run 0's, which every learner shares (ε = 1); an A-CMAC collects it fast.
+    e.fqi.iterations_per_round = 1;
+    e.learners
+        .retain(|l| [LearnerKind::ACmac, LearnerKind::ExtraTrees].contains(&l.kind));
+    let e = e.check().expect("the ernst-car preset is valid");
+    let [acmac, extra_trees] = [LearnerKind::ACmac, LearnerKind::ExtraTrees].map(|kind| {
+        e.run_configs()
+            .iter()
+            .find(|c| c.config().learner.kind == kind)
+            .expect("the ernst-car preset has both learners")
+    });
+    let set = fqi::run_configured(acmac, 0, e.id(), &|| false)
+        .expect("the ernst-car preset runs")
+        .transitions;
+    let plant = MountainCar::new(fqi_plants::MountainCarParams::ernst())
+        .expect("Ernst et al.'s car is valid");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a pool of one thread starts");
+    pool.install(|| {
+        let mut q = TreeEnsembles::for_run(extra_trees, &plant, 0).expect("a tree learner");
+        let data = fqi::Transitions::encoded(set, &q).expect("the set fits the car");
+        let discount = extra_trees.config().fqi.discount;
+        let mut targets = data.rewards().to_vec();
+        for _ in 0..if quick { 2 } else { 10 } {
+            q.fit(&data, &targets).expect("finite targets");
+            q.targets(&data, discount, &mut targets)
+                .expect("one target per transition");
+        }
+        let mut next = vec![0.0; data.len()];
+        let times = (0..repetitions.max(1))
+            .map(|_| {
+                clock.time(|| {
+                    q.fit(&data, black_box(&targets)).expect("finite targets");
+                    q.targets(&data, discount, &mut next)
+                        .expect("one target per transition");
+                    black_box(&next);
+                }) / 1e9
+            })
+            .collect();
+        clock::median(times)
+    })
 }
 
 /// Run 0 of the mc-150 preset's `kind` (warm start), with its evaluations or without them.

@@ -41,6 +41,7 @@ const FIGURES: &[&str] = &[
     "acrobot_steps_per_second",
     "mountain_car_steps_per_second",
     "mountain_car_batched_steps_per_second",
+    "extra_trees_iteration_seconds",
 ];
 
 #[track_caller]

@@ -102,6 +102,14 @@ const STEPS: [(&str, &str, Target, &str); 5] = [
     ),
 ];
 
+/// The tree figure: one Extra-Trees fitted Q iteration on Ernst et al.'s car, on one core.
+const TREES: [(&str, &str, Target, &str); 1] = [(
+    "extra_trees_iteration_seconds",
+    "s",
+    Target::AtMost(0.5),
+    "<= 0.5 s, one core",
+)];
+
 /// Every figure in JSON and table order, as [`RUNS`]: P3 applies to the fast LMS fit and target
 /// pass at acrobot size; the plain rules' passes are the reference beside them.
 pub(super) fn figures() -> Vec<(String, &'static str, Target, &'static str)> {
@@ -121,6 +129,7 @@ pub(super) fn figures() -> Vec<(String, &'static str, Target, &'static str)> {
         .map(row)
         .chain(learners)
         .chain(STEPS.iter().map(row))
+        .chain(TREES.iter().map(row))
         .collect()
 }
 
