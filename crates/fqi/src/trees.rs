@@ -260,12 +260,23 @@ impl Approximator for TreeEnsembles {
     fn fit(&mut self, data: &Transitions<ByAction>, targets: &[f64]) -> Result<bool, FqiError> {
         let by = data.encoding();
         let fit = self.fits;
-        for u in 0..self.forests.len() {
+        let keep: Vec<bool> = (0..self.forests.len())
+            .map(|u| {
+                self.frozen
+                    && self.forests[u]
+                        .as_ref()
+                        .is_some_and(|f| f.n_samples() == by.rows[u].len())
+            })
+            .collect();
+        // The ensembles grown anew replace the old ones, which the targets no longer need: freed
+        // first, so that a fit never holds two generations.
+        for (forest, &keep) in self.forests.iter_mut().zip(&keep) {
+            if !keep {
+                *forest = None;
+            }
+        }
+        for (u, &keep) in keep.iter().enumerate() {
             let y: Vec<f64> = by.rows[u].iter().map(|&l| targets[l]).collect();
-            let keep = self.frozen
-                && self.forests[u]
-                    .as_ref()
-                    .is_some_and(|f| f.n_samples() == y.len());
             if keep {
                 let forest = self.forests[u].as_mut().expect("kept above");
                 forest.refit(&y).map_err(FqiError::Trees)?;

@@ -503,7 +503,14 @@ where
                 format!("{x:.1}")
             }
         })
-        .y_label_formatter(&|y| axis_number(*y))
+        // A linear axis through 0 may compute its zero tick as ±1e-17.
+        .y_label_formatter(&|y| {
+            if !spec.log && y.abs() < 1e-12 {
+                "0".to_owned()
+            } else {
+                axis_number(*y)
+            }
+        })
         .draw()
         .map_err(err)?;
     let drawable = |v: f64| v.is_finite() && (!spec.log || v > 0.0);
