@@ -107,7 +107,7 @@ const TREES: [(&str, &str, Target, &str); 1] = [(
     "extra_trees_iteration_seconds",
     "s",
     Target::AtMost(0.5),
-    "<= 0.5 s, one core",
+    "P6 <= 0.5 s, 1 core",
 )];
 
 /// Every figure in JSON and table order, as [`RUNS`]: P3 applies to the fast LMS fit and target
