@@ -8,6 +8,7 @@ use super::claims::{Claim, Verdict, count, num};
 use super::curves::{LearnerCurves, Metric, diverges, mean_residuals};
 use super::figures;
 use super::load::{LearnerRuns, Results};
+use super::markdown::{cell, verdict_cell};
 use super::stats::{Stat, positive_mean_interval};
 use crate::experiments::{ERNST_CAR, ERNST_CAR_GROUP, display_name, learner_rank};
 
@@ -349,16 +350,8 @@ pub(crate) fn section(results: &Results, claims: &[Claim]) -> String {
          | claim | verdict | deciding numbers |\n|---|---|---|"
     );
     for c in claims {
-        let verdict = match &c.verdict {
-            Verdict::NotRun(_) => "not run".to_owned(),
-            v => format!("**{}**", v.label()),
-        };
-        let _ = writeln!(
-            md,
-            "| {} | {verdict} | {} |",
-            c.id,
-            c.numbers.replace('|', "\\|")
-        );
+        let (verdict, numbers) = (verdict_cell(&c.verdict), cell(&c.numbers));
+        let _ = writeln!(md, "| {} | {verdict} | {numbers} |", c.id);
     }
     md.push('\n');
     for c in claims {

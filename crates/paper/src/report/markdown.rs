@@ -226,7 +226,16 @@ fn write_test_starts(md: &mut String, results: &Results) {
     md.push('\n');
 }
 
-fn cell(text: &str) -> String {
+/// A verdict for a claims table: in bold when judged or reported.
+pub(super) fn verdict_cell(verdict: &Verdict) -> String {
+    match verdict {
+        Verdict::NotRun(_) => "not run".to_owned(),
+        v => format!("**{}**", v.label()),
+    }
+}
+
+/// Text for a table cell: `|` escaped, on one line.
+pub(super) fn cell(text: &str) -> String {
     text.replace('|', "\\|").replace('\n', " ")
 }
 
@@ -269,16 +278,12 @@ fn write_claims(md: &mut String, claims: &[Claim]) {
         "| claim | experiments | verdict | deciding numbers |\n|---|---|---|---|"
     );
     for c in claims {
-        let verdict = match &c.verdict {
-            Verdict::NotRun(_) => "not run".to_owned(),
-            v => format!("**{}**", v.label()),
-        };
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} |",
             c.id,
             cell(c.experiments),
-            verdict,
+            verdict_cell(&c.verdict),
             cell(&c.numbers)
         );
     }
