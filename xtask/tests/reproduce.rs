@@ -87,6 +87,8 @@ mod flags {
             "--learners",
             "--save-transitions",
             "--ablations",
+            "--all",
+            "ernst-car",
         ] {
             assert!(help.contains(flag), "{flag} missing from:\n{help}");
         }
@@ -94,6 +96,65 @@ mod flags {
         assert!(output.status.success());
         assert!(String::from_utf8_lossy(&output.stdout).contains("--config"));
     }
+}
+
+/// `reproduce ernst-car` end to end on the quick profile: the three experiments run (an A-CMAC,
+/// and totally randomized trees on the smallest, to keep the test short), each run scores J on
+/// the grid, and the report judges E1–E4 beside the paper's claims (which it does not run) and
+/// draws the score figures.
+#[test]
+fn ernst_car_runs_scores_and_reports_its_claims() {
+    let out = scratch("ernst-car");
+    let trees = &[
+        "ernst-car-100",
+        "--runs",
+        "1",
+        "--learners",
+        "totally-randomized-trees",
+    ];
+    reproduce_quick(&out, trees);
+    let output = reproduce_quick(&out, &["ernst-car", "--runs", "1", "--learners", "acmac"]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("3 runs computed"), "{stderr}");
+    // The report reads both calls' runs: E1 (Extra-Trees) is not run, E3 (totally randomized
+    // trees at every size) neither, E4 is reported.
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    for verdict in ["E1 not run", "E2 not run", "E3 not run", "E4 reported"] {
+        assert!(stdout.contains(verdict), "{verdict}: {stdout}");
+    }
+    let runs = [
+        ("ernst-car-100", "totally-randomized-trees"),
+        ("ernst-car-100", "acmac"),
+        ("ernst-car-300", "acmac"),
+        ("ernst-car-1000", "acmac"),
+    ];
+    for (id, learner) in runs {
+        let path = out.join(format!("results/{id}/{learner}/run-0.json"));
+        let run: Value = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
+        let last = run["evaluations"]
+            .as_array()
+            .unwrap()
+            .last()
+            .unwrap()
+            .clone();
+        let score = last["mean_discounted_return"].as_f64().unwrap();
+        assert!((-1.0..=1.0).contains(&score), "{path:?}: {score}");
+        assert!(run["rounds"][0]["goal_transitions"].is_u64(), "{path:?}");
+        assert!(out.join(id).join("score.svg").is_file(), "{id}");
+    }
+    assert!(out.join("ernst-car/score-by-episodes.svg").is_file());
+    let report = fs::read_to_string(out.join("REPORT.md")).unwrap();
+    for text in [
+        "## Ernst et al.'s car on the hill",
+        "### Ernst et al.'s Table 3 beside ours",
+        "| Totally Randomized Trees | ",
+        "| E4 | **reported** |",
+        "| C1 | mc-50 | not run |",
+    ] {
+        assert!(report.contains(text), "{text} missing from the report");
+    }
+    // `--all` names the paper's five and the three of ernst-car.
+    check_rejected(&["reproduce", "--all", "--runs", "0"], "--runs");
 }
 
 /// The experiments of model.md §6, their learners, and the quick profile's 2 runs.
