@@ -84,6 +84,7 @@ fn the_recorded_score_and_counts_are_those_of_the_policy_and_the_set() {
     let e = small_ernst(40, 4, 2, 4, &kinds).check().unwrap();
     let plant = car();
     let grid = grid_states(&plant.state_box(), 17);
+    let mut sets = Vec::new();
     for config in e.run_configs() {
         let trees = TreeEnsembles::for_run(config, &plant, 0).unwrap();
         let outcome = fqi::fitted_q_iteration_on(&plant, trees, config, 0, e.id()).unwrap();
@@ -118,7 +119,21 @@ fn the_recorded_score_and_counts_are_those_of_the_policy_and_the_set() {
         for episode in set.episodes() {
             assert_eq!(set.state(episode.start), [-0.5, 0.0]);
         }
+        sets.push(data.transitions);
     }
+    // Every learner of a run fits the same set (ε = 1 never reads Q̂); only the metadata that
+    // names the learner differs.
+    let parts = |s: &fqi_transitions::TransitionSet| {
+        let states = (s.states().to_vec(), s.next_states().to_vec());
+        (
+            states,
+            s.actions().to_vec(),
+            s.rewards().to_vec(),
+            s.episodes().to_vec(),
+        )
+    };
+    assert_eq!(parts(&sets[0]), parts(&sets[1]));
+    assert_ne!(sets[0].metadata(), sets[1].metadata());
 }
 
 /// Without a score nothing new is recorded: the paper's result files keep their bytes.
