@@ -9,5 +9,6 @@ mod analytic;
 mod bagging;
 mod data_protocol;
 mod determinism;
+mod golden;
 mod params;
 mod refit;
