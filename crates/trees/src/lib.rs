@@ -74,9 +74,11 @@
 //! - P. Geurts, D. Ernst, L. Wehenkel, "Extremely randomized trees", Machine Learning 63 (2006)
 //!   3–42: the Extra-Trees algorithm, Table 1, and its score.
 
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![deny(missing_docs)]
 
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 mod cart;
 mod error;
 mod forest;

@@ -192,6 +192,11 @@ struct Pending {
     is_right: bool,
     /// Which buffer set holds the node's rows: 0 or 1 of the scratch sets, or [`ROOT`].
     buffer: u8,
+    /// Whether `bounds` holds the node's attribute bounds (of two attributes), found by the
+    /// parent's partition.
+    has_bounds: bool,
+    /// Minima of attributes 0 and 1, then maxima.
+    bounds: [f64; 4],
 }
 
 /// The tree-growing settings that [`grow`] needs.
@@ -262,7 +267,13 @@ pub(crate) fn grow(
         parent: u32::MAX,
         is_right: false,
         buffer: ROOT,
+        has_bounds: false,
+        bounds: [0.0; 4],
     });
+    #[cfg(target_arch = "x86_64")]
+    let avx512 = dim == 2 && crate::avx512::available();
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx512 = false;
     let reads_outputs = p.method != Method::TotallyRandomized;
     while let Some(node) = stack.pop() {
         let at = tree.nodes.len() as u32;
@@ -298,7 +309,19 @@ pub(crate) fn grow(
         attributes.clear();
         if split {
             for j in 0..dim {
-                let (lo, hi) = range(&xs[j * n + start..j * n + end]);
+                let (lo, hi) = if node.has_bounds {
+                    // Of equal values the parent's partition may have kept another than a pass
+                    // in row order keeps, which matters only for the sign of a zero (a cut
+                    // point can be the lower bound itself).
+                    let (lo, hi) = (node.bounds[j], node.bounds[2 + j]);
+                    if lo == 0.0 || hi == 0.0 {
+                        range(&xs[j * n + start..j * n + end])
+                    } else {
+                        (lo, hi)
+                    }
+                } else {
+                    range(&xs[j * n + start..j * n + end])
+                };
                 bounds[j] = lo;
                 bounds[dim + j] = hi;
                 if lo < hi {
@@ -306,10 +329,12 @@ pub(crate) fn grow(
                 }
             }
         }
-        let constant_output = reads_outputs && split && !attributes.is_empty() && {
-            let (lo, hi) = range(node_y);
-            lo == hi
-        };
+        // Every output equal to the first is the same test as min = max (no output is NaN),
+        // and stops at the first that differs.
+        let constant_output = reads_outputs
+            && split
+            && !attributes.is_empty()
+            && node_y.iter().all(|&v| v == node_y[0]);
         if attributes.is_empty() || constant_output {
             let mut sum = 0.0;
             for &v in node_y {
@@ -355,16 +380,21 @@ pub(crate) fn grow(
         // Partition into the other buffers in one pass: the left side forward from `start`, the
         // right side backward from `end` (both in a fixed order, so the tree is a function of
         // its inputs).
-        let left = partition(
-            n,
-            dim,
-            start,
-            end,
-            &xs[feature * n + start..feature * n + end],
-            cut,
-            (xs, ys, is),
-            (xd, yd, id),
-        );
+        let (left, child_bounds) = if avx512 {
+            partition_avx512(n, start, end, feature, cut, (xs, ys, is), (xd, yd, id))
+        } else {
+            let left = partition(
+                n,
+                dim,
+                start,
+                end,
+                &xs[feature * n + start..feature * n + end],
+                cut,
+                (xs, ys, is),
+                (xd, yd, id),
+            );
+            (left, None)
+        };
         debug_assert!(left > start && left < end);
         tree.nodes.push(Node {
             threshold: cut,
@@ -379,6 +409,8 @@ pub(crate) fn grow(
             parent: at,
             is_right: true,
             buffer,
+            has_bounds: child_bounds.is_some(),
+            bounds: child_bounds.map_or([0.0; 4], |b| b.1),
         });
         stack.push(Pending {
             start: node.start,
@@ -386,6 +418,8 @@ pub(crate) fn grow(
             parent: at,
             is_right: false,
             buffer,
+            has_bounds: child_bounds.is_some(),
+            bounds: child_bounds.map_or([0.0; 4], |b| b.0),
         });
     }
     tree
@@ -591,6 +625,50 @@ fn partition(
     }
     debug_assert_eq!(left, right);
     start + left
+}
+
+/// [`partition`] of a node of two attributes with the AVX-512 kernel (the same rows in the same
+/// positions), which also gives the children's bounds (left, right).
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::type_complexity)]
+fn partition_avx512(
+    n: usize,
+    start: usize,
+    end: usize,
+    feature: usize,
+    cut: f64,
+    (xs, ys, is): (&[f64], &[f64], &[u32]),
+    (xd, yd, id): (&mut [f64], &mut [f64], &mut [u32]),
+) -> (usize, Option<([f64; 4], [f64; 4])>) {
+    use crate::avx512::{Rows2, Rows2Mut, partition2};
+    let (d0, d1) = xd.split_at_mut(n);
+    let src = Rows2 {
+        x: [&xs[start..end], &xs[n + start..n + end]],
+        y: &ys[start..end],
+        index: &is[start..end],
+    };
+    let mut dst = Rows2Mut {
+        x: [&mut d0[start..end], &mut d1[start..end]],
+        y: &mut yd[start..end],
+        index: &mut id[start..end],
+    };
+    let (left, l, r) = partition2(feature, cut, &src, &mut dst);
+    (start + left, Some((l, r)))
+}
+
+/// The stand-in for other targets: never called (`avx512` is false there).
+#[cfg(not(target_arch = "x86_64"))]
+#[allow(clippy::type_complexity)]
+fn partition_avx512(
+    _: usize,
+    _: usize,
+    _: usize,
+    _: usize,
+    _: f64,
+    _: (&[f64], &[f64], &[u32]),
+    _: (&mut [f64], &mut [f64], &mut [u32]),
+) -> (usize, Option<([f64; 4], [f64; 4])>) {
+    unreachable!("AVX-512 exists on x86_64 only")
 }
 
 /// The position of the next row, `left` if it goes left (and `left` moves on), else `right − 1`
