@@ -300,7 +300,16 @@ pub(crate) fn grow(
                     index: is[start + r],
                 };
             }
-            grow_small(p, reads_outputs, &rows[..size], node.start, rng, &mut tree);
+            let mut spare = [Row::default(); SMALL];
+            grow_small(
+                p,
+                reads_outputs,
+                &mut rows[..size],
+                &mut spare[..size],
+                node.start,
+                rng,
+                &mut tree,
+            );
             continue;
         }
 
@@ -439,11 +448,13 @@ struct Row {
 /// Grows the subtree of a node of at most [`SMALL`] samples of two attributes, `rows` in the
 /// node's order, its first row at position `start` of the tree's sample order: the same
 /// algorithm, draws, arithmetic (the same lanes in the score sums) and row order as [`grow`]'s
-/// loop, on samples held in registers and on the stack, recursively in depth-first preorder.
+/// loop, on samples held on the stack, recursively in depth-first preorder. The children's rows
+/// go to `spare` (as long as `rows`), and theirs back to `rows`.
 fn grow_small(
     p: GrowParams,
     reads_outputs: bool,
-    rows: &[Row],
+    rows: &mut [Row],
+    spare: &mut [Row],
     start: u32,
     rng: &mut ChaCha8Rng,
     tree: &mut Tree,
@@ -455,7 +466,7 @@ fn grow_small(
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     let mut leaf = size < p.n_min;
     if !leaf {
-        for r in rows {
+        for r in rows.iter() {
             for j in 0..2 {
                 lo[j] = if r.x[j] < lo[j] { r.x[j] } else { lo[j] };
                 hi[j] = if r.x[j] > hi[j] { r.x[j] } else { hi[j] };
@@ -475,7 +486,7 @@ fn grow_small(
     }
     if leaf {
         let mut sum = 0.0;
-        for r in rows {
+        for r in rows.iter() {
             sum += r.y;
         }
         tree.nodes.push(Node {
@@ -514,14 +525,25 @@ fn grow_small(
         let mut total = [0.0; W];
         let (mut sum_a, mut sum_b) = ([0.0; W], [0.0; W]);
         let (mut count_a, mut count_b) = (0usize, 0usize);
-        for (i, r) in rows.iter().enumerate() {
-            let l = i % W;
+        let mut add = |l: usize, r: &Row| {
             total[l] += r.y;
             let (left_a, left_b) = (r.x[a] <= cut_a, r.x[b] <= cut_b);
             count_a += usize::from(left_a);
             count_b += usize::from(left_b);
             sum_a[l] += if left_a { r.y } else { 0.0 };
             sum_b[l] += if left_b { r.y } else { 0.0 };
+        };
+        // Whole groups of W rows with the lane known at compile time (the sums stay in
+        // registers), then the last rows in lanes 0, 1, ...
+        let groups = rows.chunks_exact(W);
+        let rest = groups.remainder();
+        for g in groups {
+            for (l, r) in g.iter().enumerate() {
+                add(l, r);
+            }
+        }
+        for (l, r) in rest.iter().enumerate() {
+            add(l, r);
         }
         let fold = |s: [f64; W]| (s[0] + s[1]) + (s[2] + s[3]);
         let total = fold(total);
@@ -544,16 +566,10 @@ fn grow_small(
             candidates[0]
         }
     };
-    let mut parted = [Row::default(); SMALL];
+    // Branch-free, as the side is unpredictable: the left side forward, the right backward.
     let (mut left, mut right) = (0usize, size);
-    for r in rows {
-        if r.x[feature] <= cut {
-            parted[left] = *r;
-            left += 1;
-        } else {
-            right -= 1;
-            parted[right] = *r;
-        }
+    for r in rows.iter() {
+        spare[destination(r.x[feature] <= cut, &mut left, &mut right)] = *r;
     }
     tree.nodes.push(Node {
         threshold: cut,
@@ -561,12 +577,15 @@ fn grow_small(
         right: 0,
     });
     tree.values.push(0.0);
-    grow_small(p, reads_outputs, &parted[..left], start, rng, tree);
+    let (rows_left, rows_right) = rows.split_at_mut(left);
+    let (spare_left, spare_right) = spare.split_at_mut(left);
+    grow_small(p, reads_outputs, spare_left, rows_left, start, rng, tree);
     tree.nodes[at as usize].right = tree.nodes.len() as u32;
     grow_small(
         p,
         reads_outputs,
-        &parted[left..size],
+        spare_right,
+        rows_right,
         start + left as u32,
         rng,
         tree,
