@@ -1,15 +1,18 @@
-//! An AVX-512 kernel (eight f64 lanes, `compress` by a comparison mask) for growing's partition
-//! of a node of two attributes, which also finds the children's attribute bounds on the way. It
-//! is used only where [`available`] says the CPU has the instructions; the portable partition in
-//! `tree.rs` is the reference and the fallback, and the kernel gives the same rows in the same
-//! positions (the unit test below compares them on random data).
+//! AVX-512 kernels on 256-bit vectors (AVX-512 VL: four f64 lanes with mask registers and
+//! `compress`) for two passes over a node of growing: the partition of a node of two attributes,
+//! which also finds the children's attribute bounds on the way, and the sums that score two
+//! candidate cuts. They are used only where [`available`] says the CPU has the instructions; the
+//! portable code in `tree.rs` and `split.rs` is the reference and the fallback, and the kernels
+//! give the same rows in the same positions and the same sums in the same lanes (the unit tests
+//! below compare them on random data). 512-bit vectors were measured slower here: the whole
+//! iteration ran slower with them (`docs/performance.md`).
 
 use std::arch::x86_64::{
-    __m256i, __m512d, __mmask8, _CMP_LE_OQ, _mm256_loadu_si256, _mm256_mask_storeu_epi32,
-    _mm256_maskz_compress_epi32, _mm256_permutexvar_epi32, _mm256_set_epi32, _mm512_cmp_pd_mask,
-    _mm512_loadu_pd, _mm512_mask_max_pd, _mm512_mask_min_pd, _mm512_mask_storeu_pd,
-    _mm512_maskz_compress_pd, _mm512_permutexvar_pd, _mm512_reduce_max_pd, _mm512_reduce_min_pd,
-    _mm512_set_epi64, _mm512_set1_pd,
+    __m128i, __m256d, __mmask8, _CMP_LE_OQ, _mm_loadu_si128, _mm_mask_storeu_epi32,
+    _mm_maskz_compress_epi32, _mm_shuffle_epi32, _mm256_add_pd, _mm256_cmp_pd_mask,
+    _mm256_loadu_pd, _mm256_mask_add_pd, _mm256_mask_max_pd, _mm256_mask_min_pd,
+    _mm256_mask_storeu_pd, _mm256_maskz_compress_pd, _mm256_permute4x64_pd, _mm256_set1_pd,
+    _mm256_setzero_pd, _mm256_storeu_pd,
 };
 
 /// Whether the CPU runs the kernels of this module (AVX-512 F and VL).
@@ -79,13 +82,9 @@ unsafe fn partition2_avx512(
     dst: &mut Rows2Mut<'_>,
 ) -> (usize, Bounds2, Bounds2) {
     let n = src.y.len();
-    let cut_v = _mm512_set1_pd(cut);
-    // Lane l takes lane 7 − l: the right side's rows, compressed into the low lanes in their
-    // order, go to the high lanes reversed.
-    let reverse = _mm512_set_epi64(0, 1, 2, 3, 4, 5, 6, 7);
-    let reverse32 = _mm256_set_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    let inf = _mm512_set1_pd(f64::INFINITY);
-    let ninf = _mm512_set1_pd(f64::NEG_INFINITY);
+    let cut_v = _mm256_set1_pd(cut);
+    let inf = _mm256_set1_pd(f64::INFINITY);
+    let ninf = _mm256_set1_pd(f64::NEG_INFINITY);
     // Per child (left, right), per attribute.
     let (mut lo, mut hi) = ([[inf; 2]; 2], [[ninf; 2]; 2]);
     let (mut left, mut right) = (0usize, n);
@@ -103,33 +102,35 @@ unsafe fn partition2_avx512(
         dst.y.as_mut_ptr(),
         dst.index.as_mut_ptr(),
     );
-    while i + 8 <= n {
-        // SAFETY (for every load and store of the loop): rows i..i + 8 exist (i + 8 ≤ n). The
+    while i + 4 <= n {
+        // SAFETY (for every load and store of the loop): rows i..i + 4 exist (i + 4 ≤ n). The
         // stores write positions left..left + nl and right − nr..right, which lie in 0..n: the
-        // rows not yet moved number right − left ≥ 8 before the block (left + rows moved +
-        // (n − right) = i), so right − 8 ≥ left ≥ 0 and the masked lanes stay in the block's
-        // eight positions from `left` or up to `right`.
+        // rows not yet moved number right − left ≥ 4 before the block (left + rows moved +
+        // (n − right) = i), so right − 4 ≥ left ≥ 0 and the masked lanes stay in the block's
+        // four positions from `left` or up to `right`.
         let (v0, v1, vy, vi) = unsafe {
             (
-                _mm512_loadu_pd(sx0.add(i)),
-                _mm512_loadu_pd(sx1.add(i)),
-                _mm512_loadu_pd(sy.add(i)),
-                _mm256_loadu_si256(si.add(i).cast::<__m256i>()),
+                _mm256_loadu_pd(sx0.add(i)),
+                _mm256_loadu_pd(sx1.add(i)),
+                _mm256_loadu_pd(sy.add(i)),
+                _mm_loadu_si128(si.add(i).cast::<__m128i>()),
             )
         };
         let split = if feature == 0 { v0 } else { v1 };
-        let to_left: __mmask8 = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(split, cut_v);
-        let to_right = !to_left;
+        let to_left: __mmask8 = _mm256_cmp_pd_mask::<_CMP_LE_OQ>(split, cut_v);
+        let to_right = !to_left & 0x0f;
         let nl = to_left.count_ones() as usize;
-        // The low nl lanes; the right side's nr = 8 − nl rows fill the high lanes.
-        let low = ((1u16 << nl) - 1) as __mmask8;
-        let high = !low;
-        let store = |d: *mut f64, v: __m512d| {
+        // The low nl lanes; the right side's nr = 4 − nl rows fill the high lanes, reversed
+        // (lane l takes lane 3 − l), the first of them last.
+        let low = ((1u8 << nl) - 1) as __mmask8;
+        let high = !low & 0x0f;
+        let store = |d: *mut f64, v: __m256d| {
             // SAFETY: see the loop's first comment.
             unsafe {
-                _mm512_mask_storeu_pd(d.add(left), low, _mm512_maskz_compress_pd(to_left, v));
-                let r = _mm512_permutexvar_pd(reverse, _mm512_maskz_compress_pd(to_right, v));
-                _mm512_mask_storeu_pd(d.add(right - 8), high, r);
+                _mm256_mask_storeu_pd(d.add(left), low, _mm256_maskz_compress_pd(to_left, v));
+                let r =
+                    _mm256_permute4x64_pd::<0b00_01_10_11>(_mm256_maskz_compress_pd(to_right, v));
+                _mm256_mask_storeu_pd(d.add(right - 4), high, r);
             }
         };
         store(dx0, v0);
@@ -137,26 +138,32 @@ unsafe fn partition2_avx512(
         store(dy, vy);
         // SAFETY: see the loop's first comment.
         unsafe {
-            let l = _mm256_maskz_compress_epi32(to_left, vi);
-            _mm256_mask_storeu_epi32(di.add(left).cast::<i32>(), low, l);
-            let r = _mm256_permutexvar_epi32(reverse32, _mm256_maskz_compress_epi32(to_right, vi));
-            _mm256_mask_storeu_epi32(di.add(right - 8).cast::<i32>(), high, r);
+            let l = _mm_maskz_compress_epi32(to_left, vi);
+            _mm_mask_storeu_epi32(di.add(left).cast::<i32>(), low, l);
+            let r = _mm_shuffle_epi32::<0b00_01_10_11>(_mm_maskz_compress_epi32(to_right, vi));
+            _mm_mask_storeu_epi32(di.add(right - 4).cast::<i32>(), high, r);
         }
         for (j, v) in [v0, v1].into_iter().enumerate() {
-            lo[0][j] = _mm512_mask_min_pd(lo[0][j], to_left, v, lo[0][j]);
-            hi[0][j] = _mm512_mask_max_pd(hi[0][j], to_left, v, hi[0][j]);
-            lo[1][j] = _mm512_mask_min_pd(lo[1][j], to_right, v, lo[1][j]);
-            hi[1][j] = _mm512_mask_max_pd(hi[1][j], to_right, v, hi[1][j]);
+            lo[0][j] = _mm256_mask_min_pd(lo[0][j], to_left, v, lo[0][j]);
+            hi[0][j] = _mm256_mask_max_pd(hi[0][j], to_left, v, hi[0][j]);
+            lo[1][j] = _mm256_mask_min_pd(lo[1][j], to_right, v, lo[1][j]);
+            hi[1][j] = _mm256_mask_max_pd(hi[1][j], to_right, v, hi[1][j]);
         }
         left += nl;
-        right -= 8 - nl;
-        i += 8;
+        right -= 4 - nl;
+        i += 4;
     }
     let mut bounds = [[0.0; 4]; 2];
+    let fold = |v: __m256d, f: fn(f64, f64) -> f64| {
+        let mut a = [0.0; 4];
+        // SAFETY: `a` holds four values.
+        unsafe { _mm256_storeu_pd(a.as_mut_ptr(), v) };
+        f(f(a[0], a[1]), f(a[2], a[3]))
+    };
     for c in 0..2 {
         for j in 0..2 {
-            bounds[c][j] = _mm512_reduce_min_pd(lo[c][j]);
-            bounds[c][2 + j] = _mm512_reduce_max_pd(hi[c][j]);
+            bounds[c][j] = fold(lo[c][j], f64::min);
+            bounds[c][2 + j] = fold(hi[c][j], f64::max);
         }
     }
     // The last rows one at a time, as the portable partition moves them.
@@ -182,6 +189,97 @@ unsafe fn partition2_avx512(
     }
     debug_assert_eq!(left, right);
     (left, bounds[0], bounds[1])
+}
+
+/// The scores' sums of two candidate cuts (`split::left_count_and_sum_2`): the sum of `y` and,
+/// per candidate, the number of rows at most its cut and the sum of their outputs, with the
+/// same lanes as the portable pass (row r in lane r mod 4, the lanes folded pairwise), so the
+/// same bits.
+///
+/// # Panics
+/// If `xa` or `xb` is shorter than `y`.
+pub(crate) fn left_count_and_sum_2(
+    xa: &[f64],
+    cut_a: f64,
+    xb: &[f64],
+    cut_b: f64,
+    y: &[f64],
+) -> (f64, (f64, f64), (f64, f64)) {
+    let (xa, xb) = (&xa[..y.len()], &xb[..y.len()]);
+    assert!(available());
+    // SAFETY: the CPU has AVX-512 F and VL (asserted above) and `xa` and `xb` are as long as
+    // `y` (sliced above), as `left_count_and_sum_2_avx512` requires.
+    #[allow(unsafe_code)]
+    unsafe {
+        left_count_and_sum_2_avx512(xa, cut_a, xb, cut_b, y)
+    }
+}
+
+/// [`left_count_and_sum_2`]'s body.
+///
+/// # Safety
+/// The CPU must have AVX-512 F and VL, and `xa`, `xb` and `y` must be of one length.
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx512f,avx512vl")]
+unsafe fn left_count_and_sum_2_avx512(
+    xa: &[f64],
+    cut_a_value: f64,
+    xb: &[f64],
+    cut_b_value: f64,
+    y: &[f64],
+) -> (f64, (f64, f64), (f64, f64)) {
+    let n = y.len();
+    let (cut_a, cut_b) = (_mm256_set1_pd(cut_a_value), _mm256_set1_pd(cut_b_value));
+    let (mut sum_a, mut sum_b) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    let mut total = _mm256_setzero_pd();
+    let (mut count_a, mut count_b) = (0u32, 0u32);
+    let (pa, pb, py) = (xa.as_ptr(), xb.as_ptr(), y.as_ptr());
+    let mut i = 0;
+    while i + 4 <= n {
+        // SAFETY: rows i..i + 4 exist in all three slices (i + 4 ≤ n, one length).
+        let (vy, va, vb) = unsafe {
+            (
+                _mm256_loadu_pd(py.add(i)),
+                _mm256_loadu_pd(pa.add(i)),
+                _mm256_loadu_pd(pb.add(i)),
+            )
+        };
+        let left_a: __mmask8 = _mm256_cmp_pd_mask::<_CMP_LE_OQ>(va, cut_a);
+        let left_b: __mmask8 = _mm256_cmp_pd_mask::<_CMP_LE_OQ>(vb, cut_b);
+        // A lane out of the mask keeps its sum, which is what adding the portable pass's +0.0
+        // gives: a sum started at +0.0 is never −0.0.
+        sum_a = _mm256_mask_add_pd(sum_a, left_a, sum_a, vy);
+        sum_b = _mm256_mask_add_pd(sum_b, left_b, sum_b, vy);
+        total = _mm256_add_pd(total, vy);
+        count_a += left_a.count_ones();
+        count_b += left_b.count_ones();
+        i += 4;
+    }
+    let (cut_a, cut_b) = (cut_a_value, cut_b_value);
+    let mut s = [0.0; 8];
+    let mut t = [0.0; 4];
+    // SAFETY: `s` holds eight values and `t` four.
+    unsafe {
+        _mm256_storeu_pd(s.as_mut_ptr(), sum_a);
+        _mm256_storeu_pd(s.as_mut_ptr().add(4), sum_b);
+        _mm256_storeu_pd(t.as_mut_ptr(), total);
+    }
+    let (mut count_a, mut count_b) = (count_a as usize, count_b as usize);
+    for l in 0..n - i {
+        let (y, a, b) = (y[i + l], xa[i + l], xb[i + l]);
+        t[l] += y;
+        let (left_a, left_b) = (a <= cut_a, b <= cut_b);
+        count_a += usize::from(left_a);
+        count_b += usize::from(left_b);
+        s[l] += if left_a { y } else { 0.0 };
+        s[4 + l] += if left_b { y } else { 0.0 };
+    }
+    let fold = |s: &[f64]| (s[0] + s[1]) + (s[2] + s[3]);
+    (
+        fold(&t),
+        (count_a as f64, fold(&s[..4])),
+        (count_b as f64, fold(&s[4..])),
+    )
 }
 
 #[cfg(test)]
@@ -277,6 +375,28 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn score_sums_are_those_of_the_portable_pass() {
+        if !available() {
+            return;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for n in (1..40).chain([64, 101, 1000]) {
+            let (xa, xb, y) = (
+                column(&mut rng, n),
+                column(&mut rng, n),
+                column(&mut rng, n),
+            );
+            let (cut_a, cut_b) = (rng.random::<f64>() - 0.5, [0.0, -0.0, 0.5][n % 3]);
+            let fast = left_count_and_sum_2(&xa, cut_a, &xb, cut_b, &y);
+            let portable = crate::split::left_count_and_sum_2_portable(&xa, cut_a, &xb, cut_b, &y);
+            let bits = |(t, (ca, sa), (cb, sb)): (f64, (f64, f64), (f64, f64))| {
+                [t, ca, sa, cb, sb].map(f64::to_bits)
+            };
+            assert_eq!(bits(fast), bits(portable), "n {n}");
         }
     }
 }

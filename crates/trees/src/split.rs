@@ -110,10 +110,27 @@ fn left_count_and_sum(column: &[f64], y: &[f64], cut: f64) -> (f64, f64) {
     )
 }
 
-/// [`lane_sum`] of `y` and [`left_count_and_sum`] of two candidates, in one pass (the same
-/// lanes, so the same bits: a count is an integer, exact in any order, and a masked-out output
-/// adds ±0.0, which leaves a sum started at +0.0 unchanged, as the +0.0 of the mask does).
+/// [`lane_sum`] of `y` and [`left_count_and_sum`] of two candidates, in one pass: the AVX-512
+/// kernel where the CPU has it, else the portable pass (the same lanes, so the same bits).
 fn left_count_and_sum_2(
+    xa: &[f64],
+    cut_a: f64,
+    xb: &[f64],
+    cut_b: f64,
+    y: &[f64],
+) -> (f64, (f64, f64), (f64, f64)) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::avx512::available() {
+        return crate::avx512::left_count_and_sum_2(xa, cut_a, xb, cut_b, y);
+    }
+    left_count_and_sum_2_portable(xa, cut_a, xb, cut_b, y)
+}
+
+/// [`left_count_and_sum_2`] in portable code, the reference (the same lanes as [`lane_sum`] and
+/// [`left_count_and_sum`], so the same bits: a count is an integer, exact in any order, and a
+/// masked-out output adds ±0.0, which leaves a sum started at +0.0 unchanged, as the +0.0 of
+/// the mask does).
+pub(crate) fn left_count_and_sum_2_portable(
     xa: &[f64],
     cut_a: f64,
     xb: &[f64],
