@@ -12,8 +12,8 @@ use super::markdown::{cell, verdict_cell};
 use super::stats::{Stat, positive_mean_interval};
 use crate::experiments::{ERNST_CAR, ERNST_CAR_GROUP, display_name, learner_rank};
 
-/// The episodes of each experiment of [`ERNST_CAR`], in its order.
-const EPISODES: [u64; 3] = [100, 300, 1000];
+/// The episodes of each experiment of [`ERNST_CAR`], in its order (`fqi`'s sizes).
+const EPISODES: [u32; 3] = fqi::ERNST_CAR_EPISODES;
 
 /// Ernst et al.'s Table 3: the method, our learner of it (if we run it) and the score of μ̂₅₀ for
 /// 100, 300 and 1,000 episodes.
@@ -315,7 +315,7 @@ pub(crate) fn render(results: &Results) -> Result<String, String> {
                     runs = runs.max(r.runs.len());
                     let scores = final_scores(r);
                     if !scores.is_empty() {
-                        points.push((*episodes, Stat::of(&scores)));
+                        points.push((u64::from(*episodes), Stat::of(&scores)));
                     }
                 }
             }
@@ -542,6 +542,13 @@ mod tests {
 
     fn verdict_of(claims: &[Claim], id: &str) -> &'static str {
         claims.iter().find(|c| c.id == id).unwrap().verdict.label()
+    }
+
+    #[test]
+    fn the_experiment_ids_name_fqi_s_sizes() {
+        for (id, episodes) in ERNST_CAR.iter().zip(EPISODES) {
+            assert_eq!(*id, format!("ernst-car-{episodes}"));
+        }
     }
 
     #[test]
