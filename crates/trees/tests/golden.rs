@@ -1,8 +1,12 @@
-//! Stored hashes of fitted forests and their predictions: the trees (tests, thresholds, leaf
-//! values, sample orders) and every prediction must stay the same bits when growing or the
-//! lookup is rewritten. The hashes were computed with the straightforward scalar code that
-//! preceded the vector kernels; a deliberate change of the algorithm must update them (the
-//! failure message prints the new table).
+//! Stored hashes of fitted forests and their predictions, two per forest:
+//! - the behaviour: every prediction, by the batched and the plain lookup, through stored
+//!   leaves and at the training inputs. It must stay the same bits when growing, the lookup or
+//!   the layout is rewritten; only a deliberate change of the algorithm may update it.
+//! - the structure: the forest's `Debug` text (tests, thresholds, leaf values, sample orders)
+//!   and the stored leaves' text, which a change of the memory layout changes too.
+//!
+//! The behaviour hashes go back to the straightforward scalar code that preceded the vector
+//! kernels. The failure message prints the new table.
 
 use fqi_trees::{Forest, ForestParams, Method};
 use rand::{Rng, SeedableRng};
@@ -18,12 +22,14 @@ fn fnv(hash: &mut u64, bytes: &[u8]) {
     }
 }
 
-/// The hash of a forest (its `Debug` text, which prints every f64 so that it reads back to the
-/// same bits) and of its predictions at `queries`, by the batched and the plain lookup, at its
-/// training inputs and through its leaves.
-fn forest_hash(forest: &Forest, queries: &[f64]) -> u64 {
+/// The hashes (structure, behaviour) of a forest: of its `Debug` text (which prints every f64
+/// so that it reads back to the same bits) and its leaves at `queries`; of its predictions at
+/// `queries`, by the batched and the plain lookup and through those leaves, and at its training
+/// inputs.
+fn forest_hash(forest: &Forest, queries: &[f64]) -> (u64, u64) {
+    let mut structure = 0xcbf2_9ce4_8422_2325;
+    fnv(&mut structure, format!("{forest:?}").as_bytes());
     let mut h = 0xcbf2_9ce4_8422_2325;
-    fnv(&mut h, format!("{forest:?}").as_bytes());
     let y = forest.predict(queries).expect("predicts");
     for (row, v) in queries.chunks_exact(forest.dim()).zip(&y) {
         assert_eq!(
@@ -41,11 +47,11 @@ fn forest_hash(forest: &Forest, queries: &[f64]) -> u64 {
         again.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
         y.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
     );
-    fnv(&mut h, format!("{leaves:?}").as_bytes());
+    fnv(&mut structure, format!("{leaves:?}").as_bytes());
     for v in forest.training_predictions() {
         fnv(&mut h, &v.to_bits().to_le_bytes());
     }
-    h
+    (structure, h)
 }
 
 /// `n` inputs of `dim` attributes: uniform in [0, 1), or (with `grid` > 0) rounded to a grid of
@@ -81,14 +87,54 @@ fn targets(inputs: &[f64], dim: usize, seed: u64) -> Vec<f64> {
         .collect()
 }
 
-/// (method, n, dim, grid, k, n_min, n_trees, seed, the stored hash).
-type Case = (Method, usize, usize, u32, u32, u32, u32, u64, u64);
+/// (method, n, dim, grid, k, n_min, n_trees, seed, the stored hashes: structure, behaviour).
+type Case = (Method, usize, usize, u32, u32, u32, u32, u64, (u64, u64));
 
 const CASES: &[Case] = &[
-    (Method::ExtraTrees, 1, 2, 0, 2, 2, 3, 1, 0xc70ffe323b7bf02c),
-    (Method::ExtraTrees, 5, 1, 0, 1, 2, 4, 2, 0xaa77b5b396813b99),
-    (Method::ExtraTrees, 17, 2, 0, 2, 2, 5, 3, 0xaedb52e8a21713cb),
-    (Method::ExtraTrees, 33, 2, 4, 1, 3, 5, 4, 0x2e79c35b2bbb90b3),
+    (
+        Method::ExtraTrees,
+        1,
+        2,
+        0,
+        2,
+        2,
+        3,
+        1,
+        (0x5affcc450e18dd6e, 0xb9580e82389b7799),
+    ),
+    (
+        Method::ExtraTrees,
+        5,
+        1,
+        0,
+        1,
+        2,
+        4,
+        2,
+        (0x4c3ec6c77651b38c, 0x975da5ef3d0cbad4),
+    ),
+    (
+        Method::ExtraTrees,
+        17,
+        2,
+        0,
+        2,
+        2,
+        5,
+        3,
+        (0x0dc80092fad24f39, 0x41300e790fff4ffd),
+    ),
+    (
+        Method::ExtraTrees,
+        33,
+        2,
+        4,
+        1,
+        3,
+        5,
+        4,
+        (0x0cb0d324962c9105, 0xbc60b2db84b785cd),
+    ),
     (
         Method::ExtraTrees,
         200,
@@ -98,7 +144,7 @@ const CASES: &[Case] = &[
         2,
         5,
         5,
-        0xfbda7d7cf1951f79,
+        (0xa1e7c671b815b88d, 0x32ae70d8f75dc2f3),
     ),
     (
         Method::ExtraTrees,
@@ -109,7 +155,7 @@ const CASES: &[Case] = &[
         2,
         6,
         6,
-        0x7d3ab47d1a7995b8,
+        (0x0531299dc0547255, 0xaca79ba33e0c6bdc),
     ),
     (
         Method::ExtraTrees,
@@ -120,7 +166,7 @@ const CASES: &[Case] = &[
         4,
         5,
         7,
-        0x8046a2478d96f10f,
+        (0x9b6642e9957b18f1, 0xa9ba027b01f83e05),
     ),
     (
         Method::ExtraTrees,
@@ -131,7 +177,7 @@ const CASES: &[Case] = &[
         5,
         4,
         8,
-        0x29e3b8053e24ba5a,
+        (0xac06344fbd888af4, 0x0dde3e665962070b),
     ),
     (
         Method::ExtraTrees,
@@ -142,7 +188,7 @@ const CASES: &[Case] = &[
         2,
         6,
         9,
-        0x2b05d8b9385d26d7,
+        (0x961ee754d6281b3d, 0x339487a479966f1f),
     ),
     (
         Method::ExtraTrees,
@@ -153,7 +199,7 @@ const CASES: &[Case] = &[
         2,
         4,
         10,
-        0x7b8c446bc347bc74,
+        (0x153c08ec9d7894d9, 0x03c3cc4efe44aea8),
     ),
     (
         Method::ExtraTrees,
@@ -164,7 +210,7 @@ const CASES: &[Case] = &[
         20,
         4,
         11,
-        0x519428092bd8ad7b,
+        (0xf5b295198ba924e2, 0xaee7e5e2af965374),
     ),
     (
         Method::ExtraTrees,
@@ -175,7 +221,7 @@ const CASES: &[Case] = &[
         2,
         3,
         12,
-        0x8eaf53d99ec8c456,
+        (0xcdc97d7a291f13fe, 0x7c56a1b355bd5a3b),
     ),
     (
         Method::ExtraTrees,
@@ -186,29 +232,29 @@ const CASES: &[Case] = &[
         3,
         3,
         13,
-        0xdd760a295359c49b,
+        (0x1aeb300410b283ae, 0x4ce3ef53c9708f9e),
     ),
     (
         Method::ExtraTrees,
-        20_000,
+        20000,
         2,
         0,
         2,
         2,
         3,
         14,
-        0x50eece16bb93fd9e,
+        (0x3109ee533b1b09ff, 0x8ebb872f07300cf0),
     ),
     (
         Method::ExtraTrees,
-        20_000,
+        20000,
         1,
         0,
         1,
         2,
         2,
         15,
-        0x646c3ed40834c3d3,
+        (0x68d81adcdb49d258, 0xea0bc24e389baf7a),
     ),
     (
         Method::TotallyRandomized,
@@ -219,7 +265,7 @@ const CASES: &[Case] = &[
         2,
         5,
         16,
-        0x5621d74c45821c8c,
+        (0x04e3db48f7537a39, 0x501a94c075ee4ad4),
     ),
     (
         Method::TotallyRandomized,
@@ -230,7 +276,7 @@ const CASES: &[Case] = &[
         2,
         5,
         17,
-        0xf3481b87201396b3,
+        (0x3c4abbc0ffb6236f, 0x5e526c23e0eae41d),
     ),
     (
         Method::TotallyRandomized,
@@ -241,7 +287,7 @@ const CASES: &[Case] = &[
         3,
         4,
         18,
-        0x8ff2af502d079a66,
+        (0x87cb6222ea6a4a2d, 0x725fc4ce753b7714),
     ),
     (
         Method::TreeBagging,
@@ -252,7 +298,7 @@ const CASES: &[Case] = &[
         2,
         3,
         19,
-        0xfccd546e30407f55,
+        (0x85f6d7d493d0fbbd, 0x7e675b91b7796ee9),
     ),
 ];
 
@@ -275,15 +321,16 @@ fn forests_and_predictions_keep_their_bits() {
         let queries = inputs(3 * n + 50, dim, grid, seed + 2000);
         let h = forest_hash(&forest, &queries);
         table.push_str(&format!(
-            "    (Method::{method:?}, {n}, {dim}, {grid}, {k}, {n_min}, {n_trees}, {seed}, {h:#018x}),\n"
+            "    (Method::{method:?}, {n}, {dim}, {grid}, {k}, {n_min}, {n_trees}, {seed}, ({:#018x}, {:#018x})),\n",
+            h.0, h.1
         ));
         if h != stored {
-            failures.push((method, n, dim, k, n_min, seed));
+            failures.push((method, n, dim, k, n_min, seed, h.1 == stored.1));
         }
     }
     assert!(
         failures.is_empty(),
-        "changed: {failures:?}; table:\n{table}"
+        "changed (method, n, dim, k, n_min, seed, same behaviour): {failures:?}; table:\n{table}"
     );
 }
 
@@ -310,7 +357,10 @@ fn car_forests_keep_their_bits() {
     }
     assert_eq!(
         hashes,
-        [0x16125cba799c3452, 0x92a3668d4ab6aa9e],
+        [
+            (0x590c4c25e33c6168, 0x0753b274e2965bff),
+            (0xb2fa01d97e3dce91, 0x2a64f04ce374d37a)
+        ],
         "{hashes:#018x?}"
     );
 }
