@@ -284,8 +284,13 @@ impl Approximator for TreeEnsembles {
                 self.forests[u] = None;
             } else {
                 let seed = self.forest_seed(fit, u);
-                let forest = Forest::fit(&self.params, &by.inputs[u], self.dim, &y, seed)
+                let mut forest = Forest::fit(&self.params, &by.inputs[u], self.dim, &y, seed)
                     .map_err(FqiError::Trees)?;
+                // A forest grown anew at every fit is never refitted: only its lookups and its
+                // training predictions are needed, not the samples behind them.
+                if !self.frozen {
+                    forest.forget_samples();
+                }
                 self.forests[u] = Some(forest);
             }
             let stored = self.leaves[u]

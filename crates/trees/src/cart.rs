@@ -4,7 +4,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::tree::{Leaf, Node, Tree};
+use crate::tree::{Node, Tree};
 
 /// Grows one CART tree on a bootstrap replicate of (`inputs`, n × `dim` row-major; `targets`, n).
 ///
@@ -37,14 +37,7 @@ pub(crate) fn grow_bagged(
     let m = order.len();
     let x = |i: u32, j: usize| inputs[i as usize * dim + j];
     let w = |i: u32| f64::from(counts[i as usize]);
-    let mut tree = Tree {
-        nodes: Vec::with_capacity(2 * m),
-        values: Vec::with_capacity(2 * m),
-        leaves: Vec::with_capacity(m),
-        order: Vec::new(),
-        weights: Vec::new(),
-        out_of_bag: Vec::new(),
-    };
+    let mut tree = Tree::with_capacity(m);
     // The node's samples sorted by each attribute: attribute j's list is
     // `by_attribute[j * m..(j + 1) * m]`, a node's samples at its positions `start..end`. They are
     // sorted once, stably from the index order (so equal values keep the index order), and each
@@ -103,21 +96,12 @@ pub(crate) fn grow_bagged(
             }
         }
         let Some((_, feature, cut)) = best else {
-            tree.nodes.push(Node {
-                threshold: f64::NAN,
-                feature: 0,
-                right: at,
-            });
-            tree.values.push(weighted_mean(
+            let value = weighted_mean(
                 samples
                     .iter()
                     .map(|&i| (counts[i as usize], targets[i as usize])),
-            ));
-            tree.leaves.push(Leaf {
-                node: at,
-                start: start as u32,
-                end: end as u32,
-            });
+            );
+            tree.push_leaf(at, value, start as u32);
             continue;
         };
         // Stable partitions: the left side, then the right side, each in its list's order.
@@ -140,7 +124,6 @@ pub(crate) fn grow_bagged(
             feature: feature as u32,
             right: 0,
         });
-        tree.values.push(0.0);
         stack.push((middle, end, at, true));
         stack.push((start, middle, at, false));
     }
@@ -153,6 +136,7 @@ pub(crate) fn grow_bagged(
         })
         .collect();
     tree.order = order;
+    tree.shrink();
     tree
 }
 

@@ -41,6 +41,10 @@ pub enum TreesError {
     /// There is nothing to fit on.
     #[error("the training set should hold at least one sample, but is empty")]
     Empty,
+    /// A refit of a forest that no longer holds its training samples' leaves
+    /// ([`Forest::forget_samples`](crate::Forest::forget_samples)).
+    #[error("the forest forgot its training samples, which a refit needs: fit a new forest")]
+    SamplesForgotten,
     /// More samples than the trees' `u32` sample indices can address.
     #[error("the training set should hold at most {max} samples, but holds {actual}")]
     TooManySamples {

@@ -13,16 +13,21 @@ use crate::{TreesError, ValidForestParams, lookup};
 /// its trees' predictions.
 ///
 /// Inputs are row-major `&[f64]`, `dim` values per sample. The forest keeps, per tree, the
-/// permutation of the training samples that growing left behind (4 bytes per sample and tree),
-/// so that the leaf values can be recomputed from new targets with the structure kept
-/// ([`refit`](Self::refit)) and the predictions at the training inputs come without a lookup
-/// ([`training_predictions`](Self::training_predictions)).
+/// permutation of the training samples that growing left behind and where each leaf's samples
+/// begin in it (8 bytes per sample and tree at most), so that the leaf values can be recomputed
+/// from new targets with the structure kept ([`refit`](Self::refit)) and the predictions at the
+/// training inputs come without a lookup
+/// ([`training_predictions`](Self::training_predictions)). A forest that will not be refitted
+/// can drop them ([`forget_samples`](Self::forget_samples)).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Forest {
     params: ValidForestParams,
     dim: usize,
     n_samples: usize,
     trees: Vec<Tree>,
+    /// The predictions at the training inputs, kept when the trees forgot their samples (empty
+    /// before).
+    training: Vec<f64>,
 }
 
 /// The training samples' largest count: sample indices are `u32`.
@@ -32,19 +37,19 @@ const MAX_SAMPLES: usize = u32::MAX as usize;
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Leaves {
     n_trees: usize,
-    /// Row-major: the leaf node of tree t at row i is `nodes[i * n_trees + t]`.
-    nodes: Vec<u32>,
+    /// Row-major: the number of the leaf of tree t at row i is `leaves[i * n_trees + t]`.
+    leaves: Vec<u32>,
 }
 
 impl Leaves {
     /// The number of inputs.
     pub fn len(&self) -> usize {
-        self.nodes.len().checked_div(self.n_trees).unwrap_or(0)
+        self.leaves.len().checked_div(self.n_trees).unwrap_or(0)
     }
 
     /// Whether there are no inputs.
     pub fn is_empty(&self) -> bool {
-        self.nodes.is_empty()
+        self.leaves.is_empty()
     }
 }
 
@@ -94,6 +99,7 @@ impl Forest {
             dim,
             n_samples: targets.len(),
             trees,
+            training: Vec::new(),
         })
     }
 
@@ -107,8 +113,12 @@ impl Forest {
     ///
     /// # Errors
     /// [`TreesError::ShapeMismatch`] if `targets` does not hold one value per training sample;
-    /// [`TreesError::NonFinite`] for a NaN or infinite target (the forest is left unchanged).
+    /// [`TreesError::NonFinite`] for a NaN or infinite target; [`TreesError::SamplesForgotten`]
+    /// after [`forget_samples`](Self::forget_samples) (the forest is left unchanged).
     pub fn refit(&mut self, targets: &[f64]) -> Result<(), TreesError> {
+        if self.forgot_samples() {
+            return Err(TreesError::SamplesForgotten);
+        }
         if targets.len() != self.n_samples {
             return Err(TreesError::ShapeMismatch {
                 what: "number of targets",
@@ -169,14 +179,14 @@ impl Forest {
             });
         }
         let (n, m, chunk) = (inputs.len() / self.dim, self.trees.len(), lookup::CHUNK);
-        let mut nodes = vec![0; n * m];
-        nodes
+        let mut leaves = vec![0; n * m];
+        leaves
             .par_chunks_mut(chunk * m)
             .zip(inputs.par_chunks(chunk * self.dim))
-            .for_each(|(nodes, inputs)| {
-                lookup::leaves_chunk(&self.trees, self.dim, inputs, nodes.len() / m, nodes)
+            .for_each(|(leaves, inputs)| {
+                lookup::leaves_chunk(&self.trees, self.dim, inputs, leaves.len() / m, leaves)
             });
-        Ok(Leaves { n_trees: m, nodes })
+        Ok(Leaves { n_trees: m, leaves })
     }
 
     /// The prediction at the inputs whose `leaves` this forest gave, from its current leaf
@@ -194,14 +204,14 @@ impl Forest {
             expected,
             actual,
         };
-        if leaves.n_trees != m || leaves.nodes.len() != out.len() * m {
-            return Err(mismatch(out.len() * m, leaves.nodes.len()));
+        if leaves.n_trees != m || leaves.leaves.len() != out.len() * m {
+            return Err(mismatch(out.len() * m, leaves.leaves.len()));
         }
-        for (o, row) in out.iter_mut().zip(leaves.nodes.chunks_exact(m)) {
+        for (o, row) in out.iter_mut().zip(leaves.leaves.chunks_exact(m)) {
             let mut sum = 0.0;
-            for (tree, &node) in self.trees.iter().zip(row) {
-                let value = tree.values.get(node as usize);
-                sum += value.ok_or_else(|| mismatch(tree.values.len(), node as usize + 1))?;
+            for (tree, &leaf) in self.trees.iter().zip(row) {
+                let value = tree.values.get(leaf as usize);
+                sum += value.ok_or_else(|| mismatch(tree.values.len(), leaf as usize + 1))?;
             }
             *o = sum / m as f64;
         }
@@ -231,13 +241,16 @@ impl Forest {
     /// The prediction at every training input, from the leaves that hold the training samples
     /// (no lookup): the same bits as [`predict`](Self::predict) on the training inputs, since a
     /// training sample was sent down by the same tests. (A bagged tree's samples out of its
-    /// bootstrap replicate were sent down once, when it was grown.)
+    /// bootstrap replicate were sent down once, when it was grown.) After
+    /// [`forget_samples`](Self::forget_samples), the predictions it kept.
     pub fn training_predictions(&self) -> Vec<f64> {
+        if self.forgot_samples() {
+            return self.training.clone();
+        }
         let mut sums = vec![0.0; self.n_samples];
         for tree in &self.trees {
-            for leaf in &tree.leaves {
-                let value = tree.values[leaf.node as usize];
-                for &i in &tree.order[leaf.start as usize..leaf.end as usize] {
+            for (&value, range) in tree.values.iter().zip(tree.leaf_ranges()) {
+                for &i in &tree.order[range] {
                     sums[i as usize] += value;
                 }
             }
@@ -250,6 +263,32 @@ impl Forest {
             *s /= m;
         }
         sums
+    }
+
+    /// Frees what only [`refit`](Self::refit) and
+    /// [`training_predictions`](Self::training_predictions) need, each tree's sample order and
+    /// leaf runs (and a bagged tree's weights and out-of-bag leaves), and keeps the training
+    /// predictions instead (8 bytes per sample): for a forest that will only be looked up, this
+    /// takes its memory from about 48 to about 40 bytes per leaf and tree (fully grown trees have
+    /// about one leaf per sample). Predictions keep their bits; `refit` is refused from then on.
+    pub fn forget_samples(&mut self) {
+        if self.forgot_samples() {
+            return;
+        }
+        let training = self.training_predictions();
+        for tree in &mut self.trees {
+            for v in [&mut tree.starts, &mut tree.order, &mut tree.weights] {
+                *v = Vec::new();
+            }
+            tree.out_of_bag = Vec::new();
+        }
+        self.training = training;
+    }
+
+    /// Whether [`forget_samples`](Self::forget_samples) was called.
+    pub fn forgot_samples(&self) -> bool {
+        // A fitted forest has at least one sample, so its training predictions are never empty.
+        !self.training.is_empty()
     }
 
     /// The parameters the forest was fitted with.
@@ -279,17 +318,18 @@ impl Forest {
 
     /// The number of leaves of each tree, in tree order.
     pub fn n_leaves(&self) -> Vec<usize> {
-        self.trees.iter().map(|t| t.leaves.len()).collect()
+        self.trees.iter().map(|t| t.values.len()).collect()
     }
 
     /// Whether two forests have the same trees node for node (tests and thresholds, leaf
-    /// sample sets, bootstrap weights), whatever their leaf values.
+    /// sample sets, bootstrap weights), whatever their leaf values. A forest that forgot its
+    /// samples has the structure of no forest that did not.
     pub fn same_structure(&self, other: &Self) -> bool {
         self.dim == other.dim
             && self.n_samples == other.n_samples
             && self.trees.len() == other.trees.len()
             && self.trees.iter().zip(&other.trees).all(|(a, b)| {
-                a.leaves == b.leaves
+                a.starts == b.starts
                     && a.order == b.order
                     && a.weights == b.weights
                     && a.out_of_bag == b.out_of_bag

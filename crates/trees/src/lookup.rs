@@ -34,8 +34,8 @@ struct Visit {
 /// The forest's prediction at every row of `inputs` (`out.len()` rows of `dim` values).
 pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mut [f64]) {
     out.fill(0.0);
-    walk_chunk(trees, dim, inputs, out.len(), |t, i, node| {
-        out[i as usize] += trees[t].values[node as usize];
+    walk_chunk(trees, dim, inputs, out.len(), |t, i, leaf| {
+        out[i as usize] += trees[t].values[leaf as usize];
     });
     let m = trees.len() as f64;
     for o in out {
@@ -43,7 +43,7 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
     }
 }
 
-/// The leaf node of every tree at every row of `inputs` (`n` rows of `dim` values), `leaves[i *
+/// The leaf number of every tree at every row of `inputs` (`n` rows of `dim` values), `leaves[i *
 /// trees.len() + t]` for row i and tree t.
 pub(crate) fn leaves_chunk(
     trees: &[Tree],
@@ -53,13 +53,13 @@ pub(crate) fn leaves_chunk(
     leaves: &mut [u32],
 ) {
     let m = trees.len();
-    walk_chunk(trees, dim, inputs, n, |t, i, node| {
-        leaves[i as usize * m + t] = node
+    walk_chunk(trees, dim, inputs, n, |t, i, leaf| {
+        leaves[i as usize * m + t] = leaf
     });
 }
 
-/// Sends the `n` rows of `inputs` down every tree, tree after tree, and calls `leaf(t, i, node)`
-/// for the leaf `node` of tree t that row i reaches.
+/// Sends the `n` rows of `inputs` down every tree, tree after tree, and calls `leaf(t, i, k)`
+/// for the leaf number k of tree t that row i reaches.
 fn walk_chunk(
     trees: &[Tree],
     dim: usize,
@@ -100,7 +100,7 @@ fn walk_chunk(
             let node = nodes[visit.node as usize];
             if node.is_leaf() {
                 for &i in is {
-                    leaf(t, i, visit.node);
+                    leaf(t, i, node.feature);
                 }
                 continue;
             }
@@ -110,6 +110,7 @@ fn walk_chunk(
                     loop {
                         let node = &nodes[at as usize];
                         if node.is_leaf() {
+                            leaf(t, i, node.feature);
                             break;
                         }
                         let v = x[node.feature as usize * n + i as usize];
@@ -119,7 +120,6 @@ fn walk_chunk(
                             node.right
                         };
                     }
-                    leaf(t, i, at);
                 }
                 continue;
             }

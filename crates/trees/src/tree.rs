@@ -11,9 +11,8 @@ use crate::split::{W, best_candidate, range};
 ///
 /// An internal node sends an input x to its left child (the next node in the array, since nodes
 /// are stored in depth-first preorder) if x[feature] ≤ threshold, and to node `right` otherwise.
-/// A leaf has threshold NaN and `right` equal to its own index, so that the same step leaves it
-/// where it is: x ≤ NaN is false for every x. The lookup is then one branch-free step repeated,
-/// and many lookups can advance side by side.
+/// A leaf has threshold NaN, `right` equal to its own index and `feature` equal to its number
+/// among the tree's leaves (in preorder), which indexes its value and its samples.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Node {
     pub(crate) threshold: f64,
@@ -35,7 +34,7 @@ impl Node {
         self.threshold.is_nan()
     }
 
-    /// One step of the lookup from node `at`.
+    /// One step of the lookup from internal node `at`.
     #[inline(always)]
     pub(crate) fn step(&self, at: u32, x: &[f64]) -> u32 {
         if x[self.feature as usize] <= self.threshold {
@@ -46,43 +45,70 @@ impl Node {
     }
 }
 
-/// A leaf: its node and the range of the tree's sample order that holds its training samples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Leaf {
-    pub(crate) node: u32,
-    pub(crate) start: u32,
-    pub(crate) end: u32,
-}
-
 /// A grown tree.
 ///
 /// `order` is the permutation of the training samples that growing left behind (for a bagged
-/// tree, of the samples drawn into its bootstrap replicate): the samples of every leaf are
-/// `order[start..end]`. A leaf's value is the mean of its samples' targets (weighted by
-/// `weights` for a bagged tree), summed in that order, so that [`Tree::refit`] on the same targets
-/// gives the same bits as growing.
+/// tree, of the samples drawn into its bootstrap replicate): leaf k holds the samples
+/// `order[starts[k]..starts[k + 1]]` (the last leaf's run to the end), since leaves come in
+/// preorder and each takes the next run. A leaf's value is the mean of its samples' targets
+/// (weighted by `weights` for a bagged tree), summed in that order, so that [`Tree::refit`] on
+/// the same targets gives the same bits as growing. A forest that forgets its samples empties
+/// `starts`, `order`, `weights` and `out_of_bag`.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Tree {
     pub(crate) nodes: Vec<Node>,
-    /// The value of every node (0 for internal nodes), indexed like `nodes`.
+    /// The value of every leaf, by leaf number.
     pub(crate) values: Vec<f64>,
-    pub(crate) leaves: Vec<Leaf>,
+    /// Where every leaf's samples begin in `order`, by leaf number.
+    pub(crate) starts: Vec<u32>,
     pub(crate) order: Vec<u32>,
     /// A bagged tree's weights, aligned with `order`: how many times each sample was drawn
     /// (empty for the other methods, whose samples all count once).
     pub(crate) weights: Vec<u32>,
-    /// A bagged tree's samples never drawn, each with the leaf it falls in (empty otherwise).
+    /// A bagged tree's samples never drawn, each with the number of the leaf it falls in (empty
+    /// otherwise).
     pub(crate) out_of_bag: Vec<(u32, u32)>,
 }
 
 impl Tree {
-    /// The leaf that `x` falls in, one node at a time (the plain lookup).
+    /// An empty tree with room for `n` training samples.
+    pub(crate) fn with_capacity(n: usize) -> Self {
+        Tree {
+            nodes: Vec::with_capacity(2 * n),
+            values: Vec::with_capacity(n),
+            starts: Vec::with_capacity(n),
+            order: Vec::with_capacity(n),
+            weights: Vec::new(),
+            out_of_bag: Vec::new(),
+        }
+    }
+
+    /// Appends a leaf of value `value` at node `at`, its samples beginning at position `start`
+    /// of `order`.
+    pub(crate) fn push_leaf(&mut self, at: u32, value: f64, start: u32) {
+        self.nodes.push(Node {
+            threshold: f64::NAN,
+            feature: self.values.len() as u32,
+            right: at,
+        });
+        self.values.push(value);
+        self.starts.push(start);
+    }
+
+    /// Gives back the room that growing reserved and did not use.
+    pub(crate) fn shrink(&mut self) {
+        self.nodes.shrink_to_fit();
+        self.values.shrink_to_fit();
+        self.starts.shrink_to_fit();
+    }
+
+    /// The number of the leaf that `x` falls in, one node at a time (the plain lookup).
     pub(crate) fn leaf_of(&self, x: &[f64]) -> u32 {
         let mut at = 0u32;
         loop {
             let node = &self.nodes[at as usize];
             if node.is_leaf() {
-                return at;
+                return node.feature;
             }
             at = node.step(at, x);
         }
@@ -93,26 +119,33 @@ impl Tree {
         self.values[self.leaf_of(x) as usize]
     }
 
+    /// The positions in `order` of every leaf's samples, by leaf number.
+    pub(crate) fn leaf_ranges(&self) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let ends = self.starts.iter().skip(1).map(|&s| s as usize);
+        let ends = ends.chain(std::iter::once(self.order.len()));
+        self.starts.iter().zip(ends).map(|(&s, e)| s as usize..e)
+    }
+
     /// New leaf values from new targets, the structure kept: every leaf becomes the mean of the
     /// targets of its training samples, summed in the order growing summed them.
     pub(crate) fn refit(&mut self, targets: &[f64]) {
+        let mut values = std::mem::take(&mut self.values);
         if !self.weights.is_empty() {
-            for leaf in &self.leaves {
-                let (start, end) = (leaf.start as usize, leaf.end as usize);
-                let samples = self.order[start..end].iter().zip(&self.weights[start..end]);
-                self.values[leaf.node as usize] =
-                    weighted_mean(samples.map(|(&i, &w)| (w, targets[i as usize])));
+            for (value, range) in values.iter_mut().zip(self.leaf_ranges()) {
+                let samples = self.order[range.clone()].iter().zip(&self.weights[range]);
+                *value = weighted_mean(samples.map(|(&i, &w)| (w, targets[i as usize])));
             }
-            return;
-        }
-        for leaf in &self.leaves {
-            let samples = &self.order[leaf.start as usize..leaf.end as usize];
-            let mut sum = 0.0;
-            for &i in samples {
-                sum += targets[i as usize];
+        } else {
+            for (value, range) in values.iter_mut().zip(self.leaf_ranges()) {
+                let samples = &self.order[range];
+                let mut sum = 0.0;
+                for &i in samples {
+                    sum += targets[i as usize];
+                }
+                *value = sum / samples.len() as f64;
             }
-            self.values[leaf.node as usize] = sum / samples.len() as f64;
         }
+        self.values = values;
     }
 }
 
@@ -251,16 +284,9 @@ pub(crate) fn grow(
     bounds.clear();
     bounds.resize(2 * dim, 0.0);
     stack.clear();
-    let mut tree = Tree {
-        nodes: Vec::with_capacity(2 * n),
-        values: Vec::with_capacity(2 * n),
-        leaves: Vec::with_capacity(n),
-        // Leaves come in depth-first preorder, left first, so their sample ranges come in
-        // order: each leaf appends its own.
-        order: Vec::with_capacity(n),
-        weights: Vec::new(),
-        out_of_bag: Vec::new(),
-    };
+    // Leaves come in depth-first preorder, left first, so their sample ranges come in order:
+    // each leaf appends its own to `order`.
+    let mut tree = Tree::with_capacity(n);
     stack.push(Pending {
         start: 0,
         end: n as u32,
@@ -349,17 +375,7 @@ pub(crate) fn grow(
             for &v in node_y {
                 sum += v;
             }
-            tree.nodes.push(Node {
-                threshold: f64::NAN,
-                feature: 0,
-                right: at,
-            });
-            tree.values.push(sum / size as f64);
-            tree.leaves.push(Leaf {
-                node: at,
-                start: node.start,
-                end: node.end,
-            });
+            tree.push_leaf(at, sum / size as f64, node.start);
             debug_assert_eq!(tree.order.len(), start);
             tree.order.extend_from_slice(&is[start..end]);
             continue;
@@ -410,7 +426,6 @@ pub(crate) fn grow(
             feature: feature as u32,
             right: 0,
         });
-        tree.values.push(0.0);
         let buffer = u8::from(node.buffer == 0);
         stack.push(Pending {
             start: left as u32,
@@ -431,6 +446,7 @@ pub(crate) fn grow(
             bounds: child_bounds.map_or([0.0; 4], |b| b.0),
         });
     }
+    tree.shrink();
     tree
 }
 
@@ -489,17 +505,7 @@ fn grow_small(
         for r in rows.iter() {
             sum += r.y;
         }
-        tree.nodes.push(Node {
-            threshold: f64::NAN,
-            feature: 0,
-            right: at,
-        });
-        tree.values.push(sum / size as f64);
-        tree.leaves.push(Leaf {
-            node: at,
-            start,
-            end: start + size as u32,
-        });
+        tree.push_leaf(at, sum / size as f64, start);
         debug_assert_eq!(tree.order.len(), start as usize);
         tree.order.extend(rows.iter().map(|r| r.index));
         return;
@@ -576,7 +582,6 @@ fn grow_small(
         feature: feature as u32,
         right: 0,
     });
-    tree.values.push(0.0);
     let (rows_left, rows_right) = rows.split_at_mut(left);
     let (spare_left, spare_right) = spare.split_at_mut(left);
     grow_small(p, reads_outputs, spare_left, rows_left, start, rng, tree);

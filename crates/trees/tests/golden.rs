@@ -48,9 +48,19 @@ fn forest_hash(forest: &Forest, queries: &[f64]) -> (u64, u64) {
         y.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
     );
     fnv(&mut structure, format!("{leaves:?}").as_bytes());
-    for v in forest.training_predictions() {
+    let training = forest.training_predictions();
+    for v in &training {
         fnv(&mut h, &v.to_bits().to_le_bytes());
     }
+    // A forest that forgot its samples predicts the same bits everywhere.
+    let mut lean = forest.clone();
+    lean.forget_samples();
+    let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&lean.training_predictions()), bits(&training));
+    assert_eq!(bits(&lean.predict(queries).expect("predicts")), bits(&y));
+    lean.predict_at_leaves(&leaves, &mut again)
+        .expect("predicts");
+    assert_eq!(bits(&again), bits(&y));
     (structure, h)
 }
 
@@ -100,7 +110,7 @@ const CASES: &[Case] = &[
         2,
         3,
         1,
-        (0x5affcc450e18dd6e, 0xb9580e82389b7799),
+        (0x4e69ada1c0096002, 0xb9580e82389b7799),
     ),
     (
         Method::ExtraTrees,
@@ -111,7 +121,7 @@ const CASES: &[Case] = &[
         2,
         4,
         2,
-        (0x4c3ec6c77651b38c, 0x975da5ef3d0cbad4),
+        (0x412339606cd73b25, 0x975da5ef3d0cbad4),
     ),
     (
         Method::ExtraTrees,
@@ -122,7 +132,7 @@ const CASES: &[Case] = &[
         2,
         5,
         3,
-        (0x0dc80092fad24f39, 0x41300e790fff4ffd),
+        (0x69b5eff603c6c6f6, 0x41300e790fff4ffd),
     ),
     (
         Method::ExtraTrees,
@@ -133,7 +143,7 @@ const CASES: &[Case] = &[
         3,
         5,
         4,
-        (0x0cb0d324962c9105, 0xbc60b2db84b785cd),
+        (0xe8abe54689405a9d, 0xbc60b2db84b785cd),
     ),
     (
         Method::ExtraTrees,
@@ -144,7 +154,7 @@ const CASES: &[Case] = &[
         2,
         5,
         5,
-        (0xa1e7c671b815b88d, 0x32ae70d8f75dc2f3),
+        (0xa8fba36e6c73a885, 0x32ae70d8f75dc2f3),
     ),
     (
         Method::ExtraTrees,
@@ -155,7 +165,7 @@ const CASES: &[Case] = &[
         2,
         6,
         6,
-        (0x0531299dc0547255, 0xaca79ba33e0c6bdc),
+        (0x2da88ba1b8de3087, 0xaca79ba33e0c6bdc),
     ),
     (
         Method::ExtraTrees,
@@ -166,7 +176,7 @@ const CASES: &[Case] = &[
         4,
         5,
         7,
-        (0x9b6642e9957b18f1, 0xa9ba027b01f83e05),
+        (0x78fea070817876ad, 0xa9ba027b01f83e05),
     ),
     (
         Method::ExtraTrees,
@@ -177,7 +187,7 @@ const CASES: &[Case] = &[
         5,
         4,
         8,
-        (0xac06344fbd888af4, 0x0dde3e665962070b),
+        (0xb0788a626bc221ef, 0x0dde3e665962070b),
     ),
     (
         Method::ExtraTrees,
@@ -188,7 +198,7 @@ const CASES: &[Case] = &[
         2,
         6,
         9,
-        (0x961ee754d6281b3d, 0x339487a479966f1f),
+        (0xae1852379cbd76e1, 0x339487a479966f1f),
     ),
     (
         Method::ExtraTrees,
@@ -199,7 +209,7 @@ const CASES: &[Case] = &[
         2,
         4,
         10,
-        (0x153c08ec9d7894d9, 0x03c3cc4efe44aea8),
+        (0xb0163436b6ca5e8b, 0x03c3cc4efe44aea8),
     ),
     (
         Method::ExtraTrees,
@@ -210,7 +220,7 @@ const CASES: &[Case] = &[
         20,
         4,
         11,
-        (0xf5b295198ba924e2, 0xaee7e5e2af965374),
+        (0x7c5e4a795c1e635a, 0xaee7e5e2af965374),
     ),
     (
         Method::ExtraTrees,
@@ -221,7 +231,7 @@ const CASES: &[Case] = &[
         2,
         3,
         12,
-        (0xcdc97d7a291f13fe, 0x7c56a1b355bd5a3b),
+        (0xc8089f6065ce2b43, 0x7c56a1b355bd5a3b),
     ),
     (
         Method::ExtraTrees,
@@ -232,7 +242,7 @@ const CASES: &[Case] = &[
         3,
         3,
         13,
-        (0x1aeb300410b283ae, 0x4ce3ef53c9708f9e),
+        (0x2b65eb0fecb416a8, 0x4ce3ef53c9708f9e),
     ),
     (
         Method::ExtraTrees,
@@ -243,7 +253,7 @@ const CASES: &[Case] = &[
         2,
         3,
         14,
-        (0x3109ee533b1b09ff, 0x8ebb872f07300cf0),
+        (0xe8de89d8423c85bf, 0x8ebb872f07300cf0),
     ),
     (
         Method::ExtraTrees,
@@ -254,7 +264,7 @@ const CASES: &[Case] = &[
         2,
         2,
         15,
-        (0x68d81adcdb49d258, 0xea0bc24e389baf7a),
+        (0x4806ada1ac741d2f, 0xea0bc24e389baf7a),
     ),
     (
         Method::TotallyRandomized,
@@ -265,7 +275,7 @@ const CASES: &[Case] = &[
         2,
         5,
         16,
-        (0x04e3db48f7537a39, 0x501a94c075ee4ad4),
+        (0x549e4e0bc13b66f0, 0x501a94c075ee4ad4),
     ),
     (
         Method::TotallyRandomized,
@@ -276,7 +286,7 @@ const CASES: &[Case] = &[
         2,
         5,
         17,
-        (0x3c4abbc0ffb6236f, 0x5e526c23e0eae41d),
+        (0x8116cbc14f59a313, 0x5e526c23e0eae41d),
     ),
     (
         Method::TotallyRandomized,
@@ -287,7 +297,7 @@ const CASES: &[Case] = &[
         3,
         4,
         18,
-        (0x87cb6222ea6a4a2d, 0x725fc4ce753b7714),
+        (0x511159c156b8d36c, 0x725fc4ce753b7714),
     ),
     (
         Method::TreeBagging,
@@ -298,7 +308,7 @@ const CASES: &[Case] = &[
         2,
         3,
         19,
-        (0x85f6d7d493d0fbbd, 0x7e675b91b7796ee9),
+        (0xcd9b67c079ede627, 0x7e675b91b7796ee9),
     ),
 ];
 
@@ -358,8 +368,8 @@ fn car_forests_keep_their_bits() {
     assert_eq!(
         hashes,
         [
-            (0x590c4c25e33c6168, 0x0753b274e2965bff),
-            (0xb2fa01d97e3dce91, 0x2a64f04ce374d37a)
+            (0xb56dd0d3070d81c2, 0x0753b274e2965bff),
+            (0x162558b3cb0ff8c5, 0x2a64f04ce374d37a)
         ],
         "{hashes:#018x?}"
     );
