@@ -4,7 +4,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::tree::{Node, Tree};
+use crate::tree::Tree;
 
 /// Grows one CART tree on a bootstrap replicate of (`inputs`, n × `dim` row-major; `targets`, n).
 ///
@@ -37,7 +37,7 @@ pub(crate) fn grow_bagged(
     let m = order.len();
     let x = |i: u32, j: usize| inputs[i as usize * dim + j];
     let w = |i: u32| f64::from(counts[i as usize]);
-    let mut tree = Tree::with_capacity(m);
+    let mut tree = Tree::with_capacity(m, dim);
     // The node's samples sorted by each attribute: attribute j's list is
     // `by_attribute[j * m..(j + 1) * m]`, a node's samples at its positions `start..end`. They are
     // sorted once, stably from the index order (so equal values keep the index order), and each
@@ -56,7 +56,7 @@ pub(crate) fn grow_bagged(
     while let Some((start, end, parent, is_right)) = stack.pop() {
         let at = tree.nodes.len() as u32;
         if is_right {
-            tree.nodes[parent as usize].right = at;
+            tree.set_right(parent, at);
         }
         let samples = &order[start..end];
         let mut weight = 0.0;
@@ -101,7 +101,7 @@ pub(crate) fn grow_bagged(
                     .iter()
                     .map(|&i| (counts[i as usize], targets[i as usize])),
             );
-            tree.push_leaf(at, value, start as u32);
+            tree.push_leaf(value, start as u32);
             continue;
         };
         // Stable partitions: the left side, then the right side, each in its list's order.
@@ -119,11 +119,7 @@ pub(crate) fn grow_bagged(
             list.copy_from_slice(&sorted);
         }
         debug_assert!(middle > start && middle < end);
-        tree.nodes.push(Node {
-            threshold: cut,
-            feature: feature as u32,
-            right: 0,
-        });
+        tree.push_internal(cut, feature);
         stack.push((middle, end, at, true));
         stack.push((start, middle, at, false));
     }

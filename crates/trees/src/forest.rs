@@ -30,9 +30,6 @@ pub struct Forest {
     training: Vec<f64>,
 }
 
-/// The training samples' largest count: sample indices are `u32`.
-const MAX_SAMPLES: usize = u32::MAX as usize;
-
 /// The leaf of every tree of a [`Forest`] at each of a set of inputs ([`Forest::leaves`]).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Leaves {
@@ -65,7 +62,8 @@ impl Forest {
     /// [`TreesError::InvalidParameter`] if `dim` is 0 or `k` exceeds `dim` (for Extra-Trees);
     /// [`TreesError::ShapeMismatch`] if `inputs` does not hold `dim` values per target;
     /// [`TreesError::Empty`] without samples; [`TreesError::NonFinite`] for a NaN or infinite
-    /// input or target; [`TreesError::TooManySamples`] beyond `u32::MAX` samples.
+    /// input or target; [`TreesError::TooManySamples`] beyond 2^(31 − ⌈log₂ dim⌉) samples (2³⁰
+    /// for two attributes), the most whose nodes the trees' 32-bit links can index.
     pub fn fit(
         params: &ValidForestParams,
         inputs: &[f64],
@@ -361,9 +359,10 @@ fn check_training(
     if targets.is_empty() {
         return Err(TreesError::Empty);
     }
-    if targets.len() > MAX_SAMPLES {
+    let max = crate::tree::max_samples(dim);
+    if targets.len() > max {
         return Err(TreesError::TooManySamples {
-            max: MAX_SAMPLES,
+            max,
             actual: targets.len(),
         });
     }

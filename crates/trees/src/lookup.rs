@@ -77,7 +77,7 @@ fn walk_chunk(
     let mut index = [(0..n as u32).collect::<Vec<u32>>(), vec![0; n]];
     let mut stack = Vec::new();
     for (t, tree) in trees.iter().enumerate() {
-        let nodes = &tree.nodes;
+        let (nodes, links) = (&tree.nodes, tree.links);
         // Every tree starts from the rows in order in buffer 0; the root's children are in 1.
         for (r, i) in index[0].iter_mut().enumerate() {
             *i = r as u32;
@@ -100,7 +100,7 @@ fn walk_chunk(
             let node = nodes[visit.node as usize];
             if node.is_leaf() {
                 for &i in is {
-                    leaf(t, i, node.feature);
+                    leaf(t, i, node.leaf_number());
                 }
                 continue;
             }
@@ -110,26 +110,29 @@ fn walk_chunk(
                     loop {
                         let node = &nodes[at as usize];
                         if node.is_leaf() {
-                            leaf(t, i, node.feature);
+                            leaf(t, i, node.leaf_number());
                             break;
                         }
-                        let v = x[node.feature as usize * n + i as usize];
-                        at = if v <= node.threshold {
+                        let v = x[links.feature(node) * n + i as usize];
+                        let threshold = node.threshold;
+                        at = if v <= threshold {
                             at + 1
                         } else {
-                            node.right
+                            links.right(node)
                         };
                     }
                 }
                 continue;
             }
-            let column = &x[node.feature as usize * n..(node.feature as usize + 1) * n];
+            let feature = links.feature(&node);
+            let column = &x[feature * n..(feature + 1) * n];
+            let threshold = node.threshold;
             let id = &mut id[start..end];
             let (mut left, mut right) = (0usize, is.len());
             // Each index is written at both ends and only one end moves on: a write at the end
             // that stays is overwritten by the next index to go there, or is the same index.
             for &i in is {
-                let goes_left = column[i as usize] <= node.threshold;
+                let goes_left = column[i as usize] <= threshold;
                 id[left] = i;
                 id[right - 1] = i;
                 left += usize::from(goes_left);
@@ -139,7 +142,7 @@ fn walk_chunk(
             let buffer = 1 - visit.buffer;
             if middle < visit.end {
                 stack.push(Visit {
-                    node: node.right,
+                    node: links.right(&node),
                     start: middle,
                     end: visit.end,
                     buffer,

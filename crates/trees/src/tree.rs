@@ -7,41 +7,110 @@ use crate::Method;
 use crate::cart::weighted_mean;
 use crate::split::{W, best_candidate, range};
 
-/// One node of a tree, 16 bytes.
+/// One node of a tree, 12 bytes.
 ///
 /// An internal node sends an input x to its left child (the next node in the array, since nodes
-/// are stored in depth-first preorder) if x[feature] ≤ threshold, and to node `right` otherwise.
-/// A leaf has threshold NaN, `right` equal to its own index and `feature` equal to its number
-/// among the tree's leaves (in preorder), which indexes its value and its samples.
+/// are stored in depth-first preorder) if x[feature] ≤ threshold, and to its right child
+/// otherwise; `link` holds the right child's index and the feature, packed by the tree's
+/// [`Links`]. A leaf has threshold NaN and `link` equal to its number among the tree's leaves
+/// (in preorder), which indexes its value and its samples.
 #[derive(Debug, Clone, Copy)]
+#[repr(C, packed(4))]
 pub(crate) struct Node {
     pub(crate) threshold: f64,
-    pub(crate) feature: u32,
-    pub(crate) right: u32,
+    pub(crate) link: u32,
 }
 
 /// Nodes are equal when their thresholds have the same bits (every leaf's NaN included).
 impl PartialEq for Node {
     fn eq(&self, other: &Self) -> bool {
-        self.threshold.to_bits() == other.threshold.to_bits()
-            && self.feature == other.feature
-            && self.right == other.right
+        let (a, b) = (self.threshold, other.threshold);
+        a.to_bits() == b.to_bits() && { self.link } == { other.link }
     }
 }
 
 impl Node {
+    #[inline(always)]
     pub(crate) fn is_leaf(&self) -> bool {
-        self.threshold.is_nan()
+        let threshold = self.threshold;
+        threshold.is_nan()
     }
 
-    /// One step of the lookup from internal node `at`.
+    /// A leaf's number.
     #[inline(always)]
-    pub(crate) fn step(&self, at: u32, x: &[f64]) -> u32 {
-        if x[self.feature as usize] <= self.threshold {
+    pub(crate) fn leaf_number(&self) -> u32 {
+        self.link
+    }
+}
+
+/// How an internal node's `link` packs its right child's index r and its feature j:
+/// `r << bits | j`, with `bits` the fewest that hold every feature of the input dimension (0 for
+/// one attribute, 1 for two). A tree of n samples has fewer than 2n nodes, so that r fits in
+/// the 32 − `bits` bits left for n ≤ 2^(31 − `bits`) ([`max_samples`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Links {
+    bits: u32,
+}
+
+impl Links {
+    /// The packing for inputs of `dim` attributes (at least 1).
+    pub(crate) fn new(dim: usize) -> Self {
+        Links {
+            bits: usize::BITS - (dim.max(1) - 1).leading_zeros(),
+        }
+    }
+
+    /// An internal node that tests x[feature] ≤ threshold, its right child not yet known.
+    pub(crate) fn internal(self, threshold: f64, feature: usize) -> Node {
+        Node {
+            threshold,
+            link: feature as u32,
+        }
+    }
+
+    /// Sets the right child of internal node `node`.
+    pub(crate) fn set_right(self, node: &mut Node, right: u32) {
+        let feature = node.link & self.feature_mask();
+        node.link = (right << self.bits) | feature;
+    }
+
+    #[inline(always)]
+    fn feature_mask(self) -> u32 {
+        (1u32 << self.bits) - 1
+    }
+
+    /// An internal node's feature.
+    #[inline(always)]
+    pub(crate) fn feature(self, node: &Node) -> usize {
+        (node.link & self.feature_mask()) as usize
+    }
+
+    /// An internal node's right child.
+    #[inline(always)]
+    pub(crate) fn right(self, node: &Node) -> u32 {
+        node.link >> self.bits
+    }
+
+    /// One step of the lookup of `x` from internal node `at`.
+    #[inline(always)]
+    pub(crate) fn step(self, node: &Node, at: u32, x: &[f64]) -> u32 {
+        let threshold = node.threshold;
+        if x[self.feature(node)] <= threshold {
             at + 1
         } else {
-            self.right
+            self.right(node)
         }
+    }
+}
+
+/// The most training samples that a tree over `dim` attributes can index (see [`Links`]).
+pub(crate) fn max_samples(dim: usize) -> usize {
+    let bits = Links::new(dim).bits;
+    if bits > 31 {
+        // Only a tree of one leaf, which links nothing.
+        1
+    } else {
+        (1usize << (31 - bits)).min(u32::MAX as usize)
     }
 }
 
@@ -56,6 +125,7 @@ impl Node {
 /// `starts`, `order`, `weights` and `out_of_bag`.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Tree {
+    pub(crate) links: Links,
     pub(crate) nodes: Vec<Node>,
     /// The value of every leaf, by leaf number.
     pub(crate) values: Vec<f64>,
@@ -71,9 +141,10 @@ pub(crate) struct Tree {
 }
 
 impl Tree {
-    /// An empty tree with room for `n` training samples.
-    pub(crate) fn with_capacity(n: usize) -> Self {
+    /// An empty tree over `dim` attributes with room for `n` training samples.
+    pub(crate) fn with_capacity(n: usize, dim: usize) -> Self {
         Tree {
+            links: Links::new(dim),
             nodes: Vec::with_capacity(2 * n),
             values: Vec::with_capacity(n),
             starts: Vec::with_capacity(n),
@@ -83,16 +154,26 @@ impl Tree {
         }
     }
 
-    /// Appends a leaf of value `value` at node `at`, its samples beginning at position `start`
-    /// of `order`.
-    pub(crate) fn push_leaf(&mut self, at: u32, value: f64, start: u32) {
+    /// Appends a leaf of value `value`, its samples beginning at position `start` of `order`.
+    pub(crate) fn push_leaf(&mut self, value: f64, start: u32) {
         self.nodes.push(Node {
             threshold: f64::NAN,
-            feature: self.values.len() as u32,
-            right: at,
+            link: self.values.len() as u32,
         });
         self.values.push(value);
         self.starts.push(start);
+    }
+
+    /// Appends an internal node that tests x[feature] ≤ threshold, its right child not yet
+    /// known.
+    pub(crate) fn push_internal(&mut self, threshold: f64, feature: usize) {
+        self.nodes.push(self.links.internal(threshold, feature));
+    }
+
+    /// Makes node `right` the right child of internal node `node`.
+    pub(crate) fn set_right(&mut self, node: u32, right: u32) {
+        let links = self.links;
+        links.set_right(&mut self.nodes[node as usize], right);
     }
 
     /// Gives back the room that growing reserved and did not use.
@@ -108,9 +189,9 @@ impl Tree {
         loop {
             let node = &self.nodes[at as usize];
             if node.is_leaf() {
-                return node.feature;
+                return node.leaf_number();
             }
-            at = node.step(at, x);
+            at = self.links.step(node, at, x);
         }
     }
 
@@ -286,7 +367,7 @@ pub(crate) fn grow(
     stack.clear();
     // Leaves come in depth-first preorder, left first, so their sample ranges come in order:
     // each leaf appends its own to `order`.
-    let mut tree = Tree::with_capacity(n);
+    let mut tree = Tree::with_capacity(n, dim);
     stack.push(Pending {
         start: 0,
         end: n as u32,
@@ -304,7 +385,7 @@ pub(crate) fn grow(
     while let Some(node) = stack.pop() {
         let at = tree.nodes.len() as u32;
         if node.is_right {
-            tree.nodes[node.parent as usize].right = at;
+            tree.set_right(node.parent, at);
         }
         let (start, end) = (node.start as usize, node.end as usize);
         let size = end - start;
@@ -375,7 +456,7 @@ pub(crate) fn grow(
             for &v in node_y {
                 sum += v;
             }
-            tree.push_leaf(at, sum / size as f64, node.start);
+            tree.push_leaf(sum / size as f64, node.start);
             debug_assert_eq!(tree.order.len(), start);
             tree.order.extend_from_slice(&is[start..end]);
             continue;
@@ -421,11 +502,7 @@ pub(crate) fn grow(
             (left, None)
         };
         debug_assert!(left > start && left < end);
-        tree.nodes.push(Node {
-            threshold: cut,
-            feature: feature as u32,
-            right: 0,
-        });
+        tree.push_internal(cut, feature);
         let buffer = u8::from(node.buffer == 0);
         stack.push(Pending {
             start: left as u32,
@@ -505,7 +582,7 @@ fn grow_small(
         for r in rows.iter() {
             sum += r.y;
         }
-        tree.push_leaf(at, sum / size as f64, start);
+        tree.push_leaf(sum / size as f64, start);
         debug_assert_eq!(tree.order.len(), start as usize);
         tree.order.extend(rows.iter().map(|r| r.index));
         return;
@@ -577,15 +654,11 @@ fn grow_small(
     for r in rows.iter() {
         spare[destination(r.x[feature] <= cut, &mut left, &mut right)] = *r;
     }
-    tree.nodes.push(Node {
-        threshold: cut,
-        feature: feature as u32,
-        right: 0,
-    });
+    tree.push_internal(cut, feature);
     let (rows_left, rows_right) = rows.split_at_mut(left);
     let (spare_left, spare_right) = spare.split_at_mut(left);
     grow_small(p, reads_outputs, spare_left, rows_left, start, rng, tree);
-    tree.nodes[at as usize].right = tree.nodes.len() as u32;
+    tree.set_right(at, tree.nodes.len() as u32);
     grow_small(
         p,
         reads_outputs,
@@ -706,4 +779,29 @@ pub(crate) fn destination(goes_left: bool, left: &mut usize, right: &mut usize) 
     *left += usize::from(goes_left);
     *right -= usize::from(!goes_left);
     to
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn links_hold_every_feature_and_right_child_they_allow() {
+        for (dim, bits) in [(1, 0), (2, 1), (3, 2), (4, 2), (5, 3), (1000, 10)] {
+            let links = Links::new(dim);
+            assert_eq!(links.bits, bits, "dim {dim}");
+            let max = max_samples(dim);
+            assert_eq!(max, 1 << (31 - bits));
+            // The largest right child of a tree of `max` samples (fewer than 2 max nodes) and
+            // the last feature come back unchanged.
+            let right = (2 * max - 2) as u32;
+            let mut node = links.internal(0.5, dim - 1);
+            links.set_right(&mut node, right);
+            assert_eq!((links.feature(&node), links.right(&node)), (dim - 1, right));
+            assert!(!node.is_leaf());
+        }
+        assert_eq!(max_samples(1 << 31), 1);
+        assert_eq!(max_samples((1 << 31) + 1), 1);
+        assert_eq!(std::mem::size_of::<Node>(), 12);
+    }
 }
