@@ -45,7 +45,7 @@ pub enum TreesError {
     /// ([`Forest::forget_samples`](crate::Forest::forget_samples)).
     #[error("the forest forgot its training samples, which a refit needs: fit a new forest")]
     SamplesForgotten,
-    /// More samples than the trees' 32-bit node links can index: 2^(31 − ⌈log₂ dim⌉) for
+    /// More samples than the trees' 32-bit node links can index: 2^(30 − ⌈log₂ dim⌉) for
     /// inputs of `dim` attributes.
     #[error("the training set should hold at most {max} samples, but holds {actual}")]
     TooManySamples {

@@ -34,7 +34,7 @@ pub struct Forest {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Leaves {
     n_trees: usize,
-    /// Row-major: the number of the leaf of tree t at row i is `leaves[i * n_trees + t]`.
+    /// Row-major: the leaf node of tree t at row i is `leaves[i * n_trees + t]`.
     leaves: Vec<u32>,
 }
 
@@ -62,7 +62,7 @@ impl Forest {
     /// [`TreesError::InvalidParameter`] if `dim` is 0 or `k` exceeds `dim` (for Extra-Trees);
     /// [`TreesError::ShapeMismatch`] if `inputs` does not hold `dim` values per target;
     /// [`TreesError::Empty`] without samples; [`TreesError::NonFinite`] for a NaN or infinite
-    /// input or target; [`TreesError::TooManySamples`] beyond 2^(31 − ⌈log₂ dim⌉) samples (2³⁰
+    /// input or target; [`TreesError::TooManySamples`] beyond 2^(30 − ⌈log₂ dim⌉) samples (2²⁹
     /// for two attributes), the most whose nodes the trees' 32-bit links can index.
     pub fn fit(
         params: &ValidForestParams,
@@ -208,8 +208,10 @@ impl Forest {
         for (o, row) in out.iter_mut().zip(leaves.leaves.chunks_exact(m)) {
             let mut sum = 0.0;
             for (tree, &leaf) in self.trees.iter().zip(row) {
-                let value = tree.values.get(leaf as usize);
-                sum += value.ok_or_else(|| mismatch(tree.values.len(), leaf as usize + 1))?;
+                match tree.nodes.get(leaf as usize) {
+                    Some(node) if node.is_leaf() => sum += node.value(),
+                    _ => return Err(mismatch(tree.nodes.len(), leaf as usize + 1)),
+                }
             }
             *o = sum / m as f64;
         }
@@ -247,13 +249,13 @@ impl Forest {
         }
         let mut sums = vec![0.0; self.n_samples];
         for tree in &self.trees {
-            for (&value, range) in tree.values.iter().zip(tree.leaf_ranges()) {
+            for (value, range) in tree.leaf_values().zip(tree.leaf_ranges()) {
                 for &i in &tree.order[range] {
                     sums[i as usize] += value;
                 }
             }
             for &(i, leaf) in &tree.out_of_bag {
-                sums[i as usize] += tree.values[leaf as usize];
+                sums[i as usize] += tree.nodes[leaf as usize].value();
             }
         }
         let m = self.trees.len() as f64;
@@ -267,7 +269,7 @@ impl Forest {
     /// [`training_predictions`](Self::training_predictions) need, each tree's sample order and
     /// leaf runs (and a bagged tree's weights and out-of-bag leaves), and keeps the training
     /// predictions instead (8 bytes per sample): for a forest that will only be looked up, this
-    /// takes its memory from about 48 to about 40 bytes per leaf and tree (fully grown trees have
+    /// takes its memory from about 32 to about 24 bytes per leaf and tree (fully grown trees have
     /// about one leaf per sample). Predictions keep their bits; `refit` is refused from then on.
     pub fn forget_samples(&mut self) {
         if self.forgot_samples() {
@@ -316,7 +318,7 @@ impl Forest {
 
     /// The number of leaves of each tree, in tree order.
     pub fn n_leaves(&self) -> Vec<usize> {
-        self.trees.iter().map(|t| t.values.len()).collect()
+        self.trees.iter().map(|t| t.n_leaves as usize).collect()
     }
 
     /// Whether two forests have the same trees node for node (tests and thresholds, leaf
@@ -331,7 +333,11 @@ impl Forest {
                     && a.order == b.order
                     && a.weights == b.weights
                     && a.out_of_bag == b.out_of_bag
-                    && a.nodes == b.nodes
+                    && a.nodes.len() == b.nodes.len()
+                    && a.nodes
+                        .iter()
+                        .zip(&b.nodes)
+                        .all(|(x, y)| x.same_structure(y))
             })
     }
 }

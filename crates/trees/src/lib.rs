@@ -25,9 +25,12 @@
 //!
 //! # Design
 //!
-//! A tree is a flat array of 16-byte nodes in depth-first preorder (the left child is the next
-//! node, the right child an index), and growing allocates nothing per node: the samples (one
-//! column per attribute, the outputs and the sample indices) are partitioned between two buffer
+//! A tree is a flat array of 12-byte nodes in depth-first preorder (the left child is the next
+//! node; the right child's index and the tested attribute share one 32-bit link; a leaf holds
+//! its value in place of the threshold, and its number, which indexes the leaves' runs of the
+//! sample order that [`Forest::refit`] and [`Forest::training_predictions`] read), and growing
+//! allocates nothing per node: the samples (one column per attribute, the outputs and the
+//! sample indices) are partitioned between two buffer
 //! sets in one pass per node, a node's rows contiguous in one and its children's in the other,
 //! so every pass over a node streams through memory; the K candidate cuts are scored in one pass.
 //! The trees are independent, so they are grown in parallel (rayon), each from its own ChaCha8
@@ -35,7 +38,9 @@
 //! forest is the same bits whatever the number of threads. Prediction copies a chunk of inputs by
 //! column and partitions them down each tree the same way (a node reached by a few inputs sends
 //! them on one at a time), and sums each input's trees in tree order, the same bits as the plain
-//! one-input lookup ([`Forest::predict_one`]).
+//! one-input lookup ([`Forest::predict_one`]). A forest that will only be looked up can drop
+//! the sample order ([`Forest::forget_samples`]): fully grown, it then holds about 24 bytes per
+//! training sample and tree.
 //!
 //! Decisions where the papers leave a choice (also in `docs/decisions.md`):
 //! - The test is x ≤ a_c and a_c = lo + u (hi − lo), u uniform in [0, 1) (a_c = lo if rounding

@@ -34,8 +34,8 @@ struct Visit {
 /// The forest's prediction at every row of `inputs` (`out.len()` rows of `dim` values).
 pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mut [f64]) {
     out.fill(0.0);
-    walk_chunk(trees, dim, inputs, out.len(), |t, i, leaf| {
-        out[i as usize] += trees[t].values[leaf as usize];
+    walk_chunk(trees, dim, inputs, out.len(), |_, i, _, value| {
+        out[i as usize] += value;
     });
     let m = trees.len() as f64;
     for o in out {
@@ -43,7 +43,7 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
     }
 }
 
-/// The leaf number of every tree at every row of `inputs` (`n` rows of `dim` values), `leaves[i *
+/// The leaf node of every tree at every row of `inputs` (`n` rows of `dim` values), `leaves[i *
 /// trees.len() + t]` for row i and tree t.
 pub(crate) fn leaves_chunk(
     trees: &[Tree],
@@ -53,19 +53,19 @@ pub(crate) fn leaves_chunk(
     leaves: &mut [u32],
 ) {
     let m = trees.len();
-    walk_chunk(trees, dim, inputs, n, |t, i, leaf| {
-        leaves[i as usize * m + t] = leaf
+    walk_chunk(trees, dim, inputs, n, |t, i, node, _| {
+        leaves[i as usize * m + t] = node
     });
 }
 
-/// Sends the `n` rows of `inputs` down every tree, tree after tree, and calls `leaf(t, i, k)`
-/// for the leaf number k of tree t that row i reaches.
+/// Sends the `n` rows of `inputs` down every tree, tree after tree, and calls
+/// `leaf(t, i, node, value)` for the leaf `node` of tree t that row i reaches, and its value.
 fn walk_chunk(
     trees: &[Tree],
     dim: usize,
     inputs: &[f64],
     n: usize,
-    mut leaf: impl FnMut(usize, u32, u32),
+    mut leaf: impl FnMut(usize, u32, u32, f64),
 ) {
     // Attribute j of row i is `x[j * n + i]`.
     let mut x = vec![0.0; n * dim];
@@ -100,7 +100,7 @@ fn walk_chunk(
             let node = nodes[visit.node as usize];
             if node.is_leaf() {
                 for &i in is {
-                    leaf(t, i, node.leaf_number());
+                    leaf(t, i, visit.node, node.value());
                 }
                 continue;
             }
@@ -110,12 +110,11 @@ fn walk_chunk(
                     loop {
                         let node = &nodes[at as usize];
                         if node.is_leaf() {
-                            leaf(t, i, node.leaf_number());
+                            leaf(t, i, at, node.value());
                             break;
                         }
                         let v = x[links.feature(node) * n + i as usize];
-                        let threshold = node.threshold;
-                        at = if v <= threshold {
+                        at = if v <= node.threshold() {
                             at + 1
                         } else {
                             links.right(node)
@@ -126,7 +125,7 @@ fn walk_chunk(
             }
             let feature = links.feature(&node);
             let column = &x[feature * n..(feature + 1) * n];
-            let threshold = node.threshold;
+            let threshold = node.threshold();
             let id = &mut id[start..end];
             let (mut left, mut right) = (0usize, is.len());
             // Each index is written at both ends and only one end moves on: a write at the end

@@ -12,16 +12,19 @@ use crate::split::{W, best_candidate, range};
 /// An internal node sends an input x to its left child (the next node in the array, since nodes
 /// are stored in depth-first preorder) if x[feature] ≤ threshold, and to its right child
 /// otherwise; `link` holds the right child's index and the feature, packed by the tree's
-/// [`Links`]. A leaf has threshold NaN and `link` equal to its number among the tree's leaves
-/// (in preorder), which indexes its value and its samples.
+/// [`Links`]. A leaf holds its value in place of the threshold, and in `link` the flag [`LEAF`]
+/// with its number among the tree's leaves (in preorder), which indexes its samples.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, packed(4))]
 pub(crate) struct Node {
-    pub(crate) threshold: f64,
-    pub(crate) link: u32,
+    threshold: f64,
+    link: u32,
 }
 
-/// Nodes are equal when their thresholds have the same bits (every leaf's NaN included).
+/// The flag of a leaf's `link`; an internal node's link is below it.
+const LEAF: u32 = 1 << 31;
+
+/// Nodes are equal when their thresholds (or values) have the same bits.
 impl PartialEq for Node {
     fn eq(&self, other: &Self) -> bool {
         let (a, b) = (self.threshold, other.threshold);
@@ -32,21 +35,36 @@ impl PartialEq for Node {
 impl Node {
     #[inline(always)]
     pub(crate) fn is_leaf(&self) -> bool {
-        let threshold = self.threshold;
-        threshold.is_nan()
+        self.link & LEAF != 0
     }
 
-    /// A leaf's number.
+    /// A leaf's value.
     #[inline(always)]
-    pub(crate) fn leaf_number(&self) -> u32 {
-        self.link
+    pub(crate) fn value(&self) -> f64 {
+        self.threshold
+    }
+
+    /// Whether two nodes are the same test, or the same leaf whatever its value.
+    pub(crate) fn same_structure(&self, other: &Self) -> bool {
+        if self.is_leaf() {
+            let (a, b) = (self.link, other.link);
+            a == b
+        } else {
+            self == other
+        }
+    }
+
+    /// An internal node's threshold.
+    #[inline(always)]
+    pub(crate) fn threshold(&self) -> f64 {
+        self.threshold
     }
 }
 
 /// How an internal node's `link` packs its right child's index r and its feature j:
-/// `r << bits | j`, with `bits` the fewest that hold every feature of the input dimension (0 for
-/// one attribute, 1 for two). A tree of n samples has fewer than 2n nodes, so that r fits in
-/// the 32 − `bits` bits left for n ≤ 2^(31 − `bits`) ([`max_samples`]).
+/// `r << bits | j`, below [`LEAF`], with `bits` the fewest that hold every feature of the input
+/// dimension (0 for one attribute, 1 for two). A tree of n samples has fewer than 2n nodes, so
+/// that r fits in the 31 − `bits` bits left for n ≤ 2^(30 − `bits`) ([`max_samples`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Links {
     bits: u32,
@@ -72,6 +90,7 @@ impl Links {
     pub(crate) fn set_right(self, node: &mut Node, right: u32) {
         let feature = node.link & self.feature_mask();
         node.link = (right << self.bits) | feature;
+        debug_assert!(node.link < LEAF && self.right(node) == right);
     }
 
     #[inline(always)]
@@ -94,8 +113,7 @@ impl Links {
     /// One step of the lookup of `x` from internal node `at`.
     #[inline(always)]
     pub(crate) fn step(self, node: &Node, at: u32, x: &[f64]) -> u32 {
-        let threshold = node.threshold;
-        if x[self.feature(node)] <= threshold {
+        if x[self.feature(node)] <= node.threshold() {
             at + 1
         } else {
             self.right(node)
@@ -106,11 +124,11 @@ impl Links {
 /// The most training samples that a tree over `dim` attributes can index (see [`Links`]).
 pub(crate) fn max_samples(dim: usize) -> usize {
     let bits = Links::new(dim).bits;
-    if bits > 31 {
+    if bits > 30 {
         // Only a tree of one leaf, which links nothing.
         1
     } else {
-        (1usize << (31 - bits)).min(u32::MAX as usize)
+        1usize << (30 - bits)
     }
 }
 
@@ -127,15 +145,15 @@ pub(crate) fn max_samples(dim: usize) -> usize {
 pub(crate) struct Tree {
     pub(crate) links: Links,
     pub(crate) nodes: Vec<Node>,
-    /// The value of every leaf, by leaf number.
-    pub(crate) values: Vec<f64>,
+    /// The number of leaves.
+    pub(crate) n_leaves: u32,
     /// Where every leaf's samples begin in `order`, by leaf number.
     pub(crate) starts: Vec<u32>,
     pub(crate) order: Vec<u32>,
     /// A bagged tree's weights, aligned with `order`: how many times each sample was drawn
     /// (empty for the other methods, whose samples all count once).
     pub(crate) weights: Vec<u32>,
-    /// A bagged tree's samples never drawn, each with the number of the leaf it falls in (empty
+    /// A bagged tree's samples never drawn, each with the node of the leaf it falls in (empty
     /// otherwise).
     pub(crate) out_of_bag: Vec<(u32, u32)>,
 }
@@ -146,7 +164,7 @@ impl Tree {
         Tree {
             links: Links::new(dim),
             nodes: Vec::with_capacity(2 * n),
-            values: Vec::with_capacity(n),
+            n_leaves: 0,
             starts: Vec::with_capacity(n),
             order: Vec::with_capacity(n),
             weights: Vec::new(),
@@ -157,10 +175,10 @@ impl Tree {
     /// Appends a leaf of value `value`, its samples beginning at position `start` of `order`.
     pub(crate) fn push_leaf(&mut self, value: f64, start: u32) {
         self.nodes.push(Node {
-            threshold: f64::NAN,
-            link: self.values.len() as u32,
+            threshold: value,
+            link: LEAF | self.n_leaves,
         });
-        self.values.push(value);
+        self.n_leaves += 1;
         self.starts.push(start);
     }
 
@@ -179,17 +197,16 @@ impl Tree {
     /// Gives back the room that growing reserved and did not use.
     pub(crate) fn shrink(&mut self) {
         self.nodes.shrink_to_fit();
-        self.values.shrink_to_fit();
         self.starts.shrink_to_fit();
     }
 
-    /// The number of the leaf that `x` falls in, one node at a time (the plain lookup).
+    /// The node of the leaf that `x` falls in, one node at a time (the plain lookup).
     pub(crate) fn leaf_of(&self, x: &[f64]) -> u32 {
         let mut at = 0u32;
         loop {
             let node = &self.nodes[at as usize];
             if node.is_leaf() {
-                return node.leaf_number();
+                return at;
             }
             at = self.links.step(node, at, x);
         }
@@ -197,37 +214,45 @@ impl Tree {
 
     /// The tree's prediction at `x`.
     pub(crate) fn predict(&self, x: &[f64]) -> f64 {
-        self.values[self.leaf_of(x) as usize]
+        self.nodes[self.leaf_of(x) as usize].value()
+    }
+
+    /// The value of every leaf, in preorder (by leaf number).
+    pub(crate) fn leaf_values(&self) -> impl Iterator<Item = f64> + '_ {
+        self.nodes.iter().filter(|n| n.is_leaf()).map(Node::value)
     }
 
     /// The positions in `order` of every leaf's samples, by leaf number.
     pub(crate) fn leaf_ranges(&self) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
-        let ends = self.starts.iter().skip(1).map(|&s| s as usize);
-        let ends = ends.chain(std::iter::once(self.order.len()));
-        self.starts.iter().zip(ends).map(|(&s, e)| s as usize..e)
+        leaf_ranges(&self.starts, self.order.len())
     }
 
     /// New leaf values from new targets, the structure kept: every leaf becomes the mean of the
     /// targets of its training samples, summed in the order growing summed them.
     pub(crate) fn refit(&mut self, targets: &[f64]) {
-        let mut values = std::mem::take(&mut self.values);
-        if !self.weights.is_empty() {
-            for (value, range) in values.iter_mut().zip(self.leaf_ranges()) {
-                let samples = self.order[range.clone()].iter().zip(&self.weights[range]);
-                *value = weighted_mean(samples.map(|(&i, &w)| (w, targets[i as usize])));
-            }
-        } else {
-            for (value, range) in values.iter_mut().zip(self.leaf_ranges()) {
+        let leaves = self.nodes.iter_mut().filter(|n| n.is_leaf());
+        let ranges = leaf_ranges(&self.starts, self.order.len());
+        for (leaf, range) in leaves.zip(ranges) {
+            leaf.threshold = if self.weights.is_empty() {
                 let samples = &self.order[range];
                 let mut sum = 0.0;
                 for &i in samples {
                     sum += targets[i as usize];
                 }
-                *value = sum / samples.len() as f64;
-            }
+                sum / samples.len() as f64
+            } else {
+                let samples = self.order[range.clone()].iter().zip(&self.weights[range]);
+                weighted_mean(samples.map(|(&i, &w)| (w, targets[i as usize])))
+            };
         }
-        self.values = values;
     }
+}
+
+/// The runs of a sample order of `len` samples whose leaves begin at `starts`.
+fn leaf_ranges(starts: &[u32], len: usize) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+    let ends = starts.iter().skip(1).map(|&s| s as usize);
+    let ends = ends.chain(std::iter::once(len));
+    starts.iter().zip(ends).map(|(&s, e)| s as usize..e)
 }
 
 /// The training samples by column, built once per forest and shared by its trees: attribute j
@@ -791,7 +816,7 @@ mod tests {
             let links = Links::new(dim);
             assert_eq!(links.bits, bits, "dim {dim}");
             let max = max_samples(dim);
-            assert_eq!(max, 1 << (31 - bits));
+            assert_eq!(max, 1 << (30 - bits));
             // The largest right child of a tree of `max` samples (fewer than 2 max nodes) and
             // the last feature come back unchanged.
             let right = (2 * max - 2) as u32;
@@ -800,8 +825,8 @@ mod tests {
             assert_eq!((links.feature(&node), links.right(&node)), (dim - 1, right));
             assert!(!node.is_leaf());
         }
-        assert_eq!(max_samples(1 << 31), 1);
-        assert_eq!(max_samples((1 << 31) + 1), 1);
+        assert_eq!(max_samples(1 << 30), 1);
+        assert_eq!(max_samples((1 << 30) + 1), 1);
         assert_eq!(std::mem::size_of::<Node>(), 12);
     }
 }

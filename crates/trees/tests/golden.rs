@@ -110,7 +110,7 @@ const CASES: &[Case] = &[
         2,
         3,
         1,
-        (0x5c2b0cdfd7ec2791, 0xb9580e82389b7799),
+        (0x20e86327010e1c53, 0xb9580e82389b7799),
     ),
     (
         Method::ExtraTrees,
@@ -121,7 +121,7 @@ const CASES: &[Case] = &[
         2,
         4,
         2,
-        (0x3b28788a033c2c2f, 0x975da5ef3d0cbad4),
+        (0xabdd3a6e1867e105, 0x975da5ef3d0cbad4),
     ),
     (
         Method::ExtraTrees,
@@ -132,7 +132,7 @@ const CASES: &[Case] = &[
         2,
         5,
         3,
-        (0x7cf43b26b40feb7f, 0x41300e790fff4ffd),
+        (0x2d9c8cfceadfaacf, 0x41300e790fff4ffd),
     ),
     (
         Method::ExtraTrees,
@@ -143,7 +143,7 @@ const CASES: &[Case] = &[
         3,
         5,
         4,
-        (0x2a7c7aaf88a22d80, 0xbc60b2db84b785cd),
+        (0x665907cdb940f5b8, 0xbc60b2db84b785cd),
     ),
     (
         Method::ExtraTrees,
@@ -154,7 +154,7 @@ const CASES: &[Case] = &[
         2,
         5,
         5,
-        (0x4c3f701fb23d8583, 0x32ae70d8f75dc2f3),
+        (0xde69ddbbaf547bcf, 0x32ae70d8f75dc2f3),
     ),
     (
         Method::ExtraTrees,
@@ -165,7 +165,7 @@ const CASES: &[Case] = &[
         2,
         6,
         6,
-        (0x0af9d71dd4868930, 0xaca79ba33e0c6bdc),
+        (0x53772c3354bb8fa8, 0xaca79ba33e0c6bdc),
     ),
     (
         Method::ExtraTrees,
@@ -176,7 +176,7 @@ const CASES: &[Case] = &[
         4,
         5,
         7,
-        (0x96e6f8b0f381f254, 0xa9ba027b01f83e05),
+        (0x6ee10febd8443c78, 0xa9ba027b01f83e05),
     ),
     (
         Method::ExtraTrees,
@@ -187,7 +187,7 @@ const CASES: &[Case] = &[
         5,
         4,
         8,
-        (0x3d57628299f8ba8b, 0x0dde3e665962070b),
+        (0x17f16ddcc4a6d013, 0x0dde3e665962070b),
     ),
     (
         Method::ExtraTrees,
@@ -198,7 +198,7 @@ const CASES: &[Case] = &[
         2,
         6,
         9,
-        (0x2de647e5e35ca0a2, 0x339487a479966f1f),
+        (0x9ed50735247e1014, 0x339487a479966f1f),
     ),
     (
         Method::ExtraTrees,
@@ -209,7 +209,7 @@ const CASES: &[Case] = &[
         2,
         4,
         10,
-        (0x7491f7acaf1420e7, 0x03c3cc4efe44aea8),
+        (0xeb2208f686ab4744, 0x03c3cc4efe44aea8),
     ),
     (
         Method::ExtraTrees,
@@ -220,7 +220,7 @@ const CASES: &[Case] = &[
         20,
         4,
         11,
-        (0x32a153e5b68f46d1, 0xaee7e5e2af965374),
+        (0xcc1bef6ab7b6769d, 0xaee7e5e2af965374),
     ),
     (
         Method::ExtraTrees,
@@ -231,7 +231,7 @@ const CASES: &[Case] = &[
         2,
         3,
         12,
-        (0xf3d8db6d14ef5fea, 0x7c56a1b355bd5a3b),
+        (0x9a11661b9ba9651e, 0x7c56a1b355bd5a3b),
     ),
     (
         Method::ExtraTrees,
@@ -242,7 +242,7 @@ const CASES: &[Case] = &[
         3,
         3,
         13,
-        (0x9a76b1beae18ed7c, 0x4ce3ef53c9708f9e),
+        (0xd72bb3f296f2c1d3, 0x4ce3ef53c9708f9e),
     ),
     (
         Method::ExtraTrees,
@@ -253,7 +253,7 @@ const CASES: &[Case] = &[
         2,
         3,
         14,
-        (0x74cf3a7b3d2f5f5e, 0x8ebb872f07300cf0),
+        (0x27edd594bfb22e16, 0x8ebb872f07300cf0),
     ),
     (
         Method::ExtraTrees,
@@ -264,7 +264,7 @@ const CASES: &[Case] = &[
         2,
         2,
         15,
-        (0xbcb4022aa696fbbc, 0xea0bc24e389baf7a),
+        (0x48c2fcfec3468fda, 0xea0bc24e389baf7a),
     ),
     (
         Method::TotallyRandomized,
@@ -275,7 +275,7 @@ const CASES: &[Case] = &[
         2,
         5,
         16,
-        (0xe8940b9ee63fbb9e, 0x501a94c075ee4ad4),
+        (0x176b2870d966b7c9, 0x501a94c075ee4ad4),
     ),
     (
         Method::TotallyRandomized,
@@ -286,7 +286,7 @@ const CASES: &[Case] = &[
         2,
         5,
         17,
-        (0x22d96bcdcb4dff9a, 0x5e526c23e0eae41d),
+        (0xe36c2148879d1416, 0x5e526c23e0eae41d),
     ),
     (
         Method::TotallyRandomized,
@@ -297,7 +297,7 @@ const CASES: &[Case] = &[
         3,
         4,
         18,
-        (0x40ea8c68ae007e57, 0x725fc4ce753b7714),
+        (0x5bce68d2ea449831, 0x725fc4ce753b7714),
     ),
     (
         Method::TreeBagging,
@@ -308,7 +308,7 @@ const CASES: &[Case] = &[
         2,
         3,
         19,
-        (0x286b993b2358101a, 0x7e675b91b7796ee9),
+        (0xd7d4ff25807dac20, 0x7e675b91b7796ee9),
     ),
 ];
 
@@ -368,8 +368,8 @@ fn car_forests_keep_their_bits() {
     assert_eq!(
         hashes,
         [
-            (0x6fa894b44e2aa1ed, 0x0753b274e2965bff),
-            (0x24cacc4029de584a, 0x2a64f04ce374d37a)
+            (0x6a1a915c57f4c2f2, 0x0753b274e2965bff),
+            (0x32f56d71af3e41ed, 0x2a64f04ce374d37a)
         ],
         "{hashes:#018x?}"
     );
