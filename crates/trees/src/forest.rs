@@ -34,7 +34,9 @@ pub struct Forest {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Leaves {
     n_trees: usize,
-    /// Row-major: the leaf node of tree t at row i is `leaves[i * n_trees + t]`.
+    /// By chunks of [`lookup::CHUNK`] rows, each tree after tree: the leaf node of tree t at row
+    /// r of a chunk of `len` rows is `chunk[t * len + r]`, so that [`Forest::predict_at_leaves`]
+    /// reads one tree's nodes at a time.
     leaves: Vec<u32>,
 }
 
@@ -205,15 +207,21 @@ impl Forest {
         if leaves.n_trees != m || leaves.leaves.len() != out.len() * m {
             return Err(mismatch(out.len() * m, leaves.leaves.len()));
         }
-        for (o, row) in out.iter_mut().zip(leaves.leaves.chunks_exact(m)) {
-            let mut sum = 0.0;
-            for (tree, &leaf) in self.trees.iter().zip(row) {
-                match tree.nodes.get(leaf as usize) {
-                    Some(node) if node.is_leaf() => sum += node.value(),
-                    _ => return Err(mismatch(tree.nodes.len(), leaf as usize + 1)),
+        // Each row's sum runs over the trees in tree order, as in the lookup.
+        let blocks = leaves.leaves.chunks(lookup::CHUNK * m);
+        for (out, block) in out.chunks_mut(lookup::CHUNK).zip(blocks) {
+            out.fill(0.0);
+            for (tree, block) in self.trees.iter().zip(block.chunks_exact(out.len())) {
+                for (o, &leaf) in out.iter_mut().zip(block) {
+                    match tree.nodes.get(leaf as usize) {
+                        Some(node) if node.is_leaf() => *o += node.value(),
+                        _ => return Err(mismatch(tree.nodes.len(), leaf as usize + 1)),
+                    }
                 }
             }
-            *o = sum / m as f64;
+            for o in out {
+                *o /= m as f64;
+            }
         }
         Ok(())
     }
@@ -277,7 +285,8 @@ impl Forest {
         }
         let training = self.training_predictions();
         for tree in &mut self.trees {
-            for v in [&mut tree.starts, &mut tree.order, &mut tree.weights] {
+            let samples = [&mut tree.starts, &mut tree.leaf_nodes, &mut tree.order];
+            for v in samples.into_iter().chain([&mut tree.weights]) {
                 *v = Vec::new();
             }
             tree.out_of_bag = Vec::new();
@@ -330,6 +339,7 @@ impl Forest {
             && self.trees.len() == other.trees.len()
             && self.trees.iter().zip(&other.trees).all(|(a, b)| {
                 a.starts == b.starts
+                    && a.leaf_nodes == b.leaf_nodes
                     && a.order == b.order
                     && a.weights == b.weights
                     && a.out_of_bag == b.out_of_bag

@@ -43,8 +43,8 @@ pub(crate) fn predict_chunk(trees: &[Tree], dim: usize, inputs: &[f64], out: &mu
     }
 }
 
-/// The leaf node of every tree at every row of `inputs` (`n` rows of `dim` values), `leaves[i *
-/// trees.len() + t]` for row i and tree t.
+/// The leaf node of every tree at every row of `inputs` (`n` rows of `dim` values), `leaves[t *
+/// n + i]` for row i and tree t.
 pub(crate) fn leaves_chunk(
     trees: &[Tree],
     dim: usize,
@@ -52,9 +52,8 @@ pub(crate) fn leaves_chunk(
     n: usize,
     leaves: &mut [u32],
 ) {
-    let m = trees.len();
     walk_chunk(trees, dim, inputs, n, |t, i, node, _| {
-        leaves[i as usize * m + t] = node
+        leaves[t * n + i as usize] = node
     });
 }
 

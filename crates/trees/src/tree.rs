@@ -140,7 +140,7 @@ pub(crate) fn max_samples(dim: usize) -> usize {
 /// preorder and each takes the next run. A leaf's value is the mean of its samples' targets
 /// (weighted by `weights` for a bagged tree), summed in that order, so that [`Tree::refit`] on
 /// the same targets gives the same bits as growing. A forest that forgets its samples empties
-/// `starts`, `order`, `weights` and `out_of_bag`.
+/// `starts`, `leaf_nodes`, `order`, `weights` and `out_of_bag`.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Tree {
     pub(crate) links: Links,
@@ -149,6 +149,8 @@ pub(crate) struct Tree {
     pub(crate) n_leaves: u32,
     /// Where every leaf's samples begin in `order`, by leaf number.
     pub(crate) starts: Vec<u32>,
+    /// Every leaf's node, by leaf number.
+    pub(crate) leaf_nodes: Vec<u32>,
     pub(crate) order: Vec<u32>,
     /// A bagged tree's weights, aligned with `order`: how many times each sample was drawn
     /// (empty for the other methods, whose samples all count once).
@@ -166,6 +168,7 @@ impl Tree {
             nodes: Vec::with_capacity(2 * n),
             n_leaves: 0,
             starts: Vec::with_capacity(n),
+            leaf_nodes: Vec::with_capacity(n),
             order: Vec::with_capacity(n),
             weights: Vec::new(),
             out_of_bag: Vec::new(),
@@ -174,6 +177,7 @@ impl Tree {
 
     /// Appends a leaf of value `value`, its samples beginning at position `start` of `order`.
     pub(crate) fn push_leaf(&mut self, value: f64, start: u32) {
+        self.leaf_nodes.push(self.nodes.len() as u32);
         self.nodes.push(Node {
             threshold: value,
             link: LEAF | self.n_leaves,
@@ -198,6 +202,7 @@ impl Tree {
     pub(crate) fn shrink(&mut self) {
         self.nodes.shrink_to_fit();
         self.starts.shrink_to_fit();
+        self.leaf_nodes.shrink_to_fit();
     }
 
     /// The node of the leaf that `x` falls in, one node at a time (the plain lookup).
@@ -217,9 +222,11 @@ impl Tree {
         self.nodes[self.leaf_of(x) as usize].value()
     }
 
-    /// The value of every leaf, in preorder (by leaf number).
+    /// The value of every leaf, by leaf number, while the tree holds its samples.
     pub(crate) fn leaf_values(&self) -> impl Iterator<Item = f64> + '_ {
-        self.nodes.iter().filter(|n| n.is_leaf()).map(Node::value)
+        self.leaf_nodes
+            .iter()
+            .map(|&at| self.nodes[at as usize].value())
     }
 
     /// The positions in `order` of every leaf's samples, by leaf number.
@@ -230,10 +237,9 @@ impl Tree {
     /// New leaf values from new targets, the structure kept: every leaf becomes the mean of the
     /// targets of its training samples, summed in the order growing summed them.
     pub(crate) fn refit(&mut self, targets: &[f64]) {
-        let leaves = self.nodes.iter_mut().filter(|n| n.is_leaf());
         let ranges = leaf_ranges(&self.starts, self.order.len());
-        for (leaf, range) in leaves.zip(ranges) {
-            leaf.threshold = if self.weights.is_empty() {
+        for (&at, range) in self.leaf_nodes.iter().zip(ranges) {
+            self.nodes[at as usize].threshold = if self.weights.is_empty() {
                 let samples = &self.order[range];
                 let mut sum = 0.0;
                 for &i in samples {

@@ -110,7 +110,7 @@ const CASES: &[Case] = &[
         2,
         3,
         1,
-        (0x20e86327010e1c53, 0xb9580e82389b7799),
+        (0x6d54dc0be80a771f, 0xb9580e82389b7799),
     ),
     (
         Method::ExtraTrees,
@@ -121,7 +121,7 @@ const CASES: &[Case] = &[
         2,
         4,
         2,
-        (0xabdd3a6e1867e105, 0x975da5ef3d0cbad4),
+        (0x13af696e4387620f, 0x975da5ef3d0cbad4),
     ),
     (
         Method::ExtraTrees,
@@ -132,7 +132,7 @@ const CASES: &[Case] = &[
         2,
         5,
         3,
-        (0x2d9c8cfceadfaacf, 0x41300e790fff4ffd),
+        (0xaabbcf7d4ca86dc7, 0x41300e790fff4ffd),
     ),
     (
         Method::ExtraTrees,
@@ -143,7 +143,7 @@ const CASES: &[Case] = &[
         3,
         5,
         4,
-        (0x665907cdb940f5b8, 0xbc60b2db84b785cd),
+        (0x8be1f8956359105f, 0xbc60b2db84b785cd),
     ),
     (
         Method::ExtraTrees,
@@ -154,7 +154,7 @@ const CASES: &[Case] = &[
         2,
         5,
         5,
-        (0xde69ddbbaf547bcf, 0x32ae70d8f75dc2f3),
+        (0xd6954f7b967bb3a2, 0x32ae70d8f75dc2f3),
     ),
     (
         Method::ExtraTrees,
@@ -165,7 +165,7 @@ const CASES: &[Case] = &[
         2,
         6,
         6,
-        (0x53772c3354bb8fa8, 0xaca79ba33e0c6bdc),
+        (0x0fc158ac417446b6, 0xaca79ba33e0c6bdc),
     ),
     (
         Method::ExtraTrees,
@@ -176,7 +176,7 @@ const CASES: &[Case] = &[
         4,
         5,
         7,
-        (0x6ee10febd8443c78, 0xa9ba027b01f83e05),
+        (0x381994d1fdcfd02a, 0xa9ba027b01f83e05),
     ),
     (
         Method::ExtraTrees,
@@ -187,7 +187,7 @@ const CASES: &[Case] = &[
         5,
         4,
         8,
-        (0x17f16ddcc4a6d013, 0x0dde3e665962070b),
+        (0xeb91cd0d8b461dbc, 0x0dde3e665962070b),
     ),
     (
         Method::ExtraTrees,
@@ -198,7 +198,7 @@ const CASES: &[Case] = &[
         2,
         6,
         9,
-        (0x9ed50735247e1014, 0x339487a479966f1f),
+        (0xb5d1dc395e0734c3, 0x339487a479966f1f),
     ),
     (
         Method::ExtraTrees,
@@ -209,7 +209,7 @@ const CASES: &[Case] = &[
         2,
         4,
         10,
-        (0xeb2208f686ab4744, 0x03c3cc4efe44aea8),
+        (0x0c5ba69c8151944a, 0x03c3cc4efe44aea8),
     ),
     (
         Method::ExtraTrees,
@@ -220,7 +220,7 @@ const CASES: &[Case] = &[
         20,
         4,
         11,
-        (0xcc1bef6ab7b6769d, 0xaee7e5e2af965374),
+        (0x6f307f9e363f4265, 0xaee7e5e2af965374),
     ),
     (
         Method::ExtraTrees,
@@ -231,7 +231,7 @@ const CASES: &[Case] = &[
         2,
         3,
         12,
-        (0x9a11661b9ba9651e, 0x7c56a1b355bd5a3b),
+        (0x10f328006d20d15b, 0x7c56a1b355bd5a3b),
     ),
     (
         Method::ExtraTrees,
@@ -242,7 +242,7 @@ const CASES: &[Case] = &[
         3,
         3,
         13,
-        (0xd72bb3f296f2c1d3, 0x4ce3ef53c9708f9e),
+        (0x465ef2a06b670a89, 0x4ce3ef53c9708f9e),
     ),
     (
         Method::ExtraTrees,
@@ -253,7 +253,7 @@ const CASES: &[Case] = &[
         2,
         3,
         14,
-        (0x27edd594bfb22e16, 0x8ebb872f07300cf0),
+        (0xf4172376806311b6, 0x8ebb872f07300cf0),
     ),
     (
         Method::ExtraTrees,
@@ -264,7 +264,7 @@ const CASES: &[Case] = &[
         2,
         2,
         15,
-        (0x48c2fcfec3468fda, 0xea0bc24e389baf7a),
+        (0x06770edfefc75423, 0xea0bc24e389baf7a),
     ),
     (
         Method::TotallyRandomized,
@@ -275,7 +275,7 @@ const CASES: &[Case] = &[
         2,
         5,
         16,
-        (0x176b2870d966b7c9, 0x501a94c075ee4ad4),
+        (0x7074508d10d64248, 0x501a94c075ee4ad4),
     ),
     (
         Method::TotallyRandomized,
@@ -286,7 +286,7 @@ const CASES: &[Case] = &[
         2,
         5,
         17,
-        (0xe36c2148879d1416, 0x5e526c23e0eae41d),
+        (0xdd746521cbd0132d, 0x5e526c23e0eae41d),
     ),
     (
         Method::TotallyRandomized,
@@ -297,7 +297,7 @@ const CASES: &[Case] = &[
         3,
         4,
         18,
-        (0x5bce68d2ea449831, 0x725fc4ce753b7714),
+        (0x94d85372bb20a1d5, 0x725fc4ce753b7714),
     ),
     (
         Method::TreeBagging,
@@ -308,7 +308,7 @@ const CASES: &[Case] = &[
         2,
         3,
         19,
-        (0xd7d4ff25807dac20, 0x7e675b91b7796ee9),
+        (0xcc85993055b2a7df, 0x7e675b91b7796ee9),
     ),
 ];
 
@@ -368,8 +368,8 @@ fn car_forests_keep_their_bits() {
     assert_eq!(
         hashes,
         [
-            (0x6a1a915c57f4c2f2, 0x0753b274e2965bff),
-            (0x32f56d71af3e41ed, 0x2a64f04ce374d37a)
+            (0xbfb1940a2a3fd7c6, 0x0753b274e2965bff),
+            (0x04bf977d4dda8dd8, 0x2a64f04ce374d37a)
         ],
         "{hashes:#018x?}"
     );
