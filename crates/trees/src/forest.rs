@@ -16,18 +16,19 @@ use crate::{TreesError, ValidForestParams, lookup};
 /// permutation of the training samples that growing left behind and where each leaf's samples
 /// begin in it (8 bytes per sample and tree at most), so that the leaf values can be recomputed
 /// from new targets with the structure kept ([`refit`](Self::refit)) and the predictions at the
-/// training inputs come without a lookup
-/// ([`training_predictions`](Self::training_predictions)). A forest that will not be refitted
-/// can drop them ([`forget_samples`](Self::forget_samples)).
+/// training inputs, summed at every fit and refit and kept (8 bytes per sample), come without a
+/// lookup ([`training_predictions`](Self::training_predictions)). A forest that will not be
+/// refitted can drop the sample order ([`forget_samples`](Self::forget_samples)).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Forest {
     params: ValidForestParams,
     dim: usize,
     n_samples: usize,
     trees: Vec<Tree>,
-    /// The predictions at the training inputs, kept when the trees forgot their samples (empty
-    /// before).
+    /// The predictions at the training inputs, computed at every fit and refit.
     training: Vec<f64>,
+    /// Whether the trees forgot their samples ([`Forest::forget_samples`]).
+    forgot: bool,
 }
 
 /// The leaf of every tree of a [`Forest`] at each of a set of inputs ([`Forest::leaves`]).
@@ -94,13 +95,16 @@ impl Forest {
                 }
             })
             .collect();
-        Ok(Self {
+        let mut forest = Self {
             params: *params,
             dim,
             n_samples: targets.len(),
             trees,
             training: Vec::new(),
-        })
+            forgot: false,
+        };
+        forest.training = forest.sum_training_predictions();
+        Ok(forest)
     }
 
     /// Recomputes every leaf value from `targets` with the structure of every tree kept: each
@@ -128,6 +132,7 @@ impl Forest {
         }
         check_finite("targets", targets)?;
         self.trees.par_iter_mut().for_each(|t| t.refit(targets));
+        self.training = self.sum_training_predictions();
         Ok(())
     }
 
@@ -249,15 +254,18 @@ impl Forest {
     /// The prediction at every training input, from the leaves that hold the training samples
     /// (no lookup): the same bits as [`predict`](Self::predict) on the training inputs, since a
     /// training sample was sent down by the same tests. (A bagged tree's samples out of its
-    /// bootstrap replicate were sent down once, when it was grown.) After
-    /// [`forget_samples`](Self::forget_samples), the predictions it kept.
+    /// bootstrap replicate were sent down once, when it was grown.) They are summed once per
+    /// fit or refit, and kept.
     pub fn training_predictions(&self) -> Vec<f64> {
-        if self.forgot_samples() {
-            return self.training.clone();
-        }
+        self.training.clone()
+    }
+
+    /// [`training_predictions`](Self::training_predictions) from the leaves, each sample's sum
+    /// over the trees in tree order.
+    fn sum_training_predictions(&self) -> Vec<f64> {
         let mut sums = vec![0.0; self.n_samples];
         for tree in &self.trees {
-            for (value, range) in tree.leaf_values().zip(tree.leaf_ranges()) {
+            for (value, range) in tree.leaf_values().into_iter().zip(tree.leaf_ranges()) {
                 for &i in &tree.order[range] {
                     sums[i as usize] += value;
                 }
@@ -275,29 +283,23 @@ impl Forest {
 
     /// Frees what only [`refit`](Self::refit) and
     /// [`training_predictions`](Self::training_predictions) need, each tree's sample order and
-    /// leaf runs (and a bagged tree's weights and out-of-bag leaves), and keeps the training
-    /// predictions instead (8 bytes per sample): for a forest that will only be looked up, this
-    /// takes its memory from about 32 to about 24 bytes per leaf and tree (fully grown trees have
-    /// about one leaf per sample). Predictions keep their bits; `refit` is refused from then on.
+    /// leaf runs (and a bagged tree's weights and out-of-bag leaves); the training predictions
+    /// stay. For a forest that will only be looked up, this takes its memory from about 32 to
+    /// about 24 bytes per leaf and tree (fully grown trees have about one leaf per sample).
+    /// Predictions keep their bits; `refit` is refused from then on.
     pub fn forget_samples(&mut self) {
-        if self.forgot_samples() {
-            return;
-        }
-        let training = self.training_predictions();
         for tree in &mut self.trees {
-            let samples = [&mut tree.starts, &mut tree.leaf_nodes, &mut tree.order];
-            for v in samples.into_iter().chain([&mut tree.weights]) {
+            for v in [&mut tree.starts, &mut tree.order, &mut tree.weights] {
                 *v = Vec::new();
             }
             tree.out_of_bag = Vec::new();
         }
-        self.training = training;
+        self.forgot = true;
     }
 
     /// Whether [`forget_samples`](Self::forget_samples) was called.
     pub fn forgot_samples(&self) -> bool {
-        // A fitted forest has at least one sample, so its training predictions are never empty.
-        !self.training.is_empty()
+        self.forgot
     }
 
     /// The parameters the forest was fitted with.
@@ -339,7 +341,6 @@ impl Forest {
             && self.trees.len() == other.trees.len()
             && self.trees.iter().zip(&other.trees).all(|(a, b)| {
                 a.starts == b.starts
-                    && a.leaf_nodes == b.leaf_nodes
                     && a.order == b.order
                     && a.weights == b.weights
                     && a.out_of_bag == b.out_of_bag

@@ -38,6 +38,17 @@ impl Node {
         self.link & LEAF != 0
     }
 
+    /// The node's leaf number (garbage for an internal node) and a mask of all ones for a leaf,
+    /// zero for an internal node: for passes over every node that must not branch on its kind.
+    #[inline(always)]
+    fn leaf_mask(&self) -> (usize, u64) {
+        let link = self.link;
+        (
+            (link & !LEAF) as usize,
+            0u64.wrapping_sub(u64::from(link >> 31)),
+        )
+    }
+
     /// A leaf's value.
     #[inline(always)]
     pub(crate) fn value(&self) -> f64 {
@@ -140,7 +151,7 @@ pub(crate) fn max_samples(dim: usize) -> usize {
 /// preorder and each takes the next run. A leaf's value is the mean of its samples' targets
 /// (weighted by `weights` for a bagged tree), summed in that order, so that [`Tree::refit`] on
 /// the same targets gives the same bits as growing. A forest that forgets its samples empties
-/// `starts`, `leaf_nodes`, `order`, `weights` and `out_of_bag`.
+/// `starts`, `order`, `weights` and `out_of_bag`.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Tree {
     pub(crate) links: Links,
@@ -149,8 +160,6 @@ pub(crate) struct Tree {
     pub(crate) n_leaves: u32,
     /// Where every leaf's samples begin in `order`, by leaf number.
     pub(crate) starts: Vec<u32>,
-    /// Every leaf's node, by leaf number.
-    pub(crate) leaf_nodes: Vec<u32>,
     pub(crate) order: Vec<u32>,
     /// A bagged tree's weights, aligned with `order`: how many times each sample was drawn
     /// (empty for the other methods, whose samples all count once).
@@ -168,7 +177,6 @@ impl Tree {
             nodes: Vec::with_capacity(2 * n),
             n_leaves: 0,
             starts: Vec::with_capacity(n),
-            leaf_nodes: Vec::with_capacity(n),
             order: Vec::with_capacity(n),
             weights: Vec::new(),
             out_of_bag: Vec::new(),
@@ -177,7 +185,6 @@ impl Tree {
 
     /// Appends a leaf of value `value`, its samples beginning at position `start` of `order`.
     pub(crate) fn push_leaf(&mut self, value: f64, start: u32) {
-        self.leaf_nodes.push(self.nodes.len() as u32);
         self.nodes.push(Node {
             threshold: value,
             link: LEAF | self.n_leaves,
@@ -202,7 +209,6 @@ impl Tree {
     pub(crate) fn shrink(&mut self) {
         self.nodes.shrink_to_fit();
         self.starts.shrink_to_fit();
-        self.leaf_nodes.shrink_to_fit();
     }
 
     /// The node of the leaf that `x` falls in, one node at a time (the plain lookup).
@@ -222,11 +228,19 @@ impl Tree {
         self.nodes[self.leaf_of(x) as usize].value()
     }
 
-    /// The value of every leaf, by leaf number, while the tree holds its samples.
-    pub(crate) fn leaf_values(&self) -> impl Iterator<Item = f64> + '_ {
-        self.leaf_nodes
-            .iter()
-            .map(|&at| self.nodes[at as usize].value())
+    /// The value of every leaf, by leaf number.
+    pub(crate) fn leaf_values(&self) -> Vec<f64> {
+        // One pass over the nodes that writes every node's threshold or value, an internal
+        // node's to a spare last slot: without a branch, since which nodes are leaves is
+        // unpredictable.
+        let n = self.n_leaves as usize;
+        let mut values = vec![0.0; n + 1];
+        for node in &self.nodes {
+            let (k, mask) = node.leaf_mask();
+            values[(k & mask as usize) | (n & !mask as usize)] = node.threshold;
+        }
+        values.truncate(n);
+        values
     }
 
     /// The positions in `order` of every leaf's samples, by leaf number.
@@ -238,18 +252,28 @@ impl Tree {
     /// targets of its training samples, summed in the order growing summed them.
     pub(crate) fn refit(&mut self, targets: &[f64]) {
         let ranges = leaf_ranges(&self.starts, self.order.len());
-        for (&at, range) in self.leaf_nodes.iter().zip(ranges) {
-            self.nodes[at as usize].threshold = if self.weights.is_empty() {
-                let samples = &self.order[range];
-                let mut sum = 0.0;
-                for &i in samples {
-                    sum += targets[i as usize];
+        let values: Vec<f64> = ranges
+            .map(|range| {
+                if self.weights.is_empty() {
+                    let samples = &self.order[range];
+                    let mut sum = 0.0;
+                    for &i in samples {
+                        sum += targets[i as usize];
+                    }
+                    sum / samples.len() as f64
+                } else {
+                    let samples = self.order[range.clone()].iter().zip(&self.weights[range]);
+                    weighted_mean(samples.map(|(&i, &w)| (w, targets[i as usize])))
                 }
-                sum / samples.len() as f64
-            } else {
-                let samples = self.order[range.clone()].iter().zip(&self.weights[range]);
-                weighted_mean(samples.map(|(&i, &w)| (w, targets[i as usize])))
-            };
+            })
+            .collect();
+        // Into the leaves' nodes in one pass, without a branch (as in `leaf_values`): an
+        // internal node keeps its threshold.
+        for node in &mut self.nodes {
+            let (k, mask) = node.leaf_mask();
+            let new = values[k & mask as usize].to_bits() & mask;
+            let old = node.threshold.to_bits() & !mask;
+            node.threshold = f64::from_bits(new | old);
         }
     }
 }

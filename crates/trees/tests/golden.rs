@@ -110,7 +110,7 @@ const CASES: &[Case] = &[
         2,
         3,
         1,
-        (0x6d54dc0be80a771f, 0xb9580e82389b7799),
+        (0x1d67fa95abb3b779, 0xb9580e82389b7799),
     ),
     (
         Method::ExtraTrees,
@@ -121,7 +121,7 @@ const CASES: &[Case] = &[
         2,
         4,
         2,
-        (0x13af696e4387620f, 0x975da5ef3d0cbad4),
+        (0x3a0e512b59a63c34, 0x975da5ef3d0cbad4),
     ),
     (
         Method::ExtraTrees,
@@ -132,7 +132,7 @@ const CASES: &[Case] = &[
         2,
         5,
         3,
-        (0xaabbcf7d4ca86dc7, 0x41300e790fff4ffd),
+        (0xfd0ba700b6a5a88b, 0x41300e790fff4ffd),
     ),
     (
         Method::ExtraTrees,
@@ -143,7 +143,7 @@ const CASES: &[Case] = &[
         3,
         5,
         4,
-        (0x8be1f8956359105f, 0xbc60b2db84b785cd),
+        (0xeb8b3ea8ba18e711, 0xbc60b2db84b785cd),
     ),
     (
         Method::ExtraTrees,
@@ -154,7 +154,7 @@ const CASES: &[Case] = &[
         2,
         5,
         5,
-        (0xd6954f7b967bb3a2, 0x32ae70d8f75dc2f3),
+        (0x821a8ab64ec1ba6f, 0x32ae70d8f75dc2f3),
     ),
     (
         Method::ExtraTrees,
@@ -165,7 +165,7 @@ const CASES: &[Case] = &[
         2,
         6,
         6,
-        (0x0fc158ac417446b6, 0xaca79ba33e0c6bdc),
+        (0x6689626dea4d1944, 0xaca79ba33e0c6bdc),
     ),
     (
         Method::ExtraTrees,
@@ -176,7 +176,7 @@ const CASES: &[Case] = &[
         4,
         5,
         7,
-        (0x381994d1fdcfd02a, 0xa9ba027b01f83e05),
+        (0xd8b2667083c273a8, 0xa9ba027b01f83e05),
     ),
     (
         Method::ExtraTrees,
@@ -187,7 +187,7 @@ const CASES: &[Case] = &[
         5,
         4,
         8,
-        (0xeb91cd0d8b461dbc, 0x0dde3e665962070b),
+        (0x99a172a3c7ac27d5, 0x0dde3e665962070b),
     ),
     (
         Method::ExtraTrees,
@@ -198,7 +198,7 @@ const CASES: &[Case] = &[
         2,
         6,
         9,
-        (0xb5d1dc395e0734c3, 0x339487a479966f1f),
+        (0x110b03bf66d9f61a, 0x339487a479966f1f),
     ),
     (
         Method::ExtraTrees,
@@ -209,7 +209,7 @@ const CASES: &[Case] = &[
         2,
         4,
         10,
-        (0x0c5ba69c8151944a, 0x03c3cc4efe44aea8),
+        (0xf257ec73cd65edad, 0x03c3cc4efe44aea8),
     ),
     (
         Method::ExtraTrees,
@@ -220,7 +220,7 @@ const CASES: &[Case] = &[
         20,
         4,
         11,
-        (0x6f307f9e363f4265, 0xaee7e5e2af965374),
+        (0x049df23d26df05b5, 0xaee7e5e2af965374),
     ),
     (
         Method::ExtraTrees,
@@ -231,7 +231,7 @@ const CASES: &[Case] = &[
         2,
         3,
         12,
-        (0x10f328006d20d15b, 0x7c56a1b355bd5a3b),
+        (0x4620df1be6f31d12, 0x7c56a1b355bd5a3b),
     ),
     (
         Method::ExtraTrees,
@@ -242,7 +242,7 @@ const CASES: &[Case] = &[
         3,
         3,
         13,
-        (0x465ef2a06b670a89, 0x4ce3ef53c9708f9e),
+        (0x1626fe753fa90bb3, 0x4ce3ef53c9708f9e),
     ),
     (
         Method::ExtraTrees,
@@ -253,7 +253,7 @@ const CASES: &[Case] = &[
         2,
         3,
         14,
-        (0xf4172376806311b6, 0x8ebb872f07300cf0),
+        (0x406680e5798ca782, 0x8ebb872f07300cf0),
     ),
     (
         Method::ExtraTrees,
@@ -264,7 +264,7 @@ const CASES: &[Case] = &[
         2,
         2,
         15,
-        (0x06770edfefc75423, 0xea0bc24e389baf7a),
+        (0x8f40639515268c49, 0xea0bc24e389baf7a),
     ),
     (
         Method::TotallyRandomized,
@@ -275,7 +275,7 @@ const CASES: &[Case] = &[
         2,
         5,
         16,
-        (0x7074508d10d64248, 0x501a94c075ee4ad4),
+        (0x5f895b36cdadeecd, 0x501a94c075ee4ad4),
     ),
     (
         Method::TotallyRandomized,
@@ -286,7 +286,7 @@ const CASES: &[Case] = &[
         2,
         5,
         17,
-        (0xdd746521cbd0132d, 0x5e526c23e0eae41d),
+        (0x10af289c902a2ecc, 0x5e526c23e0eae41d),
     ),
     (
         Method::TotallyRandomized,
@@ -297,7 +297,7 @@ const CASES: &[Case] = &[
         3,
         4,
         18,
-        (0x94d85372bb20a1d5, 0x725fc4ce753b7714),
+        (0xd1fdc10ac6822e25, 0x725fc4ce753b7714),
     ),
     (
         Method::TreeBagging,
@@ -308,7 +308,7 @@ const CASES: &[Case] = &[
         2,
         3,
         19,
-        (0xcc85993055b2a7df, 0x7e675b91b7796ee9),
+        (0x98bac6e9e00d50c6, 0x7e675b91b7796ee9),
     ),
 ];
 
@@ -368,8 +368,8 @@ fn car_forests_keep_their_bits() {
     assert_eq!(
         hashes,
         [
-            (0xbfb1940a2a3fd7c6, 0x0753b274e2965bff),
-            (0x04bf977d4dda8dd8, 0x2a64f04ce374d37a)
+            (0xc16b49cab25005ff, 0x0753b274e2965bff),
+            (0x71a619ccdc766b94, 0x2a64f04ce374d37a)
         ],
         "{hashes:#018x?}"
     );
