@@ -29,9 +29,18 @@ LONG_RUN = textwrap.dedent(
 )
 
 
+# A process started from one that ignores SIGINT (a shell's background job does) inherits the
+# ignore, and Python then installs no KeyboardInterrupt handler; the child restores it, as an
+# interactive session has it, so that the test does not depend on how it was started.
+RESTORE_CTRL_C = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+
+
 def interrupt_after(code: str, delay: float) -> tuple[int, str, float]:
     proc = subprocess.Popen(
-        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-c", RESTORE_CTRL_C + code],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     assert proc.stdout.readline().strip() == "ready"
     time.sleep(delay)
