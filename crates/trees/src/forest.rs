@@ -376,7 +376,7 @@ fn check_training(
     if targets.is_empty() {
         return Err(TreesError::Empty);
     }
-    let max = crate::tree::max_samples(dim);
+    let max = crate::node::max_samples(dim);
     if targets.len() > max {
         return Err(TreesError::TooManySamples {
             max,

@@ -88,6 +88,7 @@ mod cart;
 mod error;
 mod forest;
 mod lookup;
+mod node;
 mod params;
 mod split;
 mod tree;
