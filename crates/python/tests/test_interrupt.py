@@ -31,7 +31,7 @@ LONG_RUN = textwrap.dedent(
 
 # A process started from one that ignores SIGINT (a shell's background job does) inherits the
 # ignore, and Python then installs no KeyboardInterrupt handler; the child restores it, as an
-# interactive session has it, so that the test does not depend on how it was started.
+# interactive interpreter has it, so that the test does not depend on how it was started.
 RESTORE_CTRL_C = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
 
 
