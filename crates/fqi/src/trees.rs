@@ -136,7 +136,7 @@ impl TreeEnsembles {
         let trained = if covers {
             forest.training_predictions()
         } else {
-            Vec::new()
+            &[]
         };
         let mut lookup = Vec::new();
         for (k, &l) in open.iter().enumerate() {
@@ -349,7 +349,7 @@ impl Approximator for TreeEnsembles {
             match forest {
                 // The leaves that hold the training samples: the same bits as a lookup.
                 Some(f) if f.n_samples() == rows.len() => {
-                    for (&l, v) in rows.iter().zip(f.training_predictions()) {
+                    for (&l, &v) in rows.iter().zip(f.training_predictions()) {
                         out[l] = v;
                     }
                 }

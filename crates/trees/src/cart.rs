@@ -37,7 +37,7 @@ pub(crate) fn grow_bagged(
     let m = order.len();
     let x = |i: u32, j: usize| inputs[i as usize * dim + j];
     let w = |i: u32| f64::from(counts[i as usize]);
-    let mut tree = Tree::with_capacity(m, dim);
+    let mut tree = Tree::without_order(m, dim);
     // The node's samples sorted by each attribute: attribute j's list is
     // `by_attribute[j * m..(j + 1) * m]`, a node's samples at its positions `start..end`. They are
     // sorted once, stably from the index order (so equal values keep the index order), and each

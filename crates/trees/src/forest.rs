@@ -256,8 +256,8 @@ impl Forest {
     /// training sample was sent down by the same tests. (A bagged tree's samples out of its
     /// bootstrap replicate were sent down once, when it was grown.) They are summed once per
     /// fit or refit, and kept.
-    pub fn training_predictions(&self) -> Vec<f64> {
-        self.training.clone()
+    pub fn training_predictions(&self) -> &[f64] {
+        &self.training
     }
 
     /// [`training_predictions`](Self::training_predictions) from the leaves, each sample's sum

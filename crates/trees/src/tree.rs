@@ -38,11 +38,20 @@ impl Tree {
     /// An empty tree over `dim` attributes with room for `n` training samples.
     pub(crate) fn with_capacity(n: usize, dim: usize) -> Self {
         Tree {
+            order: Vec::with_capacity(n),
+            ..Tree::without_order(n, dim)
+        }
+    }
+
+    /// The same with no room for the sample order, for a grower that builds the order itself
+    /// and moves it in.
+    pub(crate) fn without_order(n: usize, dim: usize) -> Self {
+        Tree {
             links: Links::new(dim),
             nodes: Vec::with_capacity(2 * n),
             n_leaves: 0,
             starts: Vec::with_capacity(n),
-            order: Vec::with_capacity(n),
+            order: Vec::new(),
             weights: Vec::new(),
             out_of_bag: Vec::new(),
         }

@@ -49,14 +49,14 @@ fn forest_hash(forest: &Forest, queries: &[f64]) -> (u64, u64) {
     );
     fnv(&mut structure, format!("{leaves:?}").as_bytes());
     let training = forest.training_predictions();
-    for v in &training {
+    for v in training {
         fnv(&mut h, &v.to_bits().to_le_bytes());
     }
     // A forest that forgot its samples predicts the same bits everywhere.
     let mut lean = forest.clone();
     lean.forget_samples();
     let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-    assert_eq!(bits(&lean.training_predictions()), bits(&training));
+    assert_eq!(bits(lean.training_predictions()), bits(training));
     assert_eq!(bits(&lean.predict(queries).expect("predicts")), bits(&y));
     lean.predict_at_leaves(&leaves, &mut again)
         .expect("predicts");
