@@ -133,8 +133,12 @@ pub(crate) fn check_cols(name: &str, shape: &[usize], cols: usize) -> PyResult<u
     }
 }
 
-/// Checks that every value of `values` is finite.
+/// Checks that every value of `values` is finite: a pass without early exit, which the compiler
+/// vectorises, and the search for the first bad value only when there is one.
 pub(crate) fn check_finite(name: &str, values: &[f64], cols: usize) -> PyResult<()> {
+    if values.iter().fold(true, |ok, v| ok & v.is_finite()) {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) if cols > 1 => Err(value_error(format!(
@@ -150,7 +154,8 @@ pub(crate) fn check_finite(name: &str, values: &[f64], cols: usize) -> PyResult<
     }
 }
 
-/// Checks that `actions` has `n` entries, each in [0, n_actions), and returns them as indices.
+/// Checks that `actions` has `n` entries, each in [0, n_actions), and returns them as indices
+/// (as [`check_finite`], a vectorised pass first; a negative entry wraps above every bound).
 pub(crate) fn check_actions(
     name: &str,
     actions: &[i64],
@@ -162,6 +167,12 @@ pub(crate) fn check_actions(
             "{name} should have one entry per state ({n}), but has {}",
             actions.len()
         )));
+    }
+    if actions
+        .iter()
+        .fold(true, |ok, &a| ok & ((a as u64) < n_actions as u64))
+    {
+        return Ok(actions.iter().map(|&a| a as usize).collect());
     }
     actions
         .iter()

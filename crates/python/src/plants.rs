@@ -56,14 +56,16 @@ fn batch<const D: usize>(
     Ok((states, actions))
 }
 
-/// The numpy arrays of a batch of steps.
+/// The numpy arrays of a batch of steps, filled in one pass.
 fn arrays<'py, const D: usize>(py: Python<'py>, steps: &[Step<D>]) -> PyResult<Stepped<'py>> {
-    let next: Vec<f64> = steps
-        .iter()
-        .flat_map(|s| s.next_state.iter().copied())
-        .collect();
-    let rewards: Vec<f64> = steps.iter().map(|s| s.reward).collect();
-    let statuses: Vec<i8> = steps.iter().map(|s| code(s.status)).collect();
+    let mut next = Vec::with_capacity(steps.len() * D);
+    let mut rewards = Vec::with_capacity(steps.len());
+    let mut statuses = Vec::with_capacity(steps.len());
+    for s in steps {
+        next.extend_from_slice(s.next_state.as_slice());
+        rewards.push(s.reward);
+        statuses.push(code(s.status));
+    }
     Ok((
         next.into_pyarray(py).reshape([steps.len(), D])?,
         rewards.into_pyarray(py),

@@ -41,6 +41,9 @@ def test_generative_model_bad_batches(model, d, n):
         model.step(np.zeros((3, d + 1)), [0, 0, 0])
     with pytest.raises(ValueError, match=rf"actions\[2\] should be an action index in \[0, {n}\), but is {n}"):
         model.step(s, [0, 0, n])
+    # A negative index is refused as well (the bound check wraps it above every bound).
+    with pytest.raises(ValueError, match=rf"actions\[1\] should be an action index in \[0, {n}\), but is -1"):
+        model.step(s, [0, -1, 0])
     with pytest.raises(ValueError, match="actions should have one entry per state"):
         model.step(s, [0, 0])
     bad = s.copy()
