@@ -2,7 +2,7 @@
 //! `compress`) for two passes over a node of growing: the partition of a node of two attributes,
 //! which also finds the children's attribute bounds on the way, and the sums that score two
 //! candidate cuts. They are used only where [`available`] says the CPU has the instructions; the
-//! portable code in `tree.rs` and `split.rs` is the reference and the fallback, and the kernels
+//! portable code in `partition.rs` and `split.rs` is the reference and the fallback, and the kernels
 //! give the same rows in the same positions and the same sums in the same lanes (the unit tests
 //! below compare them on random data). 512-bit vectors were measured slower here: the whole
 //! iteration ran slower with them (`docs/performance.md`).
@@ -301,7 +301,7 @@ mod tests {
             .collect()
     }
 
-    /// The partition of `tree.rs`, one row at a time.
+    /// The partition of `partition.rs`, one row at a time.
     fn reference2(
         feature: usize,
         cut: f64,

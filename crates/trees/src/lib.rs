@@ -90,6 +90,7 @@ mod forest;
 mod lookup;
 mod node;
 mod params;
+mod partition;
 mod split;
 mod tree;
 
