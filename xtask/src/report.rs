@@ -14,8 +14,9 @@ pub(crate) struct ReportArgs {
     /// as for `reproduce`, from any directory).
     #[arg(long, value_name = "DIR")]
     pub(crate) out: Option<PathBuf>,
-    /// Also copy REPORT.md and every figure into DIR/figures/ (for `docs/`: `--publish docs`),
-    /// so that a recorded reproduction in the documentation is the report's own output.
+    /// Also copy REPORT.md, ABLATIONS.md and every figure into DIR/figures/ (for `docs/`:
+    /// `--publish docs`), so that a recorded reproduction in the documentation is the report's
+    /// own output.
     #[arg(long, value_name = "DIR")]
     pub(crate) publish: Option<PathBuf>,
 }
@@ -67,6 +68,9 @@ pub(crate) fn print_summary(summary: &ReportSummary) {
             summary.report.display(),
             verdicts.join(", ")
         );
+        if let Some(path) = &summary.ablation_report {
+            println!("the readings' report: {}", path.display());
+        }
         if let Some(kinds) = &summary.ablations {
             let kinds: Vec<String> = kinds.iter().map(|(id, k)| format!("{id} {k}")).collect();
             println!("over the readings (ablations): {}", kinds.join(", "));

@@ -328,13 +328,18 @@ fn two_shards_of_an_ablation_are_the_unsharded_one() {
 fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
     let (out, _) = ablated();
     let report = fs::read_to_string(out.join("REPORT.md")).unwrap();
-    let section = &report[report.find("## Ablations").expect("no section Ablations")..];
+    // REPORT.md points to the ablation report, a file of its own.
+    let pointer = &report[report.find("## Ablations").expect("no section Ablations")..];
+    assert!(pointer.contains("](ABLATIONS.md)"), "{pointer}");
+    let ablation_report = fs::read_to_string(out.join("ABLATIONS.md")).unwrap();
+    let section = ablation_report.as_str();
+    assert!(section.starts_with("# Ablation report: "), "{section}");
     let header = format!("| reading | {} |", CLAIMS.join(" | "));
     for (experiment, learners) in EXPERIMENTS {
         let start = section
-            .find(&format!("### {experiment}\n"))
+            .find(&format!("\n## {experiment}\n"))
             .unwrap_or_else(|| panic!("no table for {experiment}"));
-        let table: Vec<&str> = section[start..]
+        let table: Vec<&str> = section[start + 1..]
             .lines()
             .skip(2)
             .take_while(|l| l.starts_with('|'))
@@ -391,7 +396,7 @@ fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
         .nth(1) // after the row of the readings' table
         .unwrap();
     assert!(row.contains(" | n/a | "), "{row}");
-    assert!(section.contains("### Robust claims and claims that hinge on a reading"));
+    assert!(section.contains("\n## Robust claims and claims that hinge on a reading\n"));
     for claim in CLAIMS {
         assert!(section.contains(&format!("- **{claim}**: ")), "{claim}");
     }
@@ -438,6 +443,10 @@ fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
         fs::read_to_string(published.join("figures/REPORT.md")).unwrap(),
         report
     );
+    assert_eq!(
+        fs::read_to_string(published.join("figures/ABLATIONS.md")).unwrap(),
+        ablation_report
+    );
     for (experiment, _) in EXPERIMENTS {
         let name = format!("{experiment}/ablations.svg");
         assert_eq!(
@@ -446,7 +455,27 @@ fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
             "{name}"
         );
     }
-    // The default reproduction's report has no such section.
+    // The default reproduction's report has no such section and no ablation report; published
+    // over the copy, it replaces REPORT.md and leaves the ablation report as it is.
     let plain = fs::read_to_string(baseline().join("REPORT.md")).unwrap();
     assert!(!plain.contains("## Ablations"));
+    assert!(!baseline().join("ABLATIONS.md").exists());
+    let plain_copy = scratch("ablations-publish-plain");
+    copy_tree(baseline(), &plain_copy);
+    let output = crate::xtask(&[
+        "report",
+        "--out",
+        plain_copy.to_str().unwrap(),
+        "--publish",
+        published.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{output:?}");
+    assert_eq!(
+        fs::read_to_string(published.join("figures/REPORT.md")).unwrap(),
+        plain
+    );
+    assert_eq!(
+        fs::read_to_string(published.join("figures/ABLATIONS.md")).unwrap(),
+        ablation_report
+    );
 }

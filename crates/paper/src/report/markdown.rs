@@ -33,8 +33,8 @@ const PAPER_TRANSITIONS: [(&str, &str); 3] = [
 ];
 
 /// The whole `REPORT.md`; `profiles` gives each experiment's profile, `ernst` is the section of
-/// Ernst et al.'s benchmark when it ran, and `ablations` is the section "Ablations" when
-/// readings were run.
+/// Ernst et al.'s benchmark when it ran, and `ablations` whether readings were run (their report
+/// is `ABLATIONS.md`, which a short section "Ablations" points to).
 ///
 /// A report whose experiments are all of the user's own (`cargo xtask run`) describes them:
 /// settings, the last evaluation, test starts and figures, with no paper claim. Otherwise it is
@@ -45,7 +45,7 @@ pub(crate) fn report_markdown(
     profiles: &[(String, Profile)],
     claims: &[Claim],
     ernst: Option<&str>,
-    ablations: Option<&str>,
+    ablations: bool,
 ) -> String {
     let ids = |wanted: Profile| -> Vec<String> {
         profiles
@@ -111,8 +111,13 @@ pub(crate) fn report_markdown(
     }
     write_settings(&mut md, results);
     write_figures(&mut md, results);
-    if let Some(section) = ablations {
-        md.push_str(section);
+    if ablations {
+        let _ = writeln!(
+            md,
+            "## Ablations\n\nEach claim judged under each reading of the paper's open choices \
+             (`cargo xtask reproduce --ablations`): the ablation report, \
+             [ABLATIONS.md](ABLATIONS.md).\n"
+        );
     }
     write_method(&mut md);
     md

@@ -3,7 +3,7 @@
 //!
 //! Input: every `OUT/results/<experiment>/<learner>/run-<k>.json` present (merging shards is
 //! reading them all) and `theorem1.json` (model.md §6.3). With `OUT/ablations/`, every reading's
-//! tree is judged too (`ablations`). Every file is written atomically, and the outputs hold no time
+//! tree is judged too (`ablations`), in a report of its own, `ABLATIONS.md`. Every file is written atomically, and the outputs hold no time
 //! stamp: the same result files give the same bytes.
 
 mod ablations;
@@ -40,6 +40,8 @@ pub struct ReportSummary {
     pub claims: Vec<(&'static str, &'static str)>,
     /// The report written.
     pub report: PathBuf,
+    /// The ablation report written beside it (`ABLATIONS.md`), with readings present.
+    pub ablation_report: Option<PathBuf>,
     /// With readings present (`OUT/ablations/`): each claim's kind over them (`robust`,
     /// `hinges`, `fails`, `passes`, `not run`).
     pub ablations: Option<Vec<(&'static str, &'static str)>>,
@@ -138,14 +140,22 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
         }
         ablations::any_reading_run(&judged).then(|| {
             (
-                ablations::section(&judged, &drawn),
+                ablations::report(&judged, &drawn),
                 ablations::kinds(&judged),
             )
         })
     } else {
         None
     };
-    let (section, kinds) = section.unzip();
+    let (ablation_text, kinds) = section.unzip();
+    let ablation_report = match ablation_text {
+        Some(text) => {
+            let path = out.join(ablations::REPORT);
+            write_atomic(&path, &text)?;
+            Some(path)
+        }
+        None => None,
+    };
     let report = out.join("REPORT.md");
     write_atomic(
         &report,
@@ -154,7 +164,7 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
             &profiles,
             &claims,
             ernst_section.as_deref(),
-            section.as_deref(),
+            ablation_report.is_some(),
         ),
     )?;
     Ok(ReportSummary {
@@ -166,16 +176,19 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
             .map(|c| (c.id, c.verdict.label()))
             .collect(),
         report,
+        ablation_report,
         ablations: kinds,
         quick,
         custom,
     })
 }
 
-/// Copies `out/REPORT.md` and `out/<experiment>/*.svg` of a report written by [`write_report`]
-/// (whose `summary` it takes) into `dest` (`dest/REPORT.md`,
-/// `dest/<experiment>/*.svg`). The report's links to the figures are relative, so they hold in
-/// the copy too.
+/// Copies `out/REPORT.md`, `out/ABLATIONS.md` when it was written, and `out/<experiment>/*.svg`
+/// of a report written by [`write_report`] (whose `summary` it takes) into `dest`
+/// (`dest/REPORT.md`, `dest/ABLATIONS.md`, `dest/<experiment>/*.svg`). The reports' links to
+/// the figures are relative, so they hold in the copy too. A report of the default tree alone
+/// leaves an ablation report already in `dest` as it is, so the two can be published from
+/// separate runs.
 pub fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), PaperError> {
     let copy = |from: &Path, to: &Path| -> Result<(), PaperError> {
         let bytes = fs::read(from)
@@ -186,6 +199,9 @@ pub fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), P
         store::write_atomic(to, &bytes).map_err(PaperError::Failed)
     };
     copy(&summary.report, &dest.join("REPORT.md"))?;
+    if let Some(ablation_report) = &summary.ablation_report {
+        copy(ablation_report, &dest.join(ablations::REPORT))?;
+    }
     // Each experiment's figures, and those of the `ernst-car` experiments together.
     let group = ERNST_CAR_GROUP.to_owned();
     for experiment in summary.experiments.iter().chain([&group]) {

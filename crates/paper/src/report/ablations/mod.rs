@@ -1,4 +1,4 @@
-//! The section "Ablations" of `REPORT.md` and `OUT/<experiment>/ablations.svg`, from the readings'
+//! The ablation report, `ABLATIONS.md`, and `OUT/<experiment>/ablations.svg`, from the readings'
 //! trees: each is judged by the same loader and claims as the default tree (model.md §6.2). An
 //! experiment a reading does not apply to is the default's; `aecmac-exact-means` is the default tree
 //! with the exact-mean CMAC in the AE-CMAC's role, and X1 is "n/a" under it.
@@ -151,15 +151,19 @@ pub(crate) fn any_reading_run(judged: &[Judged]) -> bool {
     })
 }
 
-/// The section "Ablations" of `REPORT.md`.
-pub(crate) fn section(judged: &[Judged], experiments: &[String]) -> String {
+/// The file name of the ablation report, beside `REPORT.md`.
+pub(crate) const REPORT: &str = "ABLATIONS.md";
+
+/// The ablation report, `ABLATIONS.md`: a report of its own beside `REPORT.md`, so that the
+/// default tree's report can be written and published without the readings' trees.
+pub(crate) fn report(judged: &[Judged], experiments: &[String]) -> String {
     let mut md = String::new();
-    let _ = writeln!(md, "## Ablations\n");
+    let _ = writeln!(md, "# Ablation report: Fitted Q Iteration with CMACs\n");
     let _ = writeln!(
         md,
         "Each reading sets one choice that the paper leaves open to its alternative, everything \
-         else at the default of model.md (`cargo xtask reproduce --ablations`). `default` is this report's \
-         own tree; reading r's runs are under `ablations/<r>/results/`, and a run that a reading \
+         else at the default of model.md (`cargo xtask reproduce --ablations`). `default` is the tree of \
+         [REPORT.md](REPORT.md); reading r's runs are under `ablations/<r>/results/`, and a run that a reading \
          does not change is the default's, copied and not recomputed. An experiment a reading does \
          not apply to is the default's for that reading. A cell is the claim's verdict for the \
          reading with its deciding numbers (BR: final residual averaged over runs; a/b: final \
@@ -185,7 +189,7 @@ pub(crate) fn section(judged: &[Judged], experiments: &[String]) -> String {
     md.push('\n');
     let ids = claim_ids();
     for experiment in EXPERIMENTS {
-        let _ = writeln!(md, "### {experiment}\n");
+        let _ = writeln!(md, "## {experiment}\n");
         let _ = writeln!(
             md,
             "| reading | {} |\n|---|{}",
@@ -258,7 +262,7 @@ pub(crate) fn kinds(judged: &[Judged]) -> Vec<(&'static str, &'static str)> {
 }
 
 fn write_robustness(md: &mut String, judged: &[Judged]) {
-    let _ = writeln!(md, "### Robust claims and claims that hinge on a reading\n");
+    let _ = writeln!(md, "## Robust claims and claims that hinge on a reading\n");
     let names = |v: &[&str]| -> String {
         v.iter()
             .map(|r| format!("`{r}`"))
@@ -417,7 +421,7 @@ mod tests {
             with_verdicts(Reading::AecmacExactMeans, [p, p, f, f, p, p, f, f]),
             with_verdicts(Reading::RedrawGoalStarts, [f, f, f, p, p, n, p, f]),
         ];
-        let md = section(&judged, &["mc-50".to_owned()]);
+        let md = report(&judged, &["mc-50".to_owned()]);
         let line = |id: &str| {
             md.lines()
                 .find(|l| l.starts_with(&format!("- **{id}**: ")))
@@ -454,7 +458,7 @@ mod tests {
         // T1 reads mc-50 only: neither aecmac-exact-means nor redraw-goal-starts applies.
         assert!(line("T1").contains("**robust**"), "{}", line("T1"));
         // The cells: verdict and numbers, dashes where the reading does not apply.
-        let mc50 = &md[md.find("### mc-50").unwrap()..];
+        let mc50 = &md[md.find("\n## mc-50\n").unwrap()..];
         let row = |name: &str| {
             mc50.lines()
                 .find(|l| l.starts_with(&format!("| `{name}`")))
