@@ -14,9 +14,9 @@ pub(crate) struct ReportArgs {
     /// as for `reproduce`, from any directory).
     #[arg(long, value_name = "DIR")]
     pub(crate) out: Option<PathBuf>,
-    /// Also copy REPORT.md, ABLATIONS.md and every figure into DIR/figures/ (for `docs/`:
-    /// `--publish docs`), so that a recorded reproduction in the documentation is the report's
-    /// own output.
+    /// Also copy REPORT.md, ABLATIONS.md, every figure and each experiment's summary.csv into
+    /// DIR/figures/ (for `docs/`: `--publish docs`), so that a recorded reproduction in the
+    /// documentation is the report's own output.
     #[arg(long, value_name = "DIR")]
     pub(crate) publish: Option<PathBuf>,
 }

@@ -448,12 +448,16 @@ fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
         ablation_report
     );
     for (experiment, _) in EXPERIMENTS {
-        let name = format!("{experiment}/ablations.svg");
-        assert_eq!(
-            fs::read(published.join("figures").join(&name)).unwrap(),
-            fs::read(out.join(&name)).unwrap(),
-            "{name}"
-        );
+        for name in [
+            format!("{experiment}/ablations.svg"),
+            format!("{experiment}/summary.csv"),
+        ] {
+            assert_eq!(
+                fs::read(published.join("figures").join(&name)).unwrap(),
+                fs::read(out.join(&name)).unwrap(),
+                "{name}"
+            );
+        }
     }
     // The default reproduction's report has no such section and no ablation report; published
     // over the copy, it replaces REPORT.md and leaves the ablation report as it is.

@@ -771,7 +771,7 @@ fn other_files_are_ignored() {
 }
 
 #[test]
-fn publish_copies_the_report_and_every_figure() {
+fn publish_copies_the_report_every_figure_and_the_summaries() {
     let out = out_dir("publish");
     write_mc50(&out);
     let docs = out.join("docs");
@@ -802,9 +802,27 @@ fn publish_copies_the_report_and_every_figure() {
             "{svg}"
         );
     }
-    // The report links its figures relatively, so the links hold in the copy.
+    // The summary the report links to is copied too.
+    assert_eq!(
+        fs::read(figures.join("mc-50/summary.csv")).unwrap(),
+        fs::read(out.join("mc-50/summary.csv")).unwrap()
+    );
+    // The report links its figures and summaries relatively, so every link holds in the copy.
     let report = fs::read_to_string(figures.join("REPORT.md")).unwrap();
     assert!(report.contains("](mc-50/steps.svg)"));
+    let mut rest = report.as_str();
+    let mut links = 0;
+    while let Some(at) = rest.find("](") {
+        let tail = &rest[at + 2..];
+        let end = tail.find(')').unwrap();
+        let target = &tail[..end];
+        if !target.starts_with('#') && !target.starts_with("http") {
+            assert!(figures.join(target).exists(), "{target}");
+            links += 1;
+        }
+        rest = &tail[end..];
+    }
+    assert!(links >= 6, "{links}");
 }
 
 /// The numbers of the y-axis tick labels of an SVG figure (the texts left of the plot that parse

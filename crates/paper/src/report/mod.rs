@@ -183,10 +183,11 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
     })
 }
 
-/// Copies `out/REPORT.md`, `out/ABLATIONS.md` when it was written, and `out/<experiment>/*.svg`
-/// of a report written by [`write_report`] (whose `summary` it takes) into `dest`
-/// (`dest/REPORT.md`, `dest/ABLATIONS.md`, `dest/<experiment>/*.svg`). The reports' links to
-/// the figures are relative, so they hold in the copy too. A report of the default tree alone
+/// Copies `out/REPORT.md`, `out/ABLATIONS.md` when it was written, and each experiment's
+/// figures and `summary.csv` (`out/<experiment>/*.svg`, `out/<experiment>/summary.csv`) of a
+/// report written by [`write_report`] (whose `summary` it takes) into `dest` (`dest/REPORT.md`,
+/// `dest/ABLATIONS.md`, `dest/<experiment>/…`). The reports' links are relative, so they hold in
+/// the copy too. A report of the default tree alone
 /// leaves an ablation report already in `dest` as it is, so the two can be published from
 /// separate runs.
 pub fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), PaperError> {
@@ -202,21 +203,25 @@ pub fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), P
     if let Some(ablation_report) = &summary.ablation_report {
         copy(ablation_report, &dest.join(ablations::REPORT))?;
     }
-    // Each experiment's figures, and those of the `ernst-car` experiments together.
+    // Each experiment's figures and summary, and the figures of the `ernst-car` experiments
+    // together.
     let group = ERNST_CAR_GROUP.to_owned();
     for experiment in summary.experiments.iter().chain([&group]) {
         let dir = out.join(experiment);
         let Ok(entries) = fs::read_dir(&dir) else {
             continue;
         };
-        let mut svgs: Vec<PathBuf> = entries
+        let mut files: Vec<PathBuf> = entries
             .filter_map(|entry| entry.ok().map(|entry| entry.path()))
-            .filter(|path| path.extension().is_some_and(|ext| ext == "svg"))
+            .filter(|path| {
+                path.extension().is_some_and(|ext| ext == "svg")
+                    || path.file_name().is_some_and(|name| name == "summary.csv")
+            })
             .collect();
-        svgs.sort();
-        for svg in svgs {
-            if let Some(name) = svg.file_name() {
-                copy(&svg, &dest.join(experiment).join(name))?;
+        files.sort();
+        for file in files {
+            if let Some(name) = file.file_name() {
+                copy(&file, &dest.join(experiment).join(name))?;
             }
         }
     }
