@@ -39,6 +39,9 @@ pub struct CmacEncoding {
 /// F with the CMAC's encoding: what a run on a built-in learner collects.
 pub type EncodedTransitions = Transitions<CmacEncoding>;
 
+/// The rows [`CmacEncoding::extend`] encodes at a time.
+const ENCODE_CHUNK_ROWS: usize = 1024;
+
 /// Below this many bytes of weights (which then sit in L1/L2) the target and the value pass run
 /// separately; above it they are fused (docs/performance.md). The bits are the same either way.
 const FUSE_MIN_WEIGHT_BYTES: usize = 256 << 10;
@@ -132,19 +135,27 @@ impl CmacEncoding {
         set: &fqi_transitions::TransitionSet,
     ) -> Result<(), FqiError> {
         let (from, m) = (self.features.n_rows(), layout.n_grids());
-        let n = set.len().saturating_sub(from);
-        let mut features = vec![0u32; n * m];
-        let mut next_bases = vec![0u32; n * m];
-        for (i, l) in (from..set.len()).enumerate() {
-            let row = i * m..(i + 1) * m;
-            let action = set.actions()[l] as usize;
-            layout.encode(set.state(l), action, &mut features[row.clone()]);
-            layout.encode_base(set.next_state(l), &mut next_bases[row]);
+        // A chunk of rows at a time through two small buffers, so that encoding a round holds no
+        // copy of its rows beside the matrices.
+        let chunk = ENCODE_CHUNK_ROWS.min(set.len().saturating_sub(from));
+        let mut features = vec![0u32; chunk * m];
+        let mut next_bases = vec![0u32; chunk * m];
+        let mut start = from;
+        while start < set.len() {
+            let end = (start + chunk).min(set.len());
+            let rows = (end - start) * m;
+            for (i, l) in (start..end).enumerate() {
+                let row = i * m..(i + 1) * m;
+                let action = set.actions()[l] as usize;
+                layout.encode(set.state(l), action, &mut features[row.clone()]);
+                layout.encode_base(set.next_state(l), &mut next_bases[row]);
+            }
+            // The layout's indices are below n_features ≤ 2³² (checked when it was built), so
+            // the matrices accept them.
+            self.features.extend_from_slice(&features[..rows])?;
+            self.next_bases.extend_from_slice(&next_bases[..rows])?;
+            start = end;
         }
-        // The layout's indices are below n_features ≤ 2³² (checked when it was built), so the
-        // matrices accept them.
-        self.features.extend_from_slice(&features)?;
-        self.next_bases.extend_from_slice(&next_bases)?;
         Ok(())
     }
 }

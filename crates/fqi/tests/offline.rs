@@ -227,3 +227,47 @@ fn the_loop_equals_separate_passes_bit_for_bit() {
     }
     let _ = std::fs::remove_file(&path);
 }
+
+/// Encoding a whole set at once (offline mode: several chunks of rows) gives every row's
+/// features as the layout encodes that row, and the same matrices as the exploration, which
+/// encodes each round's new transitions as they come.
+#[test]
+fn encoding_a_set_at_once_equals_encoding_each_row() {
+    // Two rounds: the second round's rows are appended to the first's.
+    let mut e = small_mc(25, 2, 2, 0, 1, &[LearnerKind::ACmac]);
+    e.fqi.rounds = 2;
+    let e = e.check().unwrap();
+    let online = fqi::fitted_q_iteration(&e.run_configs()[0], 0, e.id()).unwrap();
+    assert_eq!(online.result.rounds.len(), 2);
+    let layout = &online.layout;
+    let set = online.transitions.transition_set().clone();
+    // More rows than one chunk of the encoder, and not a multiple of it.
+    assert!(
+        set.len() > 2 * 1024 && !set.len().is_multiple_of(1024),
+        "{}",
+        set.len()
+    );
+    let offline = fqi::EncodedTransitions::from_set(set.clone(), layout).unwrap();
+    let m = layout.n_grids();
+    assert_eq!(offline.features().n_rows(), set.len());
+    assert_eq!(offline.next_bases().n_rows(), set.len());
+    let (mut features, mut bases) = (vec![0u32; m], vec![0u32; m]);
+    for l in 0..set.len() {
+        layout.encode(set.state(l), set.actions()[l] as usize, &mut features);
+        layout.encode_base(set.next_state(l), &mut bases);
+        assert_eq!(offline.features().row(l), features.as_slice(), "row {l}");
+        assert_eq!(offline.next_bases().row(l), bases.as_slice(), "row {l}");
+    }
+    assert_eq!(
+        offline.features().as_slice(),
+        online.transitions.features().as_slice()
+    );
+    assert_eq!(
+        offline.next_bases().as_slice(),
+        online.transitions.next_bases().as_slice()
+    );
+    assert_eq!(
+        offline.features().max_index(),
+        online.transitions.features().max_index()
+    );
+}
