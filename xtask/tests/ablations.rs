@@ -405,14 +405,7 @@ fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
     let copy = scratch("ablations-publish");
     copy_tree(out, &copy.join("out"));
     let published = copy.join("docs");
-    let output = crate::xtask(&[
-        "report",
-        "--out",
-        copy.join("out").to_str().unwrap(),
-        "--publish",
-        published.to_str().unwrap(),
-    ]);
-    assert!(output.status.success(), "{output:?}");
+    let output = report_and_publish(&copy.join("out"), &published);
     let stdout = String::from_utf8_lossy(&output.stdout);
     let kinds = stdout
         .lines()
@@ -440,12 +433,8 @@ fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
         );
     }
     assert_eq!(
-        fs::read_to_string(published.join("figures/REPORT.md")).unwrap(),
-        report
-    );
-    assert_eq!(
-        fs::read_to_string(published.join("figures/ABLATIONS.md")).unwrap(),
-        ablation_report
+        published_reports(&published),
+        (report, ablation_report.clone())
     );
     for (experiment, _) in EXPERIMENTS {
         for name in [
@@ -466,20 +455,25 @@ fn the_report_has_a_table_per_experiment_and_a_figure_of_the_readings() {
     assert!(!baseline().join("ABLATIONS.md").exists());
     let plain_copy = scratch("ablations-publish-plain");
     copy_tree(baseline(), &plain_copy);
+    report_and_publish(&plain_copy, &published);
+    assert_eq!(published_reports(&published), (plain, ablation_report));
+}
+
+/// `xtask report --out OUT --publish DEST`, which must succeed.
+fn report_and_publish(out: &Path, dest: &Path) -> std::process::Output {
     let output = crate::xtask(&[
         "report",
         "--out",
-        plain_copy.to_str().unwrap(),
+        out.to_str().unwrap(),
         "--publish",
-        published.to_str().unwrap(),
+        dest.to_str().unwrap(),
     ]);
     assert!(output.status.success(), "{output:?}");
-    assert_eq!(
-        fs::read_to_string(published.join("figures/REPORT.md")).unwrap(),
-        plain
-    );
-    assert_eq!(
-        fs::read_to_string(published.join("figures/ABLATIONS.md")).unwrap(),
-        ablation_report
-    );
+    output
+}
+
+/// The published REPORT.md and ABLATIONS.md under `dest/figures/`.
+fn published_reports(dest: &Path) -> (String, String) {
+    let read = |name: &str| fs::read_to_string(dest.join("figures").join(name)).unwrap();
+    (read("REPORT.md"), read("ABLATIONS.md"))
 }
