@@ -3,8 +3,9 @@
 //!
 //! Input: every `OUT/results/<experiment>/<learner>/run-<k>.json` present (merging shards is
 //! reading them all) and `theorem1.json` (model.md §6.3). With `OUT/ablations/`, every reading's
-//! tree is judged too (`ablations`), in a report of its own, `ABLATIONS.md`. Every file is written atomically, and the outputs hold no time
-//! stamp: the same result files give the same bytes.
+//! tree is judged too (`ablations`), in a report of its own, `ABLATIONS.md`. Every file is
+//! written atomically, and the outputs hold no time stamp: the same result files give the same
+//! bytes.
 
 mod ablations;
 pub mod claims;
@@ -117,7 +118,7 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
     } else {
         (Vec::new(), None)
     };
-    let section = if out.join(ABLATIONS_DIR).is_dir() {
+    let readings = if out.join(ABLATIONS_DIR).is_dir() {
         let judged = ablations::judge_readings(out, &results)?;
         let mut drawn = Vec::new();
         for id in EXPERIMENTS {
@@ -147,15 +148,13 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
     } else {
         None
     };
-    let (ablation_text, kinds) = section.unzip();
-    let ablation_report = match ablation_text {
-        Some(text) => {
+    let (ablation_text, kinds) = readings.unzip();
+    let ablation_report = ablation_text
+        .map(|text| {
             let path = out.join(ablations::REPORT);
-            write_atomic(&path, &text)?;
-            Some(path)
-        }
-        None => None,
-    };
+            write_atomic(&path, &text).map(|()| path)
+        })
+        .transpose()?;
     let report = out.join("REPORT.md");
     write_atomic(
         &report,
@@ -187,9 +186,8 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
 /// figures and `summary.csv` (`out/<experiment>/*.svg`, `out/<experiment>/summary.csv`) of a
 /// report written by [`write_report`] (whose `summary` it takes) into `dest` (`dest/REPORT.md`,
 /// `dest/ABLATIONS.md`, `dest/<experiment>/…`). The reports' links are relative, so they hold in
-/// the copy too. A report of the default tree alone
-/// leaves an ablation report already in `dest` as it is, so the two can be published from
-/// separate runs.
+/// the copy too. A report of the default tree alone leaves an ablation report already in `dest`
+/// as it is, so the two can be published from separate runs.
 pub fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), PaperError> {
     let copy = |from: &Path, to: &Path| -> Result<(), PaperError> {
         let bytes = fs::read(from)

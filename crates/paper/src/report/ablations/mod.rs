@@ -162,9 +162,10 @@ pub(crate) fn report(judged: &[Judged], experiments: &[String]) -> String {
     let _ = writeln!(
         md,
         "Each reading sets one choice that the paper leaves open to its alternative, everything \
-         else at the default of model.md (`cargo xtask reproduce --ablations`). `default` is the tree of \
-         [REPORT.md](REPORT.md); reading r's runs are under `ablations/<r>/results/`, and a run that a reading \
-         does not change is the default's, copied and not recomputed. An experiment a reading does \
+         else at the default of model.md (`cargo xtask reproduce --ablations`). `default` is \
+         the tree of [REPORT.md](REPORT.md); reading r's runs are under \
+         `ablations/<r>/results/`, and a run that a reading does not change is the default's, \
+         copied and not recomputed. An experiment a reading does \
          not apply to is the default's for that reading. A cell is the claim's verdict for the \
          reading with its deciding numbers (BR: final residual averaged over runs; a/b: final \
          mean success rate / mean capped steps); \"—\" when the claim is not about the experiment \
