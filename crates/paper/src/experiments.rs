@@ -151,9 +151,9 @@ fn keep_learners(e: &mut ExperimentConfig, learners: &[String]) -> bool {
     !e.learners.is_empty()
 }
 
-fn checked(e: ExperimentConfig, origin: &str) -> Result<Experiment, PaperError> {
-    e.check()
-        .map_err(|err| PaperError::input(format!("{origin}: {err}")))
+/// An error of the experiment from `origin` (a file, a preset), as a [`PaperError::Input`].
+fn at<E: std::fmt::Display>(origin: &str) -> impl Fn(E) -> PaperError + '_ {
+    move |err| PaperError::input(format!("{origin}: {err}"))
 }
 
 fn no_learner_left(ids: &[String], learners: &[String]) -> PaperError {
@@ -190,7 +190,7 @@ pub fn presets(
             e.seed.master = seed;
         }
         if keep_learners(&mut e, learners) {
-            out.push(checked(e, &format!("experiment {name}"))?);
+            out.push(e.check().map_err(at(&format!("experiment {name}")))?);
         }
     }
     if out.is_empty() {
@@ -213,13 +213,11 @@ pub fn from_file(path: &Path, learners: &[String]) -> Result<Experiment, PaperEr
     let origin = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| PaperError::input(format!("cannot read {origin}: {e}")))?;
-    let mut e = ExperimentConfig::from_toml(&text)
-        .map_err(|err| PaperError::input(format!("{origin}: {err}")))?;
+    let mut e = ExperimentConfig::from_toml(&text).map_err(at(&origin))?;
     if !keep_learners(&mut e, learners) {
         return Err(no_learner_left(std::slice::from_ref(&e.id), learners));
     }
     // A relative transition file is the configuration file's neighbour, wherever it is run from.
     let base = path.parent().unwrap_or(Path::new(""));
-    e.check_in(base)
-        .map_err(|err| PaperError::input(format!("{origin}: {err}")))
+    e.check_in(base).map_err(at(&origin))
 }

@@ -280,7 +280,7 @@ fn commented(name: &str, text: &str) -> String {
     out.push('\n');
     // The table whose keys are being copied, with `plant.<name>` once the plant is known.
     let mut table = String::new();
-    let mut seen_tables: Vec<String> = Vec::new();
+    let mut seen_tables = std::collections::BTreeSet::new();
     let mut present: Vec<(String, String)> = Vec::new();
     let optional_block = |out: &mut String, table: &str, present: &[(String, String)]| {
         for (t, key, example) in OPTIONAL {
@@ -301,12 +301,10 @@ fn commented(name: &str, text: &str) -> String {
             if !out.ends_with("\n\n") {
                 out.push('\n');
             }
-            let first = !seen_tables.iter().any(|t| t == header);
-            if first {
-                if let Some(comment) = key_comment(header, "") {
-                    comment_lines(&mut out, &comment);
-                }
-                seen_tables.push(header.to_owned());
+            if seen_tables.insert(header.to_owned())
+                && let Some(comment) = key_comment(header, "")
+            {
+                comment_lines(&mut out, &comment);
             }
             table = header.to_owned();
             out.push_str(line);

@@ -119,16 +119,13 @@ impl Reading {
         let kind = c.learner.kind;
         match self {
             Reading::Default | Reading::AecmacExactMeans => return None,
-            Reading::OrderConsecutive | Reading::OrderShuffled => {
-                if kind == LearnerKind::AeCmacExact {
-                    return None;
-                }
-                c.fqi.order = if self == Reading::OrderConsecutive {
-                    Order::Consecutive
-                } else {
-                    Order::Shuffled
-                };
+            Reading::OrderConsecutive | Reading::OrderShuffled
+                if kind == LearnerKind::AeCmacExact =>
+            {
+                return None;
             }
+            Reading::OrderConsecutive => c.fqi.order = Order::Consecutive,
+            Reading::OrderShuffled => c.fqi.order = Order::Shuffled,
             Reading::OffsetsUniform => c.tiles.offsets = Offsets::Uniform,
             Reading::OffsetsRandom => c.tiles.offsets = Offsets::Random,
             Reading::RedrawGoalStarts => match &mut c.plant {
@@ -139,12 +136,8 @@ impl Reading {
                 PlantConfig::MountainCar(p) => p.integrator = Integrator::PlainRk4,
                 _ => return None,
             },
-            Reading::LmsNormalized => {
-                if kind != LearnerKind::Cmac {
-                    return None;
-                }
-                c.learner.lms_step = LmsStep::Normalized;
-            }
+            Reading::LmsNormalized if kind != LearnerKind::Cmac => return None,
+            Reading::LmsNormalized => c.learner.lms_step = LmsStep::Normalized,
         }
         (c != *config).then_some(c)
     }
@@ -163,17 +156,14 @@ impl Reading {
             .iter()
             .map(|config| {
                 let name = config.config().learner.name();
-                match self.apply(config.config()) {
-                    None => Ok((name, config.clone())),
-                    Some(changed) => changed.check().map(|c| (name, c)).map_err(|e| {
-                        PaperError::input(format!(
-                            "reading {} of {} {}: {e}",
-                            self.name(),
-                            experiment.id(),
-                            config.config().learner.name()
-                        ))
-                    }),
-                }
+                let checked = match self.apply(config.config()) {
+                    None => config.clone(),
+                    Some(changed) => changed.check().map_err(|e| {
+                        let (reading, id) = (self.name(), experiment.id());
+                        PaperError::input(format!("reading {reading} of {id} {name}: {e}"))
+                    })?,
+                };
+                Ok((name, checked))
             })
             .collect()
     }

@@ -24,11 +24,8 @@ impl Layout {
     /// The layout of the reproduction tree `tree` (a path relative to `OUT/`; empty: `OUT/`
     /// itself), such as `OUT/ablations/order-shuffled`.
     pub fn tree(&self, tree: &str) -> Layout {
-        if tree.is_empty() {
-            self.clone()
-        } else {
-            Layout::new(self.out.join(tree))
-        }
+        // `join("")` only adds a trailing separator, which no path below it shows.
+        Layout::new(self.out.join(tree))
     }
 
     /// `OUT/results`.
@@ -107,25 +104,21 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
 }
 
 fn write_then_rename(temp: &Path, path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_new(temp, bytes)?;
+    fs::rename(temp, path)?;
+    // The directory's entries (the rename) flushed to disk.
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    fs::File::open(dir.unwrap_or(Path::new(".")))?.sync_all()
+}
+
+/// Writes `bytes` to the new file `path` (an existing one is an error) and flushes it to disk.
+fn write_new(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let mut file = fs::OpenOptions::new()
         .write(true)
         .create_new(true)
-        .open(temp)?;
+        .open(path)?;
     file.write_all(bytes)?;
-    file.sync_all()?;
-    drop(file);
-    fs::rename(temp, path)?;
-    sync_dir(path.parent().unwrap_or(Path::new(".")))
-}
-
-/// Flushes a directory's entries (the rename) to disk.
-fn sync_dir(dir: &Path) -> io::Result<()> {
-    let dir = if dir.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        dir
-    };
-    fs::File::open(dir)?.sync_all()
+    file.sync_all()
 }
 
 /// Creates `dir` (and its parents) and proves that a file can be written in it, so that an
@@ -137,14 +130,7 @@ pub fn ensure_writable(dir: &Path) -> Result<(), String> {
     fs::create_dir_all(dir)
         .map_err(|e| format!("cannot create the output directory {}: {e}", dir.display()))?;
     let probe = temp_path(&dir.join("write-probe"));
-    let written = fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&probe)
-        .and_then(|mut f| {
-            f.write_all(b"probe")?;
-            f.sync_all()
-        });
+    let written = write_new(&probe, b"probe");
     let _ = fs::remove_file(&probe);
     written.map_err(|e| {
         format!(
@@ -160,7 +146,9 @@ pub(crate) use tests::{scratch, shared_jobs};
 
 #[cfg(test)]
 mod tests {
-    use fqi::{Experiment, ExperimentConfig, LearnerConfig, LearnerKind, RunResult};
+    use fqi::{
+        Experiment, ExperimentConfig, LearnerConfig, LearnerKind, RunResult, ValidRunConfig,
+    };
 
     use super::*;
     use crate::reproduce::jobs as experiments;
@@ -202,7 +190,7 @@ mod tests {
             &[LearnerConfig::paper(LearnerKind::Cmac), acmac.clone()],
         );
         let b = small("b", "a", &[reset, acmac]);
-        plan(&experiments::planned(&[a, b]), experiments::hash)
+        plan(&experiments::planned(&[a, b]), ValidRunConfig::config_hash)
     }
 
     /// The result of a real run: `a`'s CMAC run 1.

@@ -91,8 +91,7 @@ impl LearnerCurves {
     /// against the number of episodes).
     pub(crate) fn with_curve(learner: &str, runs: usize, metric: Metric, points: Curve) -> Self {
         let mut curves: [Curve; 5] = Default::default();
-        let i = Metric::ALL.iter().position(|m| *m == metric).unwrap_or(0);
-        curves[i] = points;
+        curves[metric as usize] = points;
         Self {
             learner: learner.to_owned(),
             runs,
@@ -103,8 +102,8 @@ impl LearnerCurves {
 
     /// The curve of `metric`.
     pub fn curve(&self, metric: Metric) -> &Curve {
-        let i = Metric::ALL.iter().position(|m| *m == metric).unwrap_or(0);
-        &self.curves[i]
+        // The variants are declared in the order of `Metric::ALL`.
+        &self.curves[metric as usize]
     }
 
     /// The statistics at the last point of `metric` (NaN everywhere if there is none).

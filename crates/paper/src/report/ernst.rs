@@ -4,11 +4,11 @@
 
 use std::fmt::Write as _;
 
-use super::claims::{Claim, Verdict, count, num};
+use super::claims::{Claim, Verdict, claim, count, need, num};
 use super::curves::{LearnerCurves, Metric, diverges, mean_residuals};
 use super::figures;
 use super::load::{LearnerRuns, Results};
-use super::markdown::{cell, verdict_cell};
+use super::markdown::{cell, verdict_cell, with_interval};
 use super::stats::{Stat, positive_mean_interval};
 use crate::experiments::{ERNST_CAR, ERNST_CAR_GROUP, display_name, learner_rank};
 
@@ -62,19 +62,8 @@ fn final_scores(runs: &LearnerRuns) -> Vec<f64> {
 
 /// The runs of `learner` in the experiment of each size, or what is missing.
 fn by_size<'a>(results: &'a Results, learner: &str) -> Result<[&'a LearnerRuns; 3], String> {
-    let mut out = Vec::with_capacity(3);
-    for id in ERNST_CAR {
-        if results.experiment(id).is_none() {
-            return Err(format!("no results for `{id}`"));
-        }
-        out.push(
-            results
-                .runs(id, learner)
-                .ok_or_else(|| format!("no `{learner}` runs in `{id}`"))?,
-        );
-    }
-    out.try_into()
-        .map_err(|_| "the three sizes of ernst-car".to_owned())
+    let [small, medium, large] = ERNST_CAR.map(|id| need(results, id, learner));
+    Ok([small?, medium?, large?])
 }
 
 /// E1–E4, in order.
@@ -87,26 +76,8 @@ pub(crate) fn judge(results: &Results) -> Vec<Claim> {
     ]
 }
 
-fn claim(
-    id: &'static str,
-    statement: &'static str,
-    criterion: &'static str,
-    judgement: Result<(Verdict, String, String), String>,
-) -> Claim {
-    let (verdict, numbers, short) = match judgement {
-        Ok(judged) => judged,
-        Err(missing) => (Verdict::NotRun(missing.clone()), missing, String::new()),
-    };
-    Claim {
-        id,
-        experiments: "ernst-car-100, ernst-car-300, ernst-car-1000",
-        statement,
-        criterion,
-        numbers,
-        short,
-        verdict,
-    }
-}
+/// The experiments every claim of Ernst et al.'s benchmark reads.
+const READS: &str = "ernst-car-100, ernst-car-300, ernst-car-1000";
 
 /// E1 (Extra-Trees) and E2 (totally randomized trees): Ernst et al.'s score within max(0.03,
 /// 2 sd) of our mean final score at every size.
@@ -161,21 +132,16 @@ fn reproduces(results: &Results, id: &'static str, learner: &str, row: usize) ->
                 num(theirs)
             ));
         }
-        Ok((verdict(pass), numbers.join("; "), short.join(", ")))
+        Ok((Verdict::of(pass), numbers.join("; "), short.join(", ")))
     });
-    claim(id, statement, criterion, judgement)
-}
-
-fn verdict(pass: bool) -> Verdict {
-    if pass { Verdict::Pass } else { Verdict::Fail }
+    claim(id, READS, statement, criterion, judgement)
 }
 
 /// The final mean residual and the runs that diverge, short: "BR 1.2e-9, 0 of 10 runs diverge".
 fn residual_numbers(c: &LearnerCurves) -> String {
-    let mean = mean_residuals(c);
     format!(
         "final mean residual {}, {} of {} runs diverge",
-        num(mean.last().copied().unwrap_or(f64::NAN)),
+        num(c.last(Metric::Residual).mean),
         c.diverging_runs,
         c.runs
     )
@@ -208,13 +174,14 @@ fn e3(results: &Results) -> Claim {
                 if converges { "converge" } else { "diverge" },
                 residual_numbers(&c)
             ));
-            let last = mean_residuals(&c).last().copied().unwrap_or(f64::NAN);
+            let last = c.last(Metric::Residual).mean;
             short.push(format!("{}: BR {}", EPISODES[i], num(last)));
         }
-        (verdict(pass), numbers.join("; "), short.join(", "))
+        (Verdict::of(pass), numbers.join("; "), short.join(", "))
     });
     claim(
         "E3",
+        READS,
         "On a fixed set, the residual of totally randomized trees with frozen structure converges \
          (they are an averager, as the paper's thesis has it for the A-CMAC).",
         "At every size, model.md §5's divergence test on the residual of totally randomized trees \
@@ -269,13 +236,17 @@ fn e4(results: &Results) -> Claim {
                 } else {
                     "its 95 % interval overlapping that of the next"
                 };
-                format!(", {relation}, {} {}", display_name(second), interval(t))
+                format!(
+                    ", {relation}, {} {}",
+                    display_name(second),
+                    with_interval(t)
+                )
             });
             numbers.push(format!(
                 "{} episodes: highest mean {} {}{apart}",
                 count(*episodes as f64),
                 display_name(best),
-                interval(s)
+                with_interval(s)
             ));
             short.push(format!("{episodes}: {}", display_name(best)));
         }
@@ -283,21 +254,13 @@ fn e4(results: &Results) -> Claim {
     };
     claim(
         "E4",
+        READS,
         "The CMAC learners against the tree ensembles on Ernst et al.'s benchmark: which scores \
          higher at which size (new; reported, not judged).",
         "Reported: every learner's mean final J with its 95 % interval at every size (the table \
          above), and the learner with the highest mean at each size.",
         judgement,
     )
-}
-
-/// `mean (low – high)`, or the mean alone for a single run.
-fn interval(s: &Stat) -> String {
-    if s.runs < 2 {
-        num(s.mean)
-    } else {
-        format!("{} ({} – {})", num(s.mean), num(s.ci_low), num(s.ci_high))
-    }
 }
 
 /// The figure of every learner's mean final score against the episodes of the set.
@@ -391,8 +354,8 @@ fn write_table_3(md: &mut String, results: &Results) {
         for i in 0..3 {
             let ours = match score_at(results, &name, i) {
                 None => "not run".to_owned(),
-                Some((s, 0)) => interval(&s),
-                Some((s, diverged)) => format!("{} ({diverged} diverged)", interval(&s)),
+                Some((s, 0)) => with_interval(&s),
+                Some((s, diverged)) => format!("{} ({diverged} diverged)", with_interval(&s)),
             };
             let _ = write!(row, "| {ours} | {} ", theirs(&name, i));
         }
@@ -459,7 +422,14 @@ fn write_data(md: &mut String, results: &Results) {
             goals.iter().copied().fold(f64::INFINITY, f64::min),
             goals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         );
-        let thousand = EPISODES[i] == 1000;
+        // Ernst et al. give their counts for 1,000 episodes only.
+        let theirs = |x: f64| {
+            if EPISODES[i] == 1000 {
+                count(x)
+            } else {
+                "—".to_owned()
+            }
+        };
         let _ = writeln!(
             md,
             "| {} | {} | {} ({} – {}) | {} | {} ({} – {}) | {} | {} | {cut} |",
@@ -468,19 +438,11 @@ fn write_data(md: &mut String, results: &Results) {
             count(s.mean),
             count(lo),
             count(hi),
-            if thousand {
-                count(ERNST_TRANSITIONS)
-            } else {
-                "—".to_owned()
-            },
+            theirs(ERNST_TRANSITIONS),
             num(g.mean),
             count(g_lo),
             count(g_hi),
-            if thousand {
-                count(ERNST_GOAL_TRANSITIONS)
-            } else {
-                "—".to_owned()
-            },
+            theirs(ERNST_GOAL_TRANSITIONS),
             num(Stat::of(&failures).mean),
         );
     }

@@ -189,10 +189,9 @@ pub fn load_results(results: &Path) -> Result<Results, PaperError> {
             let learner = file_name(&learner_dir);
             let mut runs = BTreeMap::new();
             for entry in read_dir(&learner_dir)? {
-                let Some(k) = run_index(&entry) else { continue };
-                if !entry.is_file() {
+                let Some(k) = run_index(&entry).filter(|_| entry.is_file()) else {
                     continue;
-                }
+                };
                 let run = read_run(&entry, &learner, k)?;
                 if runs.insert(k, run).is_some() {
                     return Err(PaperError::input(format!(
@@ -210,11 +209,10 @@ pub fn load_results(results: &Path) -> Result<Results, PaperError> {
         }
         learners.sort_by_key(|l| learner_rank(&l.learner));
         let theorem_path = exp_dir.join("theorem1.json");
-        let theorem1 = if theorem_path.is_file() {
-            Some(parse_file::<Theorem1>(&theorem_path)?)
-        } else {
-            None
-        };
+        let theorem1 = theorem_path
+            .is_file()
+            .then(|| parse_file::<Theorem1>(&theorem_path))
+            .transpose()?;
         if !learners.is_empty() || theorem1.is_some() {
             experiments.push(Experiment {
                 id,
@@ -257,22 +255,21 @@ fn parse_file<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, PaperError
 fn run_index(path: &Path) -> Option<u64> {
     let name = path.file_name()?.to_str()?;
     let digits = name.strip_prefix("run-")?.strip_suffix(".json")?;
-    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
-        return None;
-    }
-    digits.parse().ok()
+    // Digits only (`parse` also takes a sign); an empty name does not parse.
+    digits
+        .bytes()
+        .all(|b| b.is_ascii_digit())
+        .then(|| digits.parse().ok())?
 }
 
 fn read_dir(dir: &Path) -> Result<Vec<PathBuf>, PaperError> {
-    let entries = fs::read_dir(dir)
-        .map_err(|e| PaperError::input(format!("cannot read directory {}: {e}", dir.display())))?;
-    let mut paths = Vec::new();
-    for entry in entries {
-        let entry = entry.map_err(|e| {
-            PaperError::input(format!("cannot read directory {}: {e}", dir.display()))
-        })?;
-        paths.push(entry.path());
-    }
+    let unreadable = |e: std::io::Error| {
+        PaperError::input(format!("cannot read directory {}: {e}", dir.display()))
+    };
+    let mut paths = fs::read_dir(dir)
+        .map_err(unreadable)?
+        .map(|entry| entry.map(|e| e.path()).map_err(unreadable))
+        .collect::<Result<Vec<_>, _>>()?;
     paths.sort();
     Ok(paths)
 }

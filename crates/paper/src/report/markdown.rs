@@ -4,7 +4,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
-use super::claims::{Claim, Verdict, count, num};
+use super::claims::{Claim, Verdict, count, final_transitions, num};
 use super::curves::{LearnerCurves, Metric};
 use super::figures::figure_specs;
 use super::load::{Experiment, Results, defined};
@@ -124,7 +124,7 @@ pub(crate) fn report_markdown(
 }
 
 /// The interval of a statistic: `mean (low – high)`, or the mean alone for a single run.
-fn with_interval(s: &Stat) -> String {
+pub(super) fn with_interval(s: &Stat) -> String {
     if s.runs < 2 {
         num(s.mean)
     } else {
@@ -151,11 +151,6 @@ fn write_last_evaluation(md: &mut String, results: &Results, profiles: &[(String
         }
         for l in &e.learners {
             let c = LearnerCurves::of(l);
-            let transitions: Vec<f64> = l
-                .runs
-                .iter()
-                .filter_map(|r| r.rounds.last().map(|&(_, t)| t as f64))
-                .collect();
             let _ = writeln!(
                 md,
                 "| `{}` | {} | {} | {} | {} | {} | {} | {} |",
@@ -166,7 +161,7 @@ fn write_last_evaluation(md: &mut String, results: &Results, profiles: &[(String
                 with_interval(&c.last(Metric::StepsSuccess)),
                 with_interval(&c.last(Metric::StepsCapped)),
                 num(c.last(Metric::Residual).median),
-                count(Stat::of(&transitions).mean)
+                count(final_transitions(l))
             );
         }
     }

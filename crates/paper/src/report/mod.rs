@@ -80,7 +80,6 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
             .map(curves::LearnerCurves::of)
             .collect();
         let dir = out.join(&experiment.id);
-        fs::create_dir_all(&dir).map_err(|e| write_failure(&dir, &e))?;
         let csv = summary::summary_csv(&learners).map_err(|e| {
             PaperError::failed(format!(
                 "cannot format the summary of {}: {e}",
@@ -110,9 +109,7 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
         let judged = ernst::judge(&presets);
         let svg = ernst::render(&presets)
             .map_err(|e| PaperError::failed(format!("cannot draw the ernst-car figure: {e}")))?;
-        let dir = out.join(ERNST_CAR_GROUP);
-        fs::create_dir_all(&dir).map_err(|e| write_failure(&dir, &e))?;
-        write_atomic(&dir.join(ernst::FIGURE), &svg)?;
+        write_atomic(&out.join(ERNST_CAR_GROUP).join(ernst::FIGURE), &svg)?;
         let section = ernst::section(&presets, &judged);
         (judged, Some(section))
     } else {
@@ -134,9 +131,7 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
             let svg = ablations::render(&judged, id).map_err(|e| {
                 PaperError::failed(format!("cannot draw {id}/{}: {e}", ablations::FIGURE))
             })?;
-            let dir = out.join(id);
-            fs::create_dir_all(&dir).map_err(|e| write_failure(&dir, &e))?;
-            write_atomic(&dir.join(ablations::FIGURE), &svg)?;
+            write_atomic(&out.join(id).join(ablations::FIGURE), &svg)?;
             drawn.push(id.to_owned());
         }
         ablations::any_reading_run(&judged).then(|| {
@@ -158,7 +153,7 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
     let report = out.join("REPORT.md");
     write_atomic(
         &report,
-        &markdown::report_markdown(
+        markdown::report_markdown(
             &results,
             &profiles,
             &claims,
@@ -192,10 +187,7 @@ pub fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), P
     let copy = |from: &Path, to: &Path| -> Result<(), PaperError> {
         let bytes = fs::read(from)
             .map_err(|e| PaperError::failed(format!("cannot read {}: {e}", from.display())))?;
-        if let Some(dir) = to.parent() {
-            fs::create_dir_all(dir).map_err(|e| write_failure(dir, &e))?;
-        }
-        store::write_atomic(to, &bytes).map_err(PaperError::Failed)
+        write_atomic(to, bytes)
     };
     copy(&summary.report, &dest.join("REPORT.md"))?;
     if let Some(ablation_report) = &summary.ablation_report {
@@ -226,11 +218,12 @@ pub fn publish(out: &Path, summary: &ReportSummary, dest: &Path) -> Result<(), P
     Ok(())
 }
 
-fn write_failure(path: &Path, e: &std::io::Error) -> PaperError {
-    PaperError::failed(format!("cannot write {}: {e}", path.display()))
-}
-
-/// Writes `text` atomically (the reproduction's own writer: temporary file, fsync, rename).
-fn write_atomic(path: &Path, text: &str) -> Result<(), PaperError> {
-    store::write_atomic(path, text.as_bytes()).map_err(PaperError::Failed)
+/// Writes `bytes` atomically (the reproduction's own writer: temporary file, fsync, rename),
+/// creating its directory first.
+fn write_atomic(path: &Path, bytes: impl AsRef<[u8]>) -> Result<(), PaperError> {
+    if let Some(dir) = path.parent() {
+        fs::create_dir_all(dir)
+            .map_err(|e| PaperError::failed(format!("cannot write {}: {e}", dir.display())))?;
+    }
+    store::write_atomic(path, bytes.as_ref()).map_err(PaperError::Failed)
 }

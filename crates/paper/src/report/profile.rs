@@ -30,15 +30,11 @@ pub const QUICK_NOTICE: &str =
 /// A run configuration without its master seed.
 fn without_master(config: &Map<String, Value>) -> Map<String, Value> {
     let mut config = config.clone();
-    match config.get_mut("seed") {
-        Some(Value::Object(seed)) => {
-            seed.remove("master");
-        }
+    if let Some(Value::Object(seed)) = config.get_mut("seed") {
+        seed.remove("master");
+    } else {
         // A seed that is a bare value is the seed itself.
-        Some(_) => {
-            config.remove("seed");
-        }
-        None => {}
+        config.remove("seed");
     }
     config
 }

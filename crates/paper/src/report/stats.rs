@@ -167,10 +167,7 @@ pub type Curve = Vec<(u64, Stat)>;
 pub fn curve(points: impl IntoIterator<Item = (u64, Option<f64>)>) -> Curve {
     let mut by_n: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
     for (n, value) in points {
-        let entry = by_n.entry(n).or_default();
-        if let Some(v) = value {
-            entry.push(v);
-        }
+        by_n.entry(n).or_default().extend(value);
     }
     by_n.into_iter()
         .map(|(n, values)| (n, Stat::of(&values)))

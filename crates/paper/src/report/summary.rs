@@ -41,13 +41,8 @@ pub(crate) fn summary_csv(learners: &[LearnerCurves]) -> Result<String, csv::Err
 fn cell(x: f64) -> String {
     if x.is_nan() {
         "nan".to_owned()
-    } else if x.is_infinite() {
-        if x > 0.0 {
-            "inf".to_owned()
-        } else {
-            "-inf".to_owned()
-        }
-    } else if x == 0.0 || (1e-5..1e16).contains(&x.abs()) {
+    } else if x.is_infinite() || x == 0.0 || (1e-5..1e16).contains(&x.abs()) {
+        // Rust writes the infinities `inf` and `-inf`.
         x.to_string()
     } else {
         // Rust's `{:e}` is also the shortest form that parses back to the same f64.

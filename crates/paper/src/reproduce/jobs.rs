@@ -22,11 +22,6 @@ pub(crate) fn planned(experiments: &[Experiment]) -> Vec<PlannedExperiment<Valid
         .collect()
 }
 
-/// A job's identity: `fqi`'s hash of the run configuration and the run index.
-pub(crate) fn hash(config: &ValidRunConfig, run: u32) -> String {
-    config.config_hash(run)
-}
-
 /// Computes one run with `fqi::run_configured` (any learner) under the job's first experiment
 /// id (the scheduler rewrites it for the others).
 ///

@@ -105,7 +105,7 @@ fn run_experiments(
     options: &Options,
 ) -> Result<ReportSummary, PaperError> {
     let out = &options.out;
-    let all = plan::plan(planned, jobs::hash);
+    let all = plan::plan(planned, ValidRunConfig::config_hash);
     let shared = all.iter().filter(|j| j.experiments.len() > 1).count();
     let n_all = all.len();
     let jobs = plan::select_shard(all, options.shard);
@@ -183,6 +183,7 @@ fn run_experiments(
     crate::report::write_report(out)
 }
 
+/// A line on standard error.
 #[allow(clippy::print_stderr)]
 fn note(text: &str) {
     eprintln!("{text}");
@@ -205,7 +206,7 @@ mod tests {
         // The default tree, then 6 reading trees of mc-50 (all but redraw-goal-starts) and 6 of
         // acrobot-reset (all but mc-plain-rk4).
         assert_eq!(planned.len(), 2 + 6 + 6);
-        let jobs = plan::plan(&planned, jobs::hash);
+        let jobs = plan::plan(&planned, ValidRunConfig::config_hash);
         let job = |tree: &str, experiment: &str, learner: &str| {
             jobs.iter()
                 .find(|j| {

@@ -70,15 +70,16 @@ pub struct Job<C> {
 impl<C> Job<C> {
     /// A short human name: `mc-50 cmac run 3`, with `(also acrobot-reset)` for shared runs.
     pub fn name(&self) -> String {
-        let mut name = format!("{} {} run {}", self.experiments[0], self.learner, self.run);
-        if self.experiments.len() > 1 {
-            let others: Vec<String> = self.experiments[1..]
-                .iter()
-                .map(|t| t.to_string())
-                .collect();
-            name.push_str(&format!(" (also {})", others.join(", ")));
+        let name = format!("{} {} run {}", self.experiments[0], self.learner, self.run);
+        let others: Vec<String> = self.experiments[1..]
+            .iter()
+            .map(Target::to_string)
+            .collect();
+        if others.is_empty() {
+            name
+        } else {
+            format!("{name} (also {})", others.join(", "))
         }
-        name
     }
 }
 
@@ -99,21 +100,19 @@ pub fn plan<C: Clone>(
             for run in 0..experiment.runs {
                 let config_hash = hash(config, run);
                 let key = (config_hash.clone(), learner.clone(), run);
-                if let Some(&at) = by_key.get(&key) {
-                    let job = &mut jobs[at];
-                    if !job.experiments.contains(&target) {
-                        job.experiments.push(target.clone());
-                    }
-                    continue;
-                }
-                by_key.insert(key, jobs.len());
-                jobs.push(Job {
-                    learner: learner.clone(),
-                    run,
-                    config_hash,
-                    config: config.clone(),
-                    experiments: vec![target.clone()],
+                let at = *by_key.entry(key).or_insert_with(|| {
+                    jobs.push(Job {
+                        learner: learner.clone(),
+                        run,
+                        config_hash,
+                        config: config.clone(),
+                        experiments: Vec::new(),
+                    });
+                    jobs.len() - 1
                 });
+                if !jobs[at].experiments.contains(&target) {
+                    jobs[at].experiments.push(target.clone());
+                }
             }
         }
     }
@@ -169,10 +168,7 @@ pub fn select_shard<C>(jobs: Vec<Job<C>>, shard: Option<Shard>) -> Vec<Job<C>> {
         return jobs;
     };
     let mut order: Vec<usize> = (0..jobs.len()).collect();
-    order.sort_by(|&a, &b| {
-        let (a, b) = (&jobs[a], &jobs[b]);
-        (&a.config_hash, &a.learner, a.run).cmp(&(&b.config_hash, &b.learner, b.run))
-    });
+    order.sort_by_key(|&i| (&jobs[i].config_hash, &jobs[i].learner, jobs[i].run));
     let mut keep = vec![false; jobs.len()];
     for (i, &at) in order.iter().enumerate() {
         keep[at] = i as u64 % u64::from(shard.n) == u64::from(shard.k - 1);

@@ -50,7 +50,7 @@ impl Progress {
     pub(crate) fn note(&self, text: &str) {
         match self {
             Progress::Bar(bar) => bar.println(text),
-            Progress::Lines { .. } => eprint_line(text),
+            Progress::Lines { .. } => super::note(text),
         }
     }
 
@@ -63,7 +63,7 @@ impl Progress {
             }
             Progress::Lines { total, done } => {
                 let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-                eprint_line(&format!("[{k}/{total}] {name} done in {seconds:.1} s"));
+                super::note(&format!("[{k}/{total}] {name} done in {seconds:.1} s"));
             }
         }
     }
@@ -74,9 +74,4 @@ impl Progress {
             bar.finish_and_clear();
         }
     }
-}
-
-#[allow(clippy::print_stderr)]
-fn eprint_line(text: &str) {
-    eprintln!("{text}");
 }

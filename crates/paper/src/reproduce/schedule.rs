@@ -196,20 +196,17 @@ where
         match status_of(job, layout, options) {
             Status::Complete => outcome.reused += 1,
             Status::Copy { from, record } => {
-                let transitions = if options.save_transitions {
-                    let target = &job.experiments[from];
-                    let path = layout.tree(&target.tree).transitions_path(
-                        &target.experiment,
-                        &job.learner,
-                        job.run,
-                    );
-                    Some(
-                        std::fs::read(&path)
-                            .map_err(|e| fail(format!("cannot read {}: {e}", path.display())))?,
-                    )
-                } else {
-                    None
-                };
+                let target = &job.experiments[from];
+                let path = layout.tree(&target.tree).transitions_path(
+                    &target.experiment,
+                    &job.learner,
+                    job.run,
+                );
+                let transitions = options
+                    .save_transitions
+                    .then(|| std::fs::read(&path))
+                    .transpose()
+                    .map_err(|e| fail(format!("cannot read {}: {e}", path.display())))?;
                 write_all(job, layout, *record, transitions.as_deref(), Some(from))
                     .map_err(fail)?;
                 outcome.copied += 1;

@@ -54,24 +54,16 @@ impl Target {
         jobs.iter()
             .filter(|j| j.learner == LEARNER && j.run == RUN)
             .filter_map(|job| {
-                let paths: Vec<PathBuf> = job
+                let targets = job
                     .experiments
                     .iter()
-                    .filter(|t| t.experiment == EXPERIMENT)
-                    .map(|t| {
-                        layout
-                            .tree(&t.tree)
-                            .results()
-                            .join(EXPERIMENT)
-                            .join("theorem1.json")
-                    })
+                    .filter(|t| t.experiment == EXPERIMENT);
+                let label = targets.clone().next()?.to_string();
+                let paths = targets
+                    .map(|t| layout.tree(&t.tree).results().join(EXPERIMENT))
+                    .map(|dir| dir.join("theorem1.json"))
                     .collect();
-                let label = job
-                    .experiments
-                    .iter()
-                    .find(|t| t.experiment == EXPERIMENT)?
-                    .to_string();
-                (!paths.is_empty()).then(|| Target {
+                Some(Target {
                     label,
                     config: job.config.clone(),
                     config_hash: job.config_hash.clone(),
@@ -111,10 +103,8 @@ impl Target {
 
     /// Whether the file at `path` is a complete measurement of this target.
     fn is_complete_at(&self, path: &std::path::Path) -> bool {
-        let Ok(bytes) = std::fs::read(path) else {
-            return false;
-        };
-        let Ok(v) = serde_json::from_slice::<Value>(&bytes) else {
+        let read = std::fs::read(path).ok();
+        let Some(v) = read.and_then(|bytes| serde_json::from_slice::<Value>(&bytes).ok()) else {
             return false;
         };
         // Every field of `fqi::Theorem1Report`, with one entry per iteration in the series.

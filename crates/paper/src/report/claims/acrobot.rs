@@ -62,7 +62,7 @@ pub fn c4(results: &Results) -> Claim {
                 count(ta),
                 count(te)
             );
-            Ok((residuals && early && fewest, numbers, short))
+            Ok((Verdict::of(residuals && early && fewest), numbers, short))
         })(),
     )
 }
@@ -101,7 +101,7 @@ pub fn c5(results: &Results) -> Claim {
                 num(small),
                 num(steps)
             );
-            Ok((pass, numbers, short))
+            Ok((Verdict::of(pass), numbers, short))
         })(),
     )
 }
@@ -137,7 +137,7 @@ pub fn c6(results: &Results) -> Claim {
                 num(a.ci_low),
                 num(a.ci_high)
             );
-            Ok((pass, numbers, short))
+            Ok((Verdict::of(pass), numbers, short))
         })(),
     )
 }

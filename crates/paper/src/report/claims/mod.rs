@@ -42,6 +42,11 @@ impl Verdict {
             Verdict::Reported => "reported",
         }
     }
+
+    /// [`Verdict::Pass`] if `pass`, else [`Verdict::Fail`].
+    pub(crate) fn of(pass: bool) -> Self {
+        if pass { Verdict::Pass } else { Verdict::Fail }
+    }
 }
 
 /// One judged claim.
@@ -87,21 +92,18 @@ pub fn judge_all(results: &Results) -> Vec<Claim> {
     ]
 }
 
-/// `Ok((pass, deciding numbers, the few that decide it))`, or `Err(what is missing)`.
-type Judgement = Result<(bool, String, String), String>;
+/// `Ok((verdict, deciding numbers, the few that decide it))`, or `Err(what is missing)`.
+type Judgement = Result<(Verdict, String, String), String>;
 
-fn claim(
+pub(super) fn claim(
     id: &'static str,
     experiments: &'static str,
     statement: &'static str,
     criterion: &'static str,
     judgement: Judgement,
 ) -> Claim {
-    let (numbers, short, verdict) = match judgement {
-        Ok((true, numbers, short)) => (numbers, short, Verdict::Pass),
-        Ok((false, numbers, short)) => (numbers, short, Verdict::Fail),
-        Err(missing) => (missing.clone(), String::new(), Verdict::NotRun(missing)),
-    };
+    let (verdict, numbers, short) = judgement
+        .unwrap_or_else(|missing| (Verdict::NotRun(missing.clone()), missing, String::new()));
     Claim {
         id,
         experiments,
@@ -115,12 +117,8 @@ fn claim(
 
 /// The final residual averaged over runs, short: "CMAC BR ∞".
 fn residual_short(c: &LearnerCurves) -> String {
-    let mean = mean_residuals(c);
-    format!(
-        "{} BR {}",
-        display_name(&c.learner),
-        num(mean.last().copied().unwrap_or(f64::NAN))
-    )
+    let last = c.last(Metric::Residual).mean;
+    format!("{} BR {}", display_name(&c.learner), num(last))
 }
 
 /// Final mean success rate and capped steps, short: "A-CMAC 0.9500/80.10".
@@ -133,7 +131,7 @@ fn policy_short(c: &LearnerCurves) -> String {
     )
 }
 
-fn need<'a>(
+pub(super) fn need<'a>(
     results: &'a Results,
     experiment: &str,
     learner: &str,
@@ -220,7 +218,7 @@ fn residual(c: &LearnerCurves) -> String {
     format!(
         "{} mean residual {} at the end (smallest {}, median {}; {} of {} runs diverge)",
         display_name(&c.learner),
-        num(mean.last().copied().unwrap_or(f64::NAN)),
+        num(c.last(Metric::Residual).mean),
         num(mean.iter().copied().fold(f64::INFINITY, f64::min)),
         num(last_median),
         c.diverging_runs,

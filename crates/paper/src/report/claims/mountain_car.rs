@@ -18,7 +18,7 @@ pub fn c1(results: &Results) -> Claim {
                 && !diverges(&mean_residuals(&acmac))
                 && !diverges(&mean_residuals(&aecmac));
             Ok((
-                pass,
+                Verdict::of(pass),
                 [residual(&cmac), residual(&acmac), residual(&aecmac)].join("; "),
                 [&cmac, &acmac, &aecmac].map(residual_short).join(", "),
             ))
@@ -40,7 +40,7 @@ pub fn c2(results: &Results) -> Claim {
             let good = acmac.last(Metric::StepsSuccess).mean > 17.0
                 && acmac.last(Metric::SuccessRate).mean >= HIGH_SUCCESS;
             Ok((
-                good && better(&acmac, &aecmac),
+                Verdict::of(good && better(&acmac, &aecmac)),
                 [policy(&acmac), policy(&aecmac)].join("; "),
                 format!(
                     "A-CMAC steps {}; {}",
@@ -107,7 +107,7 @@ pub fn c3(results: &Results) -> Claim {
                 "stable {s150}/{n150} vs {s50}/{n50}; {}",
                 [&cmac, &acmac, &aecmac].map(policy_short).join(", ")
             );
-            Ok((more_often && beats, numbers, short))
+            Ok((Verdict::of(more_often && beats), numbers, short))
         })(),
     )
 }

@@ -30,7 +30,7 @@ pub fn x1(results: &Results) -> Claim {
                 }
                 parts.push(part);
             }
-            Ok((pass, parts.join(" — "), shorts.join("; ")))
+            Ok((Verdict::of(pass), parts.join(" — "), shorts.join("; ")))
         })(),
     )
 }
@@ -136,7 +136,7 @@ pub fn t1(results: &Results) -> Claim {
                 num(t.max_difference_same_untouched.unwrap_or(f64::NAN)),
                 num(t.max_difference_other_untouched.unwrap_or(f64::NAN))
             );
-            Ok((theorem1_holds(t), numbers, short))
+            Ok((Verdict::of(theorem1_holds(t)), numbers, short))
         })(),
     )
 }
