@@ -121,7 +121,12 @@ struct Method {
 
 /// Runs the task: measures, then prints the table or the JSON object to standard output.
 pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
-    let repetitions = args.repetitions.unwrap_or(if args.quick { 2 } else { 5 });
+    let (repetitions, min_repetition, acrobot_n) = if args.quick {
+        (2, Duration::from_millis(5), ACROBOT_TRANSITIONS_QUICK)
+    } else {
+        (5, Duration::from_millis(300), ACROBOT_TRANSITIONS)
+    };
+    let repetitions = args.repetitions.unwrap_or(repetitions);
     if repetitions == 0 {
         return Err(Failure::input(
             "--repetitions should be at least 1, but is 0",
@@ -129,16 +134,7 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
     }
     let plan = Plan {
         repetitions,
-        min_repetition: if args.quick {
-            Duration::from_millis(5)
-        } else {
-            Duration::from_millis(300)
-        },
-    };
-    let acrobot_n = if args.quick {
-        ACROBOT_TRANSITIONS_QUICK
-    } else {
-        ACROBOT_TRANSITIONS
+        min_repetition,
     };
     let figures = measure_all(plan, acrobot_n, args.quick);
     let text = if args.json {
@@ -179,20 +175,8 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         MOUNTAIN_CAR_TRANSITIONS,
         300,
     );
-    let ac = data::problem(
-        &acrobot,
-        &LayoutParams::acrobot(),
-        data::random_policy(3),
-        acrobot_n,
-        500,
-    );
-    let swing = data::problem(
-        &acrobot,
-        &LayoutParams::acrobot(),
-        data::swing_policy,
-        acrobot_n,
-        500,
-    );
+    let [ac, swing] = [data::random_policy(3), data::swing_policy]
+        .map(|policy| data::problem(&acrobot, &LayoutParams::acrobot(), policy, acrobot_n, 500));
 
     progress("mc-150 runs (P2)");
     let mc150_full = mc150_config(LearnerKind::Cmac, quick, true);

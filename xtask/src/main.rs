@@ -49,23 +49,20 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), PaperError> = match cli.command {
         None => {
-            let mut command = Cli::command();
-            let help = command.render_help();
+            let help = Cli::command().render_help();
             #[allow(clippy::print_stdout)]
             {
                 println!("{help}");
             }
             Ok(())
         }
-        Some(command) => match command {
-            Command::Preset(args) => preset::run(&args),
-            Command::Rollout(args) => rollout::run(&args),
-            Command::Transitions(args) => transitions::run(args),
-            Command::Reproduce(args) => reproduce::reproduce(&args),
-            Command::Run(args) => reproduce::run(&args),
-            Command::Report(args) => report::run(&args),
-            Command::Bench(args) => bench::run(&args),
-        },
+        Some(Command::Preset(args)) => preset::run(&args),
+        Some(Command::Rollout(args)) => rollout::run(&args),
+        Some(Command::Transitions(args)) => transitions::run(args),
+        Some(Command::Reproduce(args)) => reproduce::reproduce(&args),
+        Some(Command::Run(args)) => reproduce::run(&args),
+        Some(Command::Report(args)) => report::run(&args),
+        Some(Command::Bench(args)) => bench::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -101,10 +101,11 @@ pub(crate) fn default_out(sub: &str) -> PathBuf {
     }
 }
 
-/// The reproduction's options from the shared flags.
-fn options(common: &CommonArgs, out: PathBuf) -> Options {
+/// The reproduction's options from the shared flags, writing to `target/<default>` without
+/// `--out`.
+fn options(common: &CommonArgs, default: &str) -> Options {
     Options {
-        out,
+        out: common.out.clone().unwrap_or_else(|| default_out(default)),
         threads: common.jobs.map_or_else(
             || std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
             |n| n as usize,
@@ -127,13 +128,11 @@ pub(crate) fn reproduce(args: &ReproduceArgs) -> Result<(), PaperError> {
     if args.quick {
         note(QUICK_NOTICE);
     }
-    let out = args
-        .common
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out(if args.quick { QUICK_OUT } else { "reproduce" }));
-    let summary =
-        fqi_paper::reproduce::reproduce(&experiments, args.ablations, &options(&args.common, out))?;
+    let options = options(
+        &args.common,
+        if args.quick { QUICK_OUT } else { "reproduce" },
+    );
+    let summary = fqi_paper::reproduce::reproduce(&experiments, args.ablations, &options)?;
     crate::report::print_summary(&summary);
     Ok(())
 }
@@ -146,16 +145,9 @@ pub(crate) fn reproduce(args: &ReproduceArgs) -> Result<(), PaperError> {
 pub(crate) fn run(args: &RunArgs) -> Result<(), PaperError> {
     let learners = learner_filter(&args.common.learners)?;
     let experiment = experiments::from_file(&args.config, &learners)?;
-    let out = args
-        .common
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out("run"));
-    let summary = fqi_paper::reproduce::reproduce(
-        std::slice::from_ref(&experiment),
-        false,
-        &options(&args.common, out),
-    )?;
+    let options = options(&args.common, "run");
+    let summary =
+        fqi_paper::reproduce::reproduce(std::slice::from_ref(&experiment), false, &options)?;
     crate::report::print_summary(&summary);
     Ok(())
 }

@@ -68,20 +68,15 @@ fn parse_state(text: &str) -> Result<Vec<f64>, PaperError> {
         .enumerate()
         .map(|(k, word)| {
             let word = word.trim();
-            let value: f64 = word.parse().map_err(|_| {
-                PaperError::input(format!(
-                    "--state value {} should be a number, but is {word:?}",
-                    k + 1
-                ))
-            })?;
-            if value.is_finite() {
-                Ok(value)
-            } else {
-                Err(PaperError::input(format!(
-                    "--state value {} should be finite, but is {word}",
-                    k + 1
-                )))
-            }
+            let should = match word.parse::<f64>() {
+                Ok(value) if value.is_finite() => return Ok(value),
+                Ok(_) => format!("be finite, but is {word}"),
+                Err(_) => format!("be a number, but is {word:?}"),
+            };
+            Err(PaperError::input(format!(
+                "--state value {} should {should}",
+                k + 1
+            )))
         })
         .collect()
 }

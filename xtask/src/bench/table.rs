@@ -191,16 +191,10 @@ pub(super) fn table(f: &Figures) -> String {
     let ratio = |reference: &str, fast: &str, problem: &str| {
         f.get(&format!("{reference}_{problem}")) / f.get(&format!("{fast}_{problem}"))
     };
-    let [lms, targets] = [
-        ("reference_lms_ns_per_pattern", "lms_ns_per_pattern"),
-        (
-            "reference_target_ns_per_transition",
-            "target_ns_per_transition",
-        ),
-    ]
-    .map(|(reference, fast)| {
-        ["acrobot", "acrobot_swing", "mountain_car"].map(|p| ratio(reference, fast, p))
-    });
+    // The plain rules' LMS fit and target pass against the fast ones (LEARNER_STEMS 3 and 0, 4
+    // and 2).
+    let [lms, targets] = [(3, 0), (4, 2)]
+        .map(|(plain, fast)| PROBLEMS.map(|p| ratio(LEARNER_STEMS[plain], LEARNER_STEMS[fast], p)));
     let _ = writeln!(
         s,
         "\nratios in this run: plain/fast LMS {:.2}x (acrobot), {:.2}x (swing), {:.2}x (mountain car); \
