@@ -289,9 +289,7 @@ fn commented(name: &str, text: &str) -> String {
                 if let Some(comment) = key_comment(t, key) {
                     comment_lines(out, &comment);
                 }
-                out.push_str("# ");
-                out.push_str(example);
-                out.push('\n');
+                comment_lines(out, example);
             }
         }
     };
@@ -307,14 +305,9 @@ fn commented(name: &str, text: &str) -> String {
                 comment_lines(&mut out, &comment);
             }
             table = header.to_owned();
-            out.push_str(line);
-            out.push('\n');
+        } else if line.trim().is_empty() {
             continue;
-        }
-        if line.trim().is_empty() {
-            continue;
-        }
-        if let Some(key) = key_of(line) {
+        } else if let Some(key) = key_of(line) {
             let first_learner = !table.starts_with("learners")
                 || !present.iter().any(|(t, k)| *t == table && k == key);
             if first_learner && let Some(comment) = key_comment(&table, key) {

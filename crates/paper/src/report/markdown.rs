@@ -142,13 +142,8 @@ fn write_last_evaluation(md: &mut String, results: &Results, profiles: &[(String
          (failures at the limit) | Bellman residual, median | transitions |\n\
          |---|---|---|---|---|---|---|---|"
     );
-    for e in &results.experiments {
-        let custom = profiles
-            .iter()
-            .any(|(id, p)| *id == e.id && *p == Profile::Custom);
-        if !custom {
-            continue;
-        }
+    let custom = |e: &&Experiment| profiles.contains(&(e.id.clone(), Profile::Custom));
+    for e in results.experiments.iter().filter(custom) {
         for l in &e.learners {
             let c = LearnerCurves::of(l);
             let _ = writeln!(
@@ -272,10 +267,9 @@ fn write_present(md: &mut String, results: &Results) {
 }
 
 fn write_claims(md: &mut String, claims: &[Claim]) {
-    let _ = writeln!(md, "## Claims\n");
     let _ = writeln!(
         md,
-        "| claim | experiments | verdict | deciding numbers |\n|---|---|---|---|"
+        "## Claims\n\n| claim | experiments | verdict | deciding numbers |\n|---|---|---|---|"
     );
     for c in claims {
         let _ = writeln!(
@@ -328,10 +322,9 @@ fn grouped_transitions(e: &Experiment, learner: &str) -> BTreeMap<u64, (Stat, (f
 }
 
 fn write_transitions(md: &mut String, results: &Results) {
-    let _ = writeln!(md, "## Transitions collected\n");
     let _ = writeln!(
         md,
-        "### Table I (`acrobot`): cumulative episodes → transitions\n"
+        "## Transitions collected\n\n### Table I (`acrobot`): cumulative episodes → transitions\n"
     );
     match results.experiment("acrobot") {
         None => {
@@ -365,11 +358,9 @@ fn write_transitions(md: &mut String, results: &Results) {
     }
     let _ = writeln!(
         md,
-        "### Mountain car and `acrobot-large`: transitions after the last round\n"
-    );
-    let _ = writeln!(
-        md,
-        "| experiment | learner | episodes | transitions, mean over runs (min – max) | paper |\n|---|---|---|---|---|"
+        "### Mountain car and `acrobot-large`: transitions after the last round\n\n\
+         | experiment | learner | episodes | transitions, mean over runs (min – max) | paper |\n\
+         |---|---|---|---|---|"
     );
     for (id, paper) in PAPER_TRANSITIONS {
         let Some(e) = results.experiment(id) else {

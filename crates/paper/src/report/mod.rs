@@ -118,16 +118,15 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
     let readings = if out.join(ABLATIONS_DIR).is_dir() {
         let judged = ablations::judge_readings(out, &results)?;
         let mut drawn = Vec::new();
-        for id in EXPERIMENTS {
-            let run = judged.iter().any(|j| {
+        let run = |id: &&str| {
+            judged.iter().any(|j| {
                 j.reading.applies_to(id)
                     && j.results
                         .experiment(id)
                         .is_some_and(|e| !e.learners.is_empty())
-            });
-            if !run {
-                continue;
-            }
+            })
+        };
+        for id in EXPERIMENTS.into_iter().filter(run) {
             let svg = ablations::render(&judged, id).map_err(|e| {
                 PaperError::failed(format!("cannot draw {id}/{}: {e}", ablations::FIGURE))
             })?;

@@ -66,13 +66,11 @@ impl Stat {
     /// The statistics of `values` (at least one).
     pub fn of(values: &[f64]) -> Self {
         let n = values.len();
-        let mut sorted = values.to_vec();
         // Non-finite values are read as +∞ so that the order is total.
-        for v in &mut sorted {
-            if !v.is_finite() {
-                *v = f64::INFINITY;
-            }
-        }
+        let mut sorted: Vec<f64> = values
+            .iter()
+            .map(|&v| if v.is_finite() { v } else { f64::INFINITY })
+            .collect();
         sorted.sort_by(f64::total_cmp);
         let finite = sorted.iter().all(|v| v.is_finite());
         let (mean, std) = if n == 0 {

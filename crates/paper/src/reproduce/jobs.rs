@@ -3,7 +3,6 @@
 use fqi::{Experiment, RunData, RunOutcome, ValidRunConfig};
 
 use super::plan::{Job, PlannedExperiment};
-use super::schedule::Computed;
 
 /// The planner's view of checked experiments.
 pub(crate) fn planned(experiments: &[Experiment]) -> Vec<PlannedExperiment<ValidRunConfig>> {
@@ -40,13 +39,4 @@ pub(crate) fn compute(job: &Job<ValidRunConfig>) -> Result<RunData, String> {
 pub(crate) fn compute_cmac(job: &Job<ValidRunConfig>) -> Result<RunOutcome, String> {
     fqi::fitted_q_iteration(&job.config, job.run, &job.experiments[0].experiment)
         .map_err(|e| format!("the run {} failed: {e}", job.name()))
-}
-
-/// What the scheduler keeps of a run: its result and, when `save_transitions` is set, its final
-/// transition set.
-pub(crate) fn computed(outcome: RunData, save_transitions: bool) -> Computed {
-    Computed {
-        record: outcome.result,
-        transitions: save_transitions.then_some(outcome.transitions),
-    }
 }

@@ -130,24 +130,16 @@ fn run_experiments(
         out.display()
     ));
     let layout = store::Layout::new(out);
-    let options = schedule::Options {
-        threads,
-        fresh: options.fresh,
-        save_transitions: options.save_transitions,
-    };
     let t1 = theorem1::Target::find(experiments, &jobs, &layout);
     let measured: Vec<AtomicBool> = t1.iter().map(|_| AtomicBool::new(false)).collect();
-    let outcome = schedule::execute(&jobs, &layout, &options, |job| {
+    let outcome = schedule::execute(&jobs, &layout, options, |job| {
         let targets: Vec<_> = t1
             .iter()
             .zip(&measured)
             .filter(|(t, _)| t.is_job(job))
             .collect();
         if targets.is_empty() {
-            return Ok(jobs::computed(
-                jobs::compute(job)?,
-                options.save_transitions,
-            ));
+            return jobs::compute(job);
         }
         // T1 measures the CMAC's own outcome (its Q-function and encoded transitions).
         let outcome = jobs::compute_cmac(job)?;
@@ -157,7 +149,7 @@ fn run_experiments(
             }
             measured.store(true, Ordering::SeqCst);
         }
-        Ok(jobs::computed(outcome.into(), options.save_transitions))
+        Ok(outcome.into())
     })?;
     note(&format!(
         "{} runs computed, {} already complete, {} copied from a shared run; results in {}",

@@ -8,33 +8,13 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use fqi::RunResult;
-use fqi_transitions::TransitionSet;
+use fqi::{RunData, RunResult};
 
+use super::Options;
 use super::plan::Job;
 use super::progress::Progress;
 use super::store::{self, Layout};
 use crate::PaperError;
-
-/// How to run the jobs.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Options {
-    /// Threads in the pool (`--jobs`), at least 1.
-    pub(crate) threads: usize,
-    /// Ignore existing results (`--fresh`).
-    pub(crate) fresh: bool,
-    /// Store each run's final transition set beside its result (`--save-transitions`).
-    pub(crate) save_transitions: bool,
-}
-
-/// What a job computes: its result and, on request, its final transition set.
-#[derive(Debug)]
-pub(crate) struct Computed {
-    /// The result (its experiment is rewritten for each experiment of the job).
-    pub(crate) record: RunResult,
-    /// The final transition set, when `--save-transitions` asked for it.
-    pub(crate) transitions: Option<TransitionSet>,
-}
 
 /// What [`execute`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -158,7 +138,9 @@ fn refuse_foreign<C>(
     )))
 }
 
-/// Runs `jobs`: skips complete ones, copies shared ones, computes the rest with `compute`.
+/// Runs `jobs` with `options` (its `out` and `shard` are the caller's): skips complete ones,
+/// copies shared ones, computes the rest with `compute` (the result's experiment is rewritten for
+/// each experiment of the job; its final transition set is stored with `--save-transitions`).
 ///
 /// # Errors
 /// [`PaperError::Input`] (before anything is written) when a complete result of another configuration
@@ -173,7 +155,7 @@ pub(crate) fn execute<C, F>(
 ) -> Result<Outcome, PaperError>
 where
     C: Sync,
-    F: Fn(&Job<C>) -> Result<Computed, String> + Sync,
+    F: Fn(&Job<C>) -> Result<RunData, String> + Sync,
 {
     let fail = |message: String| PaperError::Failed(message);
     refuse_foreign(jobs, layout, options)?;
@@ -242,13 +224,14 @@ where
             let result = catch_unwind(AssertUnwindSafe(|| compute(job)))
                 .unwrap_or_else(|_| Err(format!("the run {} panicked", job.name())))
                 .and_then(|out| {
-                    let transitions = match (&out.transitions, options.save_transitions) {
-                        (Some(set), true) => Some(set.to_bytes().map_err(|e| {
+                    let transitions = options
+                        .save_transitions
+                        .then(|| out.transitions.to_bytes())
+                        .transpose()
+                        .map_err(|e| {
                             format!("cannot encode the transitions of {}: {e}", job.name())
-                        })?),
-                        _ => None,
-                    };
-                    write_all(job, layout, out.record, transitions.as_deref(), None)
+                        })?;
+                    write_all(job, layout, out.result, transitions.as_deref(), None)
                 });
             match result {
                 Ok(()) => {
@@ -292,13 +275,15 @@ mod tests {
     use crate::store::{scratch, shared_jobs};
 
     /// A real run of the job, through `fqi`.
-    fn run(job: &Job<ValidRunConfig>) -> Result<Computed, String> {
-        jobs::compute(job).map(|o| jobs::computed(o, false))
+    fn run(job: &Job<ValidRunConfig>) -> Result<RunData, String> {
+        jobs::compute(job)
     }
 
     fn options(threads: usize) -> Options {
         Options {
+            out: PathBuf::new(),
             threads,
+            shard: None,
             fresh: false,
             save_transitions: false,
         }
@@ -399,7 +384,7 @@ mod tests {
         };
         let damaged_tree = raw(&dir);
         let refused = execute(&shared_jobs(), &layout, &options(2), |job| {
-            let computed: Result<Computed, String> = Err(format!("{} computed", job.name()));
+            let computed: Result<RunData, String> = Err(format!("{} computed", job.name()));
             computed
         })
         .unwrap_err();

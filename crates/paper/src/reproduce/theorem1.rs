@@ -143,16 +143,15 @@ impl Target {
     pub(crate) fn measure(&self, outcome: &RunOutcome) -> Result<(), String> {
         let report = fqi::theorem1_check(outcome, ITERATIONS, AMPLITUDE, self.seed)
             .map_err(|e| format!("the Theorem 1 check on {EXPERIMENT} failed: {e}"))?;
-        let mut v = serde_json::to_value(&report)
-            .map_err(|e| format!("cannot encode the Theorem 1 report: {e}"))?;
+        let encoding = |e: serde_json::Error| format!("cannot encode the Theorem 1 report: {e}");
+        let mut v = serde_json::to_value(&report).map_err(encoding)?;
         if let Value::Object(fields) = &mut v {
             fields.insert("config_hash".into(), self.config_hash.clone().into());
             fields.insert("n_iterations".into(), ITERATIONS.into());
             fields.insert("amplitude".into(), AMPLITUDE.into());
             fields.insert("seed".into(), self.seed.into());
         }
-        let mut bytes = serde_json::to_vec_pretty(&v)
-            .map_err(|e| format!("cannot encode the Theorem 1 report: {e}"))?;
+        let mut bytes = serde_json::to_vec_pretty(&v).map_err(encoding)?;
         bytes.push(b'\n');
         for path in &self.paths {
             store::write_atomic(path, &bytes)?;

@@ -158,10 +158,10 @@ pub(crate) const REPORT: &str = "ABLATIONS.md";
 /// default tree's report can be written and published without the readings' trees.
 pub(crate) fn report(judged: &[Judged], experiments: &[String]) -> String {
     let mut md = String::new();
-    let _ = writeln!(md, "# Ablation report: Fitted Q Iteration with CMACs\n");
     let _ = writeln!(
         md,
-        "Each reading sets one choice that the paper leaves open to its alternative, everything \
+        "# Ablation report: Fitted Q Iteration with CMACs\n\n\
+         Each reading sets one choice that the paper leaves open to its alternative, everything \
          else at the default of model.md (`cargo xtask reproduce --ablations`). `default` is \
          the tree of [REPORT.md](REPORT.md); reading r's runs are under \
          `ablations/<r>/results/`, and a run that a reading does not change is the default's, \
@@ -172,11 +172,8 @@ pub(crate) fn report(judged: &[Judged], experiments: &[String]) -> String {
          or the reading does not apply to it, \"not run\" when a result is missing, \"n/a\" for X1 \
          under `aecmac-exact-means` (it would compare the exact-mean CMAC with itself). The \
          figure beside each table compares the readings' final success rate and capped steps per \
-         learner, with 95% intervals over runs.\n"
-    );
-    let _ = writeln!(
-        md,
-        "| reading | what changes | experiments |\n|---|---|---|"
+         learner, with 95% intervals over runs.\n\n\
+         | reading | what changes | experiments |\n|---|---|---|"
     );
     for r in READINGS {
         let _ = writeln!(
@@ -190,10 +187,9 @@ pub(crate) fn report(judged: &[Judged], experiments: &[String]) -> String {
     md.push('\n');
     let ids = claim_ids();
     for experiment in EXPERIMENTS {
-        let _ = writeln!(md, "## {experiment}\n");
         let _ = writeln!(
             md,
-            "| reading | {} |\n|---|{}",
+            "## {experiment}\n\n| reading | {} |\n|---|{}",
             ids.join(" | "),
             "---|".repeat(ids.len())
         );

@@ -153,11 +153,7 @@ pub fn num(x: f64) -> String {
     if x.is_nan() {
         "n/a".to_owned()
     } else if x.is_infinite() {
-        if x > 0.0 {
-            "∞".to_owned()
-        } else {
-            "−∞".to_owned()
-        }
+        (if x > 0.0 { "∞" } else { "−∞" }).to_owned()
     } else if x != 0.0 && (x.abs() >= 1e5 || x.abs() < 1e-3) {
         format!("{x:.3e}")
     } else if x.abs() >= 100.0 {

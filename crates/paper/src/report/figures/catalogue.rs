@@ -209,7 +209,8 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
     let figures = paper_descriptions(experiment);
     let [steps, success, residual] = paper_figures(experiment, &figures);
     let [steps_fig, success_fig, residual_fig] = figures;
-    let spec = |file, what, paper, paper_figure, metric, center, y_label, log| FigureSpec {
+    // The residuals are drawn on a log axis, everything else on a linear one.
+    let spec = |file, what, paper, paper_figure, metric, center, y_label| FigureSpec {
         file,
         what,
         paper,
@@ -217,7 +218,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
         metric,
         center,
         y_label,
-        log,
+        log: metric == Metric::Residual,
         x_label: ITERATION,
     };
     let mut specs = vec![
@@ -229,7 +230,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::StepsSuccess,
             Center::Mean,
             "mean steps of successful test episodes",
-            false,
         ),
         spec(
             "steps-capped.svg",
@@ -239,7 +239,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::StepsCapped,
             Center::Mean,
             "mean steps (failures count as the limit)",
-            false,
         ),
         spec(
             "success.svg",
@@ -249,7 +248,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::SuccessRate,
             Center::Mean,
             "fraction of test episodes reaching the goal",
-            false,
         ),
         spec(
             "residual-mean.svg",
@@ -259,7 +257,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::Residual,
             Center::Mean,
             "Bellman residual (log scale)",
-            true,
         ),
         spec(
             "residual-median.svg",
@@ -269,7 +266,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::Residual,
             Center::Median,
             "Bellman residual (log scale)",
-            true,
         ),
     ];
     if crate::experiments::ERNST_CAR.contains(&experiment) {
