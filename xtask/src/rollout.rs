@@ -64,38 +64,39 @@ fn trajectory<P: Plant<D>, const D: usize>(
 }
 
 fn parse_state(text: &str) -> Result<Vec<f64>, PaperError> {
-    text.split(',')
-        .enumerate()
-        .map(|(k, word)| {
-            let word = word.trim();
-            let should = match word.parse::<f64>() {
-                Ok(value) if value.is_finite() => return Ok(value),
-                Ok(_) => format!("be finite, but is {word}"),
-                Err(_) => format!("be a number, but is {word:?}"),
-            };
-            Err(PaperError::input(format!(
-                "--state value {} should {should}",
-                k + 1
-            )))
-        })
-        .collect()
+    parse_list(text, "--state value", |word| match word.parse::<f64>() {
+        Ok(value) if value.is_finite() => Ok(value),
+        Ok(_) => Err(format!("be finite, but is {word}")),
+        Err(_) => Err(format!("be a number, but is {word:?}")),
+    })
 }
 
 fn parse_actions(text: &str, n_actions: usize) -> Result<Vec<usize>, PaperError> {
     if text.trim().is_empty() {
         return Ok(Vec::new());
     }
+    parse_list(text, "--actions entry", |word| {
+        match word.parse::<usize>() {
+            Ok(a) if a < n_actions => Ok(a),
+            _ => Err(format!(
+                "be an action index in 0..{n_actions}, but is {word:?}"
+            )),
+        }
+    })
+}
+
+/// The comma-separated entries of `text`, each trimmed and parsed by `parse`, whose error says
+/// what the entry should be; the message names the entry as `<what> <k>` (1-based).
+fn parse_list<T>(
+    text: &str,
+    what: &str,
+    parse: impl Fn(&str) -> Result<T, String>,
+) -> Result<Vec<T>, PaperError> {
     text.split(',')
         .enumerate()
         .map(|(k, word)| {
-            let word = word.trim();
-            match word.parse::<usize>() {
-                Ok(a) if a < n_actions => Ok(a),
-                _ => Err(PaperError::input(format!(
-                    "--actions entry {} should be an action index in 0..{n_actions}, but is {word:?}",
-                    k + 1
-                ))),
-            }
+            parse(word.trim())
+                .map_err(|should| PaperError::input(format!("{what} {} should {should}", k + 1)))
         })
         .collect()
 }

@@ -74,12 +74,8 @@ pub fn inspect(path: &Path, set: &TransitionSet, form: Form) -> String {
         Form::Binary => writeln!(out, "format: fqt version {FORMAT_VERSION}"),
         Form::Csv => writeln!(out, "format: csv"),
     };
-    let plant = if set.plant().is_empty() {
-        "(unknown)"
-    } else {
-        set.plant()
-    };
-    let _ = writeln!(out, "plant: {plant}");
+    let plant = Some(set.plant()).filter(|p| !p.is_empty());
+    let _ = writeln!(out, "plant: {}", plant.unwrap_or("(unknown)"));
     for (name, value) in set.plant_params() {
         let _ = writeln!(out, "  {name} = {value}");
     }

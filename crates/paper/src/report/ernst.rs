@@ -114,23 +114,18 @@ fn reproduces(results: &Results, id: &'static str, learner: &str, row: usize) ->
             let difference = (theirs - s.mean).abs();
             let within = difference <= tolerance;
             pass &= within;
+            let (ours, theirs) = (num(s.mean), num(theirs));
             numbers.push(format!(
-                "{} episodes: ours {} (sd {}, {} runs), Ernst et al. {}, |difference| {} {} {}",
+                "{} episodes: ours {ours} (sd {}, {} runs), Ernst et al. {theirs}, |difference| {} \
+                 {} {}",
                 count(EPISODES[i] as f64),
-                num(s.mean),
                 num(s.std),
                 s.runs,
-                num(theirs),
                 num(difference),
                 if within { "≤" } else { ">" },
                 num(tolerance)
             ));
-            short.push(format!(
-                "{}: {} vs {}",
-                EPISODES[i],
-                num(s.mean),
-                num(theirs)
-            ));
+            short.push(format!("{}: {ours} vs {theirs}", EPISODES[i]));
         }
         Ok((Verdict::of(pass), numbers.join("; "), short.join(", ")))
     });

@@ -8,7 +8,7 @@ use super::claims::{Claim, Verdict, count, final_transitions, num};
 use super::curves::{LearnerCurves, Metric};
 use super::figures::figure_specs;
 use super::load::{Experiment, Results, defined};
-use super::profile::{Profile, QUICK_NOTICE};
+use super::profile::QUICK_NOTICE;
 use super::stats::{Stat, positive_mean_interval};
 use crate::experiments::{display_name, learner_rank};
 
@@ -32,7 +32,8 @@ const PAPER_TRANSITIONS: [(&str, &str); 3] = [
     ("acrobot-large", "≈242,720"),
 ];
 
-/// The whole `REPORT.md`; `profiles` gives each experiment's profile, `ernst` is the section of
+/// The whole `REPORT.md`; `quick` and `custom` are the experiments of the quick profile and of
+/// the user's own (see [`super::profile::Profile`]), `ernst` is the section of
 /// Ernst et al.'s benchmark when it ran, and `ablations` whether readings were run (their report
 /// is `ABLATIONS.md`, which a short section "Ablations" points to).
 ///
@@ -42,32 +43,29 @@ const PAPER_TRANSITIONS: [(&str, &str); 3] = [
 /// preset get their last evaluation in a section of their own.
 pub(crate) fn report_markdown(
     results: &Results,
-    profiles: &[(String, Profile)],
+    quick: &[String],
+    custom: &[String],
     claims: &[Claim],
     ernst: Option<&str>,
     ablations: bool,
 ) -> String {
-    let ids = |wanted: Profile| -> Vec<String> {
-        profiles
-            .iter()
-            .filter(|(_, p)| *p == wanted)
-            .map(|(id, _)| format!("`{id}`"))
-            .collect()
+    let ticked = |ids: &[String]| -> String {
+        let ids: Vec<String> = ids.iter().map(|id| format!("`{id}`")).collect();
+        ids.join(", ")
     };
-    let (quick, custom) = (ids(Profile::Quick), ids(Profile::Custom));
     let mut md = String::new();
-    if !profiles.is_empty() && custom.len() == profiles.len() {
-        let _ = writeln!(md, "# Experiment report: {}\n", custom.join(", "));
+    if !custom.is_empty() && custom.len() == results.experiments.len() {
         let _ = writeln!(
             md,
-            "Written by `cargo xtask report` from the {} run files under `results/` (all shards \
+            "# Experiment report: {}\n\nWritten by `cargo xtask report` from the {} run files under `results/` (all shards \
              present are merged): the settings of the experiment, its last evaluation, its test \
              starts and its curves. It is not a preset of the paper (`cargo xtask preset NAME` \
              prints those), so none of the paper's claims is judged here.\n",
+            ticked(custom),
             results.n_runs()
         );
         write_present(&mut md, results);
-        write_last_evaluation(&mut md, results, profiles);
+        write_last_evaluation(&mut md, results, custom);
         write_test_starts(&mut md, results);
         write_settings(&mut md, results);
         write_figures(&mut md, results);
@@ -80,7 +78,7 @@ pub(crate) fn report_markdown(
             md,
             "**{QUICK_NOTICE}** ({}: `cargo xtask reproduce --quick`; the paper's scale is \
              `cargo xtask reproduce`).\n",
-            quick.join(", ")
+            ticked(quick)
         );
     }
     let _ = writeln!(
@@ -95,7 +93,7 @@ pub(crate) fn report_markdown(
             md,
             "Not a preset of the paper, so not judged by its claims: {} (see \"Experiments of \
              your own\").\n",
-            custom.join(", ")
+            ticked(custom)
         );
     }
     write_present(&mut md, results);
@@ -107,7 +105,7 @@ pub(crate) fn report_markdown(
     }
     if !custom.is_empty() {
         let _ = writeln!(md, "## Experiments of your own\n");
-        write_last_evaluation(&mut md, results, profiles);
+        write_last_evaluation(&mut md, results, custom);
     }
     write_settings(&mut md, results);
     write_figures(&mut md, results);
@@ -133,7 +131,7 @@ pub(super) fn with_interval(s: &Stat) -> String {
 }
 
 /// Per learner of the experiments that are not a preset: the last evaluation and residual.
-fn write_last_evaluation(md: &mut String, results: &Results, profiles: &[(String, Profile)]) {
+fn write_last_evaluation(md: &mut String, results: &Results, custom: &[String]) {
     let _ = writeln!(
         md,
         "### Last evaluation\n\nMeans over runs at the last evaluation point, with 95% intervals; \
@@ -142,8 +140,11 @@ fn write_last_evaluation(md: &mut String, results: &Results, profiles: &[(String
          (failures at the limit) | Bellman residual, median | transitions |\n\
          |---|---|---|---|---|---|---|---|"
     );
-    let custom = |e: &&Experiment| profiles.contains(&(e.id.clone(), Profile::Custom));
-    for e in results.experiments.iter().filter(custom) {
+    for e in results
+        .experiments
+        .iter()
+        .filter(|e| custom.contains(&e.id))
+    {
         for l in &e.learners {
             let c = LearnerCurves::of(l);
             let _ = writeln!(
@@ -485,15 +486,14 @@ fn write_figures(md: &mut String, results: &Results) {
     {
         let _ = writeln!(md, "### `{}`\n", e.id);
         for spec in figure_specs(&e.id) {
-            match spec.paper_figure {
-                Some(paper) => {
-                    let _ = writeln!(md, "#### Paper {}: {}\n", paper.number, spec.what);
-                    let _ = writeln!(md, "{}\n", paper.description);
-                }
-                None => {
-                    let _ = writeln!(md, "#### {} ({})\n", capitalised(spec.what), spec.paper);
-                }
-            }
+            let _ = match spec.paper_figure {
+                Some(paper) => writeln!(
+                    md,
+                    "#### Paper {}: {}\n\n{}\n",
+                    paper.number, spec.what, paper.description
+                ),
+                None => writeln!(md, "#### {} ({})\n", capitalised(spec.what), spec.paper),
+            };
             let _ = writeln!(
                 md,
                 "![{}]({}/{})\n\n{}\n",

@@ -154,7 +154,8 @@ pub fn write_report(out: &Path) -> Result<ReportSummary, PaperError> {
         &report,
         markdown::report_markdown(
             &results,
-            &profiles,
+            &quick,
+            &custom,
             &claims,
             ernst_section.as_deref(),
             ablation_report.is_some(),

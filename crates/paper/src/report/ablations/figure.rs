@@ -2,10 +2,10 @@
 //! default's.
 
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::text_anchor::HPos;
 
 use super::*;
-use crate::report::figures::{Area, err, legend_entry};
+use crate::report::figures::{Area, err, legend_entry, text};
 
 /// One reading's row of the figure: per learner, its final success rate and capped steps.
 struct Row {
@@ -160,14 +160,7 @@ fn panel(
             } else {
                 row.reading.to_owned()
             };
-            area.draw(&Text::new(
-                label,
-                (px - 8, py),
-                ("sans-serif", 13)
-                    .into_text_style(area)
-                    .pos(Pos::new(HPos::Right, VPos::Center)),
-            ))
-            .map_err(err)?;
+            text(area, label, (px - 8, py), 13, HPos::Right)?;
         }
         for l in &row.learners {
             let j = learners.iter().position(|x| *x == l.0).unwrap_or(0);

@@ -43,24 +43,17 @@ pub fn c4(results: &Results) -> Claim {
             let t = |l: &str| need(results, "acrobot", l).map(final_transitions);
             let (tc, ta, te) = (t("cmac")?, t("acmac")?, t("aecmac")?);
             let fewest = ta < tc && ta < te;
+            let (lowest, [tc, ta, te]) = (num(lowest), [tc, ta, te].map(count));
             let numbers = format!(
-                "{}; {}; {}; A-CMAC lowest mean success rate from N = {from}: {}; final transitions \
-                 CMAC {}, A-CMAC {}, AE-CMAC {} (paper 123,304, 63,230, 157,861)",
+                "{}; {}; {}; A-CMAC lowest mean success rate from N = {from}: {lowest}; final \
+                 transitions CMAC {tc}, A-CMAC {ta}, AE-CMAC {te} (paper 123,304, 63,230, 157,861)",
                 residual(&cmac),
                 residual(&acmac),
                 residual(&aecmac),
-                num(lowest),
-                count(tc),
-                count(ta),
-                count(te)
             );
             let short = format!(
-                "{}; A-CMAC min success {}; transitions {}/{}/{}",
+                "{}; A-CMAC min success {lowest}; transitions {tc}/{ta}/{te}",
                 [&cmac, &acmac, &aecmac].map(residual_short).join(", "),
-                num(lowest),
-                count(tc),
-                count(ta),
-                count(te)
             );
             Ok((Verdict::of(residuals && early && fewest), numbers, short))
         })(),
@@ -86,21 +79,14 @@ pub fn c5(results: &Results) -> Claim {
             let small = small_cmac.last(Metric::StepsCapped).mean;
             let steps = acmac.last(Metric::StepsSuccess).mean;
             let pass = large <= 0.5 * small && (44.0..=66.0).contains(&steps);
+            let [large, small, steps] = [large, small, steps].map(num);
             let numbers = format!(
-                "CMAC capped steps: acrobot-large {}, acrobot {}; acrobot-large {}; acrobot {}; \
-                 A-CMAC steps {} (paper ≈55)",
-                num(large),
-                num(small),
+                "CMAC capped steps: acrobot-large {large}, acrobot {small}; acrobot-large {}; \
+                 acrobot {}; A-CMAC steps {steps} (paper ≈55)",
                 policy(&large_cmac),
                 policy(&small_cmac),
-                num(steps)
             );
-            let short = format!(
-                "CMAC capped {} vs {}; A-CMAC steps {}",
-                num(large),
-                num(small),
-                num(steps)
-            );
+            let short = format!("CMAC capped {large} vs {small}; A-CMAC steps {steps}");
             Ok((Verdict::of(pass), numbers, short))
         })(),
     )
@@ -121,22 +107,15 @@ pub fn c6(results: &Results) -> Claim {
             let a = acmac.last(Metric::StepsCapped);
             let pass = reset.last(Metric::SuccessRate).mean >= acmac.last(Metric::SuccessRate).mean
                 && r.ci_high < a.ci_low;
+            let [r_low, r_high, a_low, a_high] =
+                [r.ci_low, r.ci_high, a.ci_low, a.ci_high].map(num);
             let numbers = format!(
-                "{}; {}; capped steps 95% intervals [{}, {}] vs [{}, {}]",
+                "{}; {}; capped steps 95% intervals [{r_low}, {r_high}] vs [{a_low}, {a_high}]",
                 policy(&reset),
                 policy(&acmac),
-                num(r.ci_low),
-                num(r.ci_high),
-                num(a.ci_low),
-                num(a.ci_high)
             );
-            let short = format!(
-                "capped [{}, {}] vs [{}, {}]",
-                num(r.ci_low),
-                num(r.ci_high),
-                num(a.ci_low),
-                num(a.ci_high)
-            );
+            let short = format!("capped [{r_low}, {r_high}] vs [{a_low}, {a_high}]");
+
             Ok((Verdict::of(pass), numbers, short))
         })(),
     )

@@ -80,16 +80,7 @@ impl Claim {
 
 /// All claims, in model.md §6's order.
 pub fn judge_all(results: &Results) -> Vec<Claim> {
-    vec![
-        c1(results),
-        c2(results),
-        c3(results),
-        c4(results),
-        c5(results),
-        c6(results),
-        x1(results),
-        t1(results),
-    ]
+    Vec::from([c1, c2, c3, c4, c5, c6, x1, t1].map(|judge| judge(results)))
 }
 
 /// `Ok((verdict, deciding numbers, the few that decide it))`, or `Err(what is missing)`.

@@ -113,29 +113,34 @@ pub fn t1(results: &Results) -> Claim {
                 .experiment("mc-50")
                 .and_then(|e| e.theorem1.as_ref())
                 .ok_or_else(|| "no results/mc-50/theorem1.json".to_owned())?;
-            let last = |r: &[f64]| r.last().copied().unwrap_or(f64::NAN);
+            let (zero, random) = (&t.residuals_from_zero, &t.residuals_from_random);
+            let [
+                zero_first,
+                zero_last,
+                random_first,
+                random_last,
+                same,
+                other,
+            ] = [
+                zero.first().copied(),
+                zero.last().copied(),
+                random.first().copied(),
+                random.last().copied(),
+                t.max_difference_same_untouched,
+                t.max_difference_other_untouched,
+            ]
+            .map(|x| num(x.unwrap_or(f64::NAN)));
             let numbers = format!(
-                "run {}: residual from zero {} → {} (factor {}), from random {} → {} \
-                 (factor {}); max difference, untouched equal {}, untouched different {}; {} \
-                 untouched features",
+                "run {}: residual from zero {zero_first} → {zero_last} (factor {}), from random \
+                 {random_first} → {random_last} (factor {}); max difference, untouched equal \
+                 {same}, untouched different {other}; {} untouched features",
                 t.run,
-                num(t.residuals_from_zero.first().copied().unwrap_or(f64::NAN)),
-                num(last(&t.residuals_from_zero)),
-                geometric_factor(&t.residuals_from_zero),
-                num(t.residuals_from_random.first().copied().unwrap_or(f64::NAN)),
-                num(last(&t.residuals_from_random)),
-                geometric_factor(&t.residuals_from_random),
-                num(t.max_difference_same_untouched.unwrap_or(f64::NAN)),
-                num(t.max_difference_other_untouched.unwrap_or(f64::NAN)),
+                geometric_factor(zero),
+                geometric_factor(random),
                 t.n_untouched_features
             );
-            let short = format!(
-                "final residuals {}/{}; differences {}/{}",
-                num(last(&t.residuals_from_zero)),
-                num(last(&t.residuals_from_random)),
-                num(t.max_difference_same_untouched.unwrap_or(f64::NAN)),
-                num(t.max_difference_other_untouched.unwrap_or(f64::NAN))
-            );
+            let short =
+                format!("final residuals {zero_last}/{random_last}; differences {same}/{other}");
             Ok((Verdict::of(theorem1_holds(t)), numbers, short))
         })(),
     )

@@ -69,13 +69,20 @@ pub(crate) fn legend_entry(
             colour.stroke_width(3),
         ))
         .map_err(err)?;
-    let style = ("sans-serif", 13).into_text_style(legend);
-    legend
-        .draw(&Text::new(
-            label,
-            (44, y),
-            style.pos(Pos::new(HPos::Left, VPos::Center)),
-        ))
+    text(legend, label, (44, y), 13, HPos::Left)
+}
+
+/// `label` in sans-serif of `size` on `area`, centred vertically on `at` and with its `h` end
+/// there.
+pub(crate) fn text(
+    area: &Area<'_>,
+    label: String,
+    at: (i32, i32),
+    size: u32,
+    h: HPos,
+) -> Result<(), String> {
+    let style = ("sans-serif", size).into_text_style(area);
+    area.draw(&Text::new(label, at, style.pos(Pos::new(h, VPos::Center))))
         .map_err(err)
 }
 
@@ -152,8 +159,7 @@ pub(crate) fn render(
                     .log_scale()
                     .with_key_points(labels)
                     .with_light_points(decades),
-                lo,
-                hi,
+                (lo, hi),
             )?;
         } else {
             let (lo, hi) = if spec.metric == Metric::SuccessRate {
@@ -167,14 +173,13 @@ pub(crate) fn render(
                 // Bounded, so that the axis range and its ticks stay finite.
                 (0.0, (values().fold(1.0, f64::max) * 1.05).min(1e300))
             };
-            draw(&root, &title, spec, &series, x_max, lo..hi, lo, hi)?;
+            draw(&root, &title, spec, &series, x_max, lo..hi, (lo, hi))?;
         }
         root.present().map_err(err)?;
     }
     Ok(svg)
 }
 
-#[allow(clippy::too_many_arguments)]
 fn draw<Y>(
     root: &Area<'_>,
     title: &str,
@@ -182,8 +187,7 @@ fn draw<Y>(
     series: &[Series],
     x_max: f64,
     y_range: Y,
-    y_lo: f64,
-    y_hi: f64,
+    (y_lo, y_hi): (f64, f64),
 ) -> Result<(), String>
 where
     Y: AsRangedCoord<Value = f64>,
@@ -272,15 +276,7 @@ where
     // The caption: what the line and the band are.
     let below = 60 + 24 * series.len() as i32 + 8;
     for (i, line) in spec.legend_caption().into_iter().enumerate() {
-        legend
-            .draw(&Text::new(
-                line,
-                (8, below + 17 * i as i32),
-                ("sans-serif", 12)
-                    .into_text_style(&legend)
-                    .pos(Pos::new(HPos::Left, VPos::Center)),
-            ))
-            .map_err(err)?;
+        text(&legend, line, (8, below + 17 * i as i32), 12, HPos::Left)?;
     }
     Ok(())
 }
