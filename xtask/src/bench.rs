@@ -120,6 +120,7 @@ struct Method {
 }
 
 /// Runs the task: measures, then prints the table or the JSON object to standard output.
+#[allow(clippy::print_stdout)]
 pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
     let (repetitions, min_repetition, acrobot_n) = if args.quick {
         (2, Duration::from_millis(5), ACROBOT_TRANSITIONS_QUICK)
@@ -143,19 +144,14 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
     } else {
         table(&figures)
     };
-    #[allow(clippy::print_stdout)]
-    {
-        println!("{text}");
-    }
+    println!("{text}");
     Ok(())
 }
 
 /// A progress line on standard error (the figures go to standard output).
+#[allow(clippy::print_stderr)]
 fn progress(what: &str) {
-    #[allow(clippy::print_stderr)]
-    {
-        eprintln!("bench: {what}");
-    }
+    eprintln!("bench: {what}");
 }
 
 /// The learner figures of one problem, in ns per pattern update or per transition: LMS fit,

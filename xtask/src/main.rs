@@ -45,15 +45,13 @@ enum Command {
     Bench(bench::BenchArgs),
 }
 
+#[allow(clippy::print_stdout, clippy::print_stderr)]
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), PaperError> = match cli.command {
         None => {
             let help = Cli::command().render_help();
-            #[allow(clippy::print_stdout)]
-            {
-                println!("{help}");
-            }
+            println!("{help}");
             Ok(())
         }
         Some(Command::Preset(args)) => preset::run(&args),
@@ -67,10 +65,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            #[allow(clippy::print_stderr)]
-            {
-                eprintln!("error: {e}");
-            }
+            eprintln!("error: {e}");
             // 2 for bad input or a damaged file, 1 for anything else.
             ExitCode::from(if matches!(e, PaperError::Input(_)) {
                 2

@@ -16,11 +16,9 @@ pub(crate) struct PresetArgs {
 }
 
 /// Runs the task: prints the preset's TOML to standard output.
+#[allow(clippy::print_stdout)]
 pub(crate) fn run(args: &PresetArgs) -> Result<(), PaperError> {
     let text = fqi_paper::preset::preset_toml(&args.name)?;
-    #[allow(clippy::print_stdout)]
-    {
-        print!("{text}");
-    }
+    print!("{text}");
     Ok(())
 }

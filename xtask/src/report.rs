@@ -40,40 +40,38 @@ pub(crate) fn run(args: &ReportArgs) -> Result<(), PaperError> {
 
 /// Prints what the report read and concluded: the profile notes, the files, every claim's
 /// verdict and, with readings, each claim's kind over them.
+#[allow(clippy::print_stdout)]
 pub(crate) fn print_summary(summary: &ReportSummary) {
     let verdicts: Vec<String> = summary
         .claims
         .iter()
         .map(|(id, verdict)| format!("{id} {verdict}"))
         .collect();
-    #[allow(clippy::print_stdout)]
-    {
-        if !summary.quick.is_empty() {
-            println!("{QUICK_NOTICE} ({})", summary.quick.join(", "));
-        }
-        if !summary.custom.is_empty() {
-            println!(
-                "not a paper preset, so no claim judges it: {}",
-                summary.custom.join(", ")
-            );
-        }
+    if !summary.quick.is_empty() {
+        println!("{QUICK_NOTICE} ({})", summary.quick.join(", "));
+    }
+    if !summary.custom.is_empty() {
         println!(
-            "read {} run files ({}); wrote {}\nclaims: {}",
-            summary.runs,
-            if summary.experiments.is_empty() {
-                "no experiments".to_owned()
-            } else {
-                summary.experiments.join(", ")
-            },
-            summary.report.display(),
-            verdicts.join(", ")
+            "not a paper preset, so no claim judges it: {}",
+            summary.custom.join(", ")
         );
-        if let Some(path) = &summary.ablation_report {
-            println!("the readings' report: {}", path.display());
-        }
-        if let Some(kinds) = &summary.ablations {
-            let kinds: Vec<String> = kinds.iter().map(|(id, k)| format!("{id} {k}")).collect();
-            println!("over the readings (ablations): {}", kinds.join(", "));
-        }
+    }
+    println!(
+        "read {} run files ({}); wrote {}\nclaims: {}",
+        summary.runs,
+        if summary.experiments.is_empty() {
+            "no experiments".to_owned()
+        } else {
+            summary.experiments.join(", ")
+        },
+        summary.report.display(),
+        verdicts.join(", ")
+    );
+    if let Some(path) = &summary.ablation_report {
+        println!("the readings' report: {}", path.display());
+    }
+    if let Some(kinds) = &summary.ablations {
+        let kinds: Vec<String> = kinds.iter().map(|(id, k)| format!("{id} {k}")).collect();
+        println!("over the readings (ablations): {}", kinds.join(", "));
     }
 }

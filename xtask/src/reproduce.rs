@@ -121,12 +121,13 @@ fn options(common: &CommonArgs, default: &str) -> Options {
 /// # Errors
 /// Exit status 2 for bad flags; 1 for an output directory that cannot be written or a run that
 /// fails.
+#[allow(clippy::print_stderr)]
 pub(crate) fn reproduce(args: &ReproduceArgs) -> Result<(), PaperError> {
     let names = experiment_names(&args.experiments, args.all)?;
     let learners = learner_filter(&args.common.learners)?;
     let experiments = experiments::presets(&names, args.quick, args.runs, args.seed, &learners)?;
     if args.quick {
-        note(QUICK_NOTICE);
+        eprintln!("{QUICK_NOTICE}");
     }
     let options = options(
         &args.common,
@@ -150,11 +151,6 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), PaperError> {
         fqi_paper::reproduce::reproduce(std::slice::from_ref(&experiment), false, &options)?;
     crate::report::print_summary(&summary);
     Ok(())
-}
-
-#[allow(clippy::print_stderr)]
-fn note(text: &str) {
-    eprintln!("{text}");
 }
 
 #[cfg(test)]

@@ -31,15 +31,13 @@ pub(crate) struct RolloutArgs {
 }
 
 /// Runs the task: prints the trajectory as CSV to standard output.
+#[allow(clippy::print_stdout)]
 pub(crate) fn run(args: &RolloutArgs) -> Result<(), PaperError> {
     let csv = match args.plant {
         PlantName::MountainCar => trajectory(&MountainCar::paper(), &args.state, &args.actions)?,
         PlantName::Acrobot => trajectory(&Acrobot::paper(), &args.state, &args.actions)?,
     };
-    #[allow(clippy::print_stdout)]
-    {
-        print!("{csv}");
-    }
+    print!("{csv}");
     Ok(())
 }
 

@@ -34,15 +34,13 @@ enum TransitionsCommand {
 }
 
 /// Runs a `transitions` task.
+#[allow(clippy::print_stdout)]
 pub(crate) fn run(args: TransitionsArgs) -> Result<(), PaperError> {
     match args.command {
         TransitionsCommand::Inspect { file } => {
             let (set, form) = load(&file)?;
             let text = inspect(&file, &set, form);
-            #[allow(clippy::print_stdout)]
-            {
-                print!("{text}");
-            }
+            print!("{text}");
             Ok(())
         }
         TransitionsCommand::Convert { input, output } => {

@@ -286,9 +286,8 @@ fn commented(name: &str, text: &str) -> String {
         for (t, key, example) in OPTIONAL {
             if *t == table && !present.iter().any(|(pt, pk)| pt == t && pk == key) {
                 out.push('\n');
-                if let Some(comment) = key_comment(t, key) {
-                    comment_lines(out, &comment);
-                }
+                // A key without a comment gets none (an empty text has no lines).
+                comment_lines(out, &key_comment(t, key).unwrap_or_default());
                 comment_lines(out, example);
             }
         }
@@ -299,10 +298,8 @@ fn commented(name: &str, text: &str) -> String {
             if !out.ends_with("\n\n") {
                 out.push('\n');
             }
-            if seen_tables.insert(header.to_owned())
-                && let Some(comment) = key_comment(header, "")
-            {
-                comment_lines(&mut out, &comment);
+            if seen_tables.insert(header.to_owned()) {
+                comment_lines(&mut out, &key_comment(header, "").unwrap_or_default());
             }
             table = header.to_owned();
         } else if line.trim().is_empty() {
@@ -310,8 +307,8 @@ fn commented(name: &str, text: &str) -> String {
         } else if let Some(key) = key_of(line) {
             let first_learner = !table.starts_with("learners")
                 || !present.iter().any(|(t, k)| *t == table && k == key);
-            if first_learner && let Some(comment) = key_comment(&table, key) {
-                comment_lines(&mut out, &comment);
+            if first_learner {
+                comment_lines(&mut out, &key_comment(&table, key).unwrap_or_default());
             }
             present.push((table.clone(), key.to_owned()));
             if table == "plant" && key == "name" {

@@ -361,12 +361,10 @@ fn write_table_3(md: &mut String, results: &Results) {
         if ours.is_some_and(|l| ran.iter().any(|n| n == l)) {
             continue;
         }
+        let [small, medium, large] = scores.map(num);
         let _ = writeln!(
             md,
-            "| {method} | not run | {} | not run | {} | not run | {} |",
-            num(scores[0]),
-            num(scores[1]),
-            num(scores[2])
+            "| {method} | not run | {small} | not run | {medium} | not run | {large} |"
         );
     }
     let _ = writeln!(

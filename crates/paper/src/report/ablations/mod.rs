@@ -113,11 +113,8 @@ pub(crate) fn judge_readings(out: &Path, default: &Results) -> Result<Vec<Judged
             Reading::AecmacExactMeans => exact_means(default),
             r => {
                 let dir = out.join(ABLATIONS_DIR).join(r.name()).join("results");
-                let mut results = if dir.is_dir() {
-                    load::load_results(&dir)?
-                } else {
-                    Results::default()
-                };
+                let read = dir.is_dir().then(|| load::load_results(&dir));
+                let mut results = read.transpose()?.unwrap_or_default();
                 results.experiments.retain(|e| r.applies_to(&e.id));
                 results.experiments.extend(
                     default
