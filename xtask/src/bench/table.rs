@@ -141,7 +141,6 @@ const P3: Target = Target::AtMost(30.0);
 /// under load its figures swing widely from run to run, so a pass or a fail would say nothing.
 pub(super) fn table(f: &Figures) -> String {
     use std::fmt::Write as _;
-    let quick = f.method.quick;
     let mut s = String::new();
     let m = &f.method;
     let _ = writeln!(
@@ -180,11 +179,11 @@ pub(super) fn table(f: &Figures) -> String {
         "figure",
         "measured",
         "target (model.md §8)",
-        if quick { "" } else { " verdict" }
+        if m.quick { "" } else { " verdict" }
     );
     for (name, unit, target, label) in figures() {
         let value = f.get(&name);
-        let (value, verdict) = (format_value(value, unit), verdict(quick, value, target));
+        let (value, verdict) = (format_value(value, unit), verdict(m.quick, value, target));
         let line = format!("{name:<50} {value:>14}  {label:<20} {verdict}");
         let _ = writeln!(s, "{}", line.trim_end());
     }

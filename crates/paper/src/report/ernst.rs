@@ -269,11 +269,10 @@ pub(crate) fn render(results: &Results) -> Result<String, String> {
             let mut points = Vec::new();
             let mut runs = 0;
             for (i, episodes) in EPISODES.iter().enumerate() {
-                if let Some(r) = results.runs(ERNST_CAR[i], name) {
-                    runs = runs.max(r.runs.len());
-                    let scores = final_scores(r);
-                    if !scores.is_empty() {
-                        points.push((u64::from(*episodes), Stat::of(&scores)));
+                if let Some((s, diverged)) = score_at(results, name, i) {
+                    runs = runs.max(s.runs + diverged);
+                    if s.runs > 0 {
+                        points.push((u64::from(*episodes), s));
                     }
                 }
             }

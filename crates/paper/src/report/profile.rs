@@ -121,14 +121,15 @@ fn first_difference(a: &Map<String, Value>, b: &Map<String, Value>) -> String {
     flatten("", &Value::Object(a.clone()), &mut fa);
     flatten("", &Value::Object(b.clone()), &mut fb);
     let keys: std::collections::BTreeSet<&String> = fa.keys().chain(fb.keys()).collect();
-    for key in keys {
-        let (va, vb) = (fa.get(key), fb.get(key));
-        if va != vb {
-            let show = |v: Option<&String>| v.map_or("—".to_owned(), Clone::clone);
-            return format!("{key}: {} there, {} here", show(va), show(vb));
-        }
+    let show = |v: Option<&String>| v.map_or("—".to_owned(), Clone::clone);
+    match keys.into_iter().find(|key| fa.get(*key) != fb.get(*key)) {
+        Some(key) => format!(
+            "{key}: {} there, {} here",
+            show(fa.get(key)),
+            show(fb.get(key))
+        ),
+        None => "the same settings in another form".to_owned(),
     }
-    "the same settings in another form".to_owned()
 }
 
 /// Checks that every run of an experiment has the same configuration, apart from the master seed

@@ -73,9 +73,8 @@ impl Stat {
             .collect();
         sorted.sort_by(f64::total_cmp);
         let finite = sorted.iter().all(|v| v.is_finite());
-        let (mean, std) = if n == 0 {
-            (f64::NAN, f64::NAN)
-        } else if !finite {
+        // No values: the mean is 0 / 0, NaN.
+        let (mean, std) = if !finite {
             (f64::INFINITY, f64::NAN)
         } else {
             let mean = values.iter().sum::<f64>() / n as f64;
@@ -144,7 +143,6 @@ pub fn positive_mean_interval(values: &[f64]) -> (f64, f64) {
 fn quantile(sorted: &[f64], p: f64) -> f64 {
     match sorted.len() {
         0 => f64::NAN,
-        1 => sorted[0],
         n => {
             let h = (n - 1) as f64 * p;
             let lo = h.floor() as usize;

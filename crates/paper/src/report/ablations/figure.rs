@@ -22,21 +22,15 @@ fn rows(judged: &[Judged], experiment: &str) -> Vec<Row> {
             learners: j
                 .results
                 .experiment(experiment)
-                .map(|e| {
-                    e.learners
-                        .iter()
-                        .filter(|l| !l.runs.is_empty())
-                        .map(|l| {
-                            let c = LearnerCurves::of(l);
-                            (
-                                l.learner.clone(),
-                                c.last(Metric::SuccessRate),
-                                c.last(Metric::StepsCapped),
-                            )
-                        })
-                        .collect()
+                .into_iter()
+                .flat_map(|e| &e.learners)
+                .filter(|l| !l.runs.is_empty())
+                .map(|l| {
+                    let c = LearnerCurves::of(l);
+                    let success = c.last(Metric::SuccessRate);
+                    (l.learner.clone(), success, c.last(Metric::StepsCapped))
                 })
-                .unwrap_or_default(),
+                .collect(),
         })
         .collect()
 }
