@@ -67,45 +67,9 @@ pub fn reproduce(
     } else {
         jobs::planned(experiments)
     };
-    run_experiments(experiments, &planned, options)
-}
-
-/// The planner's view of the default tree and every reading's tree, for `experiments` (the base
-/// experiments, already transformed by the quick profile, the run count, the seed and the
-/// learner filter).
-///
-/// # Errors
-/// As [`crate::readings::Reading::run_configs`].
-fn with_readings(
-    experiments: &[Experiment],
-) -> Result<Vec<PlannedExperiment<ValidRunConfig>>, PaperError> {
-    let mut out = jobs::planned(experiments);
-    for reading in READINGS {
-        let Some(tree) = reading.tree() else { continue };
-        for experiment in experiments.iter().filter(|e| reading.applies_to(e.id())) {
-            out.push(PlannedExperiment {
-                tree: tree.clone(),
-                id: experiment.id().to_owned(),
-                runs: experiment.runs(),
-                learners: reading.run_configs(experiment)?,
-            });
-        }
-    }
-    Ok(out)
-}
-
-/// Plans, shards and executes `planned` (the trees of `experiments`), measures T1 in each tree
-/// that holds `mc-50`, then writes the report.
-///
-/// # Errors
-/// As [`schedule::execute`]; a failed Theorem 1 check or report.
-fn run_experiments(
-    experiments: &[Experiment],
-    planned: &[PlannedExperiment<ValidRunConfig>],
-    options: &Options,
-) -> Result<ReportSummary, PaperError> {
+    // Plan (shared runs merged), shard, execute, measure T1, then write the report.
     let out = &options.out;
-    let all = plan::plan(planned, ValidRunConfig::config_hash);
+    let all = plan::plan(&planned, ValidRunConfig::config_hash);
     let shared = all.iter().filter(|j| j.experiments.len() > 1).count();
     let n_all = all.len();
     let jobs = plan::select_shard(all, options.shard);
@@ -165,7 +129,7 @@ fn run_experiments(
         }
         note(&format!(
             "computing {} {} run {} again for the Theorem 1 check (T1)",
-            t1.label(),
+            t1.label,
             theorem1::LEARNER,
             theorem1::RUN
         ));
@@ -173,6 +137,30 @@ fn run_experiments(
     }
     // The report reads every result present, so after the last shard it covers them all.
     crate::report::write_report(out)
+}
+
+/// The planner's view of the default tree and every reading's tree, for `experiments` (the base
+/// experiments, already transformed by the quick profile, the run count, the seed and the
+/// learner filter).
+///
+/// # Errors
+/// As [`crate::readings::Reading::run_configs`].
+fn with_readings(
+    experiments: &[Experiment],
+) -> Result<Vec<PlannedExperiment<ValidRunConfig>>, PaperError> {
+    let mut out = jobs::planned(experiments);
+    for reading in READINGS {
+        let Some(tree) = reading.tree() else { continue };
+        for experiment in experiments.iter().filter(|e| reading.applies_to(e.id())) {
+            out.push(PlannedExperiment {
+                tree: tree.clone(),
+                id: experiment.id().to_owned(),
+                runs: experiment.runs(),
+                learners: reading.run_configs(experiment)?,
+            });
+        }
+    }
+    Ok(out)
 }
 
 /// A line on standard error.

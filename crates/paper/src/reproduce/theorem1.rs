@@ -37,7 +37,7 @@ pub(crate) struct Target {
     /// share one measurement: the same bytes in each).
     paths: Vec<PathBuf>,
     /// The first tree's experiment, for messages: `mc-50` or `order-shuffled/mc-50`.
-    label: String,
+    pub(crate) label: String,
 }
 
 impl Target {
@@ -72,11 +72,6 @@ impl Target {
                 })
             })
             .collect()
-    }
-
-    /// The first tree's experiment: `mc-50`, or `order-shuffled/mc-50` for a reading's tree.
-    pub(crate) fn label(&self) -> &str {
-        &self.label
     }
 
     /// Whether `job` is the run T1 is measured on.
