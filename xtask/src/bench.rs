@@ -161,7 +161,6 @@ type LearnerFigures = [f64; 5];
 fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     let clock = Clock::new();
     let acrobot = Acrobot::paper();
-    let n_duplicates = LearnerParams::cmac().n_duplicates;
 
     progress("building the problems from real episodes");
     let mc = data::problem(
@@ -206,7 +205,6 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     progress("one Extra-Trees iteration on Ernst et al.'s car");
     let trees = extra_trees_iteration(&clock, plan.repetitions, quick);
 
-    let per_second = |ns: f64| 1e9 / ns;
     let values = [
         cmac_run.seconds,
         cmac_inference.seconds,
@@ -220,7 +218,7 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     .chain(swing_fig)
     .chain(mc_fig)
     .chain(encode)
-    .chain(steps.into_iter().map(per_second))
+    .chain(steps.into_iter().map(|ns| 1e9 / ns))
     .chain([trees]);
     Figures {
         values: table::figures()
@@ -237,7 +235,7 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
             quick,
             acrobot_transitions: acrobot_n,
             mountain_car_transitions: MOUNTAIN_CAR_TRANSITIONS,
-            n_duplicates,
+            n_duplicates: LearnerParams::cmac().n_duplicates,
             mc150_iterations: mc150_full.config().fqi.iterations_per_round,
             mc150_test_episodes: mc150_full.config().fqi.n_eval_episodes,
         },

@@ -128,8 +128,7 @@ pub(super) fn figures() -> Vec<(String, &'static str, Target, &'static str)> {
     RUNS.iter()
         .map(row)
         .chain(learners)
-        .chain(STEPS.iter().map(row))
-        .chain(TREES.iter().map(row))
+        .chain(STEPS.iter().chain(&TREES).map(row))
         .collect()
 }
 

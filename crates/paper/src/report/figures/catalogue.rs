@@ -48,22 +48,15 @@ impl FigureSpec {
 
     /// What the line and the band are, in one sentence (the report's caption).
     pub(crate) fn caption(&self) -> String {
-        let line = match self.center {
-            Center::Mean => "the mean over runs",
-            Center::Median => "the median over runs",
+        let (line, band) = match (self.center, self.log) {
+            (Center::Mean, false) => ("mean", "95 % interval of the mean (Student t)"),
+            (Center::Mean, true) => (
+                "mean",
+                "95 % interval of the geometric mean (a Student-t interval on the log of the values)",
+            ),
+            (Center::Median, _) => ("median", "interquartile range (25 % to 75 % of the runs)"),
         };
-        format!("Line: {line}; band: {}.", self.band())
-    }
-
-    /// What the band is.
-    pub(crate) fn band(&self) -> &'static str {
-        match (self.center, self.log) {
-            (Center::Mean, false) => "95 % interval of the mean (Student t)",
-            (Center::Mean, true) => {
-                "95 % interval of the geometric mean (a Student-t interval on the log of the values)"
-            }
-            (Center::Median, _) => "interquartile range (25 % to 75 % of the runs)",
-        }
+        format!("Line: the {line} over runs; band: {band}.")
     }
 
     /// The caption drawn under the legend: the line and the band, in lines of at most 32
