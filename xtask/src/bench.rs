@@ -120,8 +120,14 @@ struct Method {
 }
 
 /// Runs the task: measures, then prints the table or the JSON object to standard output.
+#[allow(clippy::print_stdout)]
 pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
-    let repetitions = args.repetitions.unwrap_or(if args.quick { 2 } else { 5 });
+    let (repetitions, min_repetition, acrobot_n) = if args.quick {
+        (2, Duration::from_millis(5), ACROBOT_TRANSITIONS_QUICK)
+    } else {
+        (5, Duration::from_millis(300), ACROBOT_TRANSITIONS)
+    };
+    let repetitions = args.repetitions.unwrap_or(repetitions);
     if repetitions == 0 {
         return Err(Failure::input(
             "--repetitions should be at least 1, but is 0",
@@ -129,16 +135,7 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
     }
     let plan = Plan {
         repetitions,
-        min_repetition: if args.quick {
-            Duration::from_millis(5)
-        } else {
-            Duration::from_millis(300)
-        },
-    };
-    let acrobot_n = if args.quick {
-        ACROBOT_TRANSITIONS_QUICK
-    } else {
-        ACROBOT_TRANSITIONS
+        min_repetition,
     };
     let figures = measure_all(plan, acrobot_n, args.quick);
     let text = if args.json {
@@ -147,19 +144,14 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
     } else {
         table(&figures)
     };
-    #[allow(clippy::print_stdout)]
-    {
-        println!("{text}");
-    }
+    println!("{text}");
     Ok(())
 }
 
 /// A progress line on standard error (the figures go to standard output).
+#[allow(clippy::print_stderr)]
 fn progress(what: &str) {
-    #[allow(clippy::print_stderr)]
-    {
-        eprintln!("bench: {what}");
-    }
+    eprintln!("bench: {what}");
 }
 
 /// The learner figures of one problem, in ns per pattern update or per transition: LMS fit,
@@ -169,7 +161,6 @@ type LearnerFigures = [f64; 5];
 fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     let clock = Clock::new();
     let acrobot = Acrobot::paper();
-    let n_duplicates = LearnerParams::cmac().n_duplicates;
 
     progress("building the problems from real episodes");
     let mc = data::problem(
@@ -179,20 +170,8 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
         MOUNTAIN_CAR_TRANSITIONS,
         300,
     );
-    let ac = data::problem(
-        &acrobot,
-        &LayoutParams::acrobot(),
-        data::random_policy(3),
-        acrobot_n,
-        500,
-    );
-    let swing = data::problem(
-        &acrobot,
-        &LayoutParams::acrobot(),
-        data::swing_policy,
-        acrobot_n,
-        500,
-    );
+    let [ac, swing] = [data::random_policy(3), data::swing_policy]
+        .map(|policy| data::problem(&acrobot, &LayoutParams::acrobot(), policy, acrobot_n, 500));
 
     progress("mc-150 runs (P2)");
     let mc150_full = mc150_config(LearnerKind::Cmac, quick, true);
@@ -226,7 +205,6 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     progress("one Extra-Trees iteration on Ernst et al.'s car");
     let trees = extra_trees_iteration(&clock, plan.repetitions, quick);
 
-    let per_second = |ns: f64| 1e9 / ns;
     let values = [
         cmac_run.seconds,
         cmac_inference.seconds,
@@ -240,7 +218,7 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     .chain(swing_fig)
     .chain(mc_fig)
     .chain(encode)
-    .chain(steps.into_iter().map(per_second))
+    .chain(steps.into_iter().map(|ns| 1e9 / ns))
     .chain([trees]);
     Figures {
         values: table::figures()
@@ -257,7 +235,7 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
             quick,
             acrobot_transitions: acrobot_n,
             mountain_car_transitions: MOUNTAIN_CAR_TRANSITIONS,
-            n_duplicates,
+            n_duplicates: LearnerParams::cmac().n_duplicates,
             mc150_iterations: mc150_full.config().fqi.iterations_per_round,
             mc150_test_episodes: mc150_full.config().fqi.n_eval_episodes,
         },

@@ -280,18 +280,15 @@ fn commented(name: &str, text: &str) -> String {
     out.push('\n');
     // The table whose keys are being copied, with `plant.<name>` once the plant is known.
     let mut table = String::new();
-    let mut seen_tables: Vec<String> = Vec::new();
+    let mut seen_tables = std::collections::BTreeSet::new();
     let mut present: Vec<(String, String)> = Vec::new();
     let optional_block = |out: &mut String, table: &str, present: &[(String, String)]| {
         for (t, key, example) in OPTIONAL {
             if *t == table && !present.iter().any(|(pt, pk)| pt == t && pk == key) {
                 out.push('\n');
-                if let Some(comment) = key_comment(t, key) {
-                    comment_lines(out, &comment);
-                }
-                out.push_str("# ");
-                out.push_str(example);
-                out.push('\n');
+                // A key without a comment gets none (an empty text has no lines).
+                comment_lines(out, &key_comment(t, key).unwrap_or_default());
+                comment_lines(out, example);
             }
         }
     };
@@ -301,26 +298,17 @@ fn commented(name: &str, text: &str) -> String {
             if !out.ends_with("\n\n") {
                 out.push('\n');
             }
-            let first = !seen_tables.iter().any(|t| t == header);
-            if first {
-                if let Some(comment) = key_comment(header, "") {
-                    comment_lines(&mut out, &comment);
-                }
-                seen_tables.push(header.to_owned());
+            if seen_tables.insert(header.to_owned()) {
+                comment_lines(&mut out, &key_comment(header, "").unwrap_or_default());
             }
             table = header.to_owned();
-            out.push_str(line);
-            out.push('\n');
+        } else if line.trim().is_empty() {
             continue;
-        }
-        if line.trim().is_empty() {
-            continue;
-        }
-        if let Some(key) = key_of(line) {
+        } else if let Some(key) = key_of(line) {
             let first_learner = !table.starts_with("learners")
                 || !present.iter().any(|(t, k)| *t == table && k == key);
-            if first_learner && let Some(comment) = key_comment(&table, key) {
-                comment_lines(&mut out, &comment);
+            if first_learner {
+                comment_lines(&mut out, &key_comment(&table, key).unwrap_or_default());
             }
             present.push((table.clone(), key.to_owned()));
             if table == "plant" && key == "name" {

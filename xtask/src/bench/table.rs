@@ -128,8 +128,7 @@ pub(super) fn figures() -> Vec<(String, &'static str, Target, &'static str)> {
     RUNS.iter()
         .map(row)
         .chain(learners)
-        .chain(STEPS.iter().map(row))
-        .chain(TREES.iter().map(row))
+        .chain(STEPS.iter().chain(&TREES).map(row))
         .collect()
 }
 
@@ -141,7 +140,6 @@ const P3: Target = Target::AtMost(30.0);
 /// under load its figures swing widely from run to run, so a pass or a fail would say nothing.
 pub(super) fn table(f: &Figures) -> String {
     use std::fmt::Write as _;
-    let quick = f.method.quick;
     let mut s = String::new();
     let m = &f.method;
     let _ = writeln!(
@@ -180,27 +178,21 @@ pub(super) fn table(f: &Figures) -> String {
         "figure",
         "measured",
         "target (model.md §8)",
-        if quick { "" } else { " verdict" }
+        if m.quick { "" } else { " verdict" }
     );
     for (name, unit, target, label) in figures() {
         let value = f.get(&name);
-        let (value, verdict) = (format_value(value, unit), verdict(quick, value, target));
+        let (value, verdict) = (format_value(value, unit), verdict(m.quick, value, target));
         let line = format!("{name:<50} {value:>14}  {label:<20} {verdict}");
         let _ = writeln!(s, "{}", line.trim_end());
     }
     let ratio = |reference: &str, fast: &str, problem: &str| {
         f.get(&format!("{reference}_{problem}")) / f.get(&format!("{fast}_{problem}"))
     };
-    let [lms, targets] = [
-        ("reference_lms_ns_per_pattern", "lms_ns_per_pattern"),
-        (
-            "reference_target_ns_per_transition",
-            "target_ns_per_transition",
-        ),
-    ]
-    .map(|(reference, fast)| {
-        ["acrobot", "acrobot_swing", "mountain_car"].map(|p| ratio(reference, fast, p))
-    });
+    // The plain rules' LMS fit and target pass against the fast ones (LEARNER_STEMS 3 and 0, 4
+    // and 2).
+    let [lms, targets] = [(3, 0), (4, 2)]
+        .map(|(plain, fast)| PROBLEMS.map(|p| ratio(LEARNER_STEMS[plain], LEARNER_STEMS[fast], p)));
     let _ = writeln!(
         s,
         "\nratios in this run: plain/fast LMS {:.2}x (acrobot), {:.2}x (swing), {:.2}x (mountain car); \

@@ -4,11 +4,11 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
-use super::claims::{Claim, Verdict, count, num};
+use super::claims::{Claim, Verdict, count, final_transitions, num};
 use super::curves::{LearnerCurves, Metric};
 use super::figures::figure_specs;
 use super::load::{Experiment, Results, defined};
-use super::profile::{Profile, QUICK_NOTICE};
+use super::profile::QUICK_NOTICE;
 use super::stats::{Stat, positive_mean_interval};
 use crate::experiments::{display_name, learner_rank};
 
@@ -32,7 +32,8 @@ const PAPER_TRANSITIONS: [(&str, &str); 3] = [
     ("acrobot-large", "≈242,720"),
 ];
 
-/// The whole `REPORT.md`; `profiles` gives each experiment's profile, `ernst` is the section of
+/// The whole `REPORT.md`; `quick` and `custom` are the experiments of the quick profile and of
+/// the user's own (see [`super::profile::Profile`]), `ernst` is the section of
 /// Ernst et al.'s benchmark when it ran, and `ablations` whether readings were run (their report
 /// is `ABLATIONS.md`, which a short section "Ablations" points to).
 ///
@@ -42,32 +43,29 @@ const PAPER_TRANSITIONS: [(&str, &str); 3] = [
 /// preset get their last evaluation in a section of their own.
 pub(crate) fn report_markdown(
     results: &Results,
-    profiles: &[(String, Profile)],
+    quick: &[String],
+    custom: &[String],
     claims: &[Claim],
     ernst: Option<&str>,
     ablations: bool,
 ) -> String {
-    let ids = |wanted: Profile| -> Vec<String> {
-        profiles
-            .iter()
-            .filter(|(_, p)| *p == wanted)
-            .map(|(id, _)| format!("`{id}`"))
-            .collect()
+    let ticked = |ids: &[String]| -> String {
+        let ids: Vec<String> = ids.iter().map(|id| format!("`{id}`")).collect();
+        ids.join(", ")
     };
-    let (quick, custom) = (ids(Profile::Quick), ids(Profile::Custom));
     let mut md = String::new();
-    if !profiles.is_empty() && custom.len() == profiles.len() {
-        let _ = writeln!(md, "# Experiment report: {}\n", custom.join(", "));
+    if !custom.is_empty() && custom.len() == results.experiments.len() {
         let _ = writeln!(
             md,
-            "Written by `cargo xtask report` from the {} run files under `results/` (all shards \
+            "# Experiment report: {}\n\nWritten by `cargo xtask report` from the {} run files under `results/` (all shards \
              present are merged): the settings of the experiment, its last evaluation, its test \
              starts and its curves. It is not a preset of the paper (`cargo xtask preset NAME` \
              prints those), so none of the paper's claims is judged here.\n",
+            ticked(custom),
             results.n_runs()
         );
         write_present(&mut md, results);
-        write_last_evaluation(&mut md, results, profiles);
+        write_last_evaluation(&mut md, results, custom);
         write_test_starts(&mut md, results);
         write_settings(&mut md, results);
         write_figures(&mut md, results);
@@ -80,7 +78,7 @@ pub(crate) fn report_markdown(
             md,
             "**{QUICK_NOTICE}** ({}: `cargo xtask reproduce --quick`; the paper's scale is \
              `cargo xtask reproduce`).\n",
-            quick.join(", ")
+            ticked(quick)
         );
     }
     let _ = writeln!(
@@ -95,7 +93,7 @@ pub(crate) fn report_markdown(
             md,
             "Not a preset of the paper, so not judged by its claims: {} (see \"Experiments of \
              your own\").\n",
-            custom.join(", ")
+            ticked(custom)
         );
     }
     write_present(&mut md, results);
@@ -107,7 +105,7 @@ pub(crate) fn report_markdown(
     }
     if !custom.is_empty() {
         let _ = writeln!(md, "## Experiments of your own\n");
-        write_last_evaluation(&mut md, results, profiles);
+        write_last_evaluation(&mut md, results, custom);
     }
     write_settings(&mut md, results);
     write_figures(&mut md, results);
@@ -124,7 +122,7 @@ pub(crate) fn report_markdown(
 }
 
 /// The interval of a statistic: `mean (low – high)`, or the mean alone for a single run.
-fn with_interval(s: &Stat) -> String {
+pub(super) fn with_interval(s: &Stat) -> String {
     if s.runs < 2 {
         num(s.mean)
     } else {
@@ -133,7 +131,7 @@ fn with_interval(s: &Stat) -> String {
 }
 
 /// Per learner of the experiments that are not a preset: the last evaluation and residual.
-fn write_last_evaluation(md: &mut String, results: &Results, profiles: &[(String, Profile)]) {
+fn write_last_evaluation(md: &mut String, results: &Results, custom: &[String]) {
     let _ = writeln!(
         md,
         "### Last evaluation\n\nMeans over runs at the last evaluation point, with 95% intervals; \
@@ -142,20 +140,13 @@ fn write_last_evaluation(md: &mut String, results: &Results, profiles: &[(String
          (failures at the limit) | Bellman residual, median | transitions |\n\
          |---|---|---|---|---|---|---|---|"
     );
-    for e in &results.experiments {
-        let custom = profiles
-            .iter()
-            .any(|(id, p)| *id == e.id && *p == Profile::Custom);
-        if !custom {
-            continue;
-        }
+    for e in results
+        .experiments
+        .iter()
+        .filter(|e| custom.contains(&e.id))
+    {
         for l in &e.learners {
             let c = LearnerCurves::of(l);
-            let transitions: Vec<f64> = l
-                .runs
-                .iter()
-                .filter_map(|r| r.rounds.last().map(|&(_, t)| t as f64))
-                .collect();
             let _ = writeln!(
                 md,
                 "| `{}` | {} | {} | {} | {} | {} | {} | {} |",
@@ -166,7 +157,7 @@ fn write_last_evaluation(md: &mut String, results: &Results, profiles: &[(String
                 with_interval(&c.last(Metric::StepsSuccess)),
                 with_interval(&c.last(Metric::StepsCapped)),
                 num(c.last(Metric::Residual).median),
-                count(Stat::of(&transitions).mean)
+                count(final_transitions(l))
             );
         }
     }
@@ -277,10 +268,9 @@ fn write_present(md: &mut String, results: &Results) {
 }
 
 fn write_claims(md: &mut String, claims: &[Claim]) {
-    let _ = writeln!(md, "## Claims\n");
     let _ = writeln!(
         md,
-        "| claim | experiments | verdict | deciding numbers |\n|---|---|---|---|"
+        "## Claims\n\n| claim | experiments | verdict | deciding numbers |\n|---|---|---|---|"
     );
     for c in claims {
         let _ = writeln!(
@@ -333,10 +323,9 @@ fn grouped_transitions(e: &Experiment, learner: &str) -> BTreeMap<u64, (Stat, (f
 }
 
 fn write_transitions(md: &mut String, results: &Results) {
-    let _ = writeln!(md, "## Transitions collected\n");
     let _ = writeln!(
         md,
-        "### Table I (`acrobot`): cumulative episodes → transitions\n"
+        "## Transitions collected\n\n### Table I (`acrobot`): cumulative episodes → transitions\n"
     );
     match results.experiment("acrobot") {
         None => {
@@ -370,11 +359,9 @@ fn write_transitions(md: &mut String, results: &Results) {
     }
     let _ = writeln!(
         md,
-        "### Mountain car and `acrobot-large`: transitions after the last round\n"
-    );
-    let _ = writeln!(
-        md,
-        "| experiment | learner | episodes | transitions, mean over runs (min – max) | paper |\n|---|---|---|---|---|"
+        "### Mountain car and `acrobot-large`: transitions after the last round\n\n\
+         | experiment | learner | episodes | transitions, mean over runs (min – max) | paper |\n\
+         |---|---|---|---|---|"
     );
     for (id, paper) in PAPER_TRANSITIONS {
         let Some(e) = results.experiment(id) else {
@@ -499,15 +486,14 @@ fn write_figures(md: &mut String, results: &Results) {
     {
         let _ = writeln!(md, "### `{}`\n", e.id);
         for spec in figure_specs(&e.id) {
-            match spec.paper_figure {
-                Some(paper) => {
-                    let _ = writeln!(md, "#### Paper {}: {}\n", paper.number, spec.what);
-                    let _ = writeln!(md, "{}\n", paper.description);
-                }
-                None => {
-                    let _ = writeln!(md, "#### {} ({})\n", capitalised(spec.what), spec.paper);
-                }
-            }
+            let _ = match spec.paper_figure {
+                Some(paper) => writeln!(
+                    md,
+                    "#### Paper {}: {}\n\n{}\n",
+                    paper.number, spec.what, paper.description
+                ),
+                None => writeln!(md, "#### {} ({})\n", capitalised(spec.what), spec.paper),
+            };
             let _ = writeln!(
                 md,
                 "![{}]({}/{})\n\n{}\n",

@@ -66,18 +66,15 @@ impl Stat {
     /// The statistics of `values` (at least one).
     pub fn of(values: &[f64]) -> Self {
         let n = values.len();
-        let mut sorted = values.to_vec();
         // Non-finite values are read as +∞ so that the order is total.
-        for v in &mut sorted {
-            if !v.is_finite() {
-                *v = f64::INFINITY;
-            }
-        }
+        let mut sorted: Vec<f64> = values
+            .iter()
+            .map(|&v| if v.is_finite() { v } else { f64::INFINITY })
+            .collect();
         sorted.sort_by(f64::total_cmp);
         let finite = sorted.iter().all(|v| v.is_finite());
-        let (mean, std) = if n == 0 {
-            (f64::NAN, f64::NAN)
-        } else if !finite {
+        // No values: the mean is 0 / 0, NaN.
+        let (mean, std) = if !finite {
             (f64::INFINITY, f64::NAN)
         } else {
             let mean = values.iter().sum::<f64>() / n as f64;
@@ -146,7 +143,6 @@ pub fn positive_mean_interval(values: &[f64]) -> (f64, f64) {
 fn quantile(sorted: &[f64], p: f64) -> f64 {
     match sorted.len() {
         0 => f64::NAN,
-        1 => sorted[0],
         n => {
             let h = (n - 1) as f64 * p;
             let lo = h.floor() as usize;
@@ -167,10 +163,7 @@ pub type Curve = Vec<(u64, Stat)>;
 pub fn curve(points: impl IntoIterator<Item = (u64, Option<f64>)>) -> Curve {
     let mut by_n: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
     for (n, value) in points {
-        let entry = by_n.entry(n).or_default();
-        if let Some(v) = value {
-            entry.push(v);
-        }
+        by_n.entry(n).or_default().extend(value);
     }
     by_n.into_iter()
         .map(|(n, values)| (n, Stat::of(&values)))

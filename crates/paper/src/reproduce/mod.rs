@@ -67,7 +67,76 @@ pub fn reproduce(
     } else {
         jobs::planned(experiments)
     };
-    run_experiments(experiments, &planned, options)
+    // Plan (shared runs merged), shard, execute, measure T1, then write the report.
+    let out = &options.out;
+    let all = plan::plan(&planned, ValidRunConfig::config_hash);
+    let shared = all.iter().filter(|j| j.experiments.len() > 1).count();
+    let n_all = all.len();
+    let jobs = plan::select_shard(all, options.shard);
+    let threads = options.threads;
+    let ids: Vec<&str> = experiments.iter().map(|e| e.id()).collect();
+    let shard = options.shard.map_or_else(String::new, |s| {
+        format!(", shard {s}: {} of them", jobs.len())
+    });
+    let mut trees: Vec<&str> = planned.iter().map(|p| p.tree.as_str()).collect();
+    trees.dedup();
+    let (sharers, trees) = if trees.len() > 1 {
+        (
+            "experiments or trees",
+            format!(" in {} trees (default and readings)", trees.len()),
+        )
+    } else {
+        ("experiments", String::new())
+    };
+    note(&format!(
+        "{}{trees}: {n_all} runs ({shared} shared by two {sharers}){shard}; {threads} threads; output in {}",
+        ids.join(", "),
+        out.display()
+    ));
+    let layout = store::Layout::new(out);
+    let t1 = theorem1::Target::find(experiments, &jobs, &layout);
+    let measured: Vec<AtomicBool> = t1.iter().map(|_| AtomicBool::new(false)).collect();
+    let outcome = schedule::execute(&jobs, &layout, options, |job| {
+        let targets: Vec<_> = t1
+            .iter()
+            .zip(&measured)
+            .filter(|(t, _)| t.is_job(job))
+            .collect();
+        if targets.is_empty() {
+            return jobs::compute(job);
+        }
+        // T1 measures the CMAC's own outcome (its Q-function and encoded transitions).
+        let outcome = jobs::compute_cmac(job)?;
+        for (t1, measured) in targets {
+            if options.fresh || !t1.copy_complete()? {
+                t1.measure(&outcome)?;
+            }
+            measured.store(true, Ordering::SeqCst);
+        }
+        Ok(outcome.into())
+    })?;
+    note(&format!(
+        "{} runs computed, {} already complete, {} copied from a shared run; results in {}",
+        outcome.computed,
+        outcome.reused,
+        outcome.copied,
+        layout.results().display()
+    ));
+    let fail = PaperError::Failed;
+    for (t1, measured) in t1.iter().zip(measured) {
+        if measured.into_inner() || t1.copy_complete().map_err(fail)? {
+            continue;
+        }
+        note(&format!(
+            "computing {} {} run {} again for the Theorem 1 check (T1)",
+            t1.label,
+            theorem1::LEARNER,
+            theorem1::RUN
+        ));
+        t1.compute_and_measure().map_err(fail)?;
+    }
+    // The report reads every result present, so after the last shard it covers them all.
+    crate::report::write_report(out)
 }
 
 /// The planner's view of the default tree and every reading's tree, for `experiments` (the base
@@ -94,95 +163,7 @@ fn with_readings(
     Ok(out)
 }
 
-/// Plans, shards and executes `planned` (the trees of `experiments`), measures T1 in each tree
-/// that holds `mc-50`, then writes the report.
-///
-/// # Errors
-/// As [`schedule::execute`]; a failed Theorem 1 check or report.
-fn run_experiments(
-    experiments: &[Experiment],
-    planned: &[PlannedExperiment<ValidRunConfig>],
-    options: &Options,
-) -> Result<ReportSummary, PaperError> {
-    let out = &options.out;
-    let all = plan::plan(planned, jobs::hash);
-    let shared = all.iter().filter(|j| j.experiments.len() > 1).count();
-    let n_all = all.len();
-    let jobs = plan::select_shard(all, options.shard);
-    let threads = options.threads;
-    let ids: Vec<&str> = experiments.iter().map(|e| e.id()).collect();
-    let shard = options.shard.map_or_else(String::new, |s| {
-        format!(", shard {s}: {} of them", jobs.len())
-    });
-    let mut trees: Vec<&str> = planned.iter().map(|p| p.tree.as_str()).collect();
-    trees.dedup();
-    let (sharers, trees) = if trees.len() > 1 {
-        (
-            "experiments or trees",
-            format!(" in {} trees (default and readings)", trees.len()),
-        )
-    } else {
-        ("experiments", String::new())
-    };
-    note(&format!(
-        "{}{trees}: {n_all} runs ({shared} shared by two {sharers}){shard}; {threads} threads; output in {}",
-        ids.join(", "),
-        out.display()
-    ));
-    let layout = store::Layout::new(out);
-    let options = schedule::Options {
-        threads,
-        fresh: options.fresh,
-        save_transitions: options.save_transitions,
-    };
-    let t1 = theorem1::Target::find(experiments, &jobs, &layout);
-    let measured: Vec<AtomicBool> = t1.iter().map(|_| AtomicBool::new(false)).collect();
-    let outcome = schedule::execute(&jobs, &layout, &options, |job| {
-        let targets: Vec<_> = t1
-            .iter()
-            .zip(&measured)
-            .filter(|(t, _)| t.is_job(job))
-            .collect();
-        if targets.is_empty() {
-            return Ok(jobs::computed(
-                jobs::compute(job)?,
-                options.save_transitions,
-            ));
-        }
-        // T1 measures the CMAC's own outcome (its Q-function and encoded transitions).
-        let outcome = jobs::compute_cmac(job)?;
-        for (t1, measured) in targets {
-            if options.fresh || !t1.copy_complete()? {
-                t1.measure(&outcome)?;
-            }
-            measured.store(true, Ordering::SeqCst);
-        }
-        Ok(jobs::computed(outcome.into(), options.save_transitions))
-    })?;
-    note(&format!(
-        "{} runs computed, {} already complete, {} copied from a shared run; results in {}",
-        outcome.computed,
-        outcome.reused,
-        outcome.copied,
-        layout.results().display()
-    ));
-    let fail = PaperError::Failed;
-    for (t1, measured) in t1.iter().zip(measured) {
-        if measured.into_inner() || t1.copy_complete().map_err(fail)? {
-            continue;
-        }
-        note(&format!(
-            "computing {} {} run {} again for the Theorem 1 check (T1)",
-            t1.label(),
-            theorem1::LEARNER,
-            theorem1::RUN
-        ));
-        t1.compute_and_measure().map_err(fail)?;
-    }
-    // The report reads every result present, so after the last shard it covers them all.
-    crate::report::write_report(out)
-}
-
+/// A line on standard error.
 #[allow(clippy::print_stderr)]
 fn note(text: &str) {
     eprintln!("{text}");
@@ -205,7 +186,7 @@ mod tests {
         // The default tree, then 6 reading trees of mc-50 (all but redraw-goal-starts) and 6 of
         // acrobot-reset (all but mc-plain-rk4).
         assert_eq!(planned.len(), 2 + 6 + 6);
-        let jobs = plan::plan(&planned, jobs::hash);
+        let jobs = plan::plan(&planned, ValidRunConfig::config_hash);
         let job = |tree: &str, experiment: &str, learner: &str| {
             jobs.iter()
                 .find(|j| {

@@ -37,7 +37,7 @@ pub(crate) struct Target {
     /// share one measurement: the same bytes in each).
     paths: Vec<PathBuf>,
     /// The first tree's experiment, for messages: `mc-50` or `order-shuffled/mc-50`.
-    label: String,
+    pub(crate) label: String,
 }
 
 impl Target {
@@ -54,24 +54,16 @@ impl Target {
         jobs.iter()
             .filter(|j| j.learner == LEARNER && j.run == RUN)
             .filter_map(|job| {
-                let paths: Vec<PathBuf> = job
+                let targets = job
                     .experiments
                     .iter()
-                    .filter(|t| t.experiment == EXPERIMENT)
-                    .map(|t| {
-                        layout
-                            .tree(&t.tree)
-                            .results()
-                            .join(EXPERIMENT)
-                            .join("theorem1.json")
-                    })
+                    .filter(|t| t.experiment == EXPERIMENT);
+                let label = targets.clone().next()?.to_string();
+                let paths = targets
+                    .map(|t| layout.tree(&t.tree).results().join(EXPERIMENT))
+                    .map(|dir| dir.join("theorem1.json"))
                     .collect();
-                let label = job
-                    .experiments
-                    .iter()
-                    .find(|t| t.experiment == EXPERIMENT)?
-                    .to_string();
-                (!paths.is_empty()).then(|| Target {
+                Some(Target {
                     label,
                     config: job.config.clone(),
                     config_hash: job.config_hash.clone(),
@@ -80,11 +72,6 @@ impl Target {
                 })
             })
             .collect()
-    }
-
-    /// The first tree's experiment: `mc-50`, or `order-shuffled/mc-50` for a reading's tree.
-    pub(crate) fn label(&self) -> &str {
-        &self.label
     }
 
     /// Whether `job` is the run T1 is measured on.
@@ -111,10 +98,8 @@ impl Target {
 
     /// Whether the file at `path` is a complete measurement of this target.
     fn is_complete_at(&self, path: &std::path::Path) -> bool {
-        let Ok(bytes) = std::fs::read(path) else {
-            return false;
-        };
-        let Ok(v) = serde_json::from_slice::<Value>(&bytes) else {
+        let read = std::fs::read(path).ok();
+        let Some(v) = read.and_then(|bytes| serde_json::from_slice::<Value>(&bytes).ok()) else {
             return false;
         };
         // Every field of `fqi::Theorem1Report`, with one entry per iteration in the series.
@@ -153,16 +138,15 @@ impl Target {
     pub(crate) fn measure(&self, outcome: &RunOutcome) -> Result<(), String> {
         let report = fqi::theorem1_check(outcome, ITERATIONS, AMPLITUDE, self.seed)
             .map_err(|e| format!("the Theorem 1 check on {EXPERIMENT} failed: {e}"))?;
-        let mut v = serde_json::to_value(&report)
-            .map_err(|e| format!("cannot encode the Theorem 1 report: {e}"))?;
+        let encoding = |e: serde_json::Error| format!("cannot encode the Theorem 1 report: {e}");
+        let mut v = serde_json::to_value(&report).map_err(encoding)?;
         if let Value::Object(fields) = &mut v {
             fields.insert("config_hash".into(), self.config_hash.clone().into());
             fields.insert("n_iterations".into(), ITERATIONS.into());
             fields.insert("amplitude".into(), AMPLITUDE.into());
             fields.insert("seed".into(), self.seed.into());
         }
-        let mut bytes = serde_json::to_vec_pretty(&v)
-            .map_err(|e| format!("cannot encode the Theorem 1 report: {e}"))?;
+        let mut bytes = serde_json::to_vec_pretty(&v).map_err(encoding)?;
         bytes.push(b'\n');
         for path in &self.paths {
             store::write_atomic(path, &bytes)?;

@@ -42,6 +42,11 @@ impl Verdict {
             Verdict::Reported => "reported",
         }
     }
+
+    /// [`Verdict::Pass`] if `pass`, else [`Verdict::Fail`].
+    pub(crate) fn of(pass: bool) -> Self {
+        if pass { Verdict::Pass } else { Verdict::Fail }
+    }
 }
 
 /// One judged claim.
@@ -75,33 +80,21 @@ impl Claim {
 
 /// All claims, in model.md §6's order.
 pub fn judge_all(results: &Results) -> Vec<Claim> {
-    vec![
-        c1(results),
-        c2(results),
-        c3(results),
-        c4(results),
-        c5(results),
-        c6(results),
-        x1(results),
-        t1(results),
-    ]
+    Vec::from([c1, c2, c3, c4, c5, c6, x1, t1].map(|judge| judge(results)))
 }
 
-/// `Ok((pass, deciding numbers, the few that decide it))`, or `Err(what is missing)`.
-type Judgement = Result<(bool, String, String), String>;
+/// `Ok((verdict, deciding numbers, the few that decide it))`, or `Err(what is missing)`.
+type Judgement = Result<(Verdict, String, String), String>;
 
-fn claim(
+pub(super) fn claim(
     id: &'static str,
     experiments: &'static str,
     statement: &'static str,
     criterion: &'static str,
     judgement: Judgement,
 ) -> Claim {
-    let (numbers, short, verdict) = match judgement {
-        Ok((true, numbers, short)) => (numbers, short, Verdict::Pass),
-        Ok((false, numbers, short)) => (numbers, short, Verdict::Fail),
-        Err(missing) => (missing.clone(), String::new(), Verdict::NotRun(missing)),
-    };
+    let (verdict, numbers, short) = judgement
+        .unwrap_or_else(|missing| (Verdict::NotRun(missing.clone()), missing, String::new()));
     Claim {
         id,
         experiments,
@@ -115,12 +108,8 @@ fn claim(
 
 /// The final residual averaged over runs, short: "CMAC BR ∞".
 fn residual_short(c: &LearnerCurves) -> String {
-    let mean = mean_residuals(c);
-    format!(
-        "{} BR {}",
-        display_name(&c.learner),
-        num(mean.last().copied().unwrap_or(f64::NAN))
-    )
+    let last = c.last(Metric::Residual).mean;
+    format!("{} BR {}", display_name(&c.learner), num(last))
 }
 
 /// Final mean success rate and capped steps, short: "A-CMAC 0.9500/80.10".
@@ -133,7 +122,7 @@ fn policy_short(c: &LearnerCurves) -> String {
     )
 }
 
-fn need<'a>(
+pub(super) fn need<'a>(
     results: &'a Results,
     experiment: &str,
     learner: &str,
@@ -155,11 +144,7 @@ pub fn num(x: f64) -> String {
     if x.is_nan() {
         "n/a".to_owned()
     } else if x.is_infinite() {
-        if x > 0.0 {
-            "∞".to_owned()
-        } else {
-            "−∞".to_owned()
-        }
+        (if x > 0.0 { "∞" } else { "−∞" }).to_owned()
     } else if x != 0.0 && (x.abs() >= 1e5 || x.abs() < 1e-3) {
         format!("{x:.3e}")
     } else if x.abs() >= 100.0 {
@@ -220,7 +205,7 @@ fn residual(c: &LearnerCurves) -> String {
     format!(
         "{} mean residual {} at the end (smallest {}, median {}; {} of {} runs diverge)",
         display_name(&c.learner),
-        num(mean.last().copied().unwrap_or(f64::NAN)),
+        num(c.last(Metric::Residual).mean),
         num(mean.iter().copied().fold(f64::INFINITY, f64::min)),
         num(last_median),
         c.diverging_runs,

@@ -48,22 +48,15 @@ impl FigureSpec {
 
     /// What the line and the band are, in one sentence (the report's caption).
     pub(crate) fn caption(&self) -> String {
-        let line = match self.center {
-            Center::Mean => "the mean over runs",
-            Center::Median => "the median over runs",
+        let (line, band) = match (self.center, self.log) {
+            (Center::Mean, false) => ("mean", "95 % interval of the mean (Student t)"),
+            (Center::Mean, true) => (
+                "mean",
+                "95 % interval of the geometric mean (a Student-t interval on the log of the values)",
+            ),
+            (Center::Median, _) => ("median", "interquartile range (25 % to 75 % of the runs)"),
         };
-        format!("Line: {line}; band: {}.", self.band())
-    }
-
-    /// What the band is.
-    pub(crate) fn band(&self) -> &'static str {
-        match (self.center, self.log) {
-            (Center::Mean, false) => "95 % interval of the mean (Student t)",
-            (Center::Mean, true) => {
-                "95 % interval of the geometric mean (a Student-t interval on the log of the values)"
-            }
-            (Center::Median, _) => "interquartile range (25 % to 75 % of the runs)",
-        }
+        format!("Line: the {line} over runs; band: {band}.")
     }
 
     /// The caption drawn under the legend: the line and the band, in lines of at most 32
@@ -209,7 +202,8 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
     let figures = paper_descriptions(experiment);
     let [steps, success, residual] = paper_figures(experiment, &figures);
     let [steps_fig, success_fig, residual_fig] = figures;
-    let spec = |file, what, paper, paper_figure, metric, center, y_label, log| FigureSpec {
+    // The residuals are drawn on a log axis, everything else on a linear one.
+    let spec = |file, what, paper, paper_figure, metric, center, y_label| FigureSpec {
         file,
         what,
         paper,
@@ -217,7 +211,7 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
         metric,
         center,
         y_label,
-        log,
+        log: metric == Metric::Residual,
         x_label: ITERATION,
     };
     let mut specs = vec![
@@ -229,7 +223,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::StepsSuccess,
             Center::Mean,
             "mean steps of successful test episodes",
-            false,
         ),
         spec(
             "steps-capped.svg",
@@ -239,7 +232,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::StepsCapped,
             Center::Mean,
             "mean steps (failures count as the limit)",
-            false,
         ),
         spec(
             "success.svg",
@@ -249,7 +241,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::SuccessRate,
             Center::Mean,
             "fraction of test episodes reaching the goal",
-            false,
         ),
         spec(
             "residual-mean.svg",
@@ -259,7 +250,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::Residual,
             Center::Mean,
             "Bellman residual (log scale)",
-            true,
         ),
         spec(
             "residual-median.svg",
@@ -269,7 +259,6 @@ pub(crate) fn figure_specs(experiment: &str) -> Vec<FigureSpec> {
             Metric::Residual,
             Center::Median,
             "Bellman residual (log scale)",
-            true,
         ),
     ];
     if crate::experiments::ERNST_CAR.contains(&experiment) {
