@@ -100,7 +100,9 @@ pub use features::FeatureMatrix;
 pub use file::{decode_q_function, encode_q_function, load_q_function, save_q_function};
 pub use learner::{FitReport, Learner};
 pub use params::{LearnerKind, LearnerParams, LmsStep, Order, ValidLearnerParams};
-pub use qfunction::{Dims, QFunction, Readout, RowLinks};
+pub use qfunction::{
+    Dims, QFunction, Readout, RowLinks, greedy_action_of, greedy_action_random_ties_of,
+};
 
 // The README's example, compiled and run with the doctests (never built otherwise).
 #[cfg(doctest)]

@@ -188,10 +188,7 @@ impl QFunction {
     }
 
     fn divisor(&self) -> Option<f64> {
-        match self.readout {
-            Readout::Sum => None,
-            Readout::Mean => Some(self.n_grids as f64),
-        }
+        (self.readout == Readout::Mean).then_some(self.n_grids as f64)
     }
 
     fn read(&self, sum: f64) -> f64 {
@@ -260,14 +257,7 @@ impl QFunction {
     /// As [`action_values`](Self::action_values).
     pub fn greedy_action(&self, bases: &[u32]) -> usize {
         self.assert_bases(bases);
-        let (mut best, mut best_value) = (0, f64::NEG_INFINITY);
-        for a in 0..self.n_actions {
-            let v = self.action_value(bases, a);
-            if v > best_value {
-                (best, best_value) = (a, v);
-            }
-        }
-        best
+        greedy_action_of(self.n_actions, |a| self.action_value(bases, a))
     }
 
     /// The greedy action of a state, ties broken uniformly at random (the rule of exploration,
@@ -278,39 +268,23 @@ impl QFunction {
     /// As [`action_values`](Self::action_values).
     pub fn greedy_action_random_ties<R: Rng + ?Sized>(&self, bases: &[u32], rng: &mut R) -> usize {
         self.assert_bases(bases);
-        let (mut best_value, mut first, mut n_ties) = (f64::NEG_INFINITY, 0, 0usize);
-        for a in 0..self.n_actions {
-            let v = self.action_value(bases, a);
-            if v > best_value {
-                (best_value, first, n_ties) = (v, a, 1);
-            } else if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
-                n_ties += 1;
-            }
-        }
-        if n_ties <= 1 {
-            return first;
-        }
-        let pick = rng.random_range(0..n_ties);
-        let tied = |v: f64| v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY);
-        (0..self.n_actions)
-            .filter(|&a| tied(self.action_value(bases, a)))
-            .nth(pick)
-            .unwrap_or(first)
+        greedy_action_random_ties_of(self.n_actions, |a| self.action_value(bases, a), rng)
     }
 
-    fn check_features(&self, m: &FeatureMatrix, what: &'static str) -> Result<(), CmacError> {
-        if m.n_grids() != self.n_grids {
-            return Err(CmacError::ShapeMismatch {
-                what,
-                expected: self.n_grids,
-                actual: m.n_grids(),
-            });
-        }
-        if let Some(max) = m.max_index()
-            && max as usize >= self.weights.len()
+    /// Checks that `m` has `n_grids` indices per row and that its largest index plus `extra` is
+    /// below `n_features` (`what` names the matrix's grids in the error).
+    fn check_matrix(
+        &self,
+        m: &FeatureMatrix,
+        what: &'static str,
+        extra: u64,
+    ) -> Result<(), CmacError> {
+        check_len(what, self.n_grids, m.n_grids())?;
+        if let Some(top) = m.max_index().map(|max| u64::from(max) + extra)
+            && top >= self.weights.len() as u64
         {
             return Err(CmacError::FeatureOutOfRange {
-                index: max.into(),
+                index: top,
                 n_features: self.weights.len(),
             });
         }
@@ -318,27 +292,11 @@ impl QFunction {
     }
 
     pub(crate) fn check_inputs(&self, m: &FeatureMatrix) -> Result<(), CmacError> {
-        self.check_features(m, "n_grids of the feature matrix")
+        self.check_matrix(m, "n_grids of the feature matrix", 0)
     }
 
     fn check_bases(&self, m: &FeatureMatrix) -> Result<(), CmacError> {
-        if m.n_grids() != self.n_grids {
-            return Err(CmacError::ShapeMismatch {
-                what: "n_grids of the base matrix",
-                expected: self.n_grids,
-                actual: m.n_grids(),
-            });
-        }
-        if let Some(max) = m.max_index() {
-            let top = u64::from(max) + self.n_actions as u64 - 1;
-            if top >= self.weights.len() as u64 {
-                return Err(CmacError::FeatureOutOfRange {
-                    index: top,
-                    n_features: self.weights.len(),
-                });
-            }
-        }
-        Ok(())
+        self.check_matrix(m, "n_grids of the base matrix", self.n_actions as u64 - 1)
     }
 
     /// The batched value pass: `out[l]` = Q̂(x_l) for every row of `features` (e.g. the training
@@ -562,16 +520,57 @@ impl RowLinks {
     /// The action that links row `l` to row `l − 1`, or `None` if row `l` is not linked (or
     /// out of range).
     pub fn action(&self, l: usize) -> Option<usize> {
-        match self.links.get(l) {
-            Some(&a) if a != UNLINKED => Some(a as usize),
-            _ => None,
-        }
+        let a = *self.links.get(l)?;
+        (a != UNLINKED).then_some(a as usize)
     }
 
     /// The number of linked rows.
     pub fn n_linked(&self) -> usize {
         self.links.iter().filter(|&&a| a != UNLINKED).count()
     }
+}
+
+/// The greedy action among `n_actions` actions whose values `value` reads, ties broken towards
+/// the lowest action index (the rule of [`QFunction::greedy_action`]): a NaN value is never
+/// preferred, and if every value is NaN the result is action 0.
+pub fn greedy_action_of(n_actions: usize, value: impl Fn(usize) -> f64) -> usize {
+    let (mut best, mut best_value) = (0, f64::NEG_INFINITY);
+    for a in 0..n_actions {
+        let v = value(a);
+        if v > best_value {
+            (best, best_value) = (a, v);
+        }
+    }
+    best
+}
+
+/// The greedy action among `n_actions` actions whose values `value` reads, ties broken uniformly
+/// at random (the rule of [`QFunction::greedy_action_random_ties`]): one draw from `rng` only when
+/// two or more actions tie; a NaN value is never preferred, and if every value is NaN all actions
+/// tie. `value` must be pure: the second pass over the actions sees the values of the first.
+pub fn greedy_action_random_ties_of<R: Rng + ?Sized>(
+    n_actions: usize,
+    value: impl Fn(usize) -> f64,
+    rng: &mut R,
+) -> usize {
+    let (mut best_value, mut first, mut n_ties) = (f64::NEG_INFINITY, 0, 0usize);
+    for a in 0..n_actions {
+        let v = value(a);
+        if v > best_value {
+            (best_value, first, n_ties) = (v, a, 1);
+        } else if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
+            n_ties += 1;
+        }
+    }
+    if n_ties <= 1 {
+        return first;
+    }
+    let pick = rng.random_range(0..n_ties);
+    let tied = |v: f64| v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY);
+    (0..n_actions)
+        .filter(|&a| tied(value(a)))
+        .nth(pick)
+        .unwrap_or(first)
 }
 
 /// Indices are `u32`, so at most 2³² features.

@@ -46,40 +46,14 @@ pub trait ActionValues {
     /// The greedy action of evaluation: the first action of highest value (ties to the lowest
     /// index); a NaN value is never preferred, and if every value is NaN the result is action 0.
     fn greedy_action(&self, state: &[f64]) -> usize {
-        let (mut best, mut best_value) = (0, f64::NEG_INFINITY);
-        for u in 0..self.n_actions() {
-            let v = self.value(state, u);
-            if v > best_value {
-                (best, best_value) = (u, v);
-            }
-        }
-        best
+        fqi_cmac::greedy_action_of(self.n_actions(), |u| self.value(state, u))
     }
 
     /// The greedy action of exploration: ties broken uniformly at random, with one draw from
     /// `rng` only when two or more actions tie; a NaN value is never preferred, and if every
     /// value is NaN all actions tie.
     fn greedy_action_random_ties<R: Rng + ?Sized>(&self, state: &[f64], rng: &mut R) -> usize {
-        let mut best_value = f64::NEG_INFINITY;
-        let (mut first, mut n_ties) = (0, 0usize);
-        for u in 0..self.n_actions() {
-            let v = self.value(state, u);
-            if v > best_value {
-                (best_value, first, n_ties) = (v, u, 1);
-            } else if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
-                n_ties += 1;
-            }
-        }
-        if n_ties <= 1 {
-            return first;
-        }
-        // Reads are pure: the second pass sees the values of the first.
-        let pick = rng.random_range(0..n_ties);
-        let tied = |v: f64| v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY);
-        (0..self.n_actions())
-            .filter(|&u| tied(self.value(state, u)))
-            .nth(pick)
-            .unwrap_or(first)
+        fqi_cmac::greedy_action_random_ties_of(self.n_actions(), |u| self.value(state, u), rng)
     }
 
     /// `out[j]` = [`greedy_action`](Self::greedy_action) of `states[j]`: the evaluation's test
