@@ -53,16 +53,11 @@ fn checksum(header: &[u8], payload: &[u8]) -> u32 {
     h.finalize()
 }
 
-fn le_u64(b: &[u8]) -> u64 {
-    let mut a = [0; 8];
-    a.copy_from_slice(&b[..8]);
-    u64::from_le_bytes(a)
-}
-
-fn le_u32(b: &[u8]) -> u32 {
-    let mut a = [0; 4];
-    a.copy_from_slice(&b[..4]);
-    u32::from_le_bytes(a)
+/// The `N` bytes at the start of `b` (the caller checked that they are present).
+fn le<const N: usize>(b: &[u8]) -> [u8; N] {
+    let mut a = [0; N];
+    a.copy_from_slice(&b[..N]);
+    a
 }
 
 /// Parses the file format, up to the layout's parameters and the Q-function.
@@ -80,26 +75,26 @@ fn decode(bytes: &[u8]) -> Result<(LayoutParams, QFunction), CmacError> {
             actual,
         });
     }
-    let version = le_u32(&bytes[8..12]);
+    let version = u32::from_le_bytes(le(&bytes[8..12]));
     if version > VERSION || version == 0 {
         return Err(CmacError::UnsupportedVersion {
             supported: VERSION,
             found: version,
         });
     }
-    let payload_len = le_u64(&bytes[12..20]);
+    let payload_len = u64::from_le_bytes(le(&bytes[12..20]));
     let expected = (HEADER as u64).saturating_add(payload_len);
     if expected != actual {
         return Err(CmacError::Truncated { expected, actual });
     }
-    let n_weights = le_u64(&bytes[20..28]);
+    let n_weights = u64::from_le_bytes(le(&bytes[20..28]));
     if n_weights.saturating_mul(8) > payload_len {
         return Err(CmacError::InvalidFile(format!(
             "the header announces {n_weights} weights, more than the {payload_len}-byte payload holds"
         )));
     }
     let payload = &bytes[HEADER..];
-    let stored = le_u32(&bytes[28..32]);
+    let stored = u32::from_le_bytes(le(&bytes[28..32]));
     let computed = checksum(&bytes[8..28], payload);
     if stored != computed {
         return Err(CmacError::ChecksumMismatch {

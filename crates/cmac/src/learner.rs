@@ -177,17 +177,14 @@ impl Learner {
                 exact_mean(w, idx, m, targets, &mut self.sums, &mut self.counts);
                 None
             }
+            _ if n == 0 => None,
             kind => {
-                if n == 0 {
-                    None
-                } else {
-                    let alpha = match kind {
-                        LearnerKind::AeCmac => 1.0 / n_patterns as f64,
-                        _ => self.params.alpha,
-                    };
-                    self.present(kind, alpha, inputs, targets, path);
-                    Some(alpha)
-                }
+                let alpha = match kind {
+                    LearnerKind::AeCmac => 1.0 / n_patterns as f64,
+                    _ => self.params.alpha,
+                };
+                self.present(kind, alpha, inputs, targets, path);
+                Some(alpha)
             }
         };
         Ok(FitReport {
