@@ -3,12 +3,12 @@
 //! at a stored state is the stored action, the stored next state is the one the plant would give,
 //! and the records are those of stepping every episode, bit for bit.
 
-use fqi_plants::{Plant, Status, Step};
+use fqi_plants::{Plant, Status};
 use nalgebra::SVector;
 
 use crate::approximator::ActionValues;
 use crate::result::EvaluationRecord;
-use crate::score::scored_episodes;
+use crate::score::{blank_step, scored_episodes};
 use crate::seeds;
 
 /// Most bytes of stored steps per run (next state and action). A mountain-car evaluation needs
@@ -90,7 +90,8 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
     replay: &mut Replay<D>,
 ) -> EvaluationRecord {
     let goal_starts = starts.iter().filter(|s| plant.is_goal(s)).count() as u64;
-    let (mut successes, mut steps_success) = (goal_starts, 0u64);
+    // The successes (goal starts included, in 0 steps) and the steps of the successful episodes.
+    let (mut successes, mut steps) = (goal_starts, 0u64);
     // The running episodes: their current state and lane (index into the traces).
     let mut states: Vec<SVector<f64, D>> = starts
         .iter()
@@ -109,14 +110,7 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
     let mut batch_states: Vec<SVector<f64, D>> = Vec::with_capacity(k);
     let mut batch_actions: Vec<usize> = Vec::with_capacity(k);
     let mut actions = vec![0usize; k];
-    let mut stepped = vec![
-        Step {
-            next_state: SVector::<f64, D>::zeros(),
-            reward: 0.0,
-            status: Status::Continuing,
-        };
-        k
-    ];
+    let mut stepped = vec![blank_step::<D>(); k];
     for t in 1..=max_steps {
         if lanes.is_empty() {
             break;
@@ -173,7 +167,7 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
             match outcome[j] {
                 (_, Status::Goal) => {
                     successes += 1;
-                    steps_success += t as u64;
+                    steps += t as u64;
                 }
                 (_, Status::Failure) => {}
                 (next, Status::Continuing) => {
@@ -186,9 +180,7 @@ pub(crate) fn evaluate<const D: usize, P: Plant<D>, Q: ActionValues>(
         lanes.truncate(kept);
         states.truncate(kept);
     }
-    let (n_starts, failures) = (starts.len(), starts.len() as u64 - successes);
-    let capped = steps_success + failures * max_steps as u64;
-    evaluation_record(n, n_starts, goal_starts, successes, steps_success, capped)
+    evaluation_record(n, starts.len(), goal_starts, successes, steps, max_steps)
 }
 
 /// The record of an evaluation with a score (model.md §5.12): every episode stepped (no replay),
@@ -203,24 +195,16 @@ pub(crate) fn evaluate_scored<const D: usize, P: Plant<D>, Q: ActionValues>(
 ) -> EvaluationRecord {
     let episodes = scored_episodes(plant, q, starts, discount, max_steps);
     let goal_starts = starts.iter().filter(|s| plant.is_goal(s)).count() as u64;
-    let (mut successes, mut steps_success, mut sum) = (0u64, 0u64, 0.0);
+    // The successes, the steps of the successful episodes and the sum of the returns.
+    let (mut successes, mut steps, mut sum) = (0u64, 0u64, 0.0);
     for e in &episodes {
         sum += e.discounted_return;
         if e.status == Status::Goal {
             successes += 1;
-            steps_success += e.steps as u64;
+            steps += e.steps as u64;
         }
     }
-    let failures = starts.len() as u64 - successes;
-    let capped = steps_success + failures * max_steps as u64;
-    let record = evaluation_record(
-        n,
-        starts.len(),
-        goal_starts,
-        successes,
-        steps_success,
-        capped,
-    );
+    let record = evaluation_record(n, starts.len(), goal_starts, successes, steps, max_steps);
     EvaluationRecord {
         mean_discounted_return: Some(sum / starts.len() as f64),
         ..record
@@ -243,24 +227,23 @@ pub(crate) fn records_after_divergence<const D: usize, P: Plant<D>>(
     if n_iterations % eval_every != 0 {
         points.push(n_iterations);
     }
-    let k = starts.len();
     let goal_starts = starts.iter().filter(|s| plant.is_goal(s)).count() as u64;
-    let capped = (k * max_steps) as u64;
     points
         .into_iter()
-        .map(|p| evaluation_record(p, k, goal_starts, 0, 0, capped))
+        .map(|p| evaluation_record(p, starts.len(), goal_starts, 0, 0, max_steps))
         .collect()
 }
 
 /// An evaluation's record from its counts: `goal_starts` of the `n_episodes` test starts are goal
-/// states (successes in 0 steps, included in `successes`).
+/// states (successes in 0 steps, included in `successes`), and every other episode counts
+/// `max_steps` steps in the capped means.
 pub(crate) fn evaluation_record(
     n: u32,
     n_episodes: usize,
     goal_starts: u64,
     successes: u64,
     steps_success: u64,
-    steps_capped: u64,
+    max_steps: usize,
 ) -> EvaluationRecord {
     let mean = |sum: u64, count: u64| {
         if count == 0 {
@@ -270,6 +253,7 @@ pub(crate) fn evaluation_record(
         }
     };
     let total = n_episodes as u64;
+    let steps_capped = steps_success + (total - successes) * max_steps as u64;
     // A goal start adds a success and 0 steps: the other starts' means leave both out.
     let successes_non_goal = successes.saturating_sub(goal_starts);
     EvaluationRecord {
@@ -344,8 +328,7 @@ mod tests {
         max_steps: usize,
         (goals, successes, steps): (u64, u64, u64),
     ) -> EvaluationRecord {
-        let capped = steps + (k as u64 - successes) * max_steps as u64;
-        evaluation_record(n, k, goals, successes, steps, capped)
+        evaluation_record(n, k, goals, successes, steps, max_steps)
     }
 
     fn assert_same(a: &EvaluationRecord, b: &EvaluationRecord) {

@@ -69,12 +69,7 @@ pub(crate) fn scored_episodes<const D: usize, P: Plant<D>, Q: ActionValues>(
         }
         actions.resize(live.len(), 0);
         q.greedy_actions(&states, &mut actions);
-        let blank = Step {
-            next_state: SVector::zeros(),
-            reward: 0.0,
-            status: Status::Continuing,
-        };
-        next.resize(live.len(), blank);
+        next.resize(live.len(), blank_step());
         plant.step_batch(&states, &actions, &mut next);
         let mut kept = 0;
         for k in 0..live.len() {
@@ -93,6 +88,15 @@ pub(crate) fn scored_episodes<const D: usize, P: Plant<D>, Q: ActionValues>(
         weight *= discount;
     }
     episodes
+}
+
+/// A step to fill a buffer of steps with, each overwritten by the plant before it is read.
+pub(crate) fn blank_step<const D: usize>() -> Step<D> {
+    Step {
+        next_state: SVector::zeros(),
+        reward: 0.0,
+        status: Status::Continuing,
+    }
 }
 
 /// The grid of `points` points per dimension over `state_box`, ends included (point i of a
