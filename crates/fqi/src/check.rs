@@ -323,12 +323,11 @@ impl FqiSettings {
             max_steps_test: positive_size("fqi.max_steps_test", self.max_steps_test)?,
             n_grids: positive_size("tiles.n_grids", n_grids)?,
             resolution: positive("tiles.resolution", resolution)?,
-            score_grid: match &self.score {
-                None => None,
-                Some(score) => {
-                    Some(count("fqi.score.grid", score.grid, 2)?).and_then(NonZeroU32::new)
-                }
-            },
+            score_grid: self
+                .score
+                .map(|s| count("fqi.score.grid", s.grid, 2))
+                .transpose()?
+                .and_then(NonZeroU32::new),
         })
     }
 }
@@ -344,11 +343,10 @@ impl PlantConfig {
     /// Checks the plant's parameters (a custom plant's label); the shape of a built-in plant.
     fn check(&self) -> Result<Option<Shape>, FqiError> {
         fn shape<const D: usize>(p: &impl Plant<D>) -> Option<Shape> {
-            let (name, state_box, n_actions) = (p.name(), p.state_box().to_vec(), p.n_actions());
             Some(Shape {
-                name,
-                state_box,
-                n_actions,
+                name: p.name(),
+                state_box: p.state_box().to_vec(),
+                n_actions: p.n_actions(),
             })
         }
         Ok(match self {
@@ -366,30 +364,26 @@ impl LearnerConfig {
     fn check(&self, field: &str) -> Result<(), FqiError> {
         let ok = self.alpha > 0.0 && self.alpha <= 1.0;
         in_range(&format!("{field}.alpha"), self.alpha, ok, "in (0, 1]")?;
-        match (self.kind.tree_method(), &self.trees) {
-            (Some(_), None) => {
-                let expected = "a table [trees] (n_trees, k, n_min, frozen) for a tree learner";
-                Err(FqiError::range(format!("{field}.trees"), expected, "none"))
-            }
-            (None, Some(_)) => {
-                let expected = "absent for a CMAC learner (only tree learners have trees)";
-                Err(FqiError::range(
-                    format!("{field}.trees"),
-                    expected,
-                    "a table",
-                ))
-            }
-            (Some(_), Some(_)) if self.weight_reset => {
-                let expected = "false for a tree learner (every fit grows or refits anew)";
-                Err(FqiError::range(
-                    format!("{field}.weight_reset"),
-                    expected,
-                    true,
-                ))
-            }
-            (Some(_), Some(_)) => self.forest_params(field).map(|_| ()),
-            (None, None) => Ok(()),
-        }
+        let (name, expected, value) = match (self.kind.tree_method(), &self.trees) {
+            (Some(_), None) => (
+                "trees",
+                "a table [trees] (n_trees, k, n_min, frozen) for a tree learner",
+                "none",
+            ),
+            (None, Some(_)) => (
+                "trees",
+                "absent for a CMAC learner (only tree learners have trees)",
+                "a table",
+            ),
+            (Some(_), Some(_)) if self.weight_reset => (
+                "weight_reset",
+                "false for a tree learner (every fit grows or refits anew)",
+                "true",
+            ),
+            (Some(_), Some(_)) => return self.forest_params(field).map(|_| ()),
+            (None, None) => return Ok(()),
+        };
+        Err(FqiError::range(format!("{field}.{name}"), expected, value))
     }
 
     /// The checked ensemble parameters of a tree learner (`None` for a CMAC learner).

@@ -246,12 +246,11 @@ impl Approximator for Cmac {
             return Ok(());
         }
         encoding.extend(&self.layout, set)?;
-        encoding.links = if self.fuses() {
-            let (f, b) = (&encoding.features, &encoding.next_bases);
-            Some(RowLinks::new(f, b, self.layout.n_actions())?)
-        } else {
-            None
-        };
+        let (f, b) = (&encoding.features, &encoding.next_bases);
+        encoding.links = self
+            .fuses()
+            .then(|| RowLinks::new(f, b, self.layout.n_actions()))
+            .transpose()?;
         Ok(())
     }
 

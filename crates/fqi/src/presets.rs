@@ -65,7 +65,7 @@ fn mountain_car(id: &str, episodes: i64) -> ExperimentConfig {
             resolution: 10,
             offsets: Offsets::Displacement,
         },
-        learners: ALL_FOUR.iter().map(|&k| LearnerConfig::paper(k)).collect(),
+        learners: ALL_FOUR.map(LearnerConfig::paper).to_vec(),
     }
 }
 
@@ -110,10 +110,9 @@ impl ExperimentConfig {
     pub fn acrobot_large() -> Self {
         let mut e = acrobot_base("acrobot-large", 3, 500, 500);
         e.fqi.eval_every = 25;
-        e.learners = vec![
-            LearnerConfig::paper(LearnerKind::Cmac),
-            LearnerConfig::paper(LearnerKind::ACmac),
-        ];
+        e.learners = [LearnerKind::Cmac, LearnerKind::ACmac]
+            .map(LearnerConfig::paper)
+            .to_vec();
         e
     }
 
@@ -150,8 +149,7 @@ impl ExperimentConfig {
         e.plant = PlantConfig::MountainCar(MountainCarParams::ernst());
         let trees = [LearnerKind::ExtraTrees, LearnerKind::TotallyRandomizedTrees];
         e.learners = trees.map(|k| LearnerConfig::ernst_trees(k, 2)).to_vec();
-        e.learners
-            .extend(ALL_FOUR.iter().map(|&k| LearnerConfig::paper(k)));
+        e.learners.extend(ALL_FOUR.map(LearnerConfig::paper));
         e
     }
 

@@ -53,14 +53,13 @@ impl<'a> Job<'a> {
         experiment: &'a str,
         cancel: &'a dyn Fn() -> bool,
     ) -> Self {
-        let (replay_budget, started) = (REPLAY_BUDGET_BYTES, Instant::now());
         Job {
             config,
             run,
             experiment,
-            replay_budget,
+            replay_budget: REPLAY_BUDGET_BYTES,
             cancel,
-            started,
+            started: Instant::now(),
         }
     }
 

@@ -133,6 +133,7 @@ pub fn theorem1_check(
             &next_inputs,
         )?);
     }
+    let other_untouched = sup_distance(&starts[0], &starts[2], features, &next_inputs)?;
     let n_touched = touched.iter().filter(|&&t| t).count();
     let [residuals_from_zero, residuals_from_random, _] = residuals;
     Ok(Theorem1Report {
@@ -143,12 +144,7 @@ pub fn theorem1_check(
         n_untouched_features: n_features - n_touched,
         n_untouched_read: untouched_read.iter().filter(|&&r| r).count(),
         max_difference_same_untouched: distance.last().copied().unwrap_or(f64::NAN),
-        max_difference_other_untouched: sup_distance(
-            &starts[0],
-            &starts[2],
-            features,
-            &next_inputs,
-        )?,
+        max_difference_other_untouched: other_untouched,
         distance,
         residuals_from_zero,
         residuals_from_random,

@@ -65,11 +65,7 @@ impl TreeEnsembles {
     ) -> Result<Self, FqiError> {
         for (field, value) in [("state dimension", dim), ("n_actions", n_actions)] {
             if value == 0 {
-                return Err(FqiError::OutOfRange {
-                    field: field.to_owned(),
-                    expected: "at least 1".to_owned(),
-                    value: "0".to_owned(),
-                });
+                return Err(FqiError::range(field, "at least 1", 0));
             }
         }
         Ok(TreeEnsembles {
@@ -280,9 +276,8 @@ impl Approximator for TreeEnsembles {
             if keep {
                 let forest = self.forests[u].as_mut().expect("kept above");
                 forest.refit(&y).map_err(FqiError::Trees)?;
-            } else if y.is_empty() {
-                self.forests[u] = None;
-            } else {
+            } else if !y.is_empty() {
+                // (An action without samples keeps no ensemble: its old one was freed above.)
                 let seed = self.forest_seed(fit, u);
                 let mut forest = Forest::fit(&self.params, &by.inputs[u], self.dim, &y, seed)
                     .map_err(FqiError::Trees)?;
