@@ -294,19 +294,7 @@ impl Plant<4> for Acrobot {
             hi: PI,
             wraps: true,
         };
-        [
-            angle,
-            angle,
-            BoxDimension {
-                lo: -p.max_theta1dot,
-                hi: p.max_theta1dot,
-                wraps: false,
-            },
-            BoxDimension {
-                lo: -p.max_theta2dot,
-                hi: p.max_theta2dot,
-                wraps: false,
-            },
-        ]
+        let [w1, w2] = [p.max_theta1dot, p.max_theta2dot].map(BoxDimension::symmetric);
+        [angle, angle, w1, w2]
     }
 }

@@ -112,6 +112,17 @@ pub struct BoxDimension {
     pub wraps: bool,
 }
 
+impl BoxDimension {
+    /// The interval [−`limit`, `limit`], not wrapping.
+    pub(crate) fn symmetric(limit: f64) -> Self {
+        BoxDimension {
+            lo: -limit,
+            hi: limit,
+            wraps: false,
+        }
+    }
+}
+
 /// A simulated control task with a continuous `D`-dimensional state and a finite action set.
 ///
 /// A plant is a generative model: [`Plant::step`] is a pure function of its arguments, so a plant

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{PlantsError, finite, non_negative, positive, substeps};
 use crate::plant::{BoxDimension, Plant, Rewards, Status, Step};
-use crate::rk4::rk4_step;
+use crate::rk4::{rk4, rk4_step};
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
@@ -488,13 +488,8 @@ impl Plant<2> for MountainCar {
                 }
             }
             Integrator::PlainRk4 => {
-                let f = |y: &Vector2<f64>| {
-                    let side = if y[0] < 0.0 { Side::Left } else { Side::Right };
-                    self.field(side, force_per_mass)(y)
-                };
-                for _ in 0..self.params.n_substeps {
-                    s = rk4_step(f, &s, h);
-                }
+                let f = |y: &Vector2<f64>| self.derivative(y, self.params.forces[action]);
+                s = rk4(f, &s, self.params.dt, self.params.n_substeps);
             }
         }
         let status = self.status_of(s[0], s[1]);
@@ -540,17 +535,6 @@ impl Plant<2> for MountainCar {
 
     fn state_box(&self) -> [BoxDimension; 2] {
         let p = &self.params;
-        [
-            BoxDimension {
-                lo: -p.x_limit,
-                hi: p.x_limit,
-                wraps: false,
-            },
-            BoxDimension {
-                lo: -p.velocity_limit,
-                hi: p.velocity_limit,
-                wraps: false,
-            },
-        ]
+        [p.x_limit, p.velocity_limit].map(BoxDimension::symmetric)
     }
 }
