@@ -364,16 +364,10 @@ impl Layout {
     pub fn features<'a>(&'a self, state: &'a [f64], action: usize) -> Features<'a> {
         self.check_state(state);
         self.check_action(action);
-        let mut splits = [(0, 0); MAX_FAST_DIM];
-        if self.dims.len() <= MAX_FAST_DIM {
-            for (sp, (dim, &x)) in splits.iter_mut().zip(self.dims.iter().zip(state)) {
-                *sp = Dim::split(dim.position(x), self.denominator);
-            }
-        }
         Features {
             layout: self,
             state,
-            splits,
+            splits: self.fast_splits(state),
             action: action as u32,
             grid: 0,
         }
@@ -462,20 +456,10 @@ impl Layout {
             "the output buffer should hold n_grids = {g} indices"
         );
         if self.hash_slots.is_some() {
-            if self.dims.len() <= MAX_FAST_DIM {
-                // The positions once per dimension, then the cells and the hash per grid.
-                let mut splits = [(0, 0); MAX_FAST_DIM];
-                for (sp, (dim, &x)) in splits.iter_mut().zip(self.dims.iter().zip(state)) {
-                    *sp = Dim::split(dim.position(x), self.denominator);
-                }
-                let d = self.dims.len();
-                for (k, o) in out.iter_mut().enumerate() {
-                    *o = self.grid_feature_from_splits(k, splits[..d].iter().copied()) + add;
-                }
-            } else {
-                for (k, o) in out.iter_mut().enumerate() {
-                    *o = self.grid_feature(state, k) + add;
-                }
+            // The positions once per dimension, then the cells and the hash per grid.
+            let splits = self.fast_splits(state);
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.grid_feature_at(state, &splits, k) + add;
             }
             return;
         }
@@ -541,6 +525,30 @@ impl Layout {
                     *o = o.wrapping_add(base.wrapping_add(if mk >= s { step } else { 0 }));
                 }
             }
+        }
+    }
+
+    /// The splits of `state`'s coordinates, computed once for every grid when the dimension is
+    /// at most [`MAX_FAST_DIM`] (zeros otherwise: [`Layout::grid_feature_at`] then reads `state`).
+    #[inline(always)]
+    fn fast_splits(&self, state: &[f64]) -> [(u32, u32); MAX_FAST_DIM] {
+        let mut splits = [(0, 0); MAX_FAST_DIM];
+        if self.dims.len() <= MAX_FAST_DIM {
+            for (sp, (dim, &x)) in splits.iter_mut().zip(self.dims.iter().zip(state)) {
+                *sp = Dim::split(dim.position(x), self.denominator);
+            }
+        }
+        splits
+    }
+
+    /// The base feature of grid `k` from the [`Layout::fast_splits`] of `state`.
+    #[inline(always)]
+    fn grid_feature_at(&self, state: &[f64], splits: &[(u32, u32); MAX_FAST_DIM], k: usize) -> u32 {
+        let d = self.dims.len();
+        if d <= MAX_FAST_DIM {
+            self.grid_feature_from_splits(k, splits[..d].iter().copied())
+        } else {
+            self.grid_feature(state, k)
         }
     }
 
@@ -646,13 +654,9 @@ impl Iterator for Features<'_> {
         if self.grid == self.layout.n_grids() {
             return None;
         }
-        let layout = self.layout;
-        let d = layout.dims.len();
-        let base = if d <= MAX_FAST_DIM {
-            layout.grid_feature_from_splits(self.grid, self.splits[..d].iter().copied())
-        } else {
-            layout.grid_feature(self.state, self.grid)
-        };
+        let base = self
+            .layout
+            .grid_feature_at(self.state, &self.splits, self.grid);
         self.grid += 1;
         Some(base + self.action)
     }
