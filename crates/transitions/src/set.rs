@@ -90,19 +90,14 @@ fn check_transition(
     reward: f64,
     next_state: &[f64],
 ) -> Result<()> {
-    if state.len() != state_dim {
-        return Err(Error::DimensionMismatch {
-            what: "state",
-            expected: state_dim,
-            found: state.len(),
-        });
-    }
-    if next_state.len() != state_dim {
-        return Err(Error::DimensionMismatch {
-            what: "next_state",
-            expected: state_dim,
-            found: next_state.len(),
-        });
+    for (what, values) in [("state", state), ("next_state", next_state)] {
+        if values.len() != state_dim {
+            return Err(Error::DimensionMismatch {
+                what,
+                expected: state_dim,
+                found: values.len(),
+            });
+        }
     }
     if action as usize >= n_actions {
         return Err(Error::ActionOutOfRange {
@@ -123,6 +118,7 @@ fn check_transition(
 }
 
 /// The columns of a set, as the loaders hand them over for validation.
+#[derive(Default)]
 pub(crate) struct Columns {
     pub(crate) plant: String,
     pub(crate) plant_params: BTreeMap<String, f64>,
@@ -171,19 +167,10 @@ impl TransitionSet {
     /// [`Error::InvalidDimension`] unless `1 <= state_dim <= MAX_STATE_DIM` and
     /// `1 <= n_actions <= MAX_N_ACTIONS`.
     pub fn new(state_dim: usize, n_actions: usize) -> Result<Self> {
-        check_dims(state_dim as u64, n_actions as u64)?;
-        Ok(Self {
-            plant: String::new(),
-            plant_params: BTreeMap::new(),
-            metadata: BTreeMap::new(),
+        Self::from_columns(Columns {
             state_dim,
             n_actions,
-            states: Vec::new(),
-            actions: Vec::new(),
-            rewards: Vec::new(),
-            next_states: Vec::new(),
-            statuses: Vec::new(),
-            episodes: Vec::new(),
+            ..Columns::default()
         })
     }
 
