@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::CmacError;
+use crate::error::at_least_one;
 
 /// Which of the learners of model.md §4 to use. Serialized as `cmac`, `acmac`, `aecmac` and
 /// `aecmac-exact`, the learner names of the command line and the result files.
@@ -154,13 +155,7 @@ impl LearnerParams {
                 value: self.alpha.to_string(),
             });
         }
-        if self.n_duplicates == 0 {
-            return Err(CmacError::InvalidParameter {
-                field: "n_duplicates",
-                expected: "at least 1",
-                value: self.n_duplicates.to_string(),
-            });
-        }
+        at_least_one("n_duplicates", self.n_duplicates as usize)?;
         Ok(ValidLearnerParams(*self))
     }
 }
