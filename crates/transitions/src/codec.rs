@@ -90,26 +90,35 @@ pub(crate) fn encode_header(set: &TransitionSet) -> Result<Vec<u8>> {
     bincode::serde::encode_to_vec(wire_of(set), HEADER_CONFIG).map_err(encode_error)
 }
 
-/// Decodes a header that must fill `bytes` exactly and be canonical.
-pub(crate) fn decode_header(bytes: &[u8]) -> Result<HeaderWire<'_>> {
-    let malformed = |reason: String| Error::Malformed {
-        part: "header",
-        reason,
-    };
-    let (wire, used): (HeaderWire<'_>, usize) =
-        bincode::serde::borrow_decode_from_slice(bytes, HEADER_CONFIG)
-            .map_err(|e| malformed(e.to_string()))?;
+/// The value of `decoded`, bincode's decoding of `bytes`, if it used every byte: otherwise
+/// [`Error::Malformed`] of `part` (whose `what` fill fewer bytes).
+fn whole<T>(
+    part: &'static str,
+    what: &str,
+    bytes: &[u8],
+    decoded: std::result::Result<(T, usize), bincode::error::DecodeError>,
+) -> Result<T> {
+    let malformed = |reason: String| Error::Malformed { part, reason };
+    let (value, used) = decoded.map_err(|e| malformed(e.to_string()))?;
     if used != bytes.len() {
         return Err(malformed(format!(
-            "the header length is {} bytes, but its fields fill {used}",
+            "the {part} length is {} bytes, but its {what} fill {used}",
             bytes.len()
         )));
     }
+    Ok(value)
+}
+
+/// Decodes a header that must fill `bytes` exactly and be canonical.
+pub(crate) fn decode_header(bytes: &[u8]) -> Result<HeaderWire<'_>> {
+    let decoded = bincode::serde::borrow_decode_from_slice(bytes, HEADER_CONFIG);
+    let wire: HeaderWire<'_> = whole("header", "fields", bytes, decoded)?;
     let again = bincode::serde::encode_to_vec(&wire, HEADER_CONFIG).map_err(encode_error)?;
     if again != bytes {
-        return Err(malformed(
-            "its maps are not in canonical form (duplicate or unsorted keys)".to_owned(),
-        ));
+        return Err(Error::Malformed {
+            part: "header",
+            reason: "its maps are not in canonical form (duplicate or unsorted keys)".to_owned(),
+        });
     }
     Ok(wire)
 }
@@ -238,25 +247,15 @@ impl<'de> Visitor<'de> for PayloadSeed {
 /// Decodes a payload whose size the caller has checked against the header's counts, and hands
 /// the columns to the set's validation.
 pub(crate) fn decode_payload(bytes: &[u8], header: HeaderWire<'_>) -> Result<TransitionSet> {
-    let malformed = |reason: String| Error::Malformed {
-        part: "payload",
-        reason,
-    };
     // The caller checked n·(16d + 13) + 9·episodes == bytes.len(), so these fit in usize.
     let seed = PayloadSeed {
         n: header.n_transitions as usize,
         d: header.state_dim as usize,
         n_episodes: header.n_episodes as usize,
     };
-    let ((states, actions, rewards, next_states, status_codes, episodes), used) =
-        bincode::serde::seed_decode_from_slice(seed, bytes, PAYLOAD_CONFIG)
-            .map_err(|e| malformed(e.to_string()))?;
-    if used != bytes.len() {
-        return Err(malformed(format!(
-            "the payload length is {} bytes, but its columns fill {used}",
-            bytes.len()
-        )));
-    }
+    let decoded = bincode::serde::seed_decode_from_slice(seed, bytes, PAYLOAD_CONFIG);
+    let (states, actions, rewards, next_states, status_codes, episodes) =
+        whole("payload", "columns", bytes, decoded)?;
     TransitionSet::from_columns(Columns {
         plant: header.plant.to_owned(),
         plant_params: header
