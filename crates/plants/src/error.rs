@@ -97,13 +97,22 @@ pub const MAX_SUBSTEPS: usize = 10_000;
 pub(crate) fn substeps(field: &'static str, value: usize) -> Result<(), PlantsError> {
     nonzero(field, value)?;
     if value > MAX_SUBSTEPS {
-        return Err(PlantsError::OutOfRange {
-            field,
-            range: format!("[1, {MAX_SUBSTEPS}]"),
-            value: value as f64,
-        });
+        return range_error(field, format!("[1, {MAX_SUBSTEPS}]"), value as f64);
     }
     Ok(())
+}
+
+/// [`PlantsError::OutOfRange`]: `field` should be in `range`, but is `value`.
+pub(crate) fn range_error(
+    field: &'static str,
+    range: String,
+    value: f64,
+) -> Result<(), PlantsError> {
+    Err(PlantsError::OutOfRange {
+        field,
+        range,
+        value,
+    })
 }
 
 /// Checks that `value` is finite and not negative.
@@ -112,11 +121,7 @@ pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), Plants
     if value >= 0.0 {
         Ok(())
     } else {
-        Err(PlantsError::OutOfRange {
-            field,
-            range: "[0, inf)".to_owned(),
-            value,
-        })
+        range_error(field, "[0, inf)".to_owned(), value)
     }
 }
 

@@ -9,7 +9,7 @@ use nalgebra::{SVector, Vector2};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{PlantsError, finite, non_negative, positive, substeps};
+use crate::error::{PlantsError, finite, non_negative, positive, range_error, substeps};
 use crate::plant::{BoxDimension, Plant, Rewards, Status, Step};
 use crate::rk4::{rk4, rk4_step};
 
@@ -155,40 +155,24 @@ impl MountainCarParams {
         finite("rewards.continuing", self.rewards.continuing)?;
         finite("rewards.goal", self.rewards.goal)?;
         finite("rewards.failure", self.rewards.failure)?;
-        let bounds = format!("(-{0}, {0}]", self.x_limit);
         if !(self.goal_x > -self.x_limit && self.goal_x <= self.x_limit) {
-            return Err(PlantsError::OutOfRange {
-                field: "goal_x",
-                range: bounds,
-                value: self.goal_x,
-            });
+            return range_error("goal_x", format!("(-{0}, {0}]", self.x_limit), self.goal_x);
         }
         if self.right_edge == RightEdge::Goal && self.goal_x != self.x_limit {
-            return Err(PlantsError::OutOfRange {
-                field: "goal_x",
-                range: format!(
-                    "[{0}, {0}] (x_limit, with right_edge = \"goal\")",
-                    self.x_limit
-                ),
-                value: self.goal_x,
-            });
+            let range = format!(
+                "[{0}, {0}] (x_limit, with right_edge = \"goal\")",
+                self.x_limit
+            );
+            return range_error("goal_x", range, self.goal_x);
         }
         let [lo, hi] = self.start_x;
         finite("start_x[0]", lo)?;
         finite("start_x[1]", hi)?;
         if !(lo >= -self.x_limit && lo <= self.x_limit) {
-            return Err(PlantsError::OutOfRange {
-                field: "start_x[0]",
-                range: format!("[-{0}, {0}]", self.x_limit),
-                value: lo,
-            });
+            return range_error("start_x[0]", format!("[-{0}, {0}]", self.x_limit), lo);
         }
         if !(hi >= lo && hi <= self.x_limit) {
-            return Err(PlantsError::OutOfRange {
-                field: "start_x[1]",
-                range: format!("[{lo}, {}]", self.x_limit),
-                value: hi,
-            });
+            return range_error("start_x[1]", format!("[{lo}, {}]", self.x_limit), hi);
         }
         Ok(())
     }
