@@ -88,14 +88,23 @@ pub enum CmacError {
     InvalidFile(String),
 }
 
+/// [`CmacError::InvalidParameter`]: `field` should be `expected`, but is `value`.
+pub(crate) fn invalid(
+    field: &'static str,
+    expected: &'static str,
+    value: impl ToString,
+) -> CmacError {
+    CmacError::InvalidParameter {
+        field,
+        expected,
+        value: value.to_string(),
+    }
+}
+
 /// [`CmacError::InvalidParameter`] if the size `field` is 0.
 pub(crate) fn at_least_one(field: &'static str, value: usize) -> Result<(), CmacError> {
     if value == 0 {
-        return Err(CmacError::InvalidParameter {
-            field,
-            expected: "at least 1",
-            value: "0".into(),
-        });
+        return Err(invalid(field, "at least 1", 0));
     }
     Ok(())
 }

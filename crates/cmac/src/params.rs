@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::CmacError;
-use crate::error::at_least_one;
+use crate::error::{at_least_one, invalid};
 
 /// Which of the learners of model.md §4 to use. Serialized as `cmac`, `acmac`, `aecmac` and
 /// `aecmac-exact`, the learner names of the command line and the result files.
@@ -149,11 +149,7 @@ impl LearnerParams {
     /// (0, 1] (NaN included) or `n_duplicates` = 0.
     pub fn check(&self) -> Result<ValidLearnerParams, CmacError> {
         if !(self.alpha > 0.0 && self.alpha <= 1.0) {
-            return Err(CmacError::InvalidParameter {
-                field: "alpha",
-                expected: "in (0, 1]",
-                value: self.alpha.to_string(),
-            });
+            return Err(invalid("alpha", "in (0, 1]", self.alpha));
         }
         at_least_one("n_duplicates", self.n_duplicates as usize)?;
         Ok(ValidLearnerParams(*self))

@@ -4,7 +4,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::dispatch;
-use crate::error::{at_least_one, check_len};
+use crate::error::{at_least_one, check_len, invalid};
 use crate::fused::{self, Linked, UNLINKED};
 use crate::rules::eq::{Bellman, Weights, sum_offset};
 use crate::{CmacError, FeatureMatrix};
@@ -420,11 +420,7 @@ impl QFunction {
         out: &[f64],
     ) -> Result<Bellman<'a>, CmacError> {
         if !(0.0..=1.0).contains(&discount) {
-            return Err(CmacError::InvalidParameter {
-                field: "discount",
-                expected: "in [0, 1]",
-                value: discount.to_string(),
-            });
+            return Err(invalid("discount", "in [0, 1]", discount));
         }
         self.check_bases(next_bases)?;
         let n = next_bases.n_rows();
@@ -577,9 +573,5 @@ pub fn greedy_action_random_ties_of<R: Rng + ?Sized>(
 const MAX_FEATURES: u64 = 1 << 32;
 
 fn invalid_features(n: usize) -> CmacError {
-    CmacError::InvalidParameter {
-        field: "n_features",
-        expected: "in [1, 2^32] and a multiple of n_actions",
-        value: n.to_string(),
-    }
+    invalid("n_features", "in [1, 2^32] and a multiple of n_actions", n)
 }
