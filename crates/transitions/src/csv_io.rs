@@ -31,7 +31,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::file::write_atomic;
+use crate::file::{io_at, write_atomic};
 use crate::set::TransitionSet;
 use crate::status::Status;
 
@@ -267,18 +267,12 @@ impl TransitionSet {
     /// otherwise as [`Self::parse_csv_with_meta`].
     pub fn load_csv(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(io_at(path))?;
         let meta_path = csv_meta_path(path);
         match std::fs::read_to_string(&meta_path) {
             Ok(meta) => Self::parse_csv_with_meta(&text, &meta),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Self::parse_csv(&text),
-            Err(source) => Err(Error::Io {
-                path: meta_path,
-                source,
-            }),
+            Err(source) => Err(io_at(&meta_path)(source)),
         }
     }
 

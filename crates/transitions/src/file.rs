@@ -153,10 +153,7 @@ impl TransitionSet {
     /// [`TransitionSet::from_bytes`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let bytes = fs::read(path).map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let bytes = fs::read(path).map_err(io_at(path))?;
         Self::from_bytes(&bytes)
     }
 
@@ -174,15 +171,19 @@ impl TransitionSet {
 
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
+/// The [`Error::Io`] of an i/o error on `path`.
+pub(crate) fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> Error + use<> {
+    let path = path.to_owned();
+    move |source| Error::Io { path, source }
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |path: &Path| {
-        let path = path.to_owned();
-        move |source| Error::Io { path, source }
-    };
-    let file_name = path.file_name().ok_or_else(|| Error::Io {
-        path: path.to_owned(),
-        source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "the path names no file"),
+    let file_name = path.file_name().ok_or_else(|| {
+        io_at(path)(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "the path names no file",
+        ))
     })?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
@@ -200,14 +201,14 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .write(true)
         .create_new(true)
         .open(&temp)
-        .map_err(io(&temp))?;
+        .map_err(io_at(&temp))?;
     let written = file
         .write_all(bytes)
         .and_then(|()| file.sync_all())
-        .map_err(io(&temp))
+        .map_err(io_at(&temp))
         .and_then(|()| {
             drop(file);
-            fs::rename(&temp, path).map_err(io(path))
+            fs::rename(&temp, path).map_err(io_at(path))
         });
     if let Err(e) = written {
         // Best effort: the temporary file is ours, and the error that matters is the first one.
@@ -222,10 +223,7 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 fn sync_dir(dir: &Path) -> Result<()> {
     File::open(dir)
         .and_then(|d| d.sync_all())
-        .map_err(|source| Error::Io {
-            path: dir.to_owned(),
-            source,
-        })
+        .map_err(io_at(dir))
 }
 
 #[cfg(not(unix))]
