@@ -358,23 +358,19 @@ fn parse_with(mut pre: Preamble, text: &str) -> Result<TransitionSet> {
     }
     let mut rows = Vec::new();
     let mut record = csv::StringRecord::new();
-    loop {
-        match csv.read_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => return Err(csv_error(&e, comment_lines)),
-        }
+    while csv
+        .read_record(&mut record)
+        .map_err(|e| csv_error(&e, comment_lines))?
+    {
         let line = record.position().map_or(0, |p| p.line()) + comment_lines;
         rows.push(parse_row(&record, &expected, d, line)?);
     }
-    let n_actions = match pre.n_actions {
-        Some(n) => n,
-        None => rows
-            .iter()
+    let n_actions = pre.n_actions.unwrap_or_else(|| {
+        rows.iter()
             .map(|r| r.action as usize + 1)
             .max()
-            .unwrap_or(1),
-    };
+            .unwrap_or(1)
+    });
     let mut set = TransitionSet::new(d, n_actions)?;
     set.set_plant(&pre.plant.unwrap_or_default(), pre.plant_params)?;
     *set.metadata_mut() = pre.metadata;

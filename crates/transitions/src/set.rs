@@ -80,6 +80,18 @@ fn check_finite_row(values: &[f64], row: u64, prefix: &str) -> Result<()> {
     }
 }
 
+/// [`Error::DimensionMismatch`] of `what` unless `found` is `expected`.
+fn check_dim(what: &'static str, expected: usize, found: usize) -> Result<()> {
+    if found != expected {
+        return Err(Error::DimensionMismatch {
+            what,
+            expected,
+            found,
+        });
+    }
+    Ok(())
+}
+
 /// Validates one transition against the dimensions, before anything is stored.
 fn check_transition(
     state_dim: usize,
@@ -90,15 +102,8 @@ fn check_transition(
     reward: f64,
     next_state: &[f64],
 ) -> Result<()> {
-    for (what, values) in [("state", state), ("next_state", next_state)] {
-        if values.len() != state_dim {
-            return Err(Error::DimensionMismatch {
-                what,
-                expected: state_dim,
-                found: values.len(),
-            });
-        }
-    }
+    check_dim("state", state_dim, state.len())?;
+    check_dim("next_state", state_dim, next_state.len())?;
     if action as usize >= n_actions {
         return Err(Error::ActionOutOfRange {
             row,
@@ -405,17 +410,8 @@ impl TransitionSet {
     /// error.
     pub fn append_episode(&mut self, episode: EpisodeBuilder) -> Result<()> {
         let e = episode.inner;
-        let dims = [
-            ("episode state", self.state_dim, e.state_dim),
-            ("episode action set", self.n_actions, e.n_actions),
-        ];
-        if let Some(&(what, expected, found)) = dims.iter().find(|(_, a, b)| a != b) {
-            return Err(Error::DimensionMismatch {
-                what,
-                expected,
-                found,
-            });
-        }
+        check_dim("episode state", self.state_dim, e.state_dim)?;
+        check_dim("episode action set", self.n_actions, e.n_actions)?;
         if e.is_empty() {
             return Err(Error::EmptyEpisode);
         }
