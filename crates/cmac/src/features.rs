@@ -88,9 +88,8 @@ impl FeatureMatrix {
     /// then unchanged.
     pub fn extend_from_slice(&mut self, rows: &[u32]) -> Result<(), CmacError> {
         check_rows(rows.len(), self.n_grids)?;
-        if let Some(m) = rows.iter().copied().max() {
-            self.max_index = Some(self.max_index.map_or(m, |old| old.max(m)));
-        }
+        // `None` (no index) orders below every `Some`.
+        self.max_index = self.max_index.max(rows.iter().copied().max());
         self.indices.extend_from_slice(rows);
         if !rows.is_empty() {
             self.transposed.take();
