@@ -133,12 +133,8 @@ fn parse_preamble_line(p: &mut Preamble, text: &str, line: u64) -> Result<()> {
             p.plant_params.insert(unescape(name, line)?, v);
         }
         ["n_actions", value] => {
-            let n = value.parse().map_err(|_| {
-                bad(format!(
-                    "n_actions should be a positive integer, but is `{value}`"
-                ))
-            })?;
-            p.n_actions = Some(n);
+            let message = format!("n_actions should be a positive integer, but is `{value}`");
+            p.n_actions = Some(value.parse().map_err(|_| bad(message))?);
         }
         ["metadata", key, value] => {
             p.metadata

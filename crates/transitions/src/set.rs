@@ -318,9 +318,8 @@ impl TransitionSet {
                 },
             }
         }
-        summary.reward_range = self.rewards.iter().fold(None, |acc, &r| match acc {
-            None => Some((r, r)),
-            Some((lo, hi)) => Some((lo.min(r), hi.max(r))),
+        summary.reward_range = self.rewards.iter().fold(None, |acc, &r| {
+            Some(acc.map_or((r, r), |(lo, hi)| (lo.min(r), hi.max(r))))
         });
         summary
     }
