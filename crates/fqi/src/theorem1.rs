@@ -2,7 +2,7 @@
 //! from starts that agree on the untouched features meets one fixed point, from starts that do
 //! not it may stay apart (setting initial weights does not mark them as updated).
 
-use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, Order};
+use fqi_cmac::{FeatureMatrix, Learner, LearnerParams};
 use rand::Rng;
 use serde::Serialize;
 
@@ -57,14 +57,11 @@ pub fn theorem1_check(
 ) -> Result<Theorem1Report, FqiError> {
     let (data, config) = (&outcome.transitions, &outcome.result.config);
     let (n_features, n_actions) = (outcome.layout.n_features(), outcome.layout.n_actions());
+    // The A-CMAC of the paper's setting (sweeps, no weight reset) with the run's α and duplicates.
     let params = LearnerParams {
-        kind: LearnerKind::ACmac,
         alpha: config.learner.alpha,
         n_duplicates: config.fqi.n_duplicates as u32,
-        order: Order::Sweeps,
-        shuffle_seed: 0,
-        lms_step: fqi_cmac::LmsStep::PerWeight,
-        weight_reset: false,
+        ..LearnerParams::acmac()
     }
     .check()?;
     let (features, next_bases) = (data.features(), data.next_bases());
