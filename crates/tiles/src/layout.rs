@@ -541,26 +541,16 @@ impl Layout {
         splits
     }
 
-    /// The base feature of grid `k` from the [`Layout::fast_splits`] of `state`.
+    /// The base feature of grid `k` from the [`Layout::fast_splits`] of `state` (from `state`
+    /// itself above [`MAX_FAST_DIM`] dimensions): used by the iterator and by hashing.
     #[inline(always)]
     fn grid_feature_at(&self, state: &[f64], splits: &[(u32, u32); MAX_FAST_DIM], k: usize) -> u32 {
         let d = self.dims.len();
         if d <= MAX_FAST_DIM {
-            self.grid_feature_from_splits(k, splits[..d].iter().copied())
-        } else {
-            self.grid_feature(state, k)
+            return self.grid_feature_from_splits(k, splits[..d].iter().copied());
         }
-    }
-
-    /// The base feature of grid `k` alone (used by the iterator and by hashing).
-    #[inline]
-    fn grid_feature(&self, state: &[f64], k: usize) -> u32 {
-        let splits = self
-            .dims
-            .iter()
-            .zip(state)
-            .map(|(dim, &x)| Dim::split(dim.position(x), self.denominator));
-        self.grid_feature_from_splits(k, splits)
+        let split = |(dim, &x): (&Dim, &f64)| Dim::split(dim.position(x), self.denominator);
+        self.grid_feature_from_splits(k, self.dims.iter().zip(state).map(split))
     }
 
     /// The base feature of grid `k`, hashed or not, from the splits of the state's positions
