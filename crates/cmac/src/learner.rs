@@ -126,7 +126,7 @@ impl Learner {
     /// Zero weights and a fresh "never updated" state, as when the learner was built. (The
     /// shuffle stream is not rewound.)
     pub fn reset(&mut self) {
-        self.q.set_zero();
+        self.q.weights_mut().fill(0.0);
         self.updated.fill(0);
     }
 
@@ -173,7 +173,7 @@ impl Learner {
 
         let alpha = match self.params.kind {
             LearnerKind::AeCmacExact => {
-                let w = self.q.weights_vec_mut();
+                let w = self.q.weights_mut();
                 exact_mean(w, idx, m, targets, &mut self.sums, &mut self.counts);
                 None
             }
@@ -225,7 +225,7 @@ impl Learner {
             d,
             shuffled: &self.order,
         };
-        let w = self.q.weights_vec_mut().as_mut_slice();
+        let w = self.q.weights_mut();
         // SAFETY: `fit_on` checked that every index is below n_features = w.len() (the bit set
         // of an averager covers n_features bits), that there is one target per row and fewer
         // than 2^32 rows; the shuffled order holds row ids below targets.len().

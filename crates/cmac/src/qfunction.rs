@@ -205,14 +205,6 @@ impl QFunction {
         }
     }
 
-    pub(crate) fn set_zero(&mut self) {
-        self.weights.fill(0.0);
-    }
-
-    pub(crate) fn weights_vec_mut(&mut self) -> &mut Vec<f64> {
-        &mut self.weights
-    }
-
     /// Q̂(x) of one input from its m active features.
     ///
     /// # Panics
