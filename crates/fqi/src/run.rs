@@ -131,7 +131,7 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
     let (epsilon, weight_reset) = (config.fqi.epsilon, config.learner.weight_reset);
     let rng = &mut seeds::rng_from_seed(out.seed);
     let mut replay = Replay::<D>::new(job.replay_budget);
-    let discount = config.fqi.discount;
+    let (discount, limit) = (config.fqi.discount, counts.max_steps_test.get());
     let scored = counts.score_grid.is_some();
     let mut inference = Inference {
         discount,
@@ -178,7 +178,6 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
             let point = n.is_multiple_of(counts.eval_every.get()) || n == counts.iterations.get();
             if point && !starts.is_empty() {
                 job.check_cancel()?;
-                let limit = counts.max_steps_test.get();
                 let record = if scored {
                     evaluate_scored(plant, &*q, starts, discount, limit, n)
                 } else {
@@ -190,9 +189,8 @@ fn fig1<const D: usize, P: Plant<D>, A: Approximator>(
     }
     if let (Some(at), false) = (out.diverged_at, starts.is_empty()) {
         let schedule = (at, counts.eval_every.get(), counts.iterations.get());
-        let limit = counts.max_steps_test.get();
-        let records = records_after_divergence(plant, starts, limit, schedule);
-        out.evaluations.extend(records);
+        out.evaluations
+            .extend(records_after_divergence(plant, starts, limit, schedule));
     }
     Ok(replay.counts())
 }
