@@ -96,20 +96,16 @@ impl<P: Plant<D>, const D: usize> Episode<P, D> {
             return Err(PlantsError::EpisodeOver);
         }
         check_action(&self.plant, action)?;
-        let Step {
-            next_state,
-            reward,
-            status,
-        } = self.plant.step(&state, action);
+        let step = self.plant.step(&state, action);
         self.steps += 1;
-        let terminated = status.is_terminal();
+        let terminated = step.status.is_terminal();
         let truncated = !terminated && self.steps >= self.max_steps;
         self.over = terminated || truncated;
-        self.state = Some(next_state);
+        self.state = Some(step.next_state);
         Ok(EpisodeStep {
-            state: next_state,
-            reward,
-            status,
+            state: step.next_state,
+            reward: step.reward,
+            status: step.status,
             terminated,
             truncated,
         })
