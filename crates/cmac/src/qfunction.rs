@@ -113,22 +113,18 @@ impl QFunction {
         dims: Dims,
         readout: Readout,
     ) -> Result<Self, CmacError> {
-        let Dims {
-            n_features,
-            n_grids,
-            n_actions,
-        } = dims;
+        let n_features = dims.n_features;
         check_len("number of weights (n_features)", n_features, weights.len())?;
-        at_least_one("n_grids", n_grids)?;
-        at_least_one("n_actions", n_actions)?;
+        at_least_one("n_grids", dims.n_grids)?;
+        at_least_one("n_actions", dims.n_actions)?;
         let n = weights.len();
-        if n == 0 || n as u64 > MAX_FEATURES || !n.is_multiple_of(n_actions) {
+        if n == 0 || n as u64 > MAX_FEATURES || !n.is_multiple_of(dims.n_actions) {
             return Err(invalid_features(n));
         }
         Ok(Self {
             weights,
-            n_grids,
-            n_actions,
+            n_grids: dims.n_grids,
+            n_actions: dims.n_actions,
             readout,
         })
     }
