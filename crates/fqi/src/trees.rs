@@ -9,7 +9,7 @@ use nalgebra::SVector;
 use crate::approximator::{ActionValues, Approximator};
 use crate::check::ValidRunConfig;
 use crate::error::FqiError;
-use crate::seeds::{SeedPart, learner_seed, stream_seed};
+use crate::seeds::{SeedPart::Int, learner_seed, stream_seed};
 use crate::transitions::{Transitions, check_fits};
 
 /// Q̂(s, u) = the prediction of action u's tree ensemble at s, 0 before the first fit and for an
@@ -174,12 +174,6 @@ impl TreeEnsembles {
         self.leaves[u] = Some((data.len(), leaves));
         Ok(())
     }
-
-    /// The seed of action `action`'s ensemble in fit number `fit`.
-    fn forest_seed(&self, fit: u64, action: usize) -> u64 {
-        use SeedPart::Int;
-        stream_seed("trees", &[Int(self.seed), Int(fit), Int(action as u64)])
-    }
 }
 
 impl ActionValues for TreeEnsembles {
@@ -278,7 +272,8 @@ impl Approximator for TreeEnsembles {
                 forest.refit(&y).map_err(FqiError::Trees)?;
             } else if !y.is_empty() {
                 // (An action without samples keeps no ensemble: its old one was freed above.)
-                let seed = self.forest_seed(fit, u);
+                // The seed of action u's ensemble in fit number `fit`.
+                let seed = stream_seed("trees", &[Int(self.seed), Int(fit), Int(u as u64)]);
                 let mut forest = Forest::fit(&self.params, &by.inputs[u], self.dim, &y, seed)
                     .map_err(FqiError::Trees)?;
                 // A forest grown anew at every fit is never refitted: only its lookups and its
