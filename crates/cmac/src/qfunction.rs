@@ -187,10 +187,6 @@ impl QFunction {
         (self.readout == Readout::Mean).then_some(self.n_grids as f64)
     }
 
-    fn read(&self, sum: f64) -> f64 {
-        self.reader().read(sum)
-    }
-
     /// The weights and how a pass reads them.
     pub(crate) fn reader(&self) -> Weights<'_> {
         Weights {
@@ -211,7 +207,8 @@ impl QFunction {
             self.n_grids,
             "an input has n_grids features"
         );
-        self.read(crate::rules::sum(&self.weights, features))
+        self.reader()
+            .read(crate::rules::sum(&self.weights, features))
     }
 
     /// The values of all actions of a state from its base indices: `out[a]` = Q̂(s, a), whose
@@ -234,7 +231,7 @@ impl QFunction {
     }
 
     fn action_value(&self, bases: &[u32], a: usize) -> f64 {
-        self.read(sum_offset(&self.weights, bases, a))
+        self.reader().read(sum_offset(&self.weights, bases, a))
     }
 
     /// The greedy action of a state, ties broken towards the lowest action index (the rule of the
