@@ -59,8 +59,15 @@ pub(crate) struct HeaderWire<'a> {
     metadata: BTreeMap<&'a str, &'a str>,
 }
 
-fn wire_of(set: &TransitionSet) -> HeaderWire<'_> {
-    HeaderWire {
+fn encode_error(e: bincode::error::EncodeError) -> Error {
+    Error::Encode {
+        reason: e.to_string(),
+    }
+}
+
+/// Encodes the header of `set`.
+pub(crate) fn encode_header(set: &TransitionSet) -> Result<Vec<u8>> {
+    let wire = HeaderWire {
         plant: set.plant(),
         plant_params: set
             .plant_params()
@@ -76,18 +83,8 @@ fn wire_of(set: &TransitionSet) -> HeaderWire<'_> {
             .iter()
             .map(|(k, v)| (k.as_str(), v.as_str()))
             .collect(),
-    }
-}
-
-fn encode_error(e: bincode::error::EncodeError) -> Error {
-    Error::Encode {
-        reason: e.to_string(),
-    }
-}
-
-/// Encodes the header of `set`.
-pub(crate) fn encode_header(set: &TransitionSet) -> Result<Vec<u8>> {
-    bincode::serde::encode_to_vec(wire_of(set), HEADER_CONFIG).map_err(encode_error)
+    };
+    bincode::serde::encode_to_vec(wire, HEADER_CONFIG).map_err(encode_error)
 }
 
 /// The value of `decoded`, bincode's decoding of `bytes`, if it used every byte: otherwise
