@@ -126,7 +126,7 @@ impl Learner {
     /// Zero weights and a fresh "never updated" state, as when the learner was built. (The
     /// shuffle stream is not rewound.)
     pub fn reset(&mut self) {
-        self.q.set_zero();
+        self.q.weights_mut().fill(0.0);
         self.updated.fill(0);
     }
 
@@ -173,21 +173,18 @@ impl Learner {
 
         let alpha = match self.params.kind {
             LearnerKind::AeCmacExact => {
-                let w = self.q.weights_vec_mut();
+                let w = self.q.weights_mut();
                 exact_mean(w, idx, m, targets, &mut self.sums, &mut self.counts);
                 None
             }
+            _ if n == 0 => None,
             kind => {
-                if n == 0 {
-                    None
-                } else {
-                    let alpha = match kind {
-                        LearnerKind::AeCmac => 1.0 / n_patterns as f64,
-                        _ => self.params.alpha,
-                    };
-                    self.present(kind, alpha, inputs, targets, path);
-                    Some(alpha)
-                }
+                let alpha = match kind {
+                    LearnerKind::AeCmac => 1.0 / n_patterns as f64,
+                    _ => self.params.alpha,
+                };
+                self.present(kind, alpha, inputs, targets, path);
+                Some(alpha)
             }
         };
         Ok(FitReport {
@@ -228,7 +225,7 @@ impl Learner {
             d,
             shuffled: &self.order,
         };
-        let w = self.q.weights_vec_mut().as_mut_slice();
+        let w = self.q.weights_mut();
         // SAFETY: `fit_on` checked that every index is below n_features = w.len() (the bit set
         // of an averager covers n_features bits), that there is one target per row and fewer
         // than 2^32 rows; the shuffled order holds row ids below targets.len().

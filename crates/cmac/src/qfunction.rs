@@ -4,7 +4,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::dispatch;
-use crate::error::{at_least_one, check_len};
+use crate::error::{at_least_one, check_len, invalid};
 use crate::fused::{self, Linked, UNLINKED};
 use crate::rules::eq::{Bellman, Weights, sum_offset};
 use crate::{CmacError, FeatureMatrix};
@@ -113,22 +113,18 @@ impl QFunction {
         dims: Dims,
         readout: Readout,
     ) -> Result<Self, CmacError> {
-        let Dims {
-            n_features,
-            n_grids,
-            n_actions,
-        } = dims;
+        let n_features = dims.n_features;
         check_len("number of weights (n_features)", n_features, weights.len())?;
-        at_least_one("n_grids", n_grids)?;
-        at_least_one("n_actions", n_actions)?;
+        at_least_one("n_grids", dims.n_grids)?;
+        at_least_one("n_actions", dims.n_actions)?;
         let n = weights.len();
-        if n == 0 || n as u64 > MAX_FEATURES || !n.is_multiple_of(n_actions) {
+        if n == 0 || n as u64 > MAX_FEATURES || !n.is_multiple_of(dims.n_actions) {
             return Err(invalid_features(n));
         }
         Ok(Self {
             weights,
-            n_grids,
-            n_actions,
+            n_grids: dims.n_grids,
+            n_actions: dims.n_actions,
             readout,
         })
     }
@@ -188,14 +184,7 @@ impl QFunction {
     }
 
     fn divisor(&self) -> Option<f64> {
-        match self.readout {
-            Readout::Sum => None,
-            Readout::Mean => Some(self.n_grids as f64),
-        }
-    }
-
-    fn read(&self, sum: f64) -> f64 {
-        self.reader().read(sum)
+        (self.readout == Readout::Mean).then_some(self.n_grids as f64)
     }
 
     /// The weights and how a pass reads them.
@@ -208,14 +197,6 @@ impl QFunction {
         }
     }
 
-    pub(crate) fn set_zero(&mut self) {
-        self.weights.fill(0.0);
-    }
-
-    pub(crate) fn weights_vec_mut(&mut self) -> &mut Vec<f64> {
-        &mut self.weights
-    }
-
     /// Q̂(x) of one input from its m active features.
     ///
     /// # Panics
@@ -226,7 +207,8 @@ impl QFunction {
             self.n_grids,
             "an input has n_grids features"
         );
-        self.read(crate::rules::sum(&self.weights, features))
+        self.reader()
+            .read(crate::rules::sum(&self.weights, features))
     }
 
     /// The values of all actions of a state from its base indices: `out[a]` = Q̂(s, a), whose
@@ -249,7 +231,7 @@ impl QFunction {
     }
 
     fn action_value(&self, bases: &[u32], a: usize) -> f64 {
-        self.read(sum_offset(&self.weights, bases, a))
+        self.reader().read(sum_offset(&self.weights, bases, a))
     }
 
     /// The greedy action of a state, ties broken towards the lowest action index (the rule of the
@@ -260,14 +242,7 @@ impl QFunction {
     /// As [`action_values`](Self::action_values).
     pub fn greedy_action(&self, bases: &[u32]) -> usize {
         self.assert_bases(bases);
-        let (mut best, mut best_value) = (0, f64::NEG_INFINITY);
-        for a in 0..self.n_actions {
-            let v = self.action_value(bases, a);
-            if v > best_value {
-                (best, best_value) = (a, v);
-            }
-        }
-        best
+        greedy_action_of(self.n_actions, |a| self.action_value(bases, a))
     }
 
     /// The greedy action of a state, ties broken uniformly at random (the rule of exploration,
@@ -278,39 +253,23 @@ impl QFunction {
     /// As [`action_values`](Self::action_values).
     pub fn greedy_action_random_ties<R: Rng + ?Sized>(&self, bases: &[u32], rng: &mut R) -> usize {
         self.assert_bases(bases);
-        let (mut best_value, mut first, mut n_ties) = (f64::NEG_INFINITY, 0, 0usize);
-        for a in 0..self.n_actions {
-            let v = self.action_value(bases, a);
-            if v > best_value {
-                (best_value, first, n_ties) = (v, a, 1);
-            } else if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
-                n_ties += 1;
-            }
-        }
-        if n_ties <= 1 {
-            return first;
-        }
-        let pick = rng.random_range(0..n_ties);
-        let tied = |v: f64| v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY);
-        (0..self.n_actions)
-            .filter(|&a| tied(self.action_value(bases, a)))
-            .nth(pick)
-            .unwrap_or(first)
+        greedy_action_random_ties_of(self.n_actions, |a| self.action_value(bases, a), rng)
     }
 
-    fn check_features(&self, m: &FeatureMatrix, what: &'static str) -> Result<(), CmacError> {
-        if m.n_grids() != self.n_grids {
-            return Err(CmacError::ShapeMismatch {
-                what,
-                expected: self.n_grids,
-                actual: m.n_grids(),
-            });
-        }
-        if let Some(max) = m.max_index()
-            && max as usize >= self.weights.len()
+    /// Checks that `m` has `n_grids` indices per row and that its largest index plus `extra` is
+    /// below `n_features` (`what` names the matrix's grids in the error).
+    fn check_matrix(
+        &self,
+        m: &FeatureMatrix,
+        what: &'static str,
+        extra: u64,
+    ) -> Result<(), CmacError> {
+        check_len(what, self.n_grids, m.n_grids())?;
+        if let Some(top) = m.max_index().map(|max| u64::from(max) + extra)
+            && top >= self.weights.len() as u64
         {
             return Err(CmacError::FeatureOutOfRange {
-                index: max.into(),
+                index: top,
                 n_features: self.weights.len(),
             });
         }
@@ -318,27 +277,11 @@ impl QFunction {
     }
 
     pub(crate) fn check_inputs(&self, m: &FeatureMatrix) -> Result<(), CmacError> {
-        self.check_features(m, "n_grids of the feature matrix")
+        self.check_matrix(m, "n_grids of the feature matrix", 0)
     }
 
     fn check_bases(&self, m: &FeatureMatrix) -> Result<(), CmacError> {
-        if m.n_grids() != self.n_grids {
-            return Err(CmacError::ShapeMismatch {
-                what: "n_grids of the base matrix",
-                expected: self.n_grids,
-                actual: m.n_grids(),
-            });
-        }
-        if let Some(max) = m.max_index() {
-            let top = u64::from(max) + self.n_actions as u64 - 1;
-            if top >= self.weights.len() as u64 {
-                return Err(CmacError::FeatureOutOfRange {
-                    index: top,
-                    n_features: self.weights.len(),
-                });
-            }
-        }
-        Ok(())
+        self.check_matrix(m, "n_grids of the base matrix", self.n_actions as u64 - 1)
     }
 
     /// The batched value pass: `out[l]` = Q̂(x_l) for every row of `features` (e.g. the training
@@ -462,11 +405,7 @@ impl QFunction {
         out: &[f64],
     ) -> Result<Bellman<'a>, CmacError> {
         if !(0.0..=1.0).contains(&discount) {
-            return Err(CmacError::InvalidParameter {
-                field: "discount",
-                expected: "in [0, 1]",
-                value: discount.to_string(),
-            });
+            return Err(invalid("discount", "in [0, 1]", discount));
         }
         self.check_bases(next_bases)?;
         let n = next_bases.n_rows();
@@ -562,10 +501,8 @@ impl RowLinks {
     /// The action that links row `l` to row `l − 1`, or `None` if row `l` is not linked (or
     /// out of range).
     pub fn action(&self, l: usize) -> Option<usize> {
-        match self.links.get(l) {
-            Some(&a) if a != UNLINKED => Some(a as usize),
-            _ => None,
-        }
+        let a = *self.links.get(l)?;
+        (a != UNLINKED).then_some(a as usize)
     }
 
     /// The number of linked rows.
@@ -574,13 +511,52 @@ impl RowLinks {
     }
 }
 
+/// The greedy action among `n_actions` actions whose values `value` reads, ties broken towards
+/// the lowest action index (the rule of [`QFunction::greedy_action`]): a NaN value is never
+/// preferred, and if every value is NaN the result is action 0.
+pub fn greedy_action_of(n_actions: usize, value: impl Fn(usize) -> f64) -> usize {
+    let (mut best, mut best_value) = (0, f64::NEG_INFINITY);
+    for a in 0..n_actions {
+        let v = value(a);
+        if v > best_value {
+            (best, best_value) = (a, v);
+        }
+    }
+    best
+}
+
+/// The greedy action among `n_actions` actions whose values `value` reads, ties broken uniformly
+/// at random (the rule of [`QFunction::greedy_action_random_ties`]): one draw from `rng` only when
+/// two or more actions tie; a NaN value is never preferred, and if every value is NaN all actions
+/// tie. `value` must be pure: the second pass over the actions sees the values of the first.
+pub fn greedy_action_random_ties_of<R: Rng + ?Sized>(
+    n_actions: usize,
+    value: impl Fn(usize) -> f64,
+    rng: &mut R,
+) -> usize {
+    let (mut best_value, mut first, mut n_ties) = (f64::NEG_INFINITY, 0, 0usize);
+    for a in 0..n_actions {
+        let v = value(a);
+        if v > best_value {
+            (best_value, first, n_ties) = (v, a, 1);
+        } else if v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY) {
+            n_ties += 1;
+        }
+    }
+    if n_ties <= 1 {
+        return first;
+    }
+    let pick = rng.random_range(0..n_ties);
+    let tied = |v: f64| v == best_value || (v.is_nan() && best_value == f64::NEG_INFINITY);
+    (0..n_actions)
+        .filter(|&a| tied(value(a)))
+        .nth(pick)
+        .unwrap_or(first)
+}
+
 /// Indices are `u32`, so at most 2³² features.
 const MAX_FEATURES: u64 = 1 << 32;
 
 fn invalid_features(n: usize) -> CmacError {
-    CmacError::InvalidParameter {
-        field: "n_features",
-        expected: "in [1, 2^32] and a multiple of n_actions",
-        value: n.to_string(),
-    }
+    invalid("n_features", "in [1, 2^32] and a multiple of n_actions", n)
 }

@@ -2,7 +2,7 @@
 //! from starts that agree on the untouched features meets one fixed point, from starts that do
 //! not it may stay apart (setting initial weights does not mark them as updated).
 
-use fqi_cmac::{FeatureMatrix, Learner, LearnerKind, LearnerParams, Order};
+use fqi_cmac::{FeatureMatrix, Learner, LearnerParams};
 use rand::Rng;
 use serde::Serialize;
 
@@ -57,14 +57,11 @@ pub fn theorem1_check(
 ) -> Result<Theorem1Report, FqiError> {
     let (data, config) = (&outcome.transitions, &outcome.result.config);
     let (n_features, n_actions) = (outcome.layout.n_features(), outcome.layout.n_actions());
+    // The A-CMAC of the paper's setting (sweeps, no weight reset) with the run's α and duplicates.
     let params = LearnerParams {
-        kind: LearnerKind::ACmac,
         alpha: config.learner.alpha,
         n_duplicates: config.fqi.n_duplicates as u32,
-        order: Order::Sweeps,
-        shuffle_seed: 0,
-        lms_step: fqi_cmac::LmsStep::PerWeight,
-        weight_reset: false,
+        ..LearnerParams::acmac()
     }
     .check()?;
     let (features, next_bases) = (data.features(), data.next_bases());
@@ -133,6 +130,7 @@ pub fn theorem1_check(
             &next_inputs,
         )?);
     }
+    let other_untouched = sup_distance(&starts[0], &starts[2], features, &next_inputs)?;
     let n_touched = touched.iter().filter(|&&t| t).count();
     let [residuals_from_zero, residuals_from_random, _] = residuals;
     Ok(Theorem1Report {
@@ -143,12 +141,7 @@ pub fn theorem1_check(
         n_untouched_features: n_features - n_touched,
         n_untouched_read: untouched_read.iter().filter(|&&r| r).count(),
         max_difference_same_untouched: distance.last().copied().unwrap_or(f64::NAN),
-        max_difference_other_untouched: sup_distance(
-            &starts[0],
-            &starts[2],
-            features,
-            &next_inputs,
-        )?,
+        max_difference_other_untouched: other_untouched,
         distance,
         residuals_from_zero,
         residuals_from_random,

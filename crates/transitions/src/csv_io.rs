@@ -31,7 +31,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::file::write_atomic;
+use crate::file::{io_at, write_atomic};
 use crate::set::TransitionSet;
 use crate::status::Status;
 
@@ -133,12 +133,8 @@ fn parse_preamble_line(p: &mut Preamble, text: &str, line: u64) -> Result<()> {
             p.plant_params.insert(unescape(name, line)?, v);
         }
         ["n_actions", value] => {
-            let n = value.parse().map_err(|_| {
-                bad(format!(
-                    "n_actions should be a positive integer, but is `{value}`"
-                ))
-            })?;
-            p.n_actions = Some(n);
+            let message = format!("n_actions should be a positive integer, but is `{value}`");
+            p.n_actions = Some(value.parse().map_err(|_| bad(message))?);
         }
         ["metadata", key, value] => {
             p.metadata
@@ -267,18 +263,12 @@ impl TransitionSet {
     /// otherwise as [`Self::parse_csv_with_meta`].
     pub fn load_csv(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(io_at(path))?;
         let meta_path = csv_meta_path(path);
         match std::fs::read_to_string(&meta_path) {
             Ok(meta) => Self::parse_csv_with_meta(&text, &meta),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Self::parse_csv(&text),
-            Err(source) => Err(Error::Io {
-                path: meta_path,
-                source,
-            }),
+            Err(source) => Err(io_at(&meta_path)(source)),
         }
     }
 
@@ -364,23 +354,19 @@ fn parse_with(mut pre: Preamble, text: &str) -> Result<TransitionSet> {
     }
     let mut rows = Vec::new();
     let mut record = csv::StringRecord::new();
-    loop {
-        match csv.read_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => return Err(csv_error(&e, comment_lines)),
-        }
+    while csv
+        .read_record(&mut record)
+        .map_err(|e| csv_error(&e, comment_lines))?
+    {
         let line = record.position().map_or(0, |p| p.line()) + comment_lines;
         rows.push(parse_row(&record, &expected, d, line)?);
     }
-    let n_actions = match pre.n_actions {
-        Some(n) => n,
-        None => rows
-            .iter()
+    let n_actions = pre.n_actions.unwrap_or_else(|| {
+        rows.iter()
             .map(|r| r.action as usize + 1)
             .max()
-            .unwrap_or(1),
-    };
+            .unwrap_or(1)
+    });
     let mut set = TransitionSet::new(d, n_actions)?;
     set.set_plant(&pre.plant.unwrap_or_default(), pre.plant_params)?;
     *set.metadata_mut() = pre.metadata;

@@ -80,6 +80,18 @@ fn check_finite_row(values: &[f64], row: u64, prefix: &str) -> Result<()> {
     }
 }
 
+/// [`Error::DimensionMismatch`] of `what` unless `found` is `expected`.
+fn check_dim(what: &'static str, expected: usize, found: usize) -> Result<()> {
+    if found != expected {
+        return Err(Error::DimensionMismatch {
+            what,
+            expected,
+            found,
+        });
+    }
+    Ok(())
+}
+
 /// Validates one transition against the dimensions, before anything is stored.
 fn check_transition(
     state_dim: usize,
@@ -90,20 +102,8 @@ fn check_transition(
     reward: f64,
     next_state: &[f64],
 ) -> Result<()> {
-    if state.len() != state_dim {
-        return Err(Error::DimensionMismatch {
-            what: "state",
-            expected: state_dim,
-            found: state.len(),
-        });
-    }
-    if next_state.len() != state_dim {
-        return Err(Error::DimensionMismatch {
-            what: "next_state",
-            expected: state_dim,
-            found: next_state.len(),
-        });
-    }
+    check_dim("state", state_dim, state.len())?;
+    check_dim("next_state", state_dim, next_state.len())?;
     if action as usize >= n_actions {
         return Err(Error::ActionOutOfRange {
             row,
@@ -123,6 +123,7 @@ fn check_transition(
 }
 
 /// The columns of a set, as the loaders hand them over for validation.
+#[derive(Default)]
 pub(crate) struct Columns {
     pub(crate) plant: String,
     pub(crate) plant_params: BTreeMap<String, f64>,
@@ -171,19 +172,10 @@ impl TransitionSet {
     /// [`Error::InvalidDimension`] unless `1 <= state_dim <= MAX_STATE_DIM` and
     /// `1 <= n_actions <= MAX_N_ACTIONS`.
     pub fn new(state_dim: usize, n_actions: usize) -> Result<Self> {
-        check_dims(state_dim as u64, n_actions as u64)?;
-        Ok(Self {
-            plant: String::new(),
-            plant_params: BTreeMap::new(),
-            metadata: BTreeMap::new(),
+        Self::from_columns(Columns {
             state_dim,
             n_actions,
-            states: Vec::new(),
-            actions: Vec::new(),
-            rewards: Vec::new(),
-            next_states: Vec::new(),
-            statuses: Vec::new(),
-            episodes: Vec::new(),
+            ..Columns::default()
         })
     }
 
@@ -326,9 +318,8 @@ impl TransitionSet {
                 },
             }
         }
-        summary.reward_range = self.rewards.iter().fold(None, |acc, &r| match acc {
-            None => Some((r, r)),
-            Some((lo, hi)) => Some((lo.min(r), hi.max(r))),
+        summary.reward_range = self.rewards.iter().fold(None, |acc, &r| {
+            Some(acc.map_or((r, r), |(lo, hi)| (lo.min(r), hi.max(r))))
         });
         summary
     }
@@ -418,17 +409,8 @@ impl TransitionSet {
     /// error.
     pub fn append_episode(&mut self, episode: EpisodeBuilder) -> Result<()> {
         let e = episode.inner;
-        let dims = [
-            ("episode state", self.state_dim, e.state_dim),
-            ("episode action set", self.n_actions, e.n_actions),
-        ];
-        if let Some(&(what, expected, found)) = dims.iter().find(|(_, a, b)| a != b) {
-            return Err(Error::DimensionMismatch {
-                what,
-                expected,
-                found,
-            });
-        }
+        check_dim("episode state", self.state_dim, e.state_dim)?;
+        check_dim("episode action set", self.n_actions, e.n_actions)?;
         if e.is_empty() {
             return Err(Error::EmptyEpisode);
         }

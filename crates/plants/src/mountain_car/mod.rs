@@ -9,9 +9,9 @@ use nalgebra::{SVector, Vector2};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{PlantsError, finite, non_negative, positive, substeps};
+use crate::error::{PlantsError, finite, non_negative, positive, range_error, substeps};
 use crate::plant::{BoxDimension, Plant, Rewards, Status, Step};
-use crate::rk4::rk4_step;
+use crate::rk4::{rk4, rk4_step};
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
@@ -155,40 +155,24 @@ impl MountainCarParams {
         finite("rewards.continuing", self.rewards.continuing)?;
         finite("rewards.goal", self.rewards.goal)?;
         finite("rewards.failure", self.rewards.failure)?;
-        let bounds = format!("(-{0}, {0}]", self.x_limit);
         if !(self.goal_x > -self.x_limit && self.goal_x <= self.x_limit) {
-            return Err(PlantsError::OutOfRange {
-                field: "goal_x",
-                range: bounds,
-                value: self.goal_x,
-            });
+            return range_error("goal_x", format!("(-{0}, {0}]", self.x_limit), self.goal_x);
         }
         if self.right_edge == RightEdge::Goal && self.goal_x != self.x_limit {
-            return Err(PlantsError::OutOfRange {
-                field: "goal_x",
-                range: format!(
-                    "[{0}, {0}] (x_limit, with right_edge = \"goal\")",
-                    self.x_limit
-                ),
-                value: self.goal_x,
-            });
+            let range = format!(
+                "[{0}, {0}] (x_limit, with right_edge = \"goal\")",
+                self.x_limit
+            );
+            return range_error("goal_x", range, self.goal_x);
         }
         let [lo, hi] = self.start_x;
         finite("start_x[0]", lo)?;
         finite("start_x[1]", hi)?;
         if !(lo >= -self.x_limit && lo <= self.x_limit) {
-            return Err(PlantsError::OutOfRange {
-                field: "start_x[0]",
-                range: format!("[-{0}, {0}]", self.x_limit),
-                value: lo,
-            });
+            return range_error("start_x[0]", format!("[-{0}, {0}]", self.x_limit), lo);
         }
         if !(hi >= lo && hi <= self.x_limit) {
-            return Err(PlantsError::OutOfRange {
-                field: "start_x[1]",
-                range: format!("[{lo}, {}]", self.x_limit),
-                value: hi,
-            });
+            return range_error("start_x[1]", format!("[{lo}, {}]", self.x_limit), hi);
         }
         Ok(())
     }
@@ -488,13 +472,8 @@ impl Plant<2> for MountainCar {
                 }
             }
             Integrator::PlainRk4 => {
-                let f = |y: &Vector2<f64>| {
-                    let side = if y[0] < 0.0 { Side::Left } else { Side::Right };
-                    self.field(side, force_per_mass)(y)
-                };
-                for _ in 0..self.params.n_substeps {
-                    s = rk4_step(f, &s, h);
-                }
+                let f = |y: &Vector2<f64>| self.derivative(y, self.params.forces[action]);
+                s = rk4(f, &s, self.params.dt, self.params.n_substeps);
             }
         }
         let status = self.status_of(s[0], s[1]);
@@ -540,17 +519,6 @@ impl Plant<2> for MountainCar {
 
     fn state_box(&self) -> [BoxDimension; 2] {
         let p = &self.params;
-        [
-            BoxDimension {
-                lo: -p.x_limit,
-                hi: p.x_limit,
-                wraps: false,
-            },
-            BoxDimension {
-                lo: -p.velocity_limit,
-                hi: p.velocity_limit,
-                wraps: false,
-            },
-        ]
+        [p.x_limit, p.velocity_limit].map(BoxDimension::symmetric)
     }
 }
