@@ -155,8 +155,9 @@ fn progress(what: &str) {
 }
 
 /// The learner figures of one problem, in ns per pattern update or per transition: LMS fit,
-/// A-CMAC fit, target pass, and the plain rules' LMS fit and target pass.
-type LearnerFigures = [f64; 5];
+/// A-CMAC fit, target pass, the plain rules' LMS fit and target pass, and the LMS fit's bound
+/// without the dependency between patterns ([`lms_without_dependency`]).
+type LearnerFigures = [f64; 6];
 
 fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
     let clock = Clock::new();
@@ -374,6 +375,8 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
     let mut acmac = warm(LearnerParams::acmac());
     let mut plain_lms = lms.clone();
     let q = lms.q_function().clone();
+    let mut bound_weights = q.weights().to_vec();
+    let alpha = LearnerParams::cmac().alpha;
     let mut y = vec![0.0; p.len()];
     q.targets(&p.next_bases, &p.rewards, &p.terminal, DISCOUNT, &mut y)
         .expect("next bases of the layout, one reward and flag per row");
@@ -394,6 +397,11 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
             }),
             Job::new(patterns, || {
                 black_box(acmac.fit(&p.inputs, y).expect(fit_error));
+            }),
+            Job::new(patterns, || {
+                let (rows, m) = (p.inputs.as_slice(), p.inputs.n_grids());
+                lms_without_dependency(&mut bound_weights, rows, m, y, alpha, patterns / p.len());
+                black_box(&bound_weights);
             }),
             Job::new(p.len(), || {
                 q.targets(
@@ -420,7 +428,37 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
             }),
         ],
     );
-    [ns[0], ns[2], ns[3], ns[1], ns[4]]
+    [ns[0], ns[2], ns[4], ns[1], ns[5], ns[3]]
+}
+
+/// The LMS fit's gathers and scatters with the dependency between patterns removed: the bound on
+/// a fit's time if each pattern's sum did not wait for the previous patterns' updates. Each block
+/// of 8 consecutive patterns reads its sums from the weights as the block starts, then adds each
+/// pattern's step α (y − sum) to its weights in order; `sweeps` passes in collection order, with
+/// checked indexing as the plain loop beside it. Not eq. (2): within a block the sums miss the
+/// block's earlier steps.
+fn lms_without_dependency(
+    w: &mut [f64],
+    idx: &[u32],
+    m: usize,
+    targets: &[f64],
+    alpha: f64,
+    sweeps: usize,
+) {
+    const BLOCK: usize = 8;
+    let mut steps = [0.0; BLOCK];
+    for _ in 0..sweeps {
+        for (rows, ys) in idx.chunks(BLOCK * m).zip(targets.chunks(BLOCK)) {
+            for ((step, row), &y) in steps.iter_mut().zip(rows.chunks_exact(m)).zip(ys) {
+                *step = alpha * (y - rules::sum(w, row));
+            }
+            for (&step, row) in steps.iter().zip(rows.chunks_exact(m)) {
+                for &i in row {
+                    w[i as usize] += step;
+                }
+            }
+        }
+    }
 }
 
 fn machine() -> Machine {

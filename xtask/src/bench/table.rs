@@ -62,12 +62,13 @@ const RUNS: [(&str, &str, Target, &str); 6] = [
 
 /// The learner figures of each problem ([`PROBLEMS`]), as `<stem>_<problem>`, in the order of
 /// [`super::LearnerFigures`].
-pub(super) const LEARNER_STEMS: [&str; 5] = [
+pub(super) const LEARNER_STEMS: [&str; 6] = [
     "lms_ns_per_pattern",
     "acmac_ns_per_pattern",
     "target_ns_per_transition",
     "reference_lms_ns_per_pattern",
     "reference_target_ns_per_transition",
+    "lms_bound_ns_per_pattern",
 ];
 
 /// The learner problems: the acrobot's random and swinging episodes, and the mountain car.
@@ -118,6 +119,7 @@ pub(super) fn figures() -> Vec<(String, &'static str, Target, &'static str)> {
             let (target, label) = match i {
                 0 | 2 if *problem != "mountain_car" => (P3, "P3 <= 30 ns"),
                 3 | 4 => (Target::None, "(plain loop)"),
+                5 => (Target::None, "(no dependency)"),
                 _ => (Target::None, "-"),
             };
             (format!("{stem}_{problem}"), "ns", target, label)
@@ -191,18 +193,23 @@ pub(super) fn table(f: &Figures) -> String {
     };
     // The plain rules' LMS fit and target pass against the fast ones (LEARNER_STEMS 3 and 0, 4
     // and 2).
-    let [lms, targets] = [(3, 0), (4, 2)]
+    // And the fast LMS fit against its bound without the dependency (0 and 5).
+    let [lms, targets, bound] = [(3, 0), (4, 2), (0, 5)]
         .map(|(plain, fast)| PROBLEMS.map(|p| ratio(LEARNER_STEMS[plain], LEARNER_STEMS[fast], p)));
     let _ = writeln!(
         s,
         "\nratios in this run: plain/fast LMS {:.2}x (acrobot), {:.2}x (swing), {:.2}x (mountain car); \
-         plain/fast targets {:.2}x, {:.2}x, {:.2}x; mountain car batched/one-at-a-time {:.2}x",
+         plain/fast targets {:.2}x, {:.2}x, {:.2}x; fast LMS/its bound {:.2}x, {:.2}x, {:.2}x; \
+         mountain car batched/one-at-a-time {:.2}x",
         lms[0],
         lms[1],
         lms[2],
         targets[0],
         targets[1],
         targets[2],
+        bound[0],
+        bound[1],
+        bound[2],
         f.get("mountain_car_batched_steps_per_second") / f.get("mountain_car_steps_per_second"),
     );
     s
