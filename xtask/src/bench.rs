@@ -376,11 +376,14 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
     let mut plain_lms = lms.clone();
     let q = lms.q_function().clone();
     let mut bound_weights = q.weights().to_vec();
-    let alpha = LearnerParams::cmac().alpha;
+    let (alpha, sweeps) = (
+        LearnerParams::cmac().alpha,
+        LearnerParams::cmac().n_duplicates as usize,
+    );
     let mut y = vec![0.0; p.len()];
     q.targets(&p.next_bases, &p.rewards, &p.terminal, DISCOUNT, &mut y)
         .expect("next bases of the layout, one reward and flag per row");
-    let patterns = p.len() * LearnerParams::cmac().n_duplicates as usize;
+    let patterns = p.len() * sweeps;
     let (mut out_fast, mut out_plain) = (vec![0.0; p.len()], vec![0.0; p.len()]);
     let (y, q) = (&y, &q);
     let fit_error = "inputs of the layout and one target per row";
@@ -400,7 +403,7 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
             }),
             Job::new(patterns, || {
                 let (rows, m) = (p.inputs.as_slice(), p.inputs.n_grids());
-                lms_without_dependency(&mut bound_weights, rows, m, y, alpha, patterns / p.len());
+                lms_without_dependency(&mut bound_weights, rows, m, y, alpha, sweeps);
                 black_box(&bound_weights);
             }),
             Job::new(p.len(), || {
