@@ -375,7 +375,7 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
     let mut acmac = warm(LearnerParams::acmac());
     let mut plain_lms = lms.clone();
     let q = lms.q_function().clone();
-    let mut bound_weights = q.weights().to_vec();
+    let (bound_rows, mut bound_weights) = first_activation(p.inputs.as_slice(), q.weights());
     let (alpha, sweeps) = (
         LearnerParams::cmac().alpha,
         LearnerParams::cmac().n_duplicates as usize,
@@ -402,8 +402,8 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
                 black_box(acmac.fit(&p.inputs, y).expect(fit_error));
             }),
             Job::new(patterns, || {
-                let (rows, m) = (p.inputs.as_slice(), p.inputs.n_grids());
-                lms_without_dependency(&mut bound_weights, rows, m, y, alpha, sweeps);
+                let m = p.inputs.n_grids();
+                lms_without_dependency(&mut bound_weights, &bound_rows, m, y, alpha, sweeps);
                 black_box(&bound_weights);
             }),
             Job::new(p.len(), || {
@@ -434,12 +434,30 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
     [ns[0], ns[2], ns[4], ns[1], ns[5], ns[3]]
 }
 
+/// The layout of the fast LMS fit: the features that `idx` touches numbered in the order the rows
+/// first activate them, the rows in that numbering, and the touched weights of `w` in that order.
+fn first_activation(idx: &[u32], w: &[f64]) -> (Vec<u32>, Vec<f64>) {
+    let mut number = vec![u32::MAX; w.len()];
+    let mut dense = Vec::new();
+    let rows = idx
+        .iter()
+        .map(|&i| {
+            if number[i as usize] == u32::MAX {
+                number[i as usize] = dense.len() as u32;
+                dense.push(w[i as usize]);
+            }
+            number[i as usize]
+        })
+        .collect();
+    (rows, dense)
+}
+
 /// The LMS fit's gathers and scatters with the dependency between patterns removed: the bound on
 /// a fit's time if each pattern's sum did not wait for the previous patterns' updates. Each block
 /// of 8 consecutive patterns reads its sums from the weights as the block starts, then adds each
 /// pattern's step α (y − sum) to its weights in order; `sweeps` passes in collection order, with
-/// checked indexing as the plain loop beside it. Not eq. (2): within a block the sums miss the
-/// block's earlier steps.
+/// checked indexing as the plain loop beside it, on the fast fit's layout ([`first_activation`]).
+/// Not eq. (2): within a block the sums miss the block's earlier steps.
 fn lms_without_dependency(
     w: &mut [f64],
     idx: &[u32],

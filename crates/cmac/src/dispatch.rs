@@ -5,7 +5,9 @@
 //! - a fit of the averagers (A-CMAC, AE-CMAC) in `Sweeps` or `Consecutive` order runs weight by
 //!   weight over the transposed index ([`crate::transposed`], 16 weights side by side, on AVX
 //!   where the CPU has it);
-//! - every other fit runs row by row without bounds checks ([`crate::rows`]), prefetching the
+//! - an LMS fit runs row by row on a dense copy of the weights that the rows touch, renumbered
+//!   by first activation ([`crate::compact`]);
+//! - every fit runs row by row without bounds checks ([`crate::rows`]), prefetching the
 //!   weights a few patterns ahead only in `Shuffled` order: in collection order consecutive
 //!   transitions share most of their cells and the hardware already holds their weights;
 //! - the value and target passes run row by row ([`crate::rows`]) and the fused pass over linked
@@ -15,6 +17,7 @@
 //! [`Path::Baseline`] is the fast path on the baseline instruction set (tests check it on every
 //! machine).
 
+use crate::compact;
 use crate::rows::{self, UncheckedRule};
 use crate::rules::eq::{self, Averager, Lms, Rule, Sequence};
 use crate::transposed::{Isa, Repeat, average_transposed};
@@ -84,6 +87,11 @@ pub(crate) unsafe fn fit(p: Presentation<'_>, mut update: Update<'_>, w: &mut [f
         Order::Shuffled => Sequence::Rows(p.shuffled),
     };
     match update {
+        Update::Lms { scale } if path != Path::Rules => {
+            // SAFETY: the precondition of `fit`: the compact matrix's indices are below its dense
+            // length, the original's below `w.len()`.
+            unsafe { compact::present(&mut Lms { scale }, p.inputs.compact(), w, m, targets, seq) }
+        }
         Update::Lms { scale } => run(&mut Lms { scale }, w, idx, m, targets, seq, path),
         Update::Averager { alpha, updated } => {
             let mut rule = Averager { alpha, updated };

@@ -3,6 +3,7 @@
 use std::sync::OnceLock;
 
 use crate::CmacError;
+use crate::compact::Compact;
 use crate::error::at_least_one;
 use crate::transposed::Transposed;
 
@@ -15,14 +16,16 @@ use crate::transposed::Transposed;
 ///
 /// An A-CMAC or AE-CMAC fit in `Sweeps` or `Consecutive` order also needs the transposed index
 /// (for each feature, the rows that activate it, 4 bytes per entry plus 12 per distinct feature):
-/// the matrix builds it on that fit's first use and keeps it for the later fits;
-/// [`extend_from_slice`](Self::extend_from_slice) drops it, a clone starts without it, and it
-/// takes no part in equality.
+/// the matrix builds it on that fit's first use and keeps it for the later fits. An LMS fit
+/// likewise needs the matrix renumbered by first activation (4 bytes per entry plus 4 per touched
+/// feature), built and kept the same way. [`extend_from_slice`](Self::extend_from_slice) drops
+/// both, a clone starts without them, and they take no part in equality.
 pub struct FeatureMatrix {
     indices: Vec<u32>,
     n_grids: usize,
     max_index: Option<u32>,
     transposed: OnceLock<Transposed>,
+    compact: OnceLock<Compact>,
 }
 
 impl Clone for FeatureMatrix {
@@ -32,6 +35,7 @@ impl Clone for FeatureMatrix {
             n_grids: self.n_grids,
             max_index: self.max_index,
             transposed: OnceLock::new(),
+            compact: OnceLock::new(),
         }
     }
 }
@@ -77,6 +81,7 @@ impl FeatureMatrix {
             n_grids,
             max_index,
             transposed: OnceLock::new(),
+            compact: OnceLock::new(),
         })
     }
 
@@ -93,6 +98,7 @@ impl FeatureMatrix {
         self.indices.extend_from_slice(rows);
         if !rows.is_empty() {
             self.transposed.take();
+            self.compact.take();
         }
         Ok(())
     }
@@ -141,6 +147,12 @@ impl FeatureMatrix {
     pub(crate) fn transposed(&self) -> &Transposed {
         self.transposed
             .get_or_init(|| Transposed::build(&self.indices, self.n_grids, self.max_index))
+    }
+
+    /// The matrix renumbered by first activation, built on first use.
+    pub(crate) fn compact(&self) -> &Compact {
+        self.compact
+            .get_or_init(|| Compact::build(&self.indices, self.max_index))
     }
 
     /// Unwraps the index vector.

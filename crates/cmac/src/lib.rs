@@ -31,7 +31,8 @@
 //! and every iteration is two passes over flat index arrays. The passes run without bounds
 //! checks, which is safe because a [`FeatureMatrix`] records its largest index when it is built
 //! and every pass compares it with the number of weights once. One private dispatch point
-//! chooses the fast paths (row by row, with prefetch in shuffled fits only; the averagers in
+//! chooses the fast paths (row by row, with prefetch in shuffled fits only; the LMS fit on a
+//! dense copy of the weights the rows touch, renumbered by first activation; the averagers in
 //! `Sweeps` and `Consecutive` order weight by weight over a transposed index that the matrix
 //! keeps; the targets and values fused over the [`RowLinks`] of episode data); no speed switch
 //! is part of the API. Every fast path does the arithmetic of model.md §4.9 in the order of the
@@ -84,6 +85,7 @@
 
 pub mod rules;
 
+mod compact;
 mod dispatch;
 mod error;
 mod features;
