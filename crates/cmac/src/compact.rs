@@ -18,7 +18,7 @@
 //! to one index held twice. The weights outside the rows are neither read nor written in either
 //! numbering. Hence the same bits (tested against the rules in [`crate::dispatch`]).
 
-use crate::rows;
+use crate::rows::{self, UncheckedRule};
 use crate::rules::eq::{Lms, Sequence};
 
 /// A feature matrix renumbered by first activation.
@@ -76,11 +76,32 @@ pub(crate) unsafe fn present(
     seq: Sequence<'_>,
 ) {
     let mut dense: Vec<f64> = c.features.iter().map(|&f| w[f as usize]).collect();
+    let (d, i) = (&mut dense[..], &c.rows[..]);
     // SAFETY: the entries of `c.rows` are the numbers 0..features.len() = dense.len(), and the
-    // other conditions are the caller's.
-    unsafe { rows::present(rule, &mut dense, &c.rows, m, targets, seq) };
+    // other conditions are the caller's; `Fixed::<M>` runs only where m = M.
+    unsafe {
+        match m {
+            10 => rows::present(&mut Fixed::<10>(rule), d, i, m, targets, seq),
+            20 => rows::present(&mut Fixed::<20>(rule), d, i, m, targets, seq),
+            _ => rows::present(rule, d, i, m, targets, seq),
+        }
+    }
     for (&f, &v) in c.features.iter().zip(&dense) {
         w[f as usize] = v;
+    }
+}
+
+/// The LMS rule with the row length known at compile time, for the grid counts of the paper's
+/// layouts (10 and 20): the loops over a row unroll completely, with the same additions in the
+/// same order.
+struct Fixed<'a, const M: usize>(&'a mut Lms);
+
+impl<const M: usize> UncheckedRule for Fixed<'_, M> {
+    #[inline(always)]
+    unsafe fn apply_unchecked(&mut self, w: *mut f64, row: *const u32, m: usize, y: f64) {
+        debug_assert_eq!(m, M);
+        // SAFETY: forwarded precondition, with m = M.
+        unsafe { self.0.apply_unchecked(w, row, M, y) }
     }
 }
 

@@ -135,9 +135,10 @@ mod tests {
         #[test]
         fn every_path_gives_the_bits_of_the_rules(
             kind_pick in 0u8..4, order_pick in 0u8..3, seed in any::<u64>(),
-            n_cells in 1usize..40, n_actions in 1usize..4, m in 1usize..7, n in 0usize..80,
+            n_cells in 1usize..40, n_actions in 1usize..4,
+            m in prop_oneof![1usize..7, Just(10), Just(20)], n in 0usize..80,
             d in 1u32..4, alpha in 0.001f64..=1.0, weight_reset in any::<bool>(),
-            raw in proptest::collection::vec(any::<u32>(), 0..600),
+            raw in proptest::collection::vec(any::<u32>(), 0..1600),
             ys in proptest::collection::vec(-5.0f64..5.0, 80),
         ) {
             let kind = [LearnerKind::Cmac, LearnerKind::ACmac, LearnerKind::AeCmac,
