@@ -644,7 +644,8 @@ mod fast {
         #[test]
         fn fast_passes_are_bit_identical_to_plain_loops(
             kind in kind_strategy(),
-            n_actions in 1usize..6, n_cells in 1usize..40, m in 1usize..8, n in 0usize..60,
+            n_actions in 1usize..6, n_cells in 1usize..40,
+            m in prop_oneof![1usize..8, Just(10), Just(20)], n in 0usize..60,
             d in 1u32..4, alpha in 0.001f64..=1.0, normalized in any::<bool>(),
             order_pick in 0u8..3, seed in any::<u64>(), raw in proptest::collection::vec(any::<u32>(), 0..2000),
             rewards in proptest::collection::vec(-5.0f64..5.0, 60), terminal in proptest::collection::vec(any::<bool>(), 60),
