@@ -114,6 +114,9 @@ struct Method {
     acrobot_transitions: usize,
     mountain_car_transitions: usize,
     n_duplicates: u32,
+    /// The weights that the LMS problems' rows touch (the size of the fast fit's dense copy):
+    /// acrobot random episodes, swinging episodes, mountain car.
+    touched_weights: [usize; 3],
     /// The mc-150 runs' iterations and test episodes (500 and 1000; fewer with `--quick`).
     mc150_iterations: i64,
     mc150_test_episodes: i64,
@@ -184,11 +187,11 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
             .unwrap_or_else(|_| unreachable!("three jobs give three figures"));
 
     progress("learners at acrobot size (random episodes)");
-    let ac_fig = learners(&clock, plan, &ac);
+    let (ac_fig, ac_touched) = learners(&clock, plan, &ac);
     progress("learners at acrobot size (swinging episodes)");
-    let swing_fig = learners(&clock, plan, &swing);
+    let (swing_fig, swing_touched) = learners(&clock, plan, &swing);
     progress("learners at mountain-car size");
-    let mc_fig = learners(&clock, plan, &mc);
+    let (mc_fig, mc_touched) = learners(&clock, plan, &mc);
 
     progress("tile encoding");
     let encode = measure(&clock, plan, &mut [encode_job(&ac), encode_job(&mc)]);
@@ -237,6 +240,7 @@ fn measure_all(plan: Plan, acrobot_n: usize, quick: bool) -> Figures {
             acrobot_transitions: acrobot_n,
             mountain_car_transitions: MOUNTAIN_CAR_TRANSITIONS,
             n_duplicates: LearnerParams::cmac().n_duplicates,
+            touched_weights: [ac_touched, swing_touched, mc_touched],
             mc150_iterations: mc150_full.config().fqi.iterations_per_round,
             mc150_test_episodes: mc150_full.config().fqi.n_eval_episodes,
         },
@@ -361,7 +365,8 @@ fn mc150_runs(clock: &Clock, repetitions: usize, jobs: &[&ValidRunConfig]) -> Ve
 
 /// Fit passes (LMS CMAC, A-CMAC, plain LMS) and target passes (fast, plain) on `p`, from weights
 /// warmed by one fit to −1 targets and with the targets that those weights give.
-fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
+/// The learner figures of `p`, and the number of weights its rows touch.
+fn learners(clock: &Clock, plan: Plan, p: &Problem) -> (LearnerFigures, usize) {
     let warm = |params: LearnerParams| {
         let params = params
             .check()
@@ -376,6 +381,7 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
     let mut plain_lms = lms.clone();
     let q = lms.q_function().clone();
     let (bound_rows, mut bound_weights) = first_activation(p.inputs.as_slice(), q.weights());
+    let touched = bound_weights.len();
     let (alpha, sweeps) = (
         LearnerParams::cmac().alpha,
         LearnerParams::cmac().n_duplicates as usize,
@@ -431,7 +437,7 @@ fn learners(clock: &Clock, plan: Plan, p: &Problem) -> LearnerFigures {
             }),
         ],
     );
-    [ns[0], ns[2], ns[4], ns[1], ns[5], ns[3]]
+    ([ns[0], ns[2], ns[4], ns[1], ns[5], ns[3]], touched)
 }
 
 /// The layout of the fast LMS fit: the features that `idx` touches numbered in the order the rows

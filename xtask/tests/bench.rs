@@ -101,6 +101,14 @@ fn json_has_every_figure_as_a_positive_finite_number() {
         check_positive(method, field);
     }
     assert_eq!(method["mountain_car_transitions"], 18_600);
+    // The touched weights: at least one per grid, at most the table (2,420 weights at
+    // mountain-car size, 10 grids).
+    let touched = method["touched_weights"]
+        .as_array()
+        .expect("touched_weights is an array");
+    assert_eq!(touched.len(), 3);
+    let mc = touched[2].as_u64().expect("a count");
+    assert!((10..=2_420).contains(&mc), "{mc}");
 }
 
 /// `--quick` prints every figure and its target, but no verdict: a smoke run at reduced sizes

@@ -10,7 +10,18 @@
 //!
 //! For the A-CMAC and AE-CMAC, `fast` is the weight-by-weight pass over the inputs' transposed
 //! index (built by the warm-up fit and reused, as in every iteration after a round's first), and
-//! `fast-first-of-round` includes building the index.
+//! `fast-first-of-round` includes building the index; for the LMS CMAC, `fast` runs on the
+//! inputs' renumbered copy and `fast-first-of-round` includes renumbering.
+//!
+//! `cmac/blocked-B` is the LMS fit in blocks of B consecutive patterns, which breaks the
+//! dependency of each pattern's sum on the previous pattern's updates: every pattern of a block
+//! reads its sum from the weights as the block starts, then adds Σ_{k<j} c_kj δ_k, where c_kj
+//! counts the features that patterns k and j of the block share (computed once, outside the
+//! timing, as a round would reuse them in every iteration) and δ_k = α (y_k − Q̂(x_k)) is
+//! pattern k's step; then the block's steps are added to the weights in pattern order. It is
+//! rule (2) in exact arithmetic, with other rounding; the bench checks that it agrees with the
+//! plain loop to 1e-9 of the largest weight, and compares it with `cmac/plain`: both written with checked
+//! indexing, on the table's layout.
 //!
 //! Inputs: real random-action episodes of the plants of `fqi-plants` (the paper's first
 //! exploration round) and of a swinging ε-greedy acrobot policy (standing in for later rounds),
@@ -175,9 +186,12 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
                     BatchSize::LargeInput,
                 )
             });
-            if matches!(params.kind, LearnerKind::ACmac | LearnerKind::AeCmac) {
-                // The fast pass including the transposition of the inputs (the first fit of a
-                // round).
+            if matches!(
+                params.kind,
+                LearnerKind::Cmac | LearnerKind::ACmac | LearnerKind::AeCmac
+            ) {
+                // The fast pass including the renumbering or the transposition of the inputs
+                // (the first fit of a round).
                 group.bench_function(BenchmarkId::new(name, "fast-first-of-round"), |b| {
                     b.iter_batched_ref(
                         || (start.clone(), p.inputs.clone()),
@@ -196,7 +210,122 @@ fn fit_passes(c: &mut Criterion<ThreadCpuTime>) {
                 });
             }
         }
+        let (start, y) = warmed(&p, &LearnerParams::cmac());
+        let lms = LearnerParams::cmac();
+        let (alpha, sweeps) = (lms.alpha, lms.n_duplicates as usize);
+        let mut plain = start.clone();
+        rules::fit(&mut plain, &p.inputs, &y).unwrap();
+        for block in [8, 16] {
+            let shared = Shared::of(&p.inputs, block);
+            let mut w = start.q_function().weights().to_vec();
+            blocked_lms(&mut w, &p.inputs, &y, alpha, sweeps, &shared);
+            let reference = plain.q_function().weights();
+            let largest = reference.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+            let worst = w
+                .iter()
+                .zip(reference)
+                .fold(0.0, |m: f64, (a, b)| m.max((a - b).abs()));
+            assert!(
+                worst <= 1e-9 * largest,
+                "blocked fit off by {worst:e} (largest weight {largest:e})"
+            );
+            group.bench_function(BenchmarkId::new("cmac", format!("blocked-{block}")), |b| {
+                b.iter_batched_ref(
+                    || start.q_function().weights().to_vec(),
+                    |w| blocked_lms(w, &p.inputs, &y, alpha, sweeps, &shared),
+                    BatchSize::LargeInput,
+                )
+            });
+        }
         group.finish();
+    }
+}
+
+/// The shared-feature counts of each block of `block` consecutive rows: `counts[b][j][k]` (k < j,
+/// dense, row-major per block) is the number of features that rows k and j of block b share,
+/// with multiplicity.
+struct Shared {
+    block: usize,
+    counts: Vec<f64>,
+}
+
+impl Shared {
+    fn of(inputs: &FeatureMatrix, block: usize) -> Self {
+        let n = inputs.n_rows();
+        let mut counts = vec![0.0; n.div_ceil(block) * block * block];
+        let mut sorted: Vec<Vec<u32>> = vec![Vec::new(); block];
+        for (b, rows) in inputs
+            .as_slice()
+            .chunks(block * inputs.n_grids())
+            .enumerate()
+        {
+            for (s, row) in sorted.iter_mut().zip(rows.chunks_exact(inputs.n_grids())) {
+                s.clear();
+                s.extend_from_slice(row);
+                s.sort_unstable();
+            }
+            let len = rows.len() / inputs.n_grids();
+            for j in 0..len {
+                for k in 0..j {
+                    counts[(b * block + j) * block + k] = shared(&sorted[j], &sorted[k]) as f64;
+                }
+            }
+        }
+        Self { block, counts }
+    }
+}
+
+/// The number of pairs of equal entries of two ascending lists.
+fn shared(a: &[u32], b: &[u32]) -> u32 {
+    let (mut i, mut j, mut count) = (0, 0, 0);
+    while i < a.len() && j < b.len() {
+        match a[i].cmp(&b[j]) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                let v = a[i];
+                let (i0, j0) = (i, j);
+                while i < a.len() && a[i] == v {
+                    i += 1;
+                }
+                while j < b.len() && b[j] == v {
+                    j += 1;
+                }
+                count += ((i - i0) * (j - j0)) as u32;
+            }
+        }
+    }
+    count
+}
+
+/// Rule (2) in blocks (see the module's documentation): `sweeps` passes in collection order.
+fn blocked_lms(
+    w: &mut [f64],
+    inputs: &FeatureMatrix,
+    targets: &[f64],
+    alpha: f64,
+    sweeps: usize,
+    shared: &Shared,
+) {
+    let (m, block) = (inputs.n_grids(), shared.block);
+    let mut steps = vec![0.0; block];
+    for _ in 0..sweeps {
+        let blocks = inputs
+            .as_slice()
+            .chunks(block * m)
+            .zip(targets.chunks(block));
+        for (b, (rows, ys)) in blocks.enumerate() {
+            for (j, (row, &y)) in rows.chunks_exact(m).zip(ys).enumerate() {
+                let c = &shared.counts[(b * block + j) * block..][..j];
+                let earlier: f64 = c.iter().zip(&steps).map(|(c, s)| c * s).sum();
+                steps[j] = alpha * (y - (rules::sum(w, row) + earlier));
+            }
+            for (row, &step) in rows.chunks_exact(m).zip(&steps) {
+                for &i in row {
+                    w[i as usize] += step;
+                }
+            }
+        }
     }
 }
 
