@@ -1,10 +1,10 @@
 //! The LMS fit on a compact copy of the weights that the training set touches.
 //!
-//! A fit reads and writes only the weights of features that some row activates, and at acrobot
-//! size those are a few per cent of the table (model.md §8): the touched weights lie scattered
-//! over megabytes, most cache lines holding one useful weight. A fit in the table's own numbering
-//! therefore misses the caches on nearly every new cell, although all it touches would fit in
-//! L2.
+//! A fit reads and writes only the weights of features that some row activates, and on episode
+//! data at acrobot size those are a few per cent of the table (docs/performance.md, "The LMS fit
+//! on the weights it touches"): the touched weights lie scattered over megabytes, a few to a
+//! cache line, so a fit in the table's own numbering misses the caches often, although all it
+//! touches would fit in L2.
 //!
 //! [`Compact`] renumbers the touched features in the order in which the rows first activate them
 //! (row by row, in row order), and holds the matrix in that numbering. The fit copies the touched
