@@ -283,14 +283,14 @@ unsafe fn left_count_and_sum_2_avx512(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
 
     /// Rows with repeated values and signed zeros, so that ties and the zero bounds occur.
-    fn column(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
+    pub(crate) fn column(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
         (0..n)
             .map(|_| match rng.random_range(0..6) {
                 0 => 0.0,
@@ -302,7 +302,7 @@ mod tests {
     }
 
     /// The partition of `partition.rs`, one row at a time.
-    fn reference2(
+    pub(crate) fn reference2(
         feature: usize,
         cut: f64,
         src: &Rows2<'_>,

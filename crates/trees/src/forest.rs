@@ -79,6 +79,7 @@ impl Forest {
             method: params.method(),
             k: params.k(),
             n_min: params.n_min(),
+            kernels: crate::partition::Kernels::detect(),
         };
         let samples = match grow_params.method {
             Method::TreeBagging => None,

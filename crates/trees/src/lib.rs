@@ -83,6 +83,8 @@
 #![deny(missing_docs)]
 
 #[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
 mod avx512;
 mod cart;
 mod error;

@@ -1,5 +1,6 @@
 //! The partition of a node's rows between its two children, in the flat buffers of a grower:
-//! the portable loop, the AVX-512 kernel's wrapper and the branch-free destination of a row.
+//! the portable loop, the choice of vector kernels and their wrapper, and the branch-free
+//! destination of a row.
 
 /// Moves the rows `start..end` of the source buffers (`xs` by column, `ys`, `is`) to the same
 /// positions of the destination buffers, those with `split_column` ≤ `cut` forward from
@@ -55,11 +56,39 @@ pub(crate) fn partition(
     start + left
 }
 
-/// [`partition`] of a node of two attributes with the AVX-512 kernel (the same rows in the same
-/// positions), which also gives the children's bounds (left, right).
-#[cfg(target_arch = "x86_64")]
-#[allow(clippy::type_complexity)]
-pub(crate) fn partition_avx512(
+/// The vector kernels that the CPU runs for the passes over a node of two attributes, chosen
+/// once per tree: AVX-512 (F and VL, `avx512.rs`) where it exists, else AVX2 (`avx2.rs`), else
+/// none (the portable loops). Every choice gives the same bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Kernels {
+    Portable,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl Kernels {
+    /// The best kernels this CPU runs.
+    pub(crate) fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if crate::avx512::available() {
+                return Kernels::Avx512;
+            }
+            if crate::avx2::available() {
+                return Kernels::Avx2;
+            }
+        }
+        Kernels::Portable
+    }
+}
+
+/// [`partition`] of a node of two attributes with a vector kernel (the same rows in the same
+/// positions); the AVX-512 kernel also gives the children's bounds (left, right).
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
+pub(crate) fn partition_vector(
+    kernels: Kernels,
     n: usize,
     start: usize,
     end: usize,
@@ -68,35 +97,37 @@ pub(crate) fn partition_avx512(
     (xs, ys, is): (&[f64], &[f64], &[u32]),
     (xd, yd, id): (&mut [f64], &mut [f64], &mut [u32]),
 ) -> (usize, Option<([f64; 4], [f64; 4])>) {
-    use crate::avx512::{Rows2, Rows2Mut, partition2};
-    let (d0, d1) = xd.split_at_mut(n);
-    let src = Rows2 {
-        x: [&xs[start..end], &xs[n + start..n + end]],
-        y: &ys[start..end],
-        index: &is[start..end],
-    };
-    let mut dst = Rows2Mut {
-        x: [&mut d0[start..end], &mut d1[start..end]],
-        y: &mut yd[start..end],
-        index: &mut id[start..end],
-    };
-    let (left, l, r) = partition2(feature, cut, &src, &mut dst);
-    (start + left, Some((l, r)))
-}
-
-/// The stand-in for other targets: never called (`avx512` is false there).
-#[cfg(not(target_arch = "x86_64"))]
-#[allow(clippy::type_complexity)]
-pub(crate) fn partition_avx512(
-    _: usize,
-    _: usize,
-    _: usize,
-    _: usize,
-    _: f64,
-    _: (&[f64], &[f64], &[u32]),
-    _: (&mut [f64], &mut [f64], &mut [u32]),
-) -> (usize, Option<([f64; 4], [f64; 4])>) {
-    unreachable!("AVX-512 exists on x86_64 only")
+    #[cfg(target_arch = "x86_64")]
+    {
+        use crate::avx512::{Rows2, Rows2Mut};
+        let (d0, d1) = xd.split_at_mut(n);
+        let src = Rows2 {
+            x: [&xs[start..end], &xs[n + start..n + end]],
+            y: &ys[start..end],
+            index: &is[start..end],
+        };
+        let mut dst = Rows2Mut {
+            x: [&mut d0[start..end], &mut d1[start..end]],
+            y: &mut yd[start..end],
+            index: &mut id[start..end],
+        };
+        match kernels {
+            Kernels::Avx512 => {
+                let (left, l, r) = crate::avx512::partition2(feature, cut, &src, &mut dst);
+                (start + left, Some((l, r)))
+            }
+            Kernels::Avx2 => (
+                start + crate::avx2::partition2(feature, cut, &src, &mut dst),
+                None,
+            ),
+            Kernels::Portable => unreachable!("a vector kernel"),
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (kernels, n, start, end, feature, cut, xs, ys, is, xd, yd, id);
+        unreachable!("vector kernels exist on x86_64 only")
+    }
 }
 
 /// The position of the next row, `left` if it goes left (and `left` moves on), else `right − 1`

@@ -1,9 +1,12 @@
 //! Scoring a node's split candidates: the sums and counts of Geurts et al.'s variance-reduction
 //! score, in passes of W lanes that the compiler vectorises.
 
+use crate::partition::Kernels;
+
 /// The candidate (attribute, cut point) of the largest score (the first of equal ones), the
 /// candidates scored two at a time in one pass over the node's rows.
 pub(crate) fn best_candidate<'a>(
+    kernels: Kernels,
     candidates: &[(usize, f64)],
     column: impl Fn(usize) -> &'a [f64],
     y: &[f64],
@@ -23,7 +26,8 @@ pub(crate) fn best_candidate<'a>(
     for pair in candidates.chunks(2) {
         match *pair {
             [a, b] => {
-                let (total, sa, sb) = left_count_and_sum_2(column(a.0), a.1, column(b.0), b.1, y);
+                let (xa, xb) = (column(a.0), column(b.0));
+                let (total, sa, sb) = left_count_and_sum_2(kernels, xa, a.1, xb, b.1, y);
                 let total = *sum.get_or_insert(total);
                 consider(sa, total, a);
                 consider(sb, total, b);
@@ -110,20 +114,23 @@ fn left_count_and_sum(column: &[f64], y: &[f64], cut: f64) -> (f64, f64) {
     )
 }
 
-/// [`lane_sum`] of `y` and [`left_count_and_sum`] of two candidates, in one pass: the AVX-512
-/// kernel where the CPU has it, else the portable pass (the same lanes, so the same bits).
+/// [`lane_sum`] of `y` and [`left_count_and_sum`] of two candidates, in one pass: a vector
+/// kernel if `kernels` names one, else the portable pass (the same lanes, so the same bits).
 fn left_count_and_sum_2(
+    kernels: Kernels,
     xa: &[f64],
     cut_a: f64,
     xb: &[f64],
     cut_b: f64,
     y: &[f64],
 ) -> (f64, (f64, f64), (f64, f64)) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::avx512::available() {
-        return crate::avx512::left_count_and_sum_2(xa, cut_a, xb, cut_b, y);
+    match kernels {
+        #[cfg(target_arch = "x86_64")]
+        Kernels::Avx512 => crate::avx512::left_count_and_sum_2(xa, cut_a, xb, cut_b, y),
+        #[cfg(target_arch = "x86_64")]
+        Kernels::Avx2 => crate::avx2::left_count_and_sum_2(xa, cut_a, xb, cut_b, y),
+        Kernels::Portable => left_count_and_sum_2_portable(xa, cut_a, xb, cut_b, y),
     }
-    left_count_and_sum_2_portable(xa, cut_a, xb, cut_b, y)
 }
 
 /// [`left_count_and_sum_2`] in portable code, the reference (the same lanes as [`lane_sum`] and

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::Method;
 use crate::cart::weighted_mean;
 use crate::node::{Links, Node};
-use crate::partition::{destination, partition, partition_avx512};
+use crate::partition::{Kernels, destination, partition, partition_vector};
 use crate::split::{W, best_candidate, range};
 
 /// A grown tree.
@@ -242,6 +242,9 @@ pub(crate) struct GrowParams {
     pub(crate) method: Method,
     pub(crate) k: usize,
     pub(crate) n_min: usize,
+    /// The vector kernels for nodes of two attributes ([`Kernels::detect`]; the tests also grow
+    /// with the portable loops, for the same trees).
+    pub(crate) kernels: Kernels,
 }
 
 /// Grows one tree on the `samples`, following Geurts, Ernst &
@@ -300,10 +303,11 @@ pub(crate) fn grow(
         has_bounds: false,
         bounds: [0.0; 4],
     });
-    #[cfg(target_arch = "x86_64")]
-    let avx512 = dim == 2 && crate::avx512::available();
-    #[cfg(not(target_arch = "x86_64"))]
-    let avx512 = false;
+    let kernels = if dim == 2 {
+        p.kernels
+    } else {
+        Kernels::Portable
+    };
     let reads_outputs = p.method != Method::TotallyRandomized;
     while let Some(node) = stack.pop() {
         let at = tree.nodes.len() as u32;
@@ -403,14 +407,20 @@ pub(crate) fn grow(
         let (feature, cut) = if k == 1 {
             candidates[0]
         } else {
-            best_candidate(candidates, |a| &xs[a * n + start..a * n + end], node_y)
+            best_candidate(
+                kernels,
+                candidates,
+                |a| &xs[a * n + start..a * n + end],
+                node_y,
+            )
         };
 
         // Partition into the other buffers in one pass: the left side forward from `start`, the
         // right side backward from `end` (both in a fixed order, so the tree is a function of
         // its inputs).
-        let (left, child_bounds) = if avx512 {
-            partition_avx512(n, start, end, feature, cut, (xs, ys, is), (xd, yd, id))
+        let (left, child_bounds) = if kernels != Kernels::Portable {
+            let (src, dst) = ((xs, ys, is), (xd, yd, id));
+            partition_vector(kernels, n, start, end, feature, cut, src, dst)
         } else {
             let left = partition(
                 n,
@@ -591,4 +601,63 @@ fn grow_small(
         rng,
         tree,
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    /// Every kernel set the CPU runs grows the trees that the portable loops grow, node for node
+    /// and bit for bit, on inputs with ties and signed zeros.
+    #[test]
+    fn every_kernel_grows_the_portable_trees() {
+        let available = [
+            Kernels::detect(),
+            #[cfg(target_arch = "x86_64")]
+            if crate::avx2::available() {
+                Kernels::Avx2
+            } else {
+                Kernels::Portable
+            },
+        ];
+        let mut data = ChaCha8Rng::seed_from_u64(11);
+        for n in [1, 2, 17, 40, 333, 3000] {
+            let value = |rng: &mut ChaCha8Rng| match rng.random_range(0..8) {
+                0 => 0.0,
+                1 => -0.0,
+                2 => 0.25,
+                _ => rng.random::<f64>() - 0.5,
+            };
+            let inputs: Vec<f64> = (0..2 * n).map(|_| value(&mut data)).collect();
+            let targets: Vec<f64> = (0..n).map(|_| value(&mut data)).collect();
+            let samples = Samples::new(&inputs, 2, &targets);
+            for (method, k, n_min) in [
+                (Method::ExtraTrees, 2, 2),
+                (Method::ExtraTrees, 1, 2),
+                (Method::ExtraTrees, 2, 5),
+                (Method::TotallyRandomized, 1, 2),
+            ] {
+                let grow_with = |kernels| {
+                    let p = GrowParams {
+                        method,
+                        k,
+                        n_min,
+                        kernels,
+                    };
+                    let mut rng = ChaCha8Rng::seed_from_u64(n as u64);
+                    grow(p, &samples, &mut rng, &mut Scratch::default())
+                };
+                let portable = grow_with(Kernels::Portable);
+                for &kernels in &available {
+                    assert!(
+                        grow_with(kernels) == portable,
+                        "{kernels:?}, n {n}, {method:?}"
+                    );
+                }
+            }
+        }
+    }
 }
