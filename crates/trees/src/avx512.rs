@@ -271,8 +271,8 @@ unsafe fn left_count_and_sum_2_avx512(
         let (left_a, left_b) = (a <= cut_a, b <= cut_b);
         count_a += usize::from(left_a);
         count_b += usize::from(left_b);
-        s[l] += if left_a { y } else { 0.0 };
-        s[4 + l] += if left_b { y } else { 0.0 };
+        s[l] += crate::split::keep(left_a, y);
+        s[4 + l] += crate::split::keep(left_b, y);
     }
     let fold = |s: &[f64]| (s[0] + s[1]) + (s[2] + s[3]);
     (

@@ -140,8 +140,9 @@ impl Forest {
     /// The prediction at every row of `inputs` (row-major, [`dim`](Self::dim) values per row).
     ///
     /// The mean over the trees is summed in tree order for every row; rows are shared among the
-    /// threads of the current rayon pool in fixed chunks, so the result does not depend on the
-    /// number of threads. An input that is NaN in an attribute goes right at every test of it.
+    /// threads of the current rayon pool in chunks (as few as there are threads, of 16,384 to
+    /// 65,536 rows), and the result does not depend on the number of threads. An input that is
+    /// NaN in an attribute goes right at every test of it.
     ///
     /// # Errors
     /// [`TreesError::ShapeMismatch`] if `inputs.len()` is not a multiple of the dimension.
@@ -163,7 +164,7 @@ impl Forest {
                 actual: inputs.len(),
             });
         }
-        let chunk = lookup::CHUNK;
+        let chunk = lookup::prediction_chunk(out.len(), rayon::current_num_threads());
         out.par_chunks_mut(chunk)
             .zip(inputs.par_chunks(chunk * self.dim))
             .for_each(|(out, inputs)| lookup::predict_chunk(&self.trees, self.dim, inputs, out));

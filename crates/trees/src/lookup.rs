@@ -14,9 +14,18 @@
 
 use crate::tree::Tree;
 
-/// Rows per parallel work item (fixed, so the split among threads does not change the result;
-/// it would not anyway, since every row is summed on its own).
+/// Rows per chunk of stored leaves ([`Forest::leaves`](crate::Forest::leaves)), and the fewest
+/// per chunk of a prediction ([`prediction_chunk`]).
 pub(crate) const CHUNK: usize = 16384;
+
+/// The rows of each chunk of a prediction of `rows` rows on `threads` threads: the rows shared
+/// evenly among the threads, at least [`CHUNK`] per chunk and at most 4 [`CHUNK`]. Every chunk
+/// walks every tree once, so fewer chunks walk the nodes fewer times; the bounds keep the work
+/// items worth a thread and a chunk's copy of its inputs in the caches' reach. Every row is
+/// summed on its own, so the chunks never change the result.
+pub(crate) fn prediction_chunk(rows: usize, threads: usize) -> usize {
+    rows.div_ceil(threads.max(1)).clamp(CHUNK, 4 * CHUNK)
+}
 
 /// A node reached by at most this many inputs sends them down one at a time.
 const FEW: usize = 8;

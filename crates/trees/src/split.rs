@@ -66,6 +66,15 @@ pub(crate) fn range(v: &[f64]) -> (f64, f64) {
     (lo, hi)
 }
 
+/// `y` if `left`, else +0.0: the select of the score sums, by a mask rather than a branch
+/// (which side a row takes is unpredictable, and the compiler makes a select a branch unless
+/// `black_box` keeps the mask a mask).
+#[inline(always)]
+pub(crate) fn keep(left: bool, y: f64) -> f64 {
+    let mask = std::hint::black_box(0u64.wrapping_sub(u64::from(left)));
+    f64::from_bits(y.to_bits() & mask)
+}
+
 /// The sum of `v` in W lanes (for scores only: leaf values are summed in row order).
 fn lane_sum(v: &[f64]) -> f64 {
     let mut s = [0.0; W];

@@ -7,7 +7,7 @@ use crate::Method;
 use crate::cart::weighted_mean;
 use crate::node::{Links, Node};
 use crate::partition::{Kernels, destination, partition, partition_vector};
-use crate::split::{W, best_candidate, range};
+use crate::split::{W, best_candidate, keep, range};
 
 /// A grown tree.
 ///
@@ -546,8 +546,8 @@ fn grow_small(
             let (left_a, left_b) = (r.x[a] <= cut_a, r.x[b] <= cut_b);
             count_a += usize::from(left_a);
             count_b += usize::from(left_b);
-            sum_a[l] += if left_a { r.y } else { 0.0 };
-            sum_b[l] += if left_b { r.y } else { 0.0 };
+            sum_a[l] += keep(left_a, r.y);
+            sum_b[l] += keep(left_b, r.y);
         };
         // Whole groups of W rows with the lane known at compile time (the sums stay in
         // registers), then the last rows in lanes 0, 1, ...
