@@ -75,13 +75,19 @@ fn walk_chunk(
     n: usize,
     mut leaf: impl FnMut(usize, u32, u32, f64),
 ) {
-    // Attribute j of row i is `x[j * n + i]`.
+    // Position r holds row order[r], attribute j of it at `x[j * n + r]`: the rows in Morton
+    // order of their attributes, so that the inputs that reach a node, which lie in its box,
+    // lie near one another in `x` too.
+    let order = morton_order(inputs, dim, n);
     let mut x = vec![0.0; n * dim];
-    for (i, row) in inputs.chunks_exact(dim).enumerate() {
+    for (r, &i) in order.iter().enumerate() {
+        let row = &inputs[i as usize * dim..(i as usize + 1) * dim];
         for (j, &v) in row.iter().enumerate() {
-            x[j * n + i] = v;
+            x[j * n + r] = v;
         }
     }
+    let mut leaf =
+        |t: usize, r: u32, node: u32, value: f64| leaf(t, order[r as usize], node, value);
     let mut index = [(0..n as u32).collect::<Vec<u32>>(), vec![0; n]];
     let mut stack = Vec::new();
     for (t, tree) in trees.iter().enumerate() {
@@ -165,4 +171,47 @@ fn walk_chunk(
             }
         }
     }
+}
+
+/// The rows of `inputs` (`n` rows of `dim` values) in Morton order: each attribute scaled to
+/// integers over its range among the rows, their bits interleaved, the rows sorted by the code
+/// (ties in any order, and NaN as the smallest value: the order never changes a row's result).
+fn morton_order(inputs: &[f64], dim: usize, n: usize) -> Vec<u32> {
+    let bits = (64 / dim.max(1)).min(20) as u32;
+    let mut lo = vec![f64::INFINITY; dim];
+    let mut hi = vec![f64::NEG_INFINITY; dim];
+    for row in inputs.chunks_exact(dim) {
+        for j in 0..dim {
+            lo[j] = lo[j].min(row[j]);
+            hi[j] = hi[j].max(row[j]);
+        }
+    }
+    let top = f64::from((1u32 << bits) - 1);
+    let scale: Vec<f64> = (0..dim)
+        .map(|j| {
+            if hi[j] > lo[j] {
+                top / (hi[j] - lo[j])
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut keyed: Vec<(u64, u32)> = inputs
+        .chunks_exact(dim)
+        .take(n)
+        .enumerate()
+        .map(|(i, row)| {
+            let mut code = 0u64;
+            for b in (0..bits).rev() {
+                for j in 0..dim {
+                    // `as` saturates, and sends NaN to 0.
+                    let q = ((row[j] - lo[j]) * scale[j]) as u32;
+                    code = (code << 1) | u64::from((q >> b) & 1);
+                }
+            }
+            (code, i as u32)
+        })
+        .collect();
+    keyed.sort_unstable_by_key(|&(code, _)| code);
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
