@@ -11,9 +11,9 @@
 use std::arch::x86_64::{
     __m128i, __m256d, __m256i, _CMP_LE_OQ, _mm_loadu_si128, _mm_storeu_si128, _mm256_add_pd,
     _mm256_and_pd, _mm256_castpd_ps, _mm256_castps_pd, _mm256_castsi128_si256,
-    _mm256_castsi256_si128, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_loadu_si256, _mm256_movemask_pd,
-    _mm256_permutevar8x32_epi32, _mm256_permutevar8x32_ps, _mm256_set1_pd, _mm256_setzero_pd,
-    _mm256_storeu_pd,
+    _mm256_castsi256_si128, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_loadu_si256, _mm256_max_pd,
+    _mm256_min_pd, _mm256_movemask_pd, _mm256_permutevar8x32_epi32, _mm256_permutevar8x32_ps,
+    _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd,
 };
 
 use crate::avx512::{Rows2, Rows2Mut};
@@ -187,6 +187,57 @@ fn lanes(entry: &[[u32; 8]; 2]) -> [__m256i; 2] {
     entry.map(|p| unsafe { _mm256_loadu_si256(p.as_ptr().cast::<__m256i>()) })
 }
 
+/// The smallest and largest value of `v`, as `split::range_portable` finds them (row r in lane
+/// r mod 4, each lane keeping the first of equal values, the lanes folded in order), so the
+/// same bits, a zero's sign included.
+///
+/// An AVX-512 CPU has AVX2 too, so this serves both kernel sets.
+pub(crate) fn range(v: &[f64]) -> (f64, f64) {
+    assert!(available());
+    // SAFETY: the CPU has AVX2 (asserted above).
+    #[allow(unsafe_code)]
+    unsafe {
+        range_avx2(v)
+    }
+}
+
+/// [`range`]'s body.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx2")]
+unsafe fn range_avx2(v: &[f64]) -> (f64, f64) {
+    let n = v.len();
+    // `min(x, lo)` is x if x < lo, else lo (and `max` alike): the portable pass's select.
+    let (mut lo, mut hi) = (
+        _mm256_set1_pd(f64::INFINITY),
+        _mm256_set1_pd(f64::NEG_INFINITY),
+    );
+    let p = v.as_ptr();
+    let mut i = 0;
+    while i + 4 <= n {
+        // SAFETY: rows i..i + 4 exist (i + 4 ≤ n).
+        let x = unsafe { _mm256_loadu_pd(p.add(i)) };
+        lo = _mm256_min_pd(x, lo);
+        hi = _mm256_max_pd(x, hi);
+        i += 4;
+    }
+    let (mut l, mut h) = ([0.0; 4], [0.0; 4]);
+    // SAFETY: `l` and `h` hold four values each.
+    unsafe {
+        _mm256_storeu_pd(l.as_mut_ptr(), lo);
+        _mm256_storeu_pd(h.as_mut_ptr(), hi);
+    }
+    for (k, &x) in v[i..].iter().enumerate() {
+        l[k] = if x < l[k] { x } else { l[k] };
+        h[k] = if x > h[k] { x } else { h[k] };
+    }
+    let lo = l.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+    let hi = h.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    (lo, hi)
+}
+
 /// The scores' sums of two candidate cuts (`split::left_count_and_sum_2`), as
 /// `avx512::left_count_and_sum_2` gives them: the same lanes as the portable pass (row r in
 /// lane r mod 4, the lanes folded pairwise), so the same bits.
@@ -345,6 +396,20 @@ mod tests {
                 assert_eq!(bits(&dy), bits(&ry), "n {n}");
                 assert_eq!(di, ri, "n {n}");
             }
+        }
+    }
+
+    #[test]
+    fn ranges_are_those_of_the_portable_pass() {
+        if !available() {
+            return;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        for n in (0..40).chain([64, 101, 1000]) {
+            let v = column(&mut rng, n);
+            let bits = |(lo, hi): (f64, f64)| [lo.to_bits(), hi.to_bits()];
+            let portable = crate::split::range_portable(&v);
+            assert_eq!(bits(range(&v)), bits(portable), "n {n}");
         }
     }
 

@@ -45,8 +45,18 @@ pub(crate) fn best_candidate<'a>(
 /// Lanes of the vectorised passes.
 pub(crate) const W: usize = 4;
 
+/// The smallest and largest value of `v`: [`range_portable`], or a vector kernel with its lanes
+/// if `kernels` names one.
+pub(crate) fn range(kernels: Kernels, v: &[f64]) -> (f64, f64) {
+    match kernels {
+        #[cfg(target_arch = "x86_64")]
+        Kernels::Avx2 | Kernels::Avx512 => crate::avx2::range(v),
+        Kernels::Portable => range_portable(v),
+    }
+}
+
 /// The smallest and largest value (in W lanes, a form the compiler vectorises).
-pub(crate) fn range(v: &[f64]) -> (f64, f64) {
+pub(crate) fn range_portable(v: &[f64]) -> (f64, f64) {
     let mut lo = [f64::INFINITY; W];
     let mut hi = [f64::NEG_INFINITY; W];
     let chunks = v.chunks_exact(W);

@@ -358,12 +358,12 @@ pub(crate) fn grow(
                     // point can be the lower bound itself).
                     let (lo, hi) = (node.bounds[j], node.bounds[2 + j]);
                     if lo == 0.0 || hi == 0.0 {
-                        range(&xs[j * n + start..j * n + end])
+                        range(kernels, &xs[j * n + start..j * n + end])
                     } else {
                         (lo, hi)
                     }
                 } else {
-                    range(&xs[j * n + start..j * n + end])
+                    range(kernels, &xs[j * n + start..j * n + end])
                 };
                 bounds[j] = lo;
                 bounds[dim + j] = hi;
