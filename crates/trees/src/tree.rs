@@ -590,17 +590,30 @@ fn grow_small(
     tree.push_internal(cut, feature);
     let (rows_left, rows_right) = rows.split_at_mut(left);
     let (spare_left, spare_right) = spare.split_at_mut(left);
-    grow_small(p, reads_outputs, spare_left, rows_left, start, rng, tree);
+    // A child of one row is a leaf whatever the settings (its attributes are constant), made
+    // here without the call.
+    match spare_left {
+        [one] => push_one(tree, one, start),
+        _ => grow_small(p, reads_outputs, spare_left, rows_left, start, rng, tree),
+    }
     tree.set_right(at, tree.nodes.len() as u32);
-    grow_small(
-        p,
-        reads_outputs,
-        spare_right,
-        rows_right,
-        start + left as u32,
-        rng,
-        tree,
-    );
+    let start = start + left as u32;
+    match spare_right {
+        [one] => push_one(tree, one, start),
+        _ => grow_small(p, reads_outputs, spare_right, rows_right, start, rng, tree),
+    }
+}
+
+/// The leaf of one row, at position `start` of the tree's sample order, as [`grow_small`]
+/// makes it: its value summed from +0.0 (so that an output of −0.0 gives +0.0) and divided by
+/// 1, which changes nothing.
+#[inline(always)]
+fn push_one(tree: &mut Tree, row: &Row, start: u32) {
+    let mut sum = 0.0;
+    sum += row.y;
+    tree.push_leaf(sum, start);
+    debug_assert_eq!(tree.order.len(), start as usize);
+    tree.order.push(row.index);
 }
 
 #[cfg(test)]
