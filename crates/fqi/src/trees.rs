@@ -258,30 +258,33 @@ impl Approximator for TreeEnsembles {
                         .is_some_and(|f| f.n_samples() == by.rows[u].len())
             })
             .collect();
-        // The ensembles grown anew replace the old ones, which the targets no longer need: freed
-        // first, so that a fit never holds two generations.
-        for (forest, &keep) in self.forests.iter_mut().zip(&keep) {
-            if !keep {
-                *forest = None;
-            }
-        }
         for (u, &keep) in keep.iter().enumerate() {
             let y: Vec<f64> = by.rows[u].iter().map(|&l| targets[l]).collect();
             if keep {
                 let forest = self.forests[u].as_mut().expect("kept above");
                 forest.refit(&y).map_err(FqiError::Trees)?;
-            } else if !y.is_empty() {
-                // (An action without samples keeps no ensemble: its old one was freed above.)
+            } else if y.is_empty() {
+                // An action without samples keeps no ensemble.
+                self.forests[u] = None;
+            } else {
                 // The seed of action u's ensemble in fit number `fit`.
                 let seed = stream_seed("trees", &[Int(self.seed), Int(fit), Int(u as u64)]);
-                let mut forest = Forest::fit(&self.params, &by.inputs[u], self.dim, &y, seed)
-                    .map_err(FqiError::Trees)?;
+                let (params, inputs) = (&self.params, &by.inputs[u]);
+                // The new ensemble replaces the old one, which the targets no longer need, tree
+                // by tree in its memory: a fit never holds two generations of an ensemble (and an
+                // error leaves none).
+                let fitted = match self.forests[u].take() {
+                    Some(mut forest) => forest
+                        .fit_again(params, inputs, self.dim, &y, seed)
+                        .map(|()| forest),
+                    None => Forest::fit(params, inputs, self.dim, &y, seed),
+                };
+                let forest = self.forests[u].insert(fitted.map_err(FqiError::Trees)?);
                 // A forest grown anew at every fit is never refitted: only its lookups and its
                 // training predictions are needed, not the samples behind them.
                 if !self.frozen {
                     forest.forget_samples();
                 }
-                self.forests[u] = Some(forest);
             }
             let stored = self.leaves[u]
                 .as_ref()

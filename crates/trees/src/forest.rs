@@ -75,27 +75,7 @@ impl Forest {
         seed: u64,
     ) -> Result<Self, TreesError> {
         check_training(params, inputs, dim, targets)?;
-        let grow_params = GrowParams {
-            method: params.method(),
-            k: params.k(),
-            n_min: params.n_min(),
-            kernels: crate::partition::Kernels::detect(),
-        };
-        let samples = match grow_params.method {
-            Method::TreeBagging => None,
-            _ => Some(Samples::new(inputs, dim, targets)),
-        };
-        let trees = (0..params.n_trees() as u64)
-            .into_par_iter()
-            .map_init(Scratch::default, |scratch, t| {
-                let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                rng.set_stream(t);
-                match &samples {
-                    Some(samples) => grow(grow_params, samples, &mut rng, scratch),
-                    None => grow_bagged(grow_params.n_min, inputs, dim, targets, &mut rng),
-                }
-            })
-            .collect();
+        let trees = grow_trees(params, inputs, dim, targets, seed, Vec::new());
         let mut forest = Self {
             params: *params,
             dim,
@@ -106,6 +86,31 @@ impl Forest {
         };
         forest.training = forest.sum_training_predictions();
         Ok(forest)
+    }
+
+    /// [`fit`](Self::fit) in the place of this forest: it becomes the forest that `fit` returns
+    /// for these arguments, bit for bit, grown in the memory of its trees (the method's and
+    /// the sizes' whatever they were). Fitted Q iteration replaces its ensembles at every
+    /// iteration; fitting them again in place keeps their memory in use, rather than handing
+    /// it back to the system and taking it again, page by page, for the next ensembles.
+    ///
+    /// # Errors
+    /// Those of [`fit`](Self::fit), and the forest is then left as it was.
+    pub fn fit_again(
+        &mut self,
+        params: &ValidForestParams,
+        inputs: &[f64],
+        dim: usize,
+        targets: &[f64],
+        seed: u64,
+    ) -> Result<(), TreesError> {
+        check_training(params, inputs, dim, targets)?;
+        let old = std::mem::take(&mut self.trees);
+        self.trees = grow_trees(params, inputs, dim, targets, seed, old);
+        (self.params, self.dim, self.n_samples) = (*params, dim, targets.len());
+        self.forgot = false;
+        self.training = self.sum_training_predictions();
+        Ok(())
     }
 
     /// Recomputes every leaf value from `targets` with the structure of every tree kept: each
@@ -353,6 +358,44 @@ impl Forest {
                         .all(|(x, y)| x.same_structure(y))
             })
     }
+}
+
+/// The trees of a forest of `params` on (inputs, targets), tree t from ChaCha8 seeded with `seed`
+/// on stream t, grown in parallel and kept in index order; tree t grown in the memory of
+/// `old[t]` where there is one (tree bagging builds its trees anew).
+fn grow_trees(
+    params: &ValidForestParams,
+    inputs: &[f64],
+    dim: usize,
+    targets: &[f64],
+    seed: u64,
+    old: Vec<Tree>,
+) -> Vec<Tree> {
+    let grow_params = GrowParams {
+        method: params.method(),
+        k: params.k(),
+        n_min: params.n_min(),
+        kernels: crate::partition::Kernels::detect(),
+    };
+    let samples = match grow_params.method {
+        Method::TreeBagging => None,
+        _ => Some(Samples::new(inputs, dim, targets)),
+    };
+    let m = params.n_trees();
+    let mut old: Vec<Option<Tree>> = old.into_iter().map(Some).collect();
+    old.resize_with(m, || None);
+    old.truncate(m);
+    old.into_par_iter()
+        .enumerate()
+        .map_init(Scratch::default, |scratch, (t, recycled)| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(t as u64);
+            match &samples {
+                Some(samples) => grow(grow_params, samples, &mut rng, scratch, recycled),
+                None => grow_bagged(grow_params.n_min, inputs, dim, targets, &mut rng),
+            }
+        })
+        .collect()
 }
 
 fn check_training(

@@ -58,6 +58,24 @@ impl Tree {
         }
     }
 
+    /// `old`'s memory made an empty tree over `dim` attributes with room for `n` training
+    /// samples, for a tree grown in its place (its contents are dropped, its buffers kept).
+    pub(crate) fn recycled(mut old: Tree, n: usize, dim: usize) -> Self {
+        for v in [&mut old.starts, &mut old.order, &mut old.weights] {
+            v.clear();
+        }
+        old.nodes.clear();
+        old.out_of_bag.clear();
+        old.nodes.reserve(2 * n);
+        old.starts.reserve(n);
+        old.order.reserve(n);
+        Tree {
+            links: Links::new(dim),
+            n_leaves: 0,
+            ..old
+        }
+    }
+
     /// Appends a leaf of value `value`, its samples beginning at position `start` of `order`.
     pub(crate) fn push_leaf(&mut self, value: f64, start: u32) {
         self.nodes.push(Node::leaf(value, self.n_leaves));
@@ -261,11 +279,16 @@ pub(crate) struct GrowParams {
 ///
 /// Nodes are processed in depth-first preorder, left child first, and every node that is split
 /// draws from `rng` in that order, so a tree is a function of (inputs, targets, rng).
+///
+/// With `recycled`, the tree is grown in that tree's memory (the same tree), which is then
+/// kept at the size it reached rather than shrunk, so that growing in it again allocates
+/// nothing.
 pub(crate) fn grow(
     p: GrowParams,
     samples: &Samples,
     rng: &mut ChaCha8Rng,
     scratch: &mut Scratch,
+    recycled: Option<Tree>,
 ) -> Tree {
     let (n, dim) = (samples.y.len(), samples.dim);
     let Scratch {
@@ -293,7 +316,11 @@ pub(crate) fn grow(
     stack.clear();
     // Leaves come in depth-first preorder, left first, so their sample ranges come in order:
     // each leaf appends its own to `order`.
-    let mut tree = Tree::with_capacity(n, dim);
+    let fresh = recycled.is_none();
+    let mut tree = match recycled {
+        Some(old) => Tree::recycled(old, n, dim),
+        None => Tree::with_capacity(n, dim),
+    };
     stack.push(Pending {
         start: 0,
         end: n as u32,
@@ -456,7 +483,9 @@ pub(crate) fn grow(
             bounds: child_bounds.map_or([0.0; 4], |b| b.0),
         });
     }
-    tree.shrink();
+    if fresh {
+        tree.shrink();
+    }
     tree
 }
 
@@ -661,7 +690,7 @@ mod tests {
                         kernels,
                     };
                     let mut rng = ChaCha8Rng::seed_from_u64(n as u64);
-                    grow(p, &samples, &mut rng, &mut Scratch::default())
+                    grow(p, &samples, &mut rng, &mut Scratch::default(), None)
                 };
                 let portable = grow_with(Kernels::Portable);
                 for &kernels in &available {

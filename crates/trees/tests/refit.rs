@@ -128,3 +128,65 @@ fn predicting_at_stored_leaves_is_the_lookup_after_every_refit() {
     assert!(small.predict_at_leaves(&leaves, &mut at_leaves).is_err());
     assert!(forest.leaves(&[0.0; 3]).is_err());
 }
+
+#[test]
+fn fitting_again_in_place_gives_the_forest_of_a_fresh_fit() {
+    let extra = |k| ForestParams::extra_trees(k).check().unwrap();
+    let fewer = ForestParams {
+        n_trees: 7,
+        ..ForestParams::extra_trees(2)
+    }
+    .check()
+    .unwrap();
+    let totally = ForestParams::totally_randomized().check().unwrap();
+    let bagging = ForestParams::tree_bagging().check().unwrap();
+    // Sizes that grow and shrink, other dimensions, methods and tree counts, after a forest
+    // forgot its samples too: each fit in place equals the fresh fit, field for field.
+    let steps = [
+        (extra(2), 600, 2, 1, false),
+        (extra(2), 900, 2, 2, true),
+        (fewer, 300, 2, 3, false),
+        (extra(3), 700, 3, 4, false),
+        (totally, 1200, 2, 5, true),
+        (bagging, 400, 2, 6, false),
+        (extra(1), 500, 2, 7, false),
+    ];
+    let mut again: Option<Forest> = None;
+    for (p, n, dim, seed, forget) in steps {
+        let (inputs, y) = (uniform_inputs(n, dim, 30 + seed), targets(n, seed));
+        let fresh = Forest::fit(&p, &inputs, dim, &y, seed).unwrap();
+        let forest = match again.as_mut() {
+            Some(forest) => {
+                forest.fit_again(&p, &inputs, dim, &y, seed).unwrap();
+                forest
+            }
+            None => again.insert(Forest::fit(&p, &inputs, dim, &y, seed).unwrap()),
+        };
+        assert_eq!(*forest, fresh, "n {n}, seed {seed}");
+        let queries = uniform_inputs(200, dim, 40 + seed);
+        assert_eq!(
+            bits(&forest.predict(&queries).unwrap()),
+            bits(&fresh.predict(&queries).unwrap())
+        );
+        if forget {
+            forest.forget_samples();
+        }
+    }
+}
+
+#[test]
+fn a_failed_fit_in_place_leaves_the_forest_as_it_was() {
+    let p = ForestParams::extra_trees(2).check().unwrap();
+    let inputs = uniform_inputs(300, 2, 50);
+    let mut forest = Forest::fit(&p, &inputs, 2, &targets(300, 8), 3).unwrap();
+    let before = forest.clone();
+    let mut bad = targets(300, 9);
+    bad[17] = f64::NAN;
+    assert!(forest.fit_again(&p, &inputs, 2, &bad, 3).is_err());
+    assert!(
+        forest
+            .fit_again(&p, &inputs[..10], 2, &targets(300, 9), 3)
+            .is_err()
+    );
+    assert_eq!(forest, before);
+}
