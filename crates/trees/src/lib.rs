@@ -36,11 +36,13 @@
 //! The trees are independent, so they are grown in parallel (rayon), each from its own ChaCha8
 //! stream (the ensemble seed, stream = the tree's index), and collected in index order: the
 //! forest is the same bits whatever the number of threads. Prediction copies a chunk of inputs by
-//! column and partitions them down each tree the same way (a node reached by a few inputs sends
-//! them on one at a time), and sums each input's trees in tree order, the same bits as the plain
-//! one-input lookup ([`Forest::predict_one`]). A forest that will only be looked up can drop
-//! the sample order ([`Forest::forget_samples`]): fully grown, it then holds about 24 bytes per
-//! training sample and tree.
+//! column (in the Morton order of their attributes) and partitions them down each tree the same
+//! way (a node reached by a few inputs sends them on one at a time), and sums each input's trees
+//! in tree order, the same bits as the plain one-input lookup ([`Forest::predict_one`]). A
+//! forest that will only be looked up can drop the sample order ([`Forest::forget_samples`]):
+//! fully grown, it then holds about 24 bytes per training sample and tree. A forest fitted again
+//! in place ([`Forest::fit_again`]) reuses its trees' memory, as fitted Q iteration, which
+//! replaces its ensembles at every iteration, wants.
 //!
 //! Decisions where the papers leave a choice (also in `docs/decisions.md`):
 //! - The test is x ≤ a_c and a_c = lo + u (hi − lo), u uniform in [0, 1) (a_c = lo if rounding
