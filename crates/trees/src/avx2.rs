@@ -1,12 +1,12 @@
-//! AVX2 kernels (four f64 lanes) for the same two passes as the AVX-512 ones in `avx512.rs`,
-//! for CPUs that have AVX2 but not AVX-512: the partition of a node of two attributes, which also
-//! finds the children's attribute bounds, and the sums that score two candidate cuts. AVX2 has no
+//! AVX2 kernels (four f64 lanes) for three passes over a node of growing: the partition of a
+//! node of two attributes where the CPU has AVX2 but not AVX-512 (`avx512.rs` has that one), and,
+//! on either CPU, the range pass and the sums that score two candidate cuts. AVX2 has no
 //! `compress` and no cheap masked store, so the partition packs each block of four rows with a
 //! permutation from a table indexed by the block's mask, and stores all four lanes at each end:
 //! the lanes past the rows that go to a side land in positions not yet final, which later rows
 //! overwrite (see [`partition2`]). The portable code in `partition.rs` and `split.rs` stays the
-//! reference: the kernels give the same rows in the same positions and the same sums in the same
-//! lanes (the unit tests below compare them on random data).
+//! reference: the kernels give the same rows in the same positions, the same bounds and the same
+//! sums in the same lanes (the unit tests below compare them on random data).
 
 use std::arch::x86_64::{
     __m128i, __m256d, __m256i, _CMP_LE_OQ, _mm_loadu_si128, _mm_storeu_si128, _mm256_add_pd,
@@ -238,9 +238,10 @@ unsafe fn range_avx2(v: &[f64]) -> (f64, f64) {
     (lo, hi)
 }
 
-/// The scores' sums of two candidate cuts (`split::left_count_and_sum_2`), as
-/// `avx512::left_count_and_sum_2` gives them: the same lanes as the portable pass (row r in
-/// lane r mod 4, the lanes folded pairwise), so the same bits.
+/// The scores' sums of two candidate cuts (`split::left_count_and_sum_2`): the sum of `y` and,
+/// per candidate, the number of rows at most its cut and the sum of their outputs, with the same
+/// lanes as the portable pass (row r in lane r mod 4, the lanes folded pairwise), so the same
+/// bits. An AVX-512 CPU runs it too.
 ///
 /// # Panics
 /// If `xa` or `xb` is shorter than `y`.

@@ -1,18 +1,17 @@
-//! AVX-512 kernels on 256-bit vectors (AVX-512 VL: four f64 lanes with mask registers and
-//! `compress`) for two passes over a node of growing: the partition of a node of two attributes,
-//! which also finds the children's attribute bounds on the way, and the sums that score two
-//! candidate cuts. They are used only where [`available`] says the CPU has the instructions; the
-//! portable code in `partition.rs` and `split.rs` is the reference and the fallback, and the kernels
-//! give the same rows in the same positions and the same sums in the same lanes (the unit tests
-//! below compare them on random data). 512-bit vectors were measured slower here: the whole
-//! iteration ran slower with them (`docs/performance.md`).
+//! The AVX-512 kernel on 256-bit vectors (AVX-512 VL: four f64 lanes with mask registers and
+//! `compress`) for the partition of a node of two attributes, which also finds the children's
+//! attribute bounds on the way. It is used only where [`available`] says the CPU has the
+//! instructions; the portable code in `partition.rs` is the reference and the fallback, and the
+//! kernel gives the same rows in the same positions (the unit test below compares them on random
+//! data). The score sums and the range pass run the AVX2 kernels of `avx2.rs` on such a CPU too.
+//! 512-bit vectors were measured slower here: the whole iteration ran slower with them
+//! (`docs/performance.md`).
 
 use std::arch::x86_64::{
     __m128i, __m256d, __mmask8, _CMP_LE_OQ, _mm_loadu_si128, _mm_mask_storeu_epi32,
-    _mm_maskz_compress_epi32, _mm_shuffle_epi32, _mm256_add_pd, _mm256_cmp_pd_mask,
-    _mm256_loadu_pd, _mm256_mask_add_pd, _mm256_mask_max_pd, _mm256_mask_min_pd,
-    _mm256_mask_storeu_pd, _mm256_maskz_compress_pd, _mm256_permute4x64_pd, _mm256_set1_pd,
-    _mm256_setzero_pd, _mm256_storeu_pd,
+    _mm_maskz_compress_epi32, _mm_shuffle_epi32, _mm256_cmp_pd_mask, _mm256_loadu_pd,
+    _mm256_mask_max_pd, _mm256_mask_min_pd, _mm256_mask_storeu_pd, _mm256_maskz_compress_pd,
+    _mm256_permute4x64_pd, _mm256_set1_pd, _mm256_storeu_pd,
 };
 
 /// Whether the CPU runs the kernels of this module (AVX-512 F and VL).
@@ -191,97 +190,6 @@ unsafe fn partition2_avx512(
     (left, bounds[0], bounds[1])
 }
 
-/// The scores' sums of two candidate cuts (`split::left_count_and_sum_2`): the sum of `y` and,
-/// per candidate, the number of rows at most its cut and the sum of their outputs, with the
-/// same lanes as the portable pass (row r in lane r mod 4, the lanes folded pairwise), so the
-/// same bits.
-///
-/// # Panics
-/// If `xa` or `xb` is shorter than `y`.
-pub(crate) fn left_count_and_sum_2(
-    xa: &[f64],
-    cut_a: f64,
-    xb: &[f64],
-    cut_b: f64,
-    y: &[f64],
-) -> (f64, (f64, f64), (f64, f64)) {
-    let (xa, xb) = (&xa[..y.len()], &xb[..y.len()]);
-    assert!(available());
-    // SAFETY: the CPU has AVX-512 F and VL (asserted above) and `xa` and `xb` are as long as
-    // `y` (sliced above), as `left_count_and_sum_2_avx512` requires.
-    #[allow(unsafe_code)]
-    unsafe {
-        left_count_and_sum_2_avx512(xa, cut_a, xb, cut_b, y)
-    }
-}
-
-/// [`left_count_and_sum_2`]'s body.
-///
-/// # Safety
-/// The CPU must have AVX-512 F and VL, and `xa`, `xb` and `y` must be of one length.
-#[allow(unsafe_code)]
-#[target_feature(enable = "avx512f,avx512vl")]
-unsafe fn left_count_and_sum_2_avx512(
-    xa: &[f64],
-    cut_a_value: f64,
-    xb: &[f64],
-    cut_b_value: f64,
-    y: &[f64],
-) -> (f64, (f64, f64), (f64, f64)) {
-    let n = y.len();
-    let (cut_a, cut_b) = (_mm256_set1_pd(cut_a_value), _mm256_set1_pd(cut_b_value));
-    let (mut sum_a, mut sum_b) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-    let mut total = _mm256_setzero_pd();
-    let (mut count_a, mut count_b) = (0u32, 0u32);
-    let (pa, pb, py) = (xa.as_ptr(), xb.as_ptr(), y.as_ptr());
-    let mut i = 0;
-    while i + 4 <= n {
-        // SAFETY: rows i..i + 4 exist in all three slices (i + 4 ≤ n, one length).
-        let (vy, va, vb) = unsafe {
-            (
-                _mm256_loadu_pd(py.add(i)),
-                _mm256_loadu_pd(pa.add(i)),
-                _mm256_loadu_pd(pb.add(i)),
-            )
-        };
-        let left_a: __mmask8 = _mm256_cmp_pd_mask::<_CMP_LE_OQ>(va, cut_a);
-        let left_b: __mmask8 = _mm256_cmp_pd_mask::<_CMP_LE_OQ>(vb, cut_b);
-        // A lane out of the mask keeps its sum, which is what adding the portable pass's +0.0
-        // gives: a sum started at +0.0 is never −0.0.
-        sum_a = _mm256_mask_add_pd(sum_a, left_a, sum_a, vy);
-        sum_b = _mm256_mask_add_pd(sum_b, left_b, sum_b, vy);
-        total = _mm256_add_pd(total, vy);
-        count_a += left_a.count_ones();
-        count_b += left_b.count_ones();
-        i += 4;
-    }
-    let (cut_a, cut_b) = (cut_a_value, cut_b_value);
-    let mut s = [0.0; 8];
-    let mut t = [0.0; 4];
-    // SAFETY: `s` holds eight values and `t` four.
-    unsafe {
-        _mm256_storeu_pd(s.as_mut_ptr(), sum_a);
-        _mm256_storeu_pd(s.as_mut_ptr().add(4), sum_b);
-        _mm256_storeu_pd(t.as_mut_ptr(), total);
-    }
-    let (mut count_a, mut count_b) = (count_a as usize, count_b as usize);
-    for l in 0..n - i {
-        let (y, a, b) = (y[i + l], xa[i + l], xb[i + l]);
-        t[l] += y;
-        let (left_a, left_b) = (a <= cut_a, b <= cut_b);
-        count_a += usize::from(left_a);
-        count_b += usize::from(left_b);
-        s[l] += crate::split::keep(left_a, y);
-        s[4 + l] += crate::split::keep(left_b, y);
-    }
-    let fold = |s: &[f64]| (s[0] + s[1]) + (s[2] + s[3]);
-    (
-        fold(&t),
-        (count_a as f64, fold(&s[..4])),
-        (count_b as f64, fold(&s[4..])),
-    )
-}
-
 #[cfg(test)]
 pub(crate) mod tests {
     use rand::{Rng, SeedableRng};
@@ -375,28 +283,6 @@ pub(crate) mod tests {
                     }
                 }
             }
-        }
-    }
-
-    #[test]
-    fn score_sums_are_those_of_the_portable_pass() {
-        if !available() {
-            return;
-        }
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        for n in (1..40).chain([64, 101, 1000]) {
-            let (xa, xb, y) = (
-                column(&mut rng, n),
-                column(&mut rng, n),
-                column(&mut rng, n),
-            );
-            let (cut_a, cut_b) = (rng.random::<f64>() - 0.5, [0.0, -0.0, 0.5][n % 3]);
-            let fast = left_count_and_sum_2(&xa, cut_a, &xb, cut_b, &y);
-            let portable = crate::split::left_count_and_sum_2_portable(&xa, cut_a, &xb, cut_b, &y);
-            let bits = |(t, (ca, sa), (cb, sb)): (f64, (f64, f64), (f64, f64))| {
-                [t, ca, sa, cb, sb].map(f64::to_bits)
-            };
-            assert_eq!(bits(fast), bits(portable), "n {n}");
         }
     }
 }

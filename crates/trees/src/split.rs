@@ -145,9 +145,9 @@ fn left_count_and_sum_2(
 ) -> (f64, (f64, f64), (f64, f64)) {
     match kernels {
         #[cfg(target_arch = "x86_64")]
-        Kernels::Avx512 => crate::avx512::left_count_and_sum_2(xa, cut_a, xb, cut_b, y),
-        #[cfg(target_arch = "x86_64")]
-        Kernels::Avx2 => crate::avx2::left_count_and_sum_2(xa, cut_a, xb, cut_b, y),
+        Kernels::Avx2 | Kernels::Avx512 => {
+            crate::avx2::left_count_and_sum_2(xa, cut_a, xb, cut_b, y)
+        }
         Kernels::Portable => left_count_and_sum_2_portable(xa, cut_a, xb, cut_b, y),
     }
 }
