@@ -121,20 +121,9 @@ unsafe fn partition2_avx2(
     let cut_v = _mm256_set1_pd(cut);
     let (mut left, mut right) = (0usize, n);
     let mut i = 0;
-    let (sx0, sx1, sy, si) = (
-        src.x[0].as_ptr(),
-        src.x[1].as_ptr(),
-        src.y.as_ptr(),
-        src.index.as_ptr(),
-    );
+    let (sx0, sx1, sy, si) = src.pointers();
     let split = src.x[feature].as_ptr();
-    let [dx0, dx1] = &mut dst.x;
-    let (dx0, dx1, dy, di) = (
-        dx0.as_mut_ptr(),
-        dx1.as_mut_ptr(),
-        dst.y.as_mut_ptr(),
-        dst.index.as_mut_ptr(),
-    );
+    let (dx0, dx1, dy, di) = dst.pointers();
     while i + 8 <= n {
         // SAFETY (for every load and store of the loop): rows i..i + 4 exist (i + 8 ≤ n). The
         // rows not yet moved number right − left = n − i ≥ 8 (left + rows moved + (n − right)
@@ -334,7 +323,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
-    use crate::avx512::tests::{column, reference2};
+    use crate::avx512::tests::{check_partition, column};
 
     #[test]
     fn permutations_pack_each_side_in_order() {
@@ -367,36 +356,10 @@ mod tests {
 
     #[test]
     fn growing_partition_moves_the_rows_as_the_portable_one() {
-        if !available() {
-            return;
-        }
-        let mut rng = ChaCha8Rng::seed_from_u64(4);
-        for n in (0..40).chain([63, 64, 65, 200, 1001]) {
-            for feature in 0..2 {
-                let x = [column(&mut rng, n), column(&mut rng, n)];
-                let y: Vec<f64> = (0..n).map(|_| rng.random()).collect();
-                let index: Vec<u32> = (0..n as u32).map(|i| i * 7 + 1).collect();
-                let cut = [0.0, -0.0, 0.5, 0.1, -0.3, 2.0, -2.0][rng.random_range(0..7)];
-                let src = Rows2 {
-                    x: [&x[0], &x[1]],
-                    y: &y,
-                    index: &index,
-                };
-                let (left, r0, r1, ry, ri) = reference2(feature, cut, &src);
-                let (mut d0, mut d1, mut dy, mut di) =
-                    (vec![9.0; n], vec![9.0; n], vec![9.0; n], vec![9; n]);
-                let mut dst = Rows2Mut {
-                    x: [&mut d0, &mut d1],
-                    y: &mut dy,
-                    index: &mut di,
-                };
-                assert_eq!(partition2(feature, cut, &src, &mut dst), left, "n {n}");
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&d0), bits(&r0), "n {n}");
-                assert_eq!(bits(&d1), bits(&r1), "n {n}");
-                assert_eq!(bits(&dy), bits(&ry), "n {n}");
-                assert_eq!(di, ri, "n {n}");
-            }
+        if available() {
+            check_partition(4, |feature, cut, src, dst| {
+                (partition2(feature, cut, src, dst), None)
+            });
         }
     }
 

@@ -35,6 +35,28 @@ pub(crate) struct Rows2Mut<'a> {
     pub(crate) index: &'a mut [u32],
 }
 
+impl Rows2<'_> {
+    /// Where the columns, the outputs and the indices begin, for the kernels' loads.
+    pub(crate) fn pointers(&self) -> (*const f64, *const f64, *const f64, *const u32) {
+        let [x0, x1] = self.x;
+        (
+            x0.as_ptr(),
+            x1.as_ptr(),
+            self.y.as_ptr(),
+            self.index.as_ptr(),
+        )
+    }
+}
+
+impl Rows2Mut<'_> {
+    /// Where the columns, the outputs and the indices begin, for the kernels' stores.
+    pub(crate) fn pointers(&mut self) -> (*mut f64, *mut f64, *mut f64, *mut u32) {
+        let [x0, x1] = &mut self.x;
+        let (y, index) = (self.y.as_mut_ptr(), self.index.as_mut_ptr());
+        (x0.as_mut_ptr(), x1.as_mut_ptr(), y, index)
+    }
+}
+
 /// The smallest and largest value of each attribute among a child's rows: minima of attributes
 /// 0 and 1, then maxima (the layout of growing's bounds). The extremes are the exact ones; of
 /// equal values either may be kept, so that a bound of ±0 may have the other sign than a pass
@@ -88,19 +110,8 @@ unsafe fn partition2_avx512(
     let (mut lo, mut hi) = ([[inf; 2]; 2], [[ninf; 2]; 2]);
     let (mut left, mut right) = (0usize, n);
     let mut i = 0;
-    let (sx0, sx1, sy, si) = (
-        src.x[0].as_ptr(),
-        src.x[1].as_ptr(),
-        src.y.as_ptr(),
-        src.index.as_ptr(),
-    );
-    let [dx0, dx1] = &mut dst.x;
-    let (dx0, dx1, dy, di) = (
-        dx0.as_mut_ptr(),
-        dx1.as_mut_ptr(),
-        dst.y.as_mut_ptr(),
-        dst.index.as_mut_ptr(),
-    );
+    let (sx0, sx1, sy, si) = src.pointers();
+    let (dx0, dx1, dy, di) = dst.pointers();
     while i + 4 <= n {
         // SAFETY (for every load and store of the loop): rows i..i + 4 exist (i + 4 ≤ n). The
         // stores write positions left..left + nl and right − nr..right, which lie in 0..n: the
@@ -241,18 +252,25 @@ pub(crate) mod tests {
         (lo, hi)
     }
 
-    #[test]
-    fn growing_partition_moves_the_rows_as_the_portable_one() {
-        if !available() {
-            return;
-        }
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
+    /// Checks a partition kernel against [`reference2`] on random nodes of 0 to 1,001 rows (with
+    /// ties, signed zeros and cuts at zero and outside the values), and the bounds it gives, if
+    /// any, against the exact extremes of each child.
+    pub(crate) fn check_partition(
+        seed: u64,
+        partition: impl Fn(
+            usize,
+            f64,
+            &Rows2<'_>,
+            &mut Rows2Mut<'_>,
+        ) -> (usize, Option<(Bounds2, Bounds2)>),
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
         for n in (0..40).chain([63, 64, 65, 200, 1001]) {
             for feature in 0..2 {
                 let x = [column(&mut rng, n), column(&mut rng, n)];
                 let y: Vec<f64> = (0..n).map(|_| rng.random()).collect();
                 let index: Vec<u32> = (0..n as u32).map(|i| i * 7 + 1).collect();
-                let cut = [0.0, -0.0, 0.5, 0.1, -0.3][rng.random_range(0..5)];
+                let cut = [0.0, -0.0, 0.5, 0.1, -0.3, 2.0, -2.0][rng.random_range(0..7)];
                 let src = Rows2 {
                     x: [&x[0], &x[1]],
                     y: &y,
@@ -266,13 +284,14 @@ pub(crate) mod tests {
                     y: &mut dy,
                     index: &mut di,
                 };
-                let (l, bl, br) = partition2(feature, cut, &src, &mut dst);
-                assert_eq!(l, left);
+                let (l, bounds) = partition(feature, cut, &src, &mut dst);
+                assert_eq!(l, left, "n {n}");
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&d0), bits(&r0));
-                assert_eq!(bits(&d1), bits(&r1));
-                assert_eq!(bits(&dy), bits(&ry));
-                assert_eq!(di, ri);
+                assert_eq!(bits(&d0), bits(&r0), "n {n}");
+                assert_eq!(bits(&d1), bits(&r1), "n {n}");
+                assert_eq!(bits(&dy), bits(&ry), "n {n}");
+                assert_eq!(di, ri, "n {n}");
+                let Some((bl, br)) = bounds else { continue };
                 for (b, range) in [(bl, 0..left), (br, left..n)] {
                     if range.is_empty() {
                         continue;
@@ -283,6 +302,16 @@ pub(crate) mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn growing_partition_moves_the_rows_as_the_portable_one() {
+        if available() {
+            check_partition(3, |feature, cut, src, dst| {
+                let (left, l, r) = partition2(feature, cut, src, dst);
+                (left, Some((l, r)))
+            });
         }
     }
 }
