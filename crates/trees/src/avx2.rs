@@ -16,7 +16,7 @@ use std::arch::x86_64::{
     _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd,
 };
 
-use crate::avx512::{Rows2, Rows2Mut};
+use crate::partition::{Rows2, Rows2Mut, move_rows2};
 
 /// Whether the CPU runs the kernels of this module (AVX2).
 pub(crate) fn available() -> bool {
@@ -68,7 +68,7 @@ static NARROW: [[[u32; 8]; 2]; 16] = permutations(false);
 /// `right − 4..right`, while at least eight rows are still to be moved: the two stores then lie
 /// in the positions not yet final (`left..right`) and do not overlap, and each lane that holds no
 /// row of that side lies in the positions still to be filled, so a later store overwrites it.
-/// The last rows are moved one at a time, as the portable loop moves them.
+/// The last rows are moved one at a time by the portable loop.
 ///
 /// # Panics
 /// If the slices are not all of one length, or `feature` > 1.
@@ -86,23 +86,8 @@ pub(crate) fn partition2(
     // SAFETY: the CPU has AVX2 (asserted above), and every slice holds `n` values (asserted
     // above), which is what `partition2_avx2` requires.
     #[allow(unsafe_code)]
-    let (mut left, mut right, moved) = unsafe { partition2_avx2(feature, cut, src, dst) };
-    for i in moved..n {
-        let goes_left = src.x[feature][i] <= cut;
-        let (a, b) = (left, right - 1);
-        for j in 0..2 {
-            dst.x[j][a] = src.x[j][i];
-            dst.x[j][b] = src.x[j][i];
-        }
-        dst.y[a] = src.y[i];
-        dst.y[b] = src.y[i];
-        dst.index[a] = src.index[i];
-        dst.index[b] = src.index[i];
-        left += usize::from(goes_left);
-        right -= usize::from(!goes_left);
-    }
-    debug_assert_eq!(left, right);
-    left
+    let (left, right, moved) = unsafe { partition2_avx2(feature, cut, src, dst) };
+    move_rows2(feature, cut, src, dst, moved, left, right)
 }
 
 /// [`partition2`]'s blocks of four rows: returns `left`, `right` and the number of rows moved.

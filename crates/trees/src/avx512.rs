@@ -7,6 +7,7 @@
 //! 512-bit vectors were measured slower here: the whole iteration ran slower with them
 //! (`docs/performance.md`).
 
+use crate::partition::{Rows2, Rows2Mut};
 use std::arch::x86_64::{
     __m128i, __m256d, __mmask8, _CMP_LE_OQ, _mm_loadu_si128, _mm_mask_storeu_epi32,
     _mm_maskz_compress_epi32, _mm_shuffle_epi32, _mm256_cmp_pd_mask, _mm256_loadu_pd,
@@ -18,43 +19,6 @@ use std::arch::x86_64::{
 pub(crate) fn available() -> bool {
     std::arch::is_x86_feature_detected!("avx512f")
         && std::arch::is_x86_feature_detected!("avx512vl")
-}
-
-/// A node's rows of two attributes to read: the columns, the outputs and the sample indices,
-/// all of the node's length.
-pub(crate) struct Rows2<'a> {
-    pub(crate) x: [&'a [f64]; 2],
-    pub(crate) y: &'a [f64],
-    pub(crate) index: &'a [u32],
-}
-
-/// The children's rows to write, at the same positions as [`Rows2`].
-pub(crate) struct Rows2Mut<'a> {
-    pub(crate) x: [&'a mut [f64]; 2],
-    pub(crate) y: &'a mut [f64],
-    pub(crate) index: &'a mut [u32],
-}
-
-impl Rows2<'_> {
-    /// Where the columns, the outputs and the indices begin, for the kernels' loads.
-    pub(crate) fn pointers(&self) -> (*const f64, *const f64, *const f64, *const u32) {
-        let [x0, x1] = self.x;
-        (
-            x0.as_ptr(),
-            x1.as_ptr(),
-            self.y.as_ptr(),
-            self.index.as_ptr(),
-        )
-    }
-}
-
-impl Rows2Mut<'_> {
-    /// Where the columns, the outputs and the indices begin, for the kernels' stores.
-    pub(crate) fn pointers(&mut self) -> (*mut f64, *mut f64, *mut f64, *mut u32) {
-        let [x0, x1] = &mut self.x;
-        let (y, index) = (self.y.as_mut_ptr(), self.index.as_mut_ptr());
-        (x0.as_mut_ptr(), x1.as_mut_ptr(), y, index)
-    }
 }
 
 /// The smallest and largest value of each attribute among a child's rows: minima of attributes
@@ -221,7 +185,7 @@ pub(crate) mod tests {
     }
 
     /// The partition of `partition.rs`, one row at a time.
-    pub(crate) fn reference2(
+    fn reference2(
         feature: usize,
         cut: f64,
         src: &Rows2<'_>,

@@ -1,59 +1,108 @@
 //! The partition of a node's rows between its two children, in the flat buffers of a grower:
-//! the portable loop, the choice of vector kernels and their wrapper, and the branch-free
-//! destination of a row.
+//! the portable loops, the choice of vector kernels and their entry, the rows of a node of two
+//! attributes, and the branch-free destination of a row.
 
 /// Moves the rows `start..end` of the source buffers (`xs` by column, `ys`, `is`) to the same
-/// positions of the destination buffers, those with `split_column` ≤ `cut` forward from
-/// `start`, the others backward from `end`, and returns where the right side begins.
-#[allow(clippy::too_many_arguments)]
+/// positions of the destination buffers, those with attribute `feature` ≤ `cut` forward from
+/// `start`, the others backward from `end`, and returns where the right side begins; a node of
+/// two attributes with the `kernels` given (the same rows in the same positions), the AVX-512
+/// one also giving the children's bounds (left, right).
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 #[inline(always)]
 pub(crate) fn partition(
+    kernels: Kernels,
     n: usize,
     dim: usize,
     start: usize,
     end: usize,
-    split_column: &[f64],
+    feature: usize,
     cut: f64,
     (xs, ys, is): (&[f64], &[f64], &[u32]),
     (xd, yd, id): (&mut [f64], &mut [f64], &mut [u32]),
-) -> usize {
+) -> (usize, Option<([f64; 4], [f64; 4])>) {
     let size = end - start;
     let (ys, is) = (&ys[start..end], &is[start..end]);
     let (yd, id) = (&mut yd[start..end], &mut id[start..end]);
-    let mut left = 0usize;
-    let mut right = size;
     if dim == 2 {
-        let (x0, x1) = (&xs[start..end], &xs[n + start..n + end]);
         let (d0, d1) = xd.split_at_mut(n);
-        let (d0, d1) = (&mut d0[start..end], &mut d1[start..end]);
-        // Each row is written at both ends and only one end moves on: a write at the end that
-        // stays is overwritten by the next row to go there, or is the same row.
-        for i in 0..size {
-            let goes_left = split_column[i] <= cut;
-            let (a, b) = (left, right - 1);
-            d0[a] = x0[i];
-            d0[b] = x0[i];
-            d1[a] = x1[i];
-            d1[b] = x1[i];
-            yd[a] = ys[i];
-            yd[b] = ys[i];
-            id[a] = is[i];
-            id[b] = is[i];
-            left += usize::from(goes_left);
-            right -= usize::from(!goes_left);
-        }
-    } else {
-        for i in 0..size {
-            let to = destination(split_column[i] <= cut, &mut left, &mut right);
-            for j in 0..dim {
-                xd[j * n + start + to] = xs[j * n + start + i];
+        let src = Rows2 {
+            x: [&xs[start..end], &xs[n + start..n + end]],
+            y: ys,
+            index: is,
+        };
+        let mut dst = Rows2Mut {
+            x: [&mut d0[start..end], &mut d1[start..end]],
+            y: yd,
+            index: id,
+        };
+        return match kernels {
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx512 => {
+                let (left, l, r) = crate::avx512::partition2(feature, cut, &src, &mut dst);
+                (start + left, Some((l, r)))
             }
-            yd[to] = ys[i];
-            id[to] = is[i];
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx2 => (
+                start + crate::avx2::partition2(feature, cut, &src, &mut dst),
+                None,
+            ),
+            Kernels::Portable => (
+                start + move_rows2(feature, cut, &src, &mut dst, 0, 0, size),
+                None,
+            ),
+        };
+    }
+    let split_column = &xs[feature * n + start..feature * n + end];
+    let (mut left, mut right) = (0usize, size);
+    for i in 0..size {
+        let to = destination(split_column[i] <= cut, &mut left, &mut right);
+        for j in 0..dim {
+            xd[j * n + start + to] = xs[j * n + start + i];
         }
+        yd[to] = ys[i];
+        id[to] = is[i];
     }
     debug_assert_eq!(left, right);
-    start + left
+    (start + left, None)
+}
+
+/// The portable partition of a node of two attributes from row `from` on, its left side
+/// ending at `left` and its right side beginning at `right` so far (0 and the node's size for
+/// the whole node); returns the number of rows that go left.
+///
+/// Each row is written at both ends and only one end moves on: a write at the end that stays is
+/// overwritten by the next row to go there, or is the same row.
+#[inline(always)]
+pub(crate) fn move_rows2(
+    feature: usize,
+    cut: f64,
+    src: &Rows2<'_>,
+    dst: &mut Rows2Mut<'_>,
+    from: usize,
+    mut left: usize,
+    mut right: usize,
+) -> usize {
+    let size = src.y.len();
+    let split_column = src.x[feature];
+    let ([x0, x1], ys, is) = (src.x, src.y, src.index);
+    let [d0, d1] = &mut dst.x;
+    let (yd, id) = (&mut *dst.y, &mut *dst.index);
+    for i in from..size {
+        let goes_left = split_column[i] <= cut;
+        let (a, b) = (left, right - 1);
+        d0[a] = x0[i];
+        d0[b] = x0[i];
+        d1[a] = x1[i];
+        d1[b] = x1[i];
+        yd[a] = ys[i];
+        yd[b] = ys[i];
+        id[a] = is[i];
+        id[b] = is[i];
+        left += usize::from(goes_left);
+        right -= usize::from(!goes_left);
+    }
+    debug_assert_eq!(left, right);
+    left
 }
 
 /// The vector kernels that the CPU runs for the passes over a node of two attributes, chosen
@@ -84,49 +133,42 @@ impl Kernels {
     }
 }
 
-/// [`partition`] of a node of two attributes with a vector kernel (the same rows in the same
-/// positions); the AVX-512 kernel also gives the children's bounds (left, right).
-#[allow(clippy::type_complexity, clippy::too_many_arguments)]
-pub(crate) fn partition_vector(
-    kernels: Kernels,
-    n: usize,
-    start: usize,
-    end: usize,
-    feature: usize,
-    cut: f64,
-    (xs, ys, is): (&[f64], &[f64], &[u32]),
-    (xd, yd, id): (&mut [f64], &mut [f64], &mut [u32]),
-) -> (usize, Option<([f64; 4], [f64; 4])>) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use crate::avx512::{Rows2, Rows2Mut};
-        let (d0, d1) = xd.split_at_mut(n);
-        let src = Rows2 {
-            x: [&xs[start..end], &xs[n + start..n + end]],
-            y: &ys[start..end],
-            index: &is[start..end],
-        };
-        let mut dst = Rows2Mut {
-            x: [&mut d0[start..end], &mut d1[start..end]],
-            y: &mut yd[start..end],
-            index: &mut id[start..end],
-        };
-        match kernels {
-            Kernels::Avx512 => {
-                let (left, l, r) = crate::avx512::partition2(feature, cut, &src, &mut dst);
-                (start + left, Some((l, r)))
-            }
-            Kernels::Avx2 => (
-                start + crate::avx2::partition2(feature, cut, &src, &mut dst),
-                None,
-            ),
-            Kernels::Portable => unreachable!("a vector kernel"),
-        }
+/// A node's rows of two attributes to read: the columns, the outputs and the sample indices,
+/// all of the node's length.
+pub(crate) struct Rows2<'a> {
+    pub(crate) x: [&'a [f64]; 2],
+    pub(crate) y: &'a [f64],
+    pub(crate) index: &'a [u32],
+}
+
+/// The children's rows to write, at the same positions as [`Rows2`].
+pub(crate) struct Rows2Mut<'a> {
+    pub(crate) x: [&'a mut [f64]; 2],
+    pub(crate) y: &'a mut [f64],
+    pub(crate) index: &'a mut [u32],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Rows2<'_> {
+    /// Where the columns, the outputs and the indices begin, for the kernels' loads.
+    pub(crate) fn pointers(&self) -> (*const f64, *const f64, *const f64, *const u32) {
+        let [x0, x1] = self.x;
+        (
+            x0.as_ptr(),
+            x1.as_ptr(),
+            self.y.as_ptr(),
+            self.index.as_ptr(),
+        )
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let _ = (kernels, n, start, end, feature, cut, xs, ys, is, xd, yd, id);
-        unreachable!("vector kernels exist on x86_64 only")
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Rows2Mut<'_> {
+    /// Where the columns, the outputs and the indices begin, for the kernels' stores.
+    pub(crate) fn pointers(&mut self) -> (*mut f64, *mut f64, *mut f64, *mut u32) {
+        let [x0, x1] = &mut self.x;
+        let (y, index) = (self.y.as_mut_ptr(), self.index.as_mut_ptr());
+        (x0.as_mut_ptr(), x1.as_mut_ptr(), y, index)
     }
 }
 

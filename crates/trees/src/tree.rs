@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::Method;
 use crate::cart::weighted_mean;
 use crate::node::{Links, Node};
-use crate::partition::{Kernels, destination, partition, partition_vector};
+use crate::partition::{Kernels, destination, partition};
 use crate::split::{W, best_candidate, keep, range};
 
 /// A grown tree.
@@ -445,22 +445,8 @@ pub(crate) fn grow(
         // Partition into the other buffers in one pass: the left side forward from `start`, the
         // right side backward from `end` (both in a fixed order, so the tree is a function of
         // its inputs).
-        let (left, child_bounds) = if kernels != Kernels::Portable {
-            let (src, dst) = ((xs, ys, is), (xd, yd, id));
-            partition_vector(kernels, n, start, end, feature, cut, src, dst)
-        } else {
-            let left = partition(
-                n,
-                dim,
-                start,
-                end,
-                &xs[feature * n + start..feature * n + end],
-                cut,
-                (xs, ys, is),
-                (xd, yd, id),
-            );
-            (left, None)
-        };
+        let (src, dst) = ((xs, ys, is), (xd, yd, id));
+        let (left, child_bounds) = partition(kernels, n, dim, start, end, feature, cut, src, dst);
         debug_assert!(left > start && left < end);
         tree.push_internal(cut, feature);
         let buffer = u8::from(node.buffer == 0);
